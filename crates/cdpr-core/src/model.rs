@@ -1,0 +1,89 @@
+//! The trait shared by every device family.
+
+use nalgebra::{SMatrix, SVector, Vector3};
+
+use crate::error::ModelError;
+
+/// Shortest cable that still has a well-defined direction (m).
+pub const MIN_CABLE_LENGTH: f64 = 1e-9;
+
+/// Everything the kinematics gives at one pose. All points are in the world (base) frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics<const N: usize, const M: usize> {
+    /// Cable exits on the frame (pulley exits, anchor points), world frame (m).
+    /// For Sophia-3 the lower exit is where the moving block is at this pose.
+    pub base_points: [Vector3<f64>; M],
+    /// Cable attachment points on the end effector, world frame (m).
+    pub platform_points: [Vector3<f64>; M],
+    /// Cable lengths between the two points (m): the inverse kinematics.
+    pub lengths: SVector<f64, M>,
+    /// Unit cable directions, from the end effector toward the frame: the direction in
+    /// which a positive tension pulls the end effector.
+    pub directions: [Vector3<f64>; M],
+    /// Structure matrix W (N × M): `W · f` is the wrench (planar: force in N; spherical: torque
+    /// in N·m about the joint centre; wrist: torques about the two joint axes) that the
+    /// tensions `f` (N) exert on the end effector.
+    pub structure: SMatrix<f64, N, M>,
+}
+
+/// A cable-driven device with `N` degrees of freedom and `M` cables.
+///
+/// The pose `q` is the vector of generalized coordinates (planar: x, y in m; spherical:
+/// α, β, γ in rad; wrist: θx, θy in rad). The static equilibrium is
+/// `W(q) · f + g(q) = 0`, with `g` from [`CableRobot::gravity_wrench`].
+///
+/// The virtual-work identity links W to the cable lengths: `∂L/∂q = −Wᵀ · E(q)`, where
+/// `E` is [`CableRobot::rate_map`] (identity unless W is expressed in a frame other than
+/// the pose rates).
+pub trait CableRobot<const N: usize, const M: usize> {
+    /// Degrees of freedom: the length of the pose vector and the rows of W.
+    const DOF: usize = N;
+    /// Number of cables: the columns of W.
+    const CABLES: usize = M;
+
+    /// Inverse kinematics, directions and structure matrix at pose `q`.
+    fn kinematics(&self, q: &SVector<f64, N>) -> Result<Kinematics<N, M>, ModelError>;
+
+    /// The generalized force that gravity (or the device's nominal external load) exerts on
+    /// the end effector at `q`, in the same units and frame as the rows of W.
+    fn gravity_wrench(&self, q: &SVector<f64, N>) -> Result<SVector<f64, N>, ModelError>;
+
+    /// `E(q)`: maps pose rates `q̇` to the twist that W is dual to (`ω = E q̇`).
+    fn rate_map(&self, q: &SVector<f64, N>) -> Result<SMatrix<f64, N, N>, ModelError> {
+        crate::error::check_pose(q)?;
+        Ok(SMatrix::identity())
+    }
+
+    /// The wrench the cables must produce to hold the device's own load: `−g(q)`.
+    fn holding_wrench(&self, q: &SVector<f64, N>) -> Result<SVector<f64, N>, ModelError> {
+        self.gravity_wrench(q).map(|g| -g)
+    }
+
+    /// Analytic `∂L/∂q` (M × N) from the virtual-work identity.
+    fn length_jacobian(&self, q: &SVector<f64, N>) -> Result<SMatrix<f64, M, N>, ModelError> {
+        let k = self.kinematics(q)?;
+        let e = self.rate_map(q)?;
+        Ok(-(k.structure.transpose() * e))
+    }
+}
+
+/// Builds the per-cable part of [`Kinematics`] from the two point sets.
+pub(crate) fn cables<const M: usize>(
+    base_points: [Vector3<f64>; M],
+    platform_points: [Vector3<f64>; M],
+) -> Result<(SVector<f64, M>, [Vector3<f64>; M]), ModelError> {
+    let mut lengths = SVector::<f64, M>::zeros();
+    let mut directions = [Vector3::zeros(); M];
+    for (i, ((b, p), (l, d))) in base_points
+        .iter()
+        .zip(platform_points.iter())
+        .zip(lengths.iter_mut().zip(directions.iter_mut()))
+        .enumerate()
+    {
+        let (u, n) = crate::math::unit_and_norm(&(b - p), MIN_CABLE_LENGTH)
+            .ok_or(ModelError::ZeroLengthCable { cable: i })?;
+        *l = n;
+        *d = u;
+    }
+    Ok((lengths, directions))
+}
