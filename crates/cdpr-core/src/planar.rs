@@ -179,9 +179,10 @@ impl<const M: usize> CableRobot<2, M> for PlanarRobot<M> {
 
     fn gravity_wrench(&self, q: &SVector<f64, 2>) -> Result<SVector<f64, 2>, ModelError> {
         check_pose(q)?;
+        // `+ 0.0` turns the −0.0 of a flat table into +0.0 for tidy output.
         Ok(SVector::<f64, 2>::new(
             0.0,
-            -self.mass * G0 * crate::math::sin(self.tilt),
+            -self.mass * G0 * crate::math::sin(self.tilt) + 0.0,
         ))
     }
 }

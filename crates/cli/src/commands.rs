@@ -1,0 +1,298 @@
+//! The subcommands. Each returns `anyhow::Result` and prints to stdout.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use cdpr_core::planar::Exit;
+use nalgebra::DMatrix;
+use serde_json::json;
+use tension::device::{Device, DynKinematics, Model, Workspace};
+
+/// Finds a device file: a path as given, or `NAME` / `NAME.toml` in `devices/` (relative to
+/// the working directory, then to the repository this binary was built from).
+pub fn resolve_device(name: &str) -> Result<PathBuf> {
+    let direct = PathBuf::from(name);
+    if direct.is_file() {
+        return Ok(direct);
+    }
+    let file = if name.ends_with(".toml") {
+        name.to_string()
+    } else {
+        format!("{name}.toml")
+    };
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for dir in [PathBuf::from("devices"), repo.join("devices")] {
+        let p = dir.join(&file);
+        if p.is_file() {
+            return Ok(p);
+        }
+    }
+    bail!(
+        "no device file `{name}`: give a path to a .toml file or the name of one in devices/ (see `cdpr device list`)"
+    )
+}
+
+/// Loads a device by path or name.
+pub fn load_device(name: &str) -> Result<Device> {
+    let path = resolve_device(name)?;
+    Ok(Device::load(&path)?)
+}
+
+pub fn device_list(dir: &Path) -> Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    entries.sort();
+    for p in entries {
+        match Device::load(&p) {
+            Ok(d) => println!(
+                "{:<28} {:<7} {} DOF, {} cables  {}",
+                p.display(),
+                d.model.family(),
+                d.model.dof(),
+                d.model.cables(),
+                d.name
+            ),
+            Err(e) => println!("{:<28} INVALID: {e}", p.display()),
+        }
+    }
+    Ok(())
+}
+
+/// What follows from a device over a grid of its workspace.
+struct Derived {
+    grid: usize,
+    poses: usize,
+    failures: usize,
+    length_range: Vec<[f64; 2]>,
+    min_singular: f64,
+    centre: Option<DynKinematics>,
+}
+
+fn derive(d: &Device) -> Derived {
+    let grid = 21;
+    let poses = d.workspace.grid(grid);
+    let m = d.model.cables();
+    let mut out = Derived {
+        grid,
+        poses: poses.len(),
+        failures: 0,
+        length_range: vec![[f64::INFINITY, f64::NEG_INFINITY]; m],
+        min_singular: f64::INFINITY,
+        centre: d.model.kinematics(&d.workspace.centre()).ok(),
+    };
+    for q in &poses {
+        let Ok(k) = d.model.kinematics(q) else {
+            out.failures += 1;
+            continue;
+        };
+        for (r, l) in out.length_range.iter_mut().zip(&k.lengths) {
+            r[0] = r[0].min(*l);
+            r[1] = r[1].max(*l);
+        }
+        let w = DMatrix::from_fn(k.structure.len(), m, |i, j| k.structure[i][j]);
+        let s = w.singular_values().min();
+        out.min_singular = out.min_singular.min(s);
+    }
+    out
+}
+
+fn fmt_vec(v: &[f64], digits: usize) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x:.digits$}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+pub fn device_show(name: &str, as_json: bool) -> Result<()> {
+    let path = resolve_device(name)?;
+    let d = Device::load(&path)?;
+    let der = derive(&d);
+    if as_json {
+        let v = json!({
+            "file": path.display().to_string(),
+            "name": d.name,
+            "family": d.model.family(),
+            "dof": d.model.dof(),
+            "cables": d.model.cables(),
+            "tension": d.tension,
+            "winch": d.winch,
+            "winch_max_tension_n": d.winch.max_tension(),
+            "cable_length_per_count_m": d.winch.length_per_count(),
+            "cable": d.cable,
+            "slider_drive": d.slider_drive,
+            "workspace": d.workspace,
+            "grid_poses": der.poses,
+            "grid_kinematics_failures": der.failures,
+            "cable_length_range_m": der.length_range,
+            "min_singular_value_of_w": der.min_singular,
+            "at_workspace_centre": der.centre,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    println!(
+        "{}  ({}, {} DOF, {} cables)  [{}]",
+        d.name,
+        d.model.family(),
+        d.model.dof(),
+        d.model.cables(),
+        path.display()
+    );
+    if !d.description.is_empty() {
+        println!("  {}", d.description);
+    }
+    println!("geometry:");
+    match &d.model {
+        Model::Planar3(r) => print_planar(r.exits(), r.mass(), r.tilt()),
+        Model::Planar4(r) => print_planar(r.exits(), r.mass(), r.tilt()),
+        Model::Shao(s) => {
+            let p = s.params();
+            println!(
+                "  R = {} m, r = {} m, h = {} m; e1..e4 = {:.1}°, {:.1}°, {:.1}°, {:.1}°",
+                p.base_radius,
+                p.cuff_radius,
+                p.cuff_distance,
+                p.e1.to_degrees(),
+                p.e2.to_degrees(),
+                p.e3.to_degrees(),
+                p.e4.to_degrees()
+            );
+            println!(
+                "  base turned by θ = {:.1}°, φ = {:.1}° (eq 1); gravity {} N at the cuff centre",
+                p.theta.to_degrees(),
+                p.phi.to_degrees(),
+                p.load
+            );
+        }
+        Model::Wrist(w) => {
+            let p = w.params();
+            println!(
+                "  Ra = {:.5} mm, Rb = {:.3} mm, h = {:.3} mm, hb = {:.3} mm",
+                p.ra * 1e3,
+                p.rb * 1e3,
+                p.h * 1e3,
+                p.hb * 1e3
+            );
+            println!(
+                "  load {} kg at {} mm beyond the joint; gravity along {:?} (base frame)",
+                p.load_mass,
+                p.load_com * 1e3,
+                p.gravity_dir
+            );
+        }
+    }
+    println!("tensions: f_min = {} N, f_max = {} N", d.tension.f_min, d.tension.f_max);
+    println!(
+        "winch: {}; {} N·m on a {} mm drum -> {:.1} N at rated torque; {} ppr -> {:.1} µm of cable per count",
+        d.winch.motor,
+        d.winch.rated_torque,
+        d.winch.drum_radius * 1e3,
+        d.winch.max_tension(),
+        d.winch.encoder_ppr,
+        d.winch.length_per_count() * 1e6
+    );
+    if let Some(s) = &d.slider_drive {
+        println!(
+            "moving block: {}; {} mm lead -> {:.2} m/s at {} rad/s",
+            s.motor,
+            s.screw_lead * 1e3,
+            s.max_speed * s.screw_lead / (2.0 * std::f64::consts::PI),
+            s.max_speed
+        );
+    }
+    println!(
+        "cable: {}, {} mm, E·A = {} N",
+        d.cable.material,
+        d.cable.diameter * 1e3,
+        d.cable.axial_stiffness
+    );
+    match &d.workspace {
+        Workspace::Planar { x, y } => println!("workspace: x in {} m, y in {} m", fmt_vec(x, 3), fmt_vec(y, 3)),
+        Workspace::Spherical { horizontal, side } => println!(
+            "workspace: spherical surface, horizontal projection {:.0}°, side projection {:.0}°",
+            horizontal.to_degrees(),
+            side.to_degrees()
+        ),
+        Workspace::Wrist { theta_x, theta_y } => println!(
+            "workspace: θx in [{:.0}°, {:.0}°], θy in [{:.0}°, {:.0}°]",
+            theta_x[0].to_degrees(),
+            theta_x[1].to_degrees(),
+            theta_y[0].to_degrees(),
+            theta_y[1].to_degrees()
+        ),
+    }
+    println!(
+        "over a {g}x{g} grid of the workspace ({} poses, {} without kinematics):",
+        der.poses,
+        der.failures,
+        g = der.grid
+    );
+    for (i, r) in der.length_range.iter().enumerate() {
+        println!("  cable {}: length {:.4} .. {:.4} m", i + 1, r[0], r[1]);
+    }
+    println!("  smallest singular value of W: {:.4}", der.min_singular);
+    if let Some(k) = &der.centre {
+        println!(
+            "at the workspace centre {}: lengths {} m, gravity wrench {}",
+            fmt_vec(&k.pose, 4),
+            fmt_vec(&k.lengths, 4),
+            fmt_vec(&k.gravity_wrench, 4)
+        );
+    }
+    Ok(())
+}
+
+fn print_planar<const M: usize>(exits: &[Exit; M], mass: f64, tilt: f64) {
+    for (i, e) in exits.iter().enumerate() {
+        match e {
+            Exit::Fixed { x, y } => println!("  exit {}: fixed at ({x:.3}, {y:.3}) m", i + 1),
+            Exit::Slider { y, x_min, x_max } => println!(
+                "  exit {}: moving block on y = {y:.3} m, x in [{x_min:.3}, {x_max:.3}] m, tracking the handle's x",
+                i + 1
+            ),
+        }
+    }
+    println!(
+        "  moving mass {mass} kg, table tilt {:.1}° (in-plane gravity {:.3} N along −y)",
+        tilt.to_degrees(),
+        mass * cdpr_core::planar::G0 * tilt.sin()
+    );
+}
+
+pub fn kinematics(device: &str, pose: &str, as_json: bool) -> Result<()> {
+    let d = load_device(device)?;
+    let q = d.model.parse_pose(pose)?;
+    let k = d
+        .model
+        .kinematics(&q)
+        .with_context(|| format!("no kinematics for {} at pose {}", d.name, fmt_vec(&q, 6)))?;
+    if as_json {
+        println!("{}", serde_json::to_string(&k)?);
+        return Ok(());
+    }
+    let coords = d.model.pose_coords();
+    let pose_txt: Vec<String> = coords
+        .iter()
+        .zip(&k.pose)
+        .map(|(c, v)| {
+            if c.angle {
+                format!("{} = {:.4}° ({v:.6} rad)", c.name, v.to_degrees())
+            } else {
+                format!("{} = {v:.6} {}", c.name, c.unit)
+            }
+        })
+        .collect();
+    println!("{} at {}", d.name, pose_txt.join(", "));
+    println!("cable  length [m]   direction (toward frame)");
+    for (i, (l, u)) in k.lengths.iter().zip(&k.directions).enumerate() {
+        println!("{:>5}  {l:>10.6}   ({:>8.5}, {:>8.5}, {:>8.5})", i + 1, u[0], u[1], u[2]);
+    }
+    let units: Vec<&str> = d.model.wrench_coords().iter().map(|c| c.unit).collect();
+    println!("structure matrix W ({}x{}), W·f = wrench:", k.structure.len(), k.lengths.len());
+    for (row, (c, u)) in k.structure.iter().zip(d.model.wrench_coords().iter().zip(&units)) {
+        println!("  {:>3} [{u:>3}/N] {}", c.name, fmt_vec(row, 5));
+    }
+    println!("gravity wrench on the end effector: {}", fmt_vec(&k.gravity_wrench, 5));
+    Ok(())
+}

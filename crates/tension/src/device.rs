@@ -1,0 +1,1007 @@
+//! Device files (`devices/*.toml`): parsing, validation and a family-independent view of a
+//! device (kinematics with run-time dimensions, pose and wrench parsing).
+//!
+//! Units in device files are SI with the unit in the key (`_m`, `_n`, `_nm`, `_kg`,
+//! `_kgm2`, `_s`); angles are the only exception and are marked `_deg`. Everything is
+//! converted to SI radians on load. Unknown keys are errors, and every range error names
+//! the file, the field, the value and the allowed range.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use cdpr_core::nalgebra::{SVector, Vector3};
+use cdpr_core::planar::{Exit, MAX_TILT, PlanarRobot, Sophia3, Sophia4};
+use cdpr_core::shao::{ShaoExo, ShaoParams};
+use cdpr_core::wrist::{Wrist, WristParams};
+use cdpr_core::{CableRobot, Kinematics, ModelError};
+use serde::{Deserialize, Serialize};
+
+/// Why a device file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum DeviceError {
+    /// The file could not be read.
+    #[error("{path}: cannot read the device file: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed, a key is unknown or missing, or a value has the wrong type.
+    #[error("{path}: {message}")]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (it names the key and the line).
+        message: String,
+    },
+    /// A value is outside its allowed range.
+    #[error("{path}: field `{field}` = {value} is out of range; allowed: {allowed}")]
+    Range {
+        /// The file.
+        path: PathBuf,
+        /// Dotted path of the field, as written in the file.
+        field: String,
+        /// The rejected value, as written (in file units).
+        value: String,
+        /// The allowed range, in file units.
+        allowed: String,
+    },
+    /// The values are each in range but together describe an unusable device.
+    #[error("{path}: {message}")]
+    Geometry {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Lower and upper cable tension bounds (N).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TensionBounds {
+    /// Smallest tension the controller may command (keeps cables taut) (N).
+    pub f_min: f64,
+    /// Largest tension the controller may command (N).
+    pub f_max: f64,
+}
+
+/// The winch on every cable (all cables of a device are identical).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Winch {
+    /// Free text: the motor type.
+    pub motor: String,
+    /// Rated continuous torque at the drum (N·m).
+    pub rated_torque: f64,
+    /// Drum (pulley) radius (m).
+    pub drum_radius: f64,
+    /// Encoder pulses per revolution of the drum.
+    pub encoder_ppr: u32,
+    /// Rotor plus drum inertia about the drum axis (kg·m²).
+    pub inertia: f64,
+    /// Time constant of the motor's current loop (s).
+    pub current_loop_tau: f64,
+    /// Viscous friction at the drum (N·m·s/rad).
+    pub viscous_friction: f64,
+}
+
+impl Winch {
+    /// Largest tension the winch can hold at rated torque (N).
+    pub fn max_tension(&self) -> f64 {
+        self.rated_torque / self.drum_radius
+    }
+
+    /// Cable length per encoder count (m).
+    pub fn length_per_count(&self) -> f64 {
+        2.0 * std::f64::consts::PI * self.drum_radius / f64::from(self.encoder_ppr)
+    }
+}
+
+/// The cable itself.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Cable {
+    /// Free text: the material.
+    pub material: String,
+    /// Diameter (m).
+    pub diameter: f64,
+    /// Axial rigidity E·A (N): a cable of length L has stiffness E·A / L.
+    pub axial_stiffness: f64,
+    /// Damping ratio of each cable's longitudinal mode (dimensionless).
+    pub damping_ratio: f64,
+}
+
+/// The gearmotor and ball screw that move Sophia-3's lower pulley block.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SliderDrive {
+    /// Free text: the motor type.
+    pub motor: String,
+    /// Rated output torque of the gearmotor (N·m).
+    pub rated_torque: f64,
+    /// Ball-screw lead (m per revolution).
+    pub screw_lead: f64,
+    /// Largest speed of the gearmotor output (rad/s).
+    pub max_speed: f64,
+    /// Mass of the moving block (kg).
+    pub block_mass: f64,
+}
+
+/// The device's working region, in SI.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Workspace {
+    /// A rectangle on the table (m).
+    Planar {
+        /// x range (m).
+        x: [f64; 2],
+        /// y range (m).
+        y: [f64; 2],
+    },
+    /// Shao's main workspace: a spherical surface whose horizontal and side projections
+    /// have the given central angles (rad).
+    Spherical {
+        /// Central angle of the horizontal projection (rad).
+        horizontal: f64,
+        /// Central angle of the side projection (rad).
+        side: f64,
+    },
+    /// A box of the two wrist angles (rad).
+    Wrist {
+        /// θx range (rad).
+        theta_x: [f64; 2],
+        /// θy range (rad).
+        theta_y: [f64; 2],
+    },
+}
+
+/// The kinematic model of one of the three families.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Model {
+    /// Planar point mass with 3 cables (Sophia-3).
+    Planar3(Sophia3),
+    /// Planar point mass with 4 cables (Sophia-4).
+    Planar4(Sophia4),
+    /// The Shao shoulder exoskeleton.
+    Shao(ShaoExo),
+    /// The Sanjuan wrist.
+    Wrist(Wrist),
+}
+
+/// A device: its model plus everything a controller and a plant need to know.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Device {
+    /// Display name.
+    pub name: String,
+    /// Free-text description, including where the numbers come from.
+    pub description: String,
+    /// The file it was read from, if any.
+    pub source: Option<PathBuf>,
+    /// The kinematic model.
+    pub model: Model,
+    /// Tension bounds.
+    pub tension: TensionBounds,
+    /// Winch data (every cable).
+    pub winch: Winch,
+    /// Cable data.
+    pub cable: Cable,
+    /// Sophia-3's moving block drive, if the device has one.
+    pub slider_drive: Option<SliderDrive>,
+    /// The working region.
+    pub workspace: Workspace,
+}
+
+/// Family-independent kinematics (run-time dimensions), for printing and tools.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DynKinematics {
+    /// Pose in SI units.
+    pub pose: Vec<f64>,
+    /// Cable lengths (m).
+    pub lengths: Vec<f64>,
+    /// Unit directions from the end effector toward the frame.
+    pub directions: Vec<[f64; 3]>,
+    /// Frame-side exits, world frame (m).
+    pub base_points: Vec<[f64; 3]>,
+    /// End-effector attachment points, world frame (m).
+    pub platform_points: Vec<[f64; 3]>,
+    /// Structure matrix W, row by row (DOF rows, one column per cable).
+    pub structure: Vec<Vec<f64>>,
+    /// Gravity (nominal load) wrench acting on the end effector, in W's units.
+    pub gravity_wrench: Vec<f64>,
+}
+
+fn to_dyn<const N: usize, const M: usize>(
+    q: &SVector<f64, N>,
+    k: &Kinematics<N, M>,
+    g: &SVector<f64, N>,
+) -> DynKinematics {
+    let pt = |v: &Vector3<f64>| [v.x, v.y, v.z];
+    DynKinematics {
+        pose: q.iter().copied().collect(),
+        lengths: k.lengths.iter().copied().collect(),
+        directions: k.directions.iter().map(pt).collect(),
+        base_points: k.base_points.iter().map(pt).collect(),
+        platform_points: k.platform_points.iter().map(pt).collect(),
+        structure: k
+            .structure
+            .row_iter()
+            .map(|r| r.iter().copied().collect())
+            .collect(),
+        gravity_wrench: g.iter().copied().collect(),
+    }
+}
+
+fn dyn_of<const N: usize, const M: usize, R: CableRobot<N, M>>(
+    r: &R,
+    q: &[f64],
+) -> Result<DynKinematics, ModelError> {
+    let q = SVector::<f64, N>::from_iterator(q.iter().copied());
+    let k = r.kinematics(&q)?;
+    let g = r.gravity_wrench(&q)?;
+    Ok(to_dyn(&q, &k, &g))
+}
+
+/// One coordinate of a family's pose or wrench: its name, SI unit and CLI unit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Coord {
+    /// Name without unit (`x`, `alpha`, `tx`).
+    pub name: &'static str,
+    /// Whether the SI value is an angle (rad; given in degrees on the command line).
+    pub angle: bool,
+    /// SI unit of the value (`m`, `rad`, `N`, `N·m`).
+    pub unit: &'static str,
+    /// Whether the coordinate may be left out (it is then 0).
+    pub optional: bool,
+}
+
+const fn c(name: &'static str, angle: bool, unit: &'static str, optional: bool) -> Coord {
+    Coord {
+        name,
+        angle,
+        unit,
+        optional,
+    }
+}
+
+const PLANAR_POSE: [Coord; 2] = [c("x", false, "m", false), c("y", false, "m", false)];
+const SHAO_POSE: [Coord; 3] = [
+    c("alpha", true, "rad", false),
+    c("beta", true, "rad", false),
+    c("gamma", true, "rad", true),
+];
+const WRIST_POSE: [Coord; 2] = [c("theta_x", true, "rad", false), c("theta_y", true, "rad", false)];
+const PLANAR_WRENCH: [Coord; 2] = [c("fx", false, "N", false), c("fy", false, "N", false)];
+const SHAO_WRENCH: [Coord; 3] = [
+    c("tx", false, "N·m", false),
+    c("ty", false, "N·m", false),
+    c("tz", false, "N·m", false),
+];
+const WRIST_WRENCH: [Coord; 2] = [c("tx", false, "N·m", false), c("ty", false, "N·m", false)];
+
+/// Why a pose or wrench string was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VectorParseError {
+    /// A value is not a number.
+    #[error("`{text}` is not a number (in {what} `{input}`)")]
+    NotANumber {
+        /// pose or wrench.
+        what: &'static str,
+        /// The whole input.
+        input: String,
+        /// The offending token.
+        text: String,
+    },
+    /// A value is NaN or infinite.
+    #[error("{what} coordinate `{name}` = {text} is not finite; allowed: any finite number")]
+    NotFinite {
+        /// pose or wrench.
+        what: &'static str,
+        /// Coordinate name.
+        name: String,
+        /// The offending token.
+        text: String,
+    },
+    /// Wrong number of values.
+    #[error("{what} `{input}` has {got} values; this device needs {expected}: {names}")]
+    Count {
+        /// pose or wrench.
+        what: &'static str,
+        /// The whole input.
+        input: String,
+        /// Number of values given.
+        got: usize,
+        /// Allowed count, e.g. `2` or `2 or 3`.
+        expected: String,
+        /// The coordinates with their units.
+        names: String,
+    },
+    /// A `key=value` key is not a coordinate of this device.
+    #[error("unknown {what} key `{key}`; allowed keys: {allowed}")]
+    UnknownKey {
+        /// pose or wrench.
+        what: &'static str,
+        /// The offending key.
+        key: String,
+        /// The allowed keys.
+        allowed: String,
+    },
+    /// A required coordinate is missing, or one is given twice.
+    #[error("{what} `{input}`: {problem}")]
+    Keys {
+        /// pose or wrench.
+        what: &'static str,
+        /// The whole input.
+        input: String,
+        /// What is wrong.
+        problem: String,
+    },
+}
+
+fn cli_unit(c: &Coord) -> &'static str {
+    if c.angle { "deg" } else { c.unit }
+}
+
+fn key_names(coords: &[Coord]) -> String {
+    coords
+        .iter()
+        .map(|c| {
+            let k = if c.angle {
+                format!("{0}_deg|{0}_rad", c.name)
+            } else {
+                format!("{}_{}", c.name, key_unit(c.unit))
+            };
+            if c.optional { format!("[{k}]") } else { k }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn key_unit(u: &str) -> &str {
+    match u {
+        "N·m" => "nm",
+        "N" => "n",
+        other => other,
+    }
+}
+
+/// Parses `"a,b[,c]"` (CLI units: m, N, N·m, and degrees for angles) or
+/// `"name_unit=value,..."` into SI values.
+pub fn parse_vector(
+    what: &'static str,
+    coords: &[Coord],
+    input: &str,
+) -> Result<Vec<f64>, VectorParseError> {
+    let tokens: Vec<&str> = input
+        .split([',', ' ', ';'])
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .collect();
+    let number = |name: &str, t: &str| -> Result<f64, VectorParseError> {
+        let v: f64 = t.parse().map_err(|_| VectorParseError::NotANumber {
+            what,
+            input: input.to_string(),
+            text: t.to_string(),
+        })?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(VectorParseError::NotFinite {
+                what,
+                name: name.to_string(),
+                text: t.to_string(),
+            })
+        }
+    };
+    let required = coords.iter().filter(|c| !c.optional).count();
+    let keyed = tokens.iter().any(|t| t.contains('='));
+    let mut out = vec![0.0; coords.len()];
+    if !keyed {
+        if tokens.len() < required || tokens.len() > coords.len() {
+            return Err(VectorParseError::Count {
+                what,
+                input: input.to_string(),
+                got: tokens.len(),
+                expected: if required == coords.len() {
+                    required.to_string()
+                } else {
+                    format!("{required} or {}", coords.len())
+                },
+                names: coords
+                    .iter()
+                    .map(|c| format!("{} ({})", c.name, cli_unit(c)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        }
+        for ((t, c), o) in tokens.iter().zip(coords).zip(out.iter_mut()) {
+            let v = number(c.name, t)?;
+            *o = if c.angle { v.to_radians() } else { v };
+        }
+        return Ok(out);
+    }
+    let mut seen = vec![false; coords.len()];
+    for t in &tokens {
+        let Some((k, v)) = t.split_once('=') else {
+            return Err(VectorParseError::Keys {
+                what,
+                input: input.to_string(),
+                problem: format!("`{t}` has no `=`; use all `key=value` or all plain numbers"),
+            });
+        };
+        let k = k.trim();
+        let found = coords.iter().enumerate().find_map(|(i, c)| {
+            if c.angle {
+                if k == format!("{}_deg", c.name) {
+                    Some((i, true))
+                } else if k == format!("{}_rad", c.name) {
+                    Some((i, false))
+                } else {
+                    None
+                }
+            } else if k == format!("{}_{}", c.name, key_unit(c.unit)) {
+                Some((i, false))
+            } else {
+                None
+            }
+        });
+        let Some((i, deg)) = found else {
+            return Err(VectorParseError::UnknownKey {
+                what,
+                key: k.to_string(),
+                allowed: key_names(coords),
+            });
+        };
+        if seen[i] {
+            return Err(VectorParseError::Keys {
+                what,
+                input: input.to_string(),
+                problem: format!("`{k}` is given twice"),
+            });
+        }
+        seen[i] = true;
+        let x = number(k, v.trim())?;
+        out[i] = if deg { x.to_radians() } else { x };
+    }
+    if let Some(c) = coords.iter().zip(&seen).find(|(c, s)| !c.optional && !**s) {
+        return Err(VectorParseError::Keys {
+            what,
+            input: input.to_string(),
+            problem: format!("`{}` is missing (allowed keys: {})", c.0.name, key_names(coords)),
+        });
+    }
+    Ok(out)
+}
+
+impl Model {
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.wrench_coords().len()
+    }
+
+    /// Number of cables.
+    pub fn cables(&self) -> usize {
+        match self {
+            Model::Planar3(_) | Model::Wrist(_) => 3,
+            Model::Planar4(_) | Model::Shao(_) => 4,
+        }
+    }
+
+    /// Family name as written in device files.
+    pub fn family(&self) -> &'static str {
+        match self {
+            Model::Planar3(_) | Model::Planar4(_) => "planar",
+            Model::Shao(_) => "shao",
+            Model::Wrist(_) => "wrist",
+        }
+    }
+
+    /// The pose coordinates, in order.
+    pub fn pose_coords(&self) -> &'static [Coord] {
+        match self {
+            Model::Planar3(_) | Model::Planar4(_) => &PLANAR_POSE,
+            Model::Shao(_) => &SHAO_POSE,
+            Model::Wrist(_) => &WRIST_POSE,
+        }
+    }
+
+    /// The wrench coordinates, in order (rows of W).
+    pub fn wrench_coords(&self) -> &'static [Coord] {
+        match self {
+            Model::Planar3(_) | Model::Planar4(_) => &PLANAR_WRENCH,
+            Model::Shao(_) => &SHAO_WRENCH,
+            Model::Wrist(_) => &WRIST_WRENCH,
+        }
+    }
+
+    /// Parses a pose given on the command line (see [`parse_vector`]) into SI.
+    pub fn parse_pose(&self, input: &str) -> Result<Vec<f64>, VectorParseError> {
+        parse_vector("pose", self.pose_coords(), input)
+    }
+
+    /// Parses a wrench given on the command line (see [`parse_vector`]) into SI.
+    pub fn parse_wrench(&self, input: &str) -> Result<Vec<f64>, VectorParseError> {
+        parse_vector("wrench", self.wrench_coords(), input)
+    }
+
+    /// Kinematics at an SI pose of run-time length.
+    pub fn kinematics(&self, q: &[f64]) -> Result<DynKinematics, ModelError> {
+        if q.len() != self.pose_coords().len() {
+            return Err(ModelError::Degenerate {
+                what: "pose has the wrong number of coordinates for this device",
+            });
+        }
+        match self {
+            Model::Planar3(r) => dyn_of(r, q),
+            Model::Planar4(r) => dyn_of(r, q),
+            Model::Shao(r) => dyn_of(r, q),
+            Model::Wrist(r) => dyn_of(r, q),
+        }
+    }
+}
+
+impl Device {
+    /// Reads and validates a device file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, DeviceError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| DeviceError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut d = Self::parse(&text, path)?;
+        d.source = Some(path.to_path_buf());
+        Ok(d)
+    }
+
+    /// Parses and validates device-file text; `path` is only used in messages.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, DeviceError> {
+        let syntax = |e: toml::de::Error| DeviceError::Syntax {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        };
+        let head: Head = toml::from_str(text).map_err(syntax)?;
+        let v = Validator { path };
+        match head.family.as_str() {
+            "planar" => v.planar(toml::from_str(text).map_err(syntax)?),
+            "shao" => v.shao(toml::from_str(text).map_err(syntax)?),
+            "wrist" => v.wrist(toml::from_str(text).map_err(syntax)?),
+            other => Err(v.range("family", format!("\"{other}\""), "\"planar\", \"shao\" or \"wrist\"")),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// File schema (what serde reads). Kept apart from the validated types above.
+
+#[derive(Deserialize)]
+struct Head {
+    family: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TensionFile {
+    f_min_n: f64,
+    f_max_n: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WinchFile {
+    motor: String,
+    rated_torque_nm: f64,
+    drum_radius_m: f64,
+    encoder_ppr: i64,
+    inertia_kgm2: f64,
+    current_loop_tau_s: f64,
+    #[serde(default)]
+    viscous_friction_nms: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CableFile {
+    material: String,
+    diameter_m: f64,
+    axial_stiffness_n: f64,
+    damping_ratio: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SliderDriveFile {
+    motor: String,
+    rated_torque_nm: f64,
+    screw_lead_m: f64,
+    max_speed_rad_s: f64,
+    block_mass_kg: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Common<G, W> {
+    #[allow(dead_code)]
+    family: String,
+    name: String,
+    #[serde(default)]
+    description: String,
+    geometry: G,
+    tension: TensionFile,
+    winch: WinchFile,
+    cable: CableFile,
+    workspace: W,
+    #[serde(default)]
+    slider_drive: Option<SliderDriveFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExitFile {
+    #[serde(default)]
+    name: Option<String>,
+    /// Fixed exit.
+    x_m: Option<f64>,
+    y_m: f64,
+    /// Slider exit.
+    x_min_m: Option<f64>,
+    x_max_m: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanarGeometry {
+    mass_kg: f64,
+    tilt_deg: f64,
+    exits: Vec<ExitFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanarWs {
+    x_m: [f64; 2],
+    y_m: [f64; 2],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShaoGeometry {
+    base_radius_m: f64,
+    cuff_radius_m: f64,
+    cuff_distance_m: f64,
+    e1_deg: f64,
+    e2_deg: f64,
+    e3_deg: f64,
+    e4_deg: f64,
+    base_theta_deg: f64,
+    base_phi_deg: f64,
+    load_n: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShaoWs {
+    horizontal_deg: f64,
+    side_deg: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WristGeometry {
+    ra_m: f64,
+    rb_m: f64,
+    h_m: f64,
+    hb_m: f64,
+    load_mass_kg: f64,
+    load_com_m: f64,
+    gravity_dir: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WristWs {
+    theta_x_deg: [f64; 2],
+    theta_y_deg: [f64; 2],
+}
+
+struct Validator<'a> {
+    path: &'a Path,
+}
+
+/// An allowed interval, printed in file units.
+#[derive(Clone, Copy)]
+struct Range {
+    min: f64,
+    max: f64,
+    min_open: bool,
+}
+
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let open = if self.min_open { '(' } else { '[' };
+        write!(f, "{open}{}, {}]", self.min, self.max)
+    }
+}
+
+const fn closed(min: f64, max: f64) -> Range {
+    Range {
+        min,
+        max,
+        min_open: false,
+    }
+}
+
+const fn positive(max: f64) -> Range {
+    Range {
+        min: 0.0,
+        max,
+        min_open: true,
+    }
+}
+
+impl Validator<'_> {
+    fn range(&self, field: &str, value: impl fmt::Display, allowed: impl fmt::Display) -> DeviceError {
+        DeviceError::Range {
+            path: self.path.to_path_buf(),
+            field: field.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
+    }
+
+    fn geometry(&self, message: impl fmt::Display) -> DeviceError {
+        DeviceError::Geometry {
+            path: self.path.to_path_buf(),
+            message: message.to_string(),
+        }
+    }
+
+    fn num(&self, field: &str, v: f64, r: Range) -> Result<f64, DeviceError> {
+        let ok = v.is_finite() && v <= r.max && if r.min_open { v > r.min } else { v >= r.min };
+        if ok { Ok(v) } else { Err(self.range(field, v, r)) }
+    }
+
+    fn interval(&self, field: &str, v: [f64; 2], r: Range) -> Result<[f64; 2], DeviceError> {
+        self.num(&format!("{field}[0]"), v[0], r)?;
+        self.num(&format!("{field}[1]"), v[1], r)?;
+        if v[0] >= v[1] {
+            return Err(self.range(field, format!("[{}, {}]", v[0], v[1]), "[lo, hi] with lo < hi"));
+        }
+        Ok(v)
+    }
+
+    fn model(&self, e: ModelError) -> DeviceError {
+        self.geometry(e)
+    }
+
+    fn common(
+        &self,
+        tension: &TensionFile,
+        winch: &WinchFile,
+        cable: &CableFile,
+        slider: Option<&SliderDriveFile>,
+    ) -> Result<(TensionBounds, Winch, Cable, Option<SliderDrive>), DeviceError> {
+        let f_min = self.num("tension.f_min_n", tension.f_min_n, closed(0.0, 1e5))?;
+        let f_max = self.num("tension.f_max_n", tension.f_max_n, closed(f_min, 1e5))?;
+        let ppr = u32::try_from(winch.encoder_ppr)
+            .ok()
+            .filter(|p| (1..=1 << 24).contains(p))
+            .ok_or_else(|| self.range("winch.encoder_ppr", winch.encoder_ppr, "[1, 16777216]"))?;
+        let w = Winch {
+            motor: winch.motor.clone(),
+            rated_torque: self.num("winch.rated_torque_nm", winch.rated_torque_nm, positive(1e4))?,
+            drum_radius: self.num("winch.drum_radius_m", winch.drum_radius_m, positive(1.0))?,
+            encoder_ppr: ppr,
+            inertia: self.num("winch.inertia_kgm2", winch.inertia_kgm2, positive(10.0))?,
+            current_loop_tau: self.num("winch.current_loop_tau_s", winch.current_loop_tau_s, positive(1.0))?,
+            viscous_friction: self.num("winch.viscous_friction_nms", winch.viscous_friction_nms, closed(0.0, 100.0))?,
+        };
+        if w.max_tension() < f_max {
+            return Err(self.geometry(format!(
+                "tension.f_max_n = {f_max} N cannot be reached: winch.rated_torque_nm / winch.drum_radius_m = {:.3} N",
+                w.max_tension()
+            )));
+        }
+        let c = Cable {
+            material: cable.material.clone(),
+            diameter: self.num("cable.diameter_m", cable.diameter_m, positive(0.1))?,
+            axial_stiffness: self.num("cable.axial_stiffness_n", cable.axial_stiffness_n, positive(1e9))?,
+            damping_ratio: self.num("cable.damping_ratio", cable.damping_ratio, closed(0.0, 10.0))?,
+        };
+        let s = match slider {
+            None => None,
+            Some(s) => Some(SliderDrive {
+                motor: s.motor.clone(),
+                rated_torque: self.num("slider_drive.rated_torque_nm", s.rated_torque_nm, positive(1e4))?,
+                screw_lead: self.num("slider_drive.screw_lead_m", s.screw_lead_m, positive(1.0))?,
+                max_speed: self.num("slider_drive.max_speed_rad_s", s.max_speed_rad_s, positive(1e4))?,
+                block_mass: self.num("slider_drive.block_mass_kg", s.block_mass_kg, positive(100.0))?,
+            }),
+        };
+        Ok((TensionBounds { f_min, f_max }, w, c, s))
+    }
+
+    fn planar(&self, f: Common<PlanarGeometry, PlanarWs>) -> Result<Device, DeviceError> {
+        let (tension, winch, cable, slider_drive) =
+            self.common(&f.tension, &f.winch, &f.cable, f.slider_drive.as_ref())?;
+        let g = &f.geometry;
+        let mass = self.num("geometry.mass_kg", g.mass_kg, positive(100.0))?;
+        let tilt = self
+            .num("geometry.tilt_deg", g.tilt_deg, closed(0.0, MAX_TILT.to_degrees().round()))?
+            .to_radians()
+            .min(MAX_TILT);
+        let coord = closed(-cdpr_core::planar::MAX_COORD, cdpr_core::planar::MAX_COORD);
+        let mut exits = Vec::with_capacity(g.exits.len());
+        let mut sliders = 0;
+        for (i, e) in g.exits.iter().enumerate() {
+            let field = |k: &str| format!("geometry.exits[{i}].{k}");
+            let y = self.num(&field("y_m"), e.y_m, coord)?;
+            let _ = &e.name;
+            exits.push(match (e.x_m, e.x_min_m, e.x_max_m) {
+                (Some(x), None, None) => Exit::Fixed {
+                    x: self.num(&field("x_m"), x, coord)?,
+                    y,
+                },
+                (None, Some(lo), Some(hi)) => {
+                    sliders += 1;
+                    let lo = self.num(&field("x_min_m"), lo, coord)?;
+                    let hi = self.num(&field("x_max_m"), hi, closed(lo, coord.max))?;
+                    Exit::Slider { y, x_min: lo, x_max: hi }
+                }
+                _ => {
+                    return Err(self.geometry(format!(
+                        "geometry.exits[{i}] must have either `x_m` (a fixed exit) or both `x_min_m` and `x_max_m` (an exit on a linear guide), not a mix"
+                    )));
+                }
+            });
+        }
+        if sliders > 0 && slider_drive.is_none() {
+            return Err(self.geometry("an exit on a linear guide needs a [slider_drive] section"));
+        }
+        if sliders == 0 && slider_drive.is_some() {
+            return Err(self.geometry("[slider_drive] is given but no exit has x_min_m/x_max_m"));
+        }
+        let model = match exits.len() {
+            3 => Model::Planar3(
+                PlanarRobot::new([exits[0], exits[1], exits[2]], mass, tilt).map_err(|e| self.model(e))?,
+            ),
+            4 => Model::Planar4(
+                PlanarRobot::new([exits[0], exits[1], exits[2], exits[3]], mass, tilt)
+                    .map_err(|e| self.model(e))?,
+            ),
+            n => return Err(self.range("geometry.exits", format!("{n} exits"), "3 or 4 exits")),
+        };
+        let ws = Workspace::Planar {
+            x: self.interval("workspace.x_m", f.workspace.x_m, coord)?,
+            y: self.interval("workspace.y_m", f.workspace.y_m, coord)?,
+        };
+        Ok(Device {
+            name: f.name,
+            description: f.description,
+            source: None,
+            model,
+            tension,
+            winch,
+            cable,
+            slider_drive,
+            workspace: ws,
+        })
+    }
+
+    fn shao(&self, f: Common<ShaoGeometry, ShaoWs>) -> Result<Device, DeviceError> {
+        if f.slider_drive.is_some() {
+            return Err(self.geometry("[slider_drive] is only for planar devices"));
+        }
+        let (tension, winch, cable, _) = self.common(&f.tension, &f.winch, &f.cable, None)?;
+        let g = &f.geometry;
+        let len = positive(10.0);
+        let ang = closed(0.0, 180.0);
+        let base = closed(-180.0, 180.0);
+        let params = ShaoParams {
+            base_radius: self.num("geometry.base_radius_m", g.base_radius_m, len)?,
+            cuff_radius: self.num("geometry.cuff_radius_m", g.cuff_radius_m, len)?,
+            cuff_distance: self.num("geometry.cuff_distance_m", g.cuff_distance_m, len)?,
+            e1: self.num("geometry.e1_deg", g.e1_deg, ang)?.to_radians(),
+            e2: self.num("geometry.e2_deg", g.e2_deg, ang)?.to_radians(),
+            e3: self.num("geometry.e3_deg", g.e3_deg, ang)?.to_radians(),
+            e4: self.num("geometry.e4_deg", g.e4_deg, ang)?.to_radians(),
+            theta: self.num("geometry.base_theta_deg", g.base_theta_deg, base)?.to_radians(),
+            phi: self.num("geometry.base_phi_deg", g.base_phi_deg, base)?.to_radians(),
+            load: self.num("geometry.load_n", g.load_n, closed(0.0, 1e4))?,
+        };
+        let model = Model::Shao(ShaoExo::new(params).map_err(|e| self.model(e))?);
+        let ws = Workspace::Spherical {
+            horizontal: self
+                .num("workspace.horizontal_deg", f.workspace.horizontal_deg, Range { min: 0.0, max: 180.0, min_open: true })?
+                .to_radians(),
+            side: self
+                .num("workspace.side_deg", f.workspace.side_deg, Range { min: 0.0, max: 180.0, min_open: true })?
+                .to_radians(),
+        };
+        Ok(Device {
+            name: f.name,
+            description: f.description,
+            source: None,
+            model,
+            tension,
+            winch,
+            cable,
+            slider_drive: None,
+            workspace: ws,
+        })
+    }
+
+    fn wrist(&self, f: Common<WristGeometry, WristWs>) -> Result<Device, DeviceError> {
+        if f.slider_drive.is_some() {
+            return Err(self.geometry("[slider_drive] is only for planar devices"));
+        }
+        let (tension, winch, cable, _) = self.common(&f.tension, &f.winch, &f.cable, None)?;
+        let g = &f.geometry;
+        let len = positive(1.0);
+        for (i, v) in g.gravity_dir.iter().enumerate() {
+            self.num(&format!("geometry.gravity_dir[{i}]"), *v, closed(-1e6, 1e6))?;
+        }
+        if g.gravity_dir.iter().all(|v| *v == 0.0) {
+            return Err(self.range("geometry.gravity_dir", "[0, 0, 0]", "any non-zero vector"));
+        }
+        let params = WristParams {
+            ra: self.num("geometry.ra_m", g.ra_m, len)?,
+            rb: self.num("geometry.rb_m", g.rb_m, len)?,
+            h: self.num("geometry.h_m", g.h_m, len)?,
+            hb: self.num("geometry.hb_m", g.hb_m, closed(0.0, 1.0))?,
+            load_mass: self.num("geometry.load_mass_kg", g.load_mass_kg, closed(0.0, 20.0))?,
+            load_com: self.num("geometry.load_com_m", g.load_com_m, closed(0.0, 1.0))?,
+            gravity_dir: g.gravity_dir,
+        };
+        let model = Model::Wrist(Wrist::new(params).map_err(|e| self.model(e))?);
+        let ang = closed(-90.0, 90.0);
+        let ws = Workspace::Wrist {
+            theta_x: self.interval("workspace.theta_x_deg", f.workspace.theta_x_deg, ang)?.map(f64::to_radians),
+            theta_y: self.interval("workspace.theta_y_deg", f.workspace.theta_y_deg, ang)?.map(f64::to_radians),
+        };
+        Ok(Device {
+            name: f.name,
+            description: f.description,
+            source: None,
+            model,
+            tension,
+            winch,
+            cable,
+            slider_drive: None,
+            workspace: ws,
+        })
+    }
+}
+
+impl Workspace {
+    /// A representative pose inside the workspace (its centre), SI.
+    pub fn centre(&self) -> Vec<f64> {
+        match self {
+            Workspace::Planar { x, y } => vec![0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1])],
+            Workspace::Spherical { .. } => vec![0.0, 0.0, 0.0],
+            Workspace::Wrist { theta_x, theta_y } => {
+                vec![0.5 * (theta_x[0] + theta_x[1]), 0.5 * (theta_y[0] + theta_y[1])]
+            }
+        }
+    }
+
+    /// A grid of `n` × `n` poses covering the workspace (for checks and plots), SI.
+    /// For Shao's spherical workspace this spans α, β over ±half the central angles.
+    pub fn grid(&self, n: usize) -> Vec<Vec<f64>> {
+        let n = n.max(2);
+        let lin = |lo: f64, hi: f64, i: usize| lo + (hi - lo) * i as f64 / (n - 1) as f64;
+        let mut out = Vec::with_capacity(n * n);
+        for i in 0..n {
+            for j in 0..n {
+                out.push(match self {
+                    Workspace::Planar { x, y } => vec![lin(x[0], x[1], i), lin(y[0], y[1], j)],
+                    Workspace::Spherical { horizontal, side } => vec![
+                        lin(-0.5 * horizontal, 0.5 * horizontal, i),
+                        lin(-0.5 * side, 0.5 * side, j),
+                        0.0,
+                    ],
+                    Workspace::Wrist { theta_x, theta_y } => {
+                        vec![lin(theta_x[0], theta_x[1], i), lin(theta_y[0], theta_y[1], j)]
+                    }
+                });
+            }
+        }
+        out
+    }
+}
