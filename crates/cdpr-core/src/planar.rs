@@ -128,7 +128,9 @@ impl<const M: usize> PlanarRobot<M> {
         for e in &self.exits {
             let (a, b) = match *e {
                 Exit::Fixed { x, y } => (Vector2::new(x, y), Vector2::new(x, y)),
-                Exit::Slider { y, x_min, x_max } => (Vector2::new(x_min, y), Vector2::new(x_max, y)),
+                Exit::Slider { y, x_min, x_max } => {
+                    (Vector2::new(x_min, y), Vector2::new(x_max, y))
+                }
             };
             for p in [a, b] {
                 if let Some(slot) = pts.get_mut(n) {
@@ -140,7 +142,10 @@ impl<const M: usize> PlanarRobot<M> {
         let pts = &pts[..n];
         let scale = pts.iter().map(|p| p.norm()).fold(1e-3, f64::max);
         let Some(a) = pts.first() else { return true };
-        let Some(b) = pts.iter().max_by(|p, q| (*p - a).norm().total_cmp(&(*q - a).norm())) else {
+        let Some(b) = pts
+            .iter()
+            .max_by(|p, q| (*p - a).norm().total_cmp(&(*q - a).norm()))
+        else {
             return true;
         };
         let ab = b - a;

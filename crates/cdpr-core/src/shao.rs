@@ -73,7 +73,8 @@ impl ShaoExo {
         check_param("theta", params.theta, -PI, PI)?;
         check_param("phi", params.phi, -PI, PI)?;
         check_param("load", params.load, 0.0, 1e4)?;
-        let ring = |rad: f64, e: f64, side: f64| Vector3::new(0.0, side * rad * sin(e), rad * cos(e));
+        let ring =
+            |rad: f64, e: f64, side: f64| Vector3::new(0.0, side * rad * sin(e), rad * cos(e));
         let (rr, r) = (params.base_radius, params.cuff_radius);
         let b = [
             ring(rr, params.e1, 1.0),
@@ -108,7 +109,9 @@ impl ShaoExo {
     /// Arm-cuff centre `ᴳt` (eq 5) at pose `q = (α, β, γ)`.
     pub fn cuff_centre(&self, q: &SVector<f64, 3>) -> Result<Vector3<f64>, ModelError> {
         check_pose(q)?;
-        Ok(self.rb * ee_rotation(q[0], q[1], q[2]) * Vector3::new(self.params.cuff_distance, 0.0, 0.0))
+        Ok(self.rb
+            * ee_rotation(q[0], q[1], q[2])
+            * Vector3::new(self.params.cuff_distance, 0.0, 0.0))
     }
 }
 

@@ -110,7 +110,11 @@ impl Wrist {
         for ((o, b), s) in out.iter_mut().zip(self.b.iter()).zip(k.directions.iter()) {
             let lever = r * b;
             let n = sqrt(lever.dot(&lever));
-            *o = if n > 0.0 { lever.cross(s) / n } else { Vector3::zeros() };
+            *o = if n > 0.0 {
+                lever.cross(s) / n
+            } else {
+                Vector3::zeros()
+            };
         }
         Ok(out)
     }

@@ -182,7 +182,10 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
             );
         }
     }
-    println!("tensions: f_min = {} N, f_max = {} N", d.tension.f_min, d.tension.f_max);
+    println!(
+        "tensions: f_min = {} N, f_max = {} N",
+        d.tension.f_min, d.tension.f_max
+    );
     println!(
         "winch: {}; {} N·m on a {} mm drum -> {:.1} N at rated torque; {} ppr -> {:.1} µm of cable per count",
         d.winch.motor,
@@ -208,7 +211,11 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
         d.cable.axial_stiffness
     );
     match &d.workspace {
-        Workspace::Planar { x, y } => println!("workspace: x in {} m, y in {} m", fmt_vec(x, 3), fmt_vec(y, 3)),
+        Workspace::Planar { x, y } => println!(
+            "workspace: x in {} m, y in {} m",
+            fmt_vec(x, 3),
+            fmt_vec(y, 3)
+        ),
         Workspace::Spherical { horizontal, side } => println!(
             "workspace: spherical surface, horizontal projection {:.0}°, side projection {:.0}°",
             horizontal.to_degrees(),
@@ -286,13 +293,30 @@ pub fn kinematics(device: &str, pose: &str, as_json: bool) -> Result<()> {
     println!("{} at {}", d.name, pose_txt.join(", "));
     println!("cable  length [m]   direction (toward frame)");
     for (i, (l, u)) in k.lengths.iter().zip(&k.directions).enumerate() {
-        println!("{:>5}  {l:>10.6}   ({:>8.5}, {:>8.5}, {:>8.5})", i + 1, u[0], u[1], u[2]);
+        println!(
+            "{:>5}  {l:>10.6}   ({:>8.5}, {:>8.5}, {:>8.5})",
+            i + 1,
+            u[0],
+            u[1],
+            u[2]
+        );
     }
     let units: Vec<&str> = d.model.wrench_coords().iter().map(|c| c.unit).collect();
-    println!("structure matrix W ({}x{}), W·f = wrench:", k.structure.len(), k.lengths.len());
-    for (row, (c, u)) in k.structure.iter().zip(d.model.wrench_coords().iter().zip(&units)) {
+    println!(
+        "structure matrix W ({}x{}), W·f = wrench:",
+        k.structure.len(),
+        k.lengths.len()
+    );
+    for (row, (c, u)) in k
+        .structure
+        .iter()
+        .zip(d.model.wrench_coords().iter().zip(&units))
+    {
         println!("  {:>3} [{u:>3}/N] {}", c.name, fmt_vec(row, 5));
     }
-    println!("gravity wrench on the end effector: {}", fmt_vec(&k.gravity_wrench, 5));
+    println!(
+        "gravity wrench on the end effector: {}",
+        fmt_vec(&k.gravity_wrench, 5)
+    );
     Ok(())
 }

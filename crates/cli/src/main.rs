@@ -16,7 +16,12 @@ mod commands;
 /// Units are SI everywhere (m, N, N·m, rad, s). On the command line, angles are given in
 /// degrees, and keyed values carry their unit (`x_m=0.1`, `alpha_deg=20`, `fx_n=3`).
 #[derive(Parser, Debug)]
-#[command(name = "cdpr", version, propagate_version = true, arg_required_else_help = true)]
+#[command(
+    name = "cdpr",
+    version,
+    propagate_version = true,
+    arg_required_else_help = true
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

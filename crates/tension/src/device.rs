@@ -267,7 +267,10 @@ const SHAO_POSE: [Coord; 3] = [
     c("beta", true, "rad", false),
     c("gamma", true, "rad", true),
 ];
-const WRIST_POSE: [Coord; 2] = [c("theta_x", true, "rad", false), c("theta_y", true, "rad", false)];
+const WRIST_POSE: [Coord; 2] = [
+    c("theta_x", true, "rad", false),
+    c("theta_y", true, "rad", false),
+];
 const PLANAR_WRENCH: [Coord; 2] = [c("fx", false, "N", false), c("fy", false, "N", false)];
 const SHAO_WRENCH: [Coord; 3] = [
     c("tx", false, "N·m", false),
@@ -464,7 +467,11 @@ pub fn parse_vector(
         return Err(VectorParseError::Keys {
             what,
             input: input.to_string(),
-            problem: format!("`{}` is missing (allowed keys: {})", c.0.name, key_names(coords)),
+            problem: format!(
+                "`{}` is missing (allowed keys: {})",
+                c.0.name,
+                key_names(coords)
+            ),
         });
     }
     Ok(out)
@@ -562,7 +569,11 @@ impl Device {
             "planar" => v.planar(toml::from_str(text).map_err(syntax)?),
             "shao" => v.shao(toml::from_str(text).map_err(syntax)?),
             "wrist" => v.wrist(toml::from_str(text).map_err(syntax)?),
-            other => Err(v.range("family", format!("\"{other}\""), "\"planar\", \"shao\" or \"wrist\"")),
+            other => Err(v.range(
+                "family",
+                format!("\"{other}\""),
+                "\"planar\", \"shao\" or \"wrist\"",
+            )),
         }
     }
 }
@@ -736,7 +747,12 @@ const fn positive(max: f64) -> Range {
 }
 
 impl Validator<'_> {
-    fn range(&self, field: &str, value: impl fmt::Display, allowed: impl fmt::Display) -> DeviceError {
+    fn range(
+        &self,
+        field: &str,
+        value: impl fmt::Display,
+        allowed: impl fmt::Display,
+    ) -> DeviceError {
         DeviceError::Range {
             path: self.path.to_path_buf(),
             field: field.to_string(),
@@ -754,14 +770,22 @@ impl Validator<'_> {
 
     fn num(&self, field: &str, v: f64, r: Range) -> Result<f64, DeviceError> {
         let ok = v.is_finite() && v <= r.max && if r.min_open { v > r.min } else { v >= r.min };
-        if ok { Ok(v) } else { Err(self.range(field, v, r)) }
+        if ok {
+            Ok(v)
+        } else {
+            Err(self.range(field, v, r))
+        }
     }
 
     fn interval(&self, field: &str, v: [f64; 2], r: Range) -> Result<[f64; 2], DeviceError> {
         self.num(&format!("{field}[0]"), v[0], r)?;
         self.num(&format!("{field}[1]"), v[1], r)?;
         if v[0] >= v[1] {
-            return Err(self.range(field, format!("[{}, {}]", v[0], v[1]), "[lo, hi] with lo < hi"));
+            return Err(self.range(
+                field,
+                format!("[{}, {}]", v[0], v[1]),
+                "[lo, hi] with lo < hi",
+            ));
         }
         Ok(v)
     }
@@ -785,12 +809,24 @@ impl Validator<'_> {
             .ok_or_else(|| self.range("winch.encoder_ppr", winch.encoder_ppr, "[1, 16777216]"))?;
         let w = Winch {
             motor: winch.motor.clone(),
-            rated_torque: self.num("winch.rated_torque_nm", winch.rated_torque_nm, positive(1e4))?,
+            rated_torque: self.num(
+                "winch.rated_torque_nm",
+                winch.rated_torque_nm,
+                positive(1e4),
+            )?,
             drum_radius: self.num("winch.drum_radius_m", winch.drum_radius_m, positive(1.0))?,
             encoder_ppr: ppr,
             inertia: self.num("winch.inertia_kgm2", winch.inertia_kgm2, positive(10.0))?,
-            current_loop_tau: self.num("winch.current_loop_tau_s", winch.current_loop_tau_s, positive(1.0))?,
-            viscous_friction: self.num("winch.viscous_friction_nms", winch.viscous_friction_nms, closed(0.0, 100.0))?,
+            current_loop_tau: self.num(
+                "winch.current_loop_tau_s",
+                winch.current_loop_tau_s,
+                positive(1.0),
+            )?,
+            viscous_friction: self.num(
+                "winch.viscous_friction_nms",
+                winch.viscous_friction_nms,
+                closed(0.0, 100.0),
+            )?,
         };
         if w.max_tension() < f_max {
             return Err(self.geometry(format!(
@@ -801,17 +837,37 @@ impl Validator<'_> {
         let c = Cable {
             material: cable.material.clone(),
             diameter: self.num("cable.diameter_m", cable.diameter_m, positive(0.1))?,
-            axial_stiffness: self.num("cable.axial_stiffness_n", cable.axial_stiffness_n, positive(1e9))?,
-            damping_ratio: self.num("cable.damping_ratio", cable.damping_ratio, closed(0.0, 10.0))?,
+            axial_stiffness: self.num(
+                "cable.axial_stiffness_n",
+                cable.axial_stiffness_n,
+                positive(1e9),
+            )?,
+            damping_ratio: self.num(
+                "cable.damping_ratio",
+                cable.damping_ratio,
+                closed(0.0, 10.0),
+            )?,
         };
         let s = match slider {
             None => None,
             Some(s) => Some(SliderDrive {
                 motor: s.motor.clone(),
-                rated_torque: self.num("slider_drive.rated_torque_nm", s.rated_torque_nm, positive(1e4))?,
+                rated_torque: self.num(
+                    "slider_drive.rated_torque_nm",
+                    s.rated_torque_nm,
+                    positive(1e4),
+                )?,
                 screw_lead: self.num("slider_drive.screw_lead_m", s.screw_lead_m, positive(1.0))?,
-                max_speed: self.num("slider_drive.max_speed_rad_s", s.max_speed_rad_s, positive(1e4))?,
-                block_mass: self.num("slider_drive.block_mass_kg", s.block_mass_kg, positive(100.0))?,
+                max_speed: self.num(
+                    "slider_drive.max_speed_rad_s",
+                    s.max_speed_rad_s,
+                    positive(1e4),
+                )?,
+                block_mass: self.num(
+                    "slider_drive.block_mass_kg",
+                    s.block_mass_kg,
+                    positive(100.0),
+                )?,
             }),
         };
         Ok((TensionBounds { f_min, f_max }, w, c, s))
@@ -823,7 +879,11 @@ impl Validator<'_> {
         let g = &f.geometry;
         let mass = self.num("geometry.mass_kg", g.mass_kg, positive(100.0))?;
         let tilt = self
-            .num("geometry.tilt_deg", g.tilt_deg, closed(0.0, MAX_TILT.to_degrees().round()))?
+            .num(
+                "geometry.tilt_deg",
+                g.tilt_deg,
+                closed(0.0, MAX_TILT.to_degrees().round()),
+            )?
             .to_radians()
             .min(MAX_TILT);
         let coord = closed(-cdpr_core::planar::MAX_COORD, cdpr_core::planar::MAX_COORD);
@@ -859,7 +919,8 @@ impl Validator<'_> {
         }
         let model = match exits.len() {
             3 => Model::Planar3(
-                PlanarRobot::new([exits[0], exits[1], exits[2]], mass, tilt).map_err(|e| self.model(e))?,
+                PlanarRobot::new([exits[0], exits[1], exits[2]], mass, tilt)
+                    .map_err(|e| self.model(e))?,
             ),
             4 => Model::Planar4(
                 PlanarRobot::new([exits[0], exits[1], exits[2], exits[3]], mass, tilt)
@@ -901,17 +962,37 @@ impl Validator<'_> {
             e2: self.num("geometry.e2_deg", g.e2_deg, ang)?.to_radians(),
             e3: self.num("geometry.e3_deg", g.e3_deg, ang)?.to_radians(),
             e4: self.num("geometry.e4_deg", g.e4_deg, ang)?.to_radians(),
-            theta: self.num("geometry.base_theta_deg", g.base_theta_deg, base)?.to_radians(),
-            phi: self.num("geometry.base_phi_deg", g.base_phi_deg, base)?.to_radians(),
+            theta: self
+                .num("geometry.base_theta_deg", g.base_theta_deg, base)?
+                .to_radians(),
+            phi: self
+                .num("geometry.base_phi_deg", g.base_phi_deg, base)?
+                .to_radians(),
             load: self.num("geometry.load_n", g.load_n, closed(0.0, 1e4))?,
         };
         let model = Model::Shao(ShaoExo::new(params).map_err(|e| self.model(e))?);
         let ws = Workspace::Spherical {
             horizontal: self
-                .num("workspace.horizontal_deg", f.workspace.horizontal_deg, Range { min: 0.0, max: 180.0, min_open: true })?
+                .num(
+                    "workspace.horizontal_deg",
+                    f.workspace.horizontal_deg,
+                    Range {
+                        min: 0.0,
+                        max: 180.0,
+                        min_open: true,
+                    },
+                )?
                 .to_radians(),
             side: self
-                .num("workspace.side_deg", f.workspace.side_deg, Range { min: 0.0, max: 180.0, min_open: true })?
+                .num(
+                    "workspace.side_deg",
+                    f.workspace.side_deg,
+                    Range {
+                        min: 0.0,
+                        max: 180.0,
+                        min_open: true,
+                    },
+                )?
                 .to_radians(),
         };
         Ok(Device {
@@ -952,8 +1033,12 @@ impl Validator<'_> {
         let model = Model::Wrist(Wrist::new(params).map_err(|e| self.model(e))?);
         let ang = closed(-90.0, 90.0);
         let ws = Workspace::Wrist {
-            theta_x: self.interval("workspace.theta_x_deg", f.workspace.theta_x_deg, ang)?.map(f64::to_radians),
-            theta_y: self.interval("workspace.theta_y_deg", f.workspace.theta_y_deg, ang)?.map(f64::to_radians),
+            theta_x: self
+                .interval("workspace.theta_x_deg", f.workspace.theta_x_deg, ang)?
+                .map(f64::to_radians),
+            theta_y: self
+                .interval("workspace.theta_y_deg", f.workspace.theta_y_deg, ang)?
+                .map(f64::to_radians),
         };
         Ok(Device {
             name: f.name,
@@ -976,7 +1061,10 @@ impl Workspace {
             Workspace::Planar { x, y } => vec![0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1])],
             Workspace::Spherical { .. } => vec![0.0, 0.0, 0.0],
             Workspace::Wrist { theta_x, theta_y } => {
-                vec![0.5 * (theta_x[0] + theta_x[1]), 0.5 * (theta_y[0] + theta_y[1])]
+                vec![
+                    0.5 * (theta_x[0] + theta_x[1]),
+                    0.5 * (theta_y[0] + theta_y[1]),
+                ]
             }
         }
     }
@@ -997,7 +1085,10 @@ impl Workspace {
                         0.0,
                     ],
                     Workspace::Wrist { theta_x, theta_y } => {
-                        vec![lin(theta_x[0], theta_x[1], i), lin(theta_y[0], theta_y[1], j)]
+                        vec![
+                            lin(theta_x[0], theta_x[1], i),
+                            lin(theta_y[0], theta_y[1], j),
+                        ]
                     }
                 });
             }

@@ -1,0 +1,127 @@
+//! End-to-end tests of the `cdpr` binary.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+
+use std::process::{Command, Output};
+
+fn cdpr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .expect("cannot run cdpr")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn device_show_works_for_every_device() {
+    for d in [
+        "sophia4",
+        "sophia3",
+        "shao-config1",
+        "shao-config2",
+        "wrist-cdwp",
+    ] {
+        let o = cdpr(&["device", "show", d]);
+        assert!(o.status.success(), "{d}: {}", stderr(&o));
+        let out = stdout(&o);
+        assert!(out.contains("tensions: f_min"), "{d}: {out}");
+        assert!(out.contains("0 without kinematics"), "{d}: {out}");
+        let o = cdpr(&["device", "show", d, "--json"]);
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).expect("device show --json is not JSON");
+        assert_eq!(v["grid_kinematics_failures"], 0);
+        assert!(v["min_singular_value_of_w"].as_f64().unwrap() > 0.0);
+    }
+}
+
+#[test]
+fn kinematics_json_matches_the_library() {
+    let o = cdpr(&[
+        "kinematics",
+        "--device",
+        "sophia4",
+        "--pose",
+        "0.1,-0.05",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // Cable 3 runs from (0.1, -0.05) to the exit M3 at (0.45, 0.30).
+    let l3 = v["lengths"][2].as_f64().unwrap();
+    assert!((l3 - (0.35f64.powi(2) + 0.35f64.powi(2)).sqrt()).abs() < 1e-12);
+    let w = v["structure"].as_array().unwrap();
+    assert_eq!(w.len(), 2);
+    assert_eq!(w[0].as_array().unwrap().len(), 4);
+
+    // Degrees on the command line become radians in the output.
+    let o = cdpr(&[
+        "kinematics",
+        "-d",
+        "shao-config1",
+        "-p",
+        "alpha_deg=30,beta_deg=-45",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let a = v["pose"][0].as_f64().unwrap();
+    assert!((a - 30f64.to_radians()).abs() < 1e-15);
+    assert_eq!(v["structure"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn bad_input_is_an_error_with_a_reason_not_a_panic() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["kinematics", "-d", "sophia4", "-p", "0.1"],
+            "needs 2: x (m), y (m)",
+        ),
+        (
+            &["kinematics", "-d", "sophia4", "-p", "0.1,abc"],
+            "`abc` is not a number",
+        ),
+        (
+            &["kinematics", "-d", "sophia4", "-p", "0.1,inf"],
+            "not finite",
+        ),
+        (
+            &["kinematics", "-d", "wrist-cdwp", "-p", "theta_z_deg=3"],
+            "allowed keys: theta_x_deg",
+        ),
+        (
+            &["kinematics", "-d", "sophia4", "-p", "0.2,-0.3"],
+            "cable 2 has zero length",
+        ),
+        (
+            &["kinematics", "-d", "nonexistent", "-p", "0,0"],
+            "no device file `nonexistent`",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = cdpr(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+}
+
+#[test]
+fn help_explains_units() {
+    let o = cdpr(&["kinematics", "--help"]);
+    let h = stdout(&o);
+    for needle in ["degrees", "in m", "N·m", "--json"] {
+        assert!(
+            h.contains(needle),
+            "kinematics --help lacks {needle:?}:\n{h}"
+        );
+    }
+    let o = cdpr(&["--help"]);
+    assert!(stdout(&o).contains("SI"));
+}

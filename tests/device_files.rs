@@ -1,0 +1,222 @@
+//! Every device file in `devices/` parses and gives finite kinematics over its workspace,
+//! and each kind of malformed file gives an error that names the file, the field, the value
+//! and the allowed range.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+
+use std::path::{Path, PathBuf};
+
+use tension::device::{Device, DeviceError};
+
+fn devices_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("devices")
+}
+
+fn device_files() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(devices_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_device_file_parses_and_has_finite_kinematics() {
+    let files = device_files();
+    for required in [
+        "sophia4",
+        "sophia3",
+        "shao-config1",
+        "shao-config2",
+        "wrist-cdwp",
+    ] {
+        assert!(
+            files.iter().any(|p| p.file_stem().unwrap() == required),
+            "devices/{required}.toml is missing"
+        );
+    }
+    for path in files {
+        let d = Device::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert!(d.tension.f_min <= d.tension.f_max);
+        let poses = d.workspace.grid(15);
+        assert_eq!(poses.len(), 225);
+        for q in poses {
+            let k = d
+                .model
+                .kinematics(&q)
+                .unwrap_or_else(|e| panic!("{}: {q:?}: {e}", path.display()));
+            let finite = k.lengths.iter().all(|v| v.is_finite() && *v > 0.0)
+                && k.structure.iter().flatten().all(|v| v.is_finite())
+                && k.gravity_wrench.iter().all(|v| v.is_finite());
+            assert!(finite, "{}: non-finite kinematics at {q:?}", path.display());
+            assert_eq!(k.structure.len(), d.model.dof());
+            assert!(k.structure.iter().all(|r| r.len() == d.model.cables()));
+        }
+    }
+}
+
+#[test]
+fn paper_parameters_are_carried_exactly() {
+    use tension::device::Model;
+    let d = Device::load(devices_dir().join("sophia4.toml")).unwrap();
+    assert_eq!((d.tension.f_min, d.tension.f_max), (5.0, 87.0));
+    assert_eq!((d.winch.rated_torque, d.winch.encoder_ppr), (1.4, 4000));
+    let d = Device::load(devices_dir().join("sophia3.toml")).unwrap();
+    assert_eq!(d.winch.rated_torque, 2.15);
+    assert_eq!(d.slider_drive.as_ref().unwrap().rated_torque, 2.38);
+    let d = Device::load(devices_dir().join("shao-config2.toml")).unwrap();
+    let Model::Shao(s) = d.model else {
+        panic!("not a Shao device")
+    };
+    let p = s.params();
+    assert_eq!(
+        (p.base_radius, p.cuff_radius, p.cuff_distance),
+        (1.0, 0.3, 1.0)
+    );
+    let deg = [p.e1, p.e2, p.e3, p.e4].map(|e| e.to_degrees());
+    for (a, b) in deg.iter().zip([120.0, 25.0, 0.0, 180.0]) {
+        assert!((a - b).abs() < 1e-12);
+    }
+    let d = Device::load(devices_dir().join("wrist-cdwp.toml")).unwrap();
+    let Model::Wrist(w) = d.model else {
+        panic!("not a wrist")
+    };
+    assert_eq!(w.params().ra, 0.03070559);
+}
+
+/// Takes a good file, applies one edit, and checks the error message.
+fn expect_error(base: &str, from: &str, to: &str, needles: &[&str]) {
+    let text = std::fs::read_to_string(devices_dir().join(base)).unwrap();
+    assert!(text.contains(from), "{base} does not contain {from:?}");
+    let bad = text.replacen(from, to, 1);
+    let path = Path::new("bad").join(base);
+    let err = Device::parse(&bad, &path).expect_err("malformed file was accepted");
+    let msg = err.to_string();
+    assert!(
+        msg.starts_with("bad/"),
+        "message does not name the file: {msg}"
+    );
+    for n in needles {
+        assert!(msg.contains(n), "message {msg:?} lacks {n:?}");
+    }
+}
+
+#[test]
+fn malformed_files_give_their_expected_errors() {
+    // Out of range: names field, value and range.
+    expect_error(
+        "sophia3.toml",
+        "tilt_deg = 0.0",
+        "tilt_deg = 75.0",
+        &["geometry.tilt_deg", "75", "[0, 60]"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "f_max_n = 87.0",
+        "f_max_n = 2.0",
+        &["tension.f_max_n", "2", "[5, 100000]"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "mass_kg = 0.8",
+        "mass_kg = -1",
+        &["geometry.mass_kg", "-1", "(0, 100]"],
+    );
+    expect_error(
+        "shao-config1.toml",
+        "e1_deg = 100",
+        "e1_deg = 200",
+        &["geometry.e1_deg", "200", "[0, 180]"],
+    );
+    expect_error(
+        "wrist-cdwp.toml",
+        "ra_m = 0.03070559",
+        "ra_m = 0.0",
+        &["geometry.ra_m", "0", "(0, 1]"],
+    );
+    expect_error(
+        "wrist-cdwp.toml",
+        "theta_x_deg = [-70.0, 70.0]",
+        "theta_x_deg = [70.0, -70.0]",
+        &["workspace.theta_x_deg", "lo < hi"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "encoder_ppr = 4000",
+        "encoder_ppr = 0",
+        &["winch.encoder_ppr", "0", "[1, 16777216]"],
+    );
+    expect_error(
+        "wrist-cdwp.toml",
+        "gravity_dir = [0.0, -1.0, 0.0]",
+        "gravity_dir = [0.0, 0.0, 0.0]",
+        &["geometry.gravity_dir", "non-zero"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "family = \"planar\"",
+        "family = \"hexapod\"",
+        &["family", "hexapod", "planar"],
+    );
+    // nan is valid TOML; it must still be rejected by range.
+    expect_error(
+        "shao-config1.toml",
+        "load_n = 1.0",
+        "load_n = nan",
+        &["geometry.load_n", "NaN"],
+    );
+    // Unknown, missing and mistyped fields: named by the parser.
+    expect_error(
+        "sophia4.toml",
+        "tilt_deg = 0.0",
+        "tilt_deg = 0.0\ntlit_deg = 1.0",
+        &["unknown field", "tlit_deg"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "mass_kg = 0.8\n",
+        "",
+        &["missing field", "mass_kg"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "drum_radius_m = 0.016",
+        "drum_radius_m = \"16 mm\"",
+        &["drum_radius_m", "invalid type"],
+    );
+    expect_error("sophia4.toml", "[winch]", "[winch\n", &["TOML parse error"]);
+    // Combinations that cannot work.
+    expect_error(
+        "sophia4.toml",
+        "drum_radius_m = 0.016",
+        "drum_radius_m = 0.05",
+        &["f_max_n", "cannot be reached", "28.000 N"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "{ name = \"M3\", x_m = 0.45, y_m = 0.30 },\n  { name = \"M4\", x_m = -0.45, y_m = 0.30 },",
+        "{ name = \"M3\", x_m = 0.45, y_m = -0.30 },\n  { name = \"M4\", x_m = -0.45, y_m = -0.30 },",
+        &["degenerate", "one line"],
+    );
+    expect_error(
+        "sophia3.toml",
+        "x_min_m = -0.20, ",
+        "",
+        &["geometry.exits[2]", "x_min_m"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "  { name = \"M4\", x_m = -0.45, y_m = 0.30 },\n",
+        "  { name = \"M4\", x_m = -0.45, y_m = 0.30 },\n  { name = \"M5\", x_m = 0.0, y_m = 0.40 },\n",
+        &["geometry.exits", "5 exits", "3 or 4 exits"],
+    );
+}
+
+#[test]
+fn unreadable_file_is_named() {
+    let err = Device::load("devices/does-not-exist.toml").unwrap_err();
+    assert!(matches!(err, DeviceError::Read { .. }));
+    assert!(err.to_string().contains("does-not-exist.toml"));
+}
