@@ -1,0 +1,608 @@
+//! The low-level loop (1 kHz by default, up to 10 kHz): forward kinematics from the encoders,
+//! force distribution with force scaling, conversion to motor torques, and surveillance with
+//! a latched fault state machine.
+//!
+//! Safety rule: whatever happens, every commanded tension is inside `[f_min, f_max]`. In
+//! SafeHold the cables hold the zero-wrench minimum-norm distribution (cables taut, no
+//! assistance force); in Fault and Idle every cable holds `f_min`.
+
+use cdpr_core::CableRobot;
+use cdpr_core::solve::{Bounds, Objective, SolveError, solve, solve_scaled};
+use nalgebra::{SMatrix, SVector};
+
+/// The controller's states.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum State {
+    /// Motors disabled; waiting for an arm request.
+    Idle,
+    /// Encoders calibrated, cables pretensioned; waiting for the high level's first command.
+    Armed,
+    /// Distributing the high level's requested wrench.
+    Running,
+    /// The high level went silent: zero-wrench pretension until it speaks again.
+    SafeHold,
+    /// A latched fault; only [`Request::Reset`] leaves it.
+    Fault,
+}
+
+impl State {
+    /// A short name for logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Idle => "idle",
+            State::Armed => "armed",
+            State::Running => "running",
+            State::SafeHold => "safe-hold",
+            State::Fault => "fault",
+        }
+    }
+
+    /// A stable numeric code for messages.
+    pub fn code(self) -> u8 {
+        match self {
+            State::Idle => 0,
+            State::Armed => 1,
+            State::Running => 2,
+            State::SafeHold => 3,
+            State::Fault => 4,
+        }
+    }
+}
+
+/// Why the controller faulted (latched) or entered SafeHold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fault {
+    /// The emergency-stop input is active.
+    EmergencyStop,
+    /// The encoder reading has not been refreshed for the configured number of periods.
+    StaleEncoders,
+    /// An encoder jumped by more than the configured number of counts in one period.
+    EncoderJump {
+        /// The cable (0-based).
+        cable: usize,
+    },
+    /// The requested wrench contains NaN or infinity.
+    NonFiniteCommand,
+    /// Forward kinematics did not converge (residual in m).
+    Kinematics {
+        /// RMS length residual after the last iteration (m).
+        residual: f64,
+    },
+    /// The pose estimate left the workspace box plus its margin.
+    Workspace {
+        /// The pose coordinate (0-based) that is outside.
+        coordinate: usize,
+    },
+    /// The velocity estimate exceeds the limit.
+    Overspeed,
+    /// Even the zero wrench cannot be held within the bounds at this pose.
+    Distribution(SolveError),
+    /// A computed tension was outside the bounds (never expected; checked anyway).
+    TensionBounds {
+        /// The cable (0-based).
+        cable: usize,
+    },
+    /// The high level's heartbeat stopped (SafeHold, not latched).
+    Watchdog,
+}
+
+/// A state change, reported in the status output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transition {
+    /// State before.
+    pub from: State,
+    /// State after.
+    pub to: State,
+    /// The cause, if a fault or the watchdog caused it.
+    pub reason: Option<Fault>,
+}
+
+/// An operator request to the state machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Request {
+    /// Nothing.
+    #[default]
+    None,
+    /// Idle → Armed: calibrate the encoders at the home pose and pretension.
+    Arm,
+    /// Any non-fault state → Idle.
+    Disarm,
+    /// Fault → Idle: clears the latched fault.
+    Reset,
+}
+
+/// What the high level sends each of its periods.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command<const N: usize> {
+    /// Sequence number; a command counts as fresh when it differs from the last one seen.
+    pub seq: u32,
+    /// The requested assistance wrench (W's units: N, or N·m).
+    pub wrench: SVector<f64, N>,
+}
+
+/// One period's inputs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Input<const N: usize, const M: usize> {
+    /// Encoder counts of each winch (positive = cable paid out).
+    pub encoder_counts: [i64; M],
+    /// Sequence number of the encoder reading; unchanged means stale.
+    pub encoder_seq: u32,
+    /// The latest command from the high level.
+    pub command: Command<N>,
+    /// The emergency-stop input.
+    pub estop: bool,
+    /// An operator request.
+    pub request: Request,
+}
+
+/// Configuration of the low level, all SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config<const N: usize, const M: usize> {
+    /// Control period (s): 1e-3 for 1 kHz.
+    pub dt: f64,
+    /// Tension bounds.
+    pub bounds: Bounds<M>,
+    /// Drum radius of each winch (m): torque = tension · radius.
+    pub drum_radius: f64,
+    /// Cable length per encoder count (m).
+    pub length_per_count: f64,
+    /// Pose at which the device is when it is armed (encoder calibration).
+    pub home: SVector<f64, N>,
+    /// Periods without a fresh command before SafeHold.
+    pub watchdog_periods: u32,
+    /// Periods without a fresh encoder reading before a StaleEncoders fault.
+    pub stale_encoder_periods: u32,
+    /// Largest plausible change of one encoder in one period (counts).
+    pub max_encoder_step: i64,
+    /// Lower corner of the workspace box (pose units).
+    pub workspace_min: SVector<f64, N>,
+    /// Upper corner of the workspace box (pose units).
+    pub workspace_max: SVector<f64, N>,
+    /// Tolerance beyond the box before a Workspace fault (pose units).
+    pub workspace_margin: f64,
+    /// Largest allowed norm of the velocity estimate (pose units per second).
+    pub max_speed: f64,
+    /// Cut-off of the first-order velocity filter (Hz).
+    pub velocity_cutoff_hz: f64,
+    /// Gauss–Newton iterations per period (bounded).
+    pub fk_iterations: u32,
+    /// Largest acceptable RMS length residual of the forward kinematics (m).
+    pub fk_tolerance: f64,
+    /// Add the device's holding wrench (gravity compensation) to every request.
+    pub gravity_compensation: bool,
+    /// Scale the wrench down instead of failing when `f_max` is not enough.
+    pub force_scaling: bool,
+    /// Objective of the distribution.
+    pub objective: Objective,
+}
+
+/// One period's outputs: commands and status.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output<const N: usize, const M: usize> {
+    /// Motor torque commands at the drums (N·m).
+    pub motor_torques: SVector<f64, M>,
+    /// The commanded tensions (N), always within the bounds.
+    pub tensions: SVector<f64, M>,
+    /// Whether the motors are enabled (false in Idle).
+    pub motors_enabled: bool,
+    /// The wrench the commanded tensions exert at the estimated pose.
+    pub exerted: SVector<f64, N>,
+    /// The wrench that was requested (assistance plus gravity compensation).
+    pub requested: SVector<f64, N>,
+    /// Force-scaling factor of this period (1 when nothing was scaled).
+    pub scale: f64,
+    /// Pose estimate.
+    pub pose: SVector<f64, N>,
+    /// Filtered velocity estimate.
+    pub velocity: SVector<f64, N>,
+    /// RMS cable-length residual of the forward kinematics (m).
+    pub fk_residual: f64,
+    /// State after this period.
+    pub state: State,
+    /// The latched fault, if any (or the watchdog cause while in SafeHold).
+    pub fault: Option<Fault>,
+    /// The transition that happened in this period, if any.
+    pub transition: Option<Transition>,
+    /// Number of transitions since start.
+    pub transitions: u32,
+}
+
+/// The low-level loop for device `R`.
+#[derive(Clone, Debug)]
+pub struct LowLevel<R, const N: usize, const M: usize> {
+    robot: R,
+    cfg: Config<N, M>,
+    state: State,
+    fault: Option<Fault>,
+    transitions: u32,
+    length_offset: SVector<f64, M>,
+    calibrated: bool,
+    pose: SVector<f64, N>,
+    velocity: SVector<f64, N>,
+    last_counts: Option<[i64; M]>,
+    last_encoder_seq: Option<u32>,
+    encoder_silent: u32,
+    last_command_seq: Option<u32>,
+    command_silent: u32,
+}
+
+impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
+    /// A controller in Idle.
+    pub fn new(robot: R, cfg: Config<N, M>) -> Self {
+        Self {
+            robot,
+            cfg,
+            state: State::Idle,
+            fault: None,
+            transitions: 0,
+            length_offset: SVector::zeros(),
+            calibrated: false,
+            pose: cfg.home,
+            velocity: SVector::zeros(),
+            last_counts: None,
+            last_encoder_seq: None,
+            encoder_silent: 0,
+            last_command_seq: None,
+            command_silent: 0,
+        }
+    }
+
+    /// The current state.
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config<N, M> {
+        &self.cfg
+    }
+
+    /// The device model.
+    pub fn robot(&self) -> &R {
+        &self.robot
+    }
+
+    fn go(&mut self, to: State, reason: Option<Fault>) -> Option<Transition> {
+        if self.state == to {
+            return None;
+        }
+        let t = Transition {
+            from: self.state,
+            to,
+            reason,
+        };
+        self.state = to;
+        self.transitions = self.transitions.wrapping_add(1);
+        Some(t)
+    }
+
+    fn latch(&mut self, f: Fault) -> Option<Transition> {
+        self.fault = Some(f);
+        self.go(State::Fault, Some(f))
+    }
+
+    /// Cable lengths from encoder counts.
+    fn lengths(&self, counts: &[i64; M]) -> SVector<f64, M> {
+        self.length_offset + counts_to_lengths(counts, self.cfg.length_per_count)
+    }
+
+    /// Bounded Gauss–Newton fit of the pose to the measured lengths, from the last estimate.
+    fn forward_kinematics(
+        &self,
+        measured: &SVector<f64, M>,
+    ) -> Result<(SVector<f64, N>, f64), Fault> {
+        let mut q = self.pose;
+        let mut rms = f64::INFINITY;
+        for _ in 0..self.cfg.fk_iterations.max(1) {
+            let k = self
+                .robot
+                .kinematics(&q)
+                .map_err(|_| Fault::Kinematics { residual: rms })?;
+            let e = self
+                .robot
+                .rate_map(&q)
+                .map_err(|_| Fault::Kinematics { residual: rms })?;
+            let r = k.lengths - measured;
+            rms = libm::sqrt(r.norm_squared() / M as f64);
+            let j: SMatrix<f64, M, N> = -(k.structure.transpose() * e);
+            let jtj = j.transpose() * j;
+            let Some(ch) = jtj.cholesky() else {
+                return Err(Fault::Kinematics { residual: rms });
+            };
+            let delta = ch.solve(&(-(j.transpose() * r)));
+            q += delta;
+            if delta.norm() < 1e-12 {
+                break;
+            }
+        }
+        // Residual at the final estimate.
+        let k = self
+            .robot
+            .kinematics(&q)
+            .map_err(|_| Fault::Kinematics { residual: rms })?;
+        rms = libm::sqrt((k.lengths - measured).norm_squared() / M as f64);
+        if !rms.is_finite() || rms > self.cfg.fk_tolerance || q.iter().any(|v| !v.is_finite()) {
+            return Err(Fault::Kinematics { residual: rms });
+        }
+        Ok((q, rms))
+    }
+
+    /// Zero-wrench distribution at the pose estimate, or `f_min` everywhere if even that is
+    /// impossible.
+    fn pretension(&self) -> SVector<f64, M> {
+        self.robot
+            .kinematics(&self.pose)
+            .ok()
+            .and_then(|k| {
+                solve(
+                    &k.structure,
+                    &SVector::zeros(),
+                    &self.cfg.bounds,
+                    Objective::MinNorm,
+                )
+                .ok()
+            })
+            .map_or(self.cfg.bounds.min, |s| s.tensions)
+    }
+
+    /// One period.
+    pub fn step(&mut self, input: &Input<N, M>) -> Output<N, M> {
+        let mut transition = None;
+
+        // Operator requests.
+        match input.request {
+            Request::Reset if self.state == State::Fault => {
+                self.fault = None;
+                self.calibrated = false;
+                note(self.go(State::Idle, None), &mut transition);
+            }
+            Request::Disarm if self.state != State::Fault => {
+                note(self.go(State::Idle, None), &mut transition);
+            }
+            _ => {}
+        }
+        if input.estop && self.state != State::Fault {
+            note(self.latch(Fault::EmergencyStop), &mut transition);
+        }
+
+        // Encoder freshness and plausibility.
+        let fresh_enc = self.last_encoder_seq != Some(input.encoder_seq);
+        self.encoder_silent = if fresh_enc {
+            0
+        } else {
+            self.encoder_silent.saturating_add(1)
+        };
+        self.last_encoder_seq = Some(input.encoder_seq);
+        if self.encoder_silent >= self.cfg.stale_encoder_periods
+            && matches!(self.state, State::Armed | State::Running | State::SafeHold)
+        {
+            note(self.latch(Fault::StaleEncoders), &mut transition);
+        }
+        if let Some(prev) = self.last_counts {
+            if self.state != State::Fault && self.state != State::Idle {
+                for (i, (a, b)) in prev.iter().zip(input.encoder_counts.iter()).enumerate() {
+                    if a.abs_diff(*b) > self.cfg.max_encoder_step.unsigned_abs() {
+                        note(self.latch(Fault::EncoderJump { cable: i }), &mut transition);
+                        break;
+                    }
+                }
+            }
+        }
+        self.last_counts = Some(input.encoder_counts);
+
+        // Arming calibrates the encoders at the home pose.
+        if input.request == Request::Arm && self.state == State::Idle {
+            match self.robot.kinematics(&self.cfg.home) {
+                Ok(k) => {
+                    self.length_offset = k.lengths
+                        - counts_to_lengths(&input.encoder_counts, self.cfg.length_per_count);
+                    self.calibrated = true;
+                    self.pose = self.cfg.home;
+                    self.velocity = SVector::zeros();
+                    self.last_command_seq = Some(input.command.seq);
+                    self.command_silent = 0;
+                    note(self.go(State::Armed, None), &mut transition);
+                }
+                Err(_) => note(
+                    self.latch(Fault::Kinematics { residual: f64::NAN }),
+                    &mut transition,
+                ),
+            }
+        }
+
+        // Pose and velocity.
+        let mut fk_residual = 0.0;
+        if self.calibrated && self.state != State::Idle {
+            let measured = self.lengths(&input.encoder_counts);
+            match self.forward_kinematics(&measured) {
+                Ok((q, res)) => {
+                    let raw = (q - self.pose) / self.cfg.dt;
+                    let tc = 1.0 / (2.0 * core::f64::consts::PI * self.cfg.velocity_cutoff_hz);
+                    let a = self.cfg.dt / (self.cfg.dt + tc);
+                    self.velocity += (raw - self.velocity) * a;
+                    self.pose = q;
+                    fk_residual = res;
+                }
+                Err(f) => {
+                    if self.state != State::Fault {
+                        note(self.latch(f), &mut transition);
+                    }
+                    fk_residual = f64::NAN;
+                }
+            }
+            if self.state != State::Fault {
+                let lo = self
+                    .cfg
+                    .workspace_min
+                    .add_scalar(-self.cfg.workspace_margin);
+                let hi = self.cfg.workspace_max.add_scalar(self.cfg.workspace_margin);
+                if let Some(c) = (0..N).find(|&i| self.pose[i] < lo[i] || self.pose[i] > hi[i]) {
+                    note(
+                        self.latch(Fault::Workspace { coordinate: c }),
+                        &mut transition,
+                    );
+                } else if self.velocity.norm() > self.cfg.max_speed {
+                    note(self.latch(Fault::Overspeed), &mut transition);
+                }
+            }
+        }
+
+        // Heartbeat of the high level.
+        let fresh_cmd = self.last_command_seq != Some(input.command.seq);
+        self.last_command_seq = Some(input.command.seq);
+        self.command_silent = if fresh_cmd {
+            0
+        } else {
+            self.command_silent.saturating_add(1)
+        };
+        if input.command.wrench.iter().any(|v| !v.is_finite()) && self.state != State::Fault {
+            note(self.latch(Fault::NonFiniteCommand), &mut transition);
+        }
+        match self.state {
+            State::Armed | State::SafeHold if fresh_cmd => {
+                note(self.go(State::Running, None), &mut transition)
+            }
+            State::Running if self.command_silent >= self.cfg.watchdog_periods => note(
+                self.go(State::SafeHold, Some(Fault::Watchdog)),
+                &mut transition,
+            ),
+            _ => {}
+        }
+
+        // Distribution.
+        let mut requested = SVector::zeros();
+        let mut scale = 1.0;
+        let mut tensions = self.cfg.bounds.min;
+        match self.state {
+            State::Idle | State::Fault => {}
+            State::Armed | State::SafeHold => tensions = self.pretension(),
+            State::Running => {
+                let gravity = if self.cfg.gravity_compensation {
+                    self.robot
+                        .holding_wrench(&self.pose)
+                        .unwrap_or(SVector::zeros())
+                } else {
+                    SVector::zeros()
+                };
+                requested = input.command.wrench + gravity;
+                let result = self
+                    .robot
+                    .kinematics(&self.pose)
+                    .map_err(SolveError::Model)
+                    .and_then(|k| {
+                        if self.cfg.force_scaling {
+                            solve_scaled(
+                                &k.structure,
+                                &requested,
+                                &self.cfg.bounds,
+                                self.cfg.objective,
+                            )
+                        } else {
+                            solve(
+                                &k.structure,
+                                &requested,
+                                &self.cfg.bounds,
+                                self.cfg.objective,
+                            )
+                        }
+                    });
+                match result {
+                    Ok(s) => {
+                        tensions = s.tensions;
+                        scale = s.scale;
+                    }
+                    Err(e) => {
+                        // Unreachable wrench without scaling: hold pretension if possible.
+                        let pre = self.robot.kinematics(&self.pose).ok().and_then(|k| {
+                            solve(
+                                &k.structure,
+                                &SVector::zeros(),
+                                &self.cfg.bounds,
+                                Objective::MinNorm,
+                            )
+                            .ok()
+                        });
+                        match pre {
+                            Some(p) => {
+                                tensions = p.tensions;
+                                scale = 0.0;
+                            }
+                            None => note(self.latch(Fault::Distribution(e)), &mut transition),
+                        }
+                    }
+                }
+            }
+        }
+        if self.state == State::Fault || self.state == State::Idle {
+            tensions = self.cfg.bounds.min;
+        }
+
+        // Last line of defence: every output inside the bounds.
+        let tol = 1e-9;
+        let mut bad = None;
+        for (i, ((t, lo), hi)) in tensions
+            .iter_mut()
+            .zip(self.cfg.bounds.min.iter())
+            .zip(self.cfg.bounds.max.iter())
+            .enumerate()
+        {
+            if !(t.is_finite()
+                && *t >= lo - tol * lo.abs().max(1.0)
+                && *t <= hi + tol * hi.abs().max(1.0))
+            {
+                if self.state != State::Fault {
+                    bad = Some(i);
+                }
+                *t = *lo;
+            }
+            *t = t.clamp(*lo, *hi);
+        }
+        if let Some(cable) = bad {
+            note(self.latch(Fault::TensionBounds { cable }), &mut transition);
+        }
+        if self.state == State::Fault {
+            tensions = self.cfg.bounds.min;
+        }
+
+        let exerted = self
+            .robot
+            .kinematics(&self.pose)
+            .map_or(SVector::zeros(), |k| k.structure * tensions);
+        let fault = match self.state {
+            State::Fault => self.fault,
+            State::SafeHold => Some(Fault::Watchdog),
+            _ => None,
+        };
+        Output {
+            motor_torques: tensions * self.cfg.drum_radius,
+            tensions,
+            motors_enabled: self.state != State::Idle,
+            exerted,
+            requested,
+            scale,
+            pose: self.pose,
+            velocity: self.velocity,
+            fk_residual,
+            state: self.state,
+            fault,
+            transition,
+            transitions: self.transitions,
+        }
+    }
+}
+
+/// Keeps the latest transition of a period.
+fn note(t: Option<Transition>, slot: &mut Option<Transition>) {
+    if t.is_some() {
+        *slot = t;
+    }
+}
+
+/// Paid-out length of each cable for its encoder count (m).
+fn counts_to_lengths<const M: usize>(counts: &[i64; M], per_count: f64) -> SVector<f64, M> {
+    let mut l = SVector::<f64, M>::zeros();
+    for (li, c) in l.iter_mut().zip(counts.iter()) {
+        *li = (*c as f64) * per_count;
+    }
+    l
+}

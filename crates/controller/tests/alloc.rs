@@ -1,0 +1,138 @@
+//! A counting global allocator shows that 100,000 low-level steps (with the high level
+//! running adaptive assistance) allocate nothing.
+
+#![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use cdpr_core::CableRobot;
+use cdpr_core::planar::{Exit, Sophia4};
+use cdpr_core::solve::{Bounds, Objective};
+use controller::high::{
+    self, AdaptiveConfig, Assistance, Basis, HighLevel, TunnelConfig, VirtualWall,
+};
+use controller::low::{Command, Config, Input, LowLevel, Request, State};
+use nalgebra::{SVector, Vector2};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn hundred_thousand_low_level_steps_allocate_nothing() {
+    let robot = Sophia4::new(
+        [
+            Exit::Fixed { x: -0.20, y: -0.30 },
+            Exit::Fixed { x: 0.20, y: -0.30 },
+            Exit::Fixed { x: 0.45, y: 0.30 },
+            Exit::Fixed { x: -0.45, y: 0.30 },
+        ],
+        0.8,
+        0.2,
+    )
+    .unwrap();
+    let lpc = 2.0 * std::f64::consts::PI * 0.016 / 4000.0;
+    let cfg = Config {
+        dt: 1e-3,
+        bounds: Bounds::uniform(5.0, 87.0).unwrap(),
+        drum_radius: 0.016,
+        length_per_count: lpc,
+        home: SVector::<f64, 2>::zeros(),
+        watchdog_periods: 3,
+        stale_encoder_periods: 5,
+        max_encoder_step: 400,
+        workspace_min: SVector::<f64, 2>::new(-0.25, -0.2),
+        workspace_max: SVector::<f64, 2>::new(0.25, 0.2),
+        workspace_margin: 0.03,
+        max_speed: 2.0,
+        velocity_cutoff_hz: 30.0,
+        fk_iterations: 4,
+        fk_tolerance: 1e-4,
+        gravity_compensation: true,
+        force_scaling: true,
+        objective: Objective::MinNorm,
+    };
+    let centres = std::array::from_fn(|k| {
+        Vector2::new(-0.2 + 0.1 * (k % 5) as f64, -0.2 + 0.1 * (k / 5) as f64)
+    });
+    let hcfg = high::Config::<2, 25> {
+        assistance: Assistance::Adaptive,
+        move_duration: 1.5,
+        tunnel: TunnelConfig::default(),
+        adaptive: AdaptiveConfig {
+            basis: Basis::Position,
+            centres,
+            width: 0.07,
+            kp: 200.0,
+            kd: 10.0,
+            lambda: 10.0,
+            gamma: 50.0,
+            forgetting: 0.2,
+            max_param: 200.0,
+        },
+        wall: Some(VirtualWall::new(Vector2::new(0.0, 1.0), 0.15, 3000.0)),
+        max_wrench: 60.0,
+    };
+    let mut low = LowLevel::new(robot, cfg);
+    let mut high: HighLevel<2, 25, 8> = HighLevel::new(hcfg);
+    let l0 = robot
+        .kinematics(&SVector::<f64, 2>::zeros())
+        .unwrap()
+        .lengths;
+    let mut input = Input {
+        encoder_counts: [0; 4],
+        encoder_seq: 0,
+        command: Command {
+            seq: 0,
+            wrench: SVector::zeros(),
+        },
+        estop: false,
+        request: Request::Arm,
+    };
+    low.step(&input);
+    input.request = Request::None;
+
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut running = 0u32;
+    for k in 0..100_000u32 {
+        // An ideal plant that follows a circle, and a new target every 2 s.
+        let t = f64::from(k) * 1e-3;
+        let q = Vector2::new(0.1 * (0.5 * t).sin(), 0.1 * (0.5 * t).cos() - 0.1);
+        if k % 2000 == 0 {
+            let target = Vector2::new(
+                0.1 * (f64::from(k / 2000)).cos(),
+                0.1 * (f64::from(k / 2000)).sin(),
+            );
+            high.set_target((k / 2000) as usize, q, target);
+        }
+        let l = robot.kinematics(&q).unwrap().lengths;
+        for i in 0..4 {
+            input.encoder_counts[i] = ((l[i] - l0[i]) / lpc).round() as i64;
+        }
+        input.encoder_seq = k + 1;
+        let out = low.step(&input);
+        let h = high.step(&out.pose, &out.velocity, 1e-3);
+        input.command = h.command;
+        running += u32::from(out.state == State::Running);
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert!(
+        running > 99_000,
+        "the loop must really run: {running} running periods"
+    );
+    assert_eq!(after - before, 0, "allocations on the hot path");
+}

@@ -1,0 +1,371 @@
+//! The low level against an ideal kinematic "plant" (exact encoder counts of a known pose):
+//! state machine, watchdog, faults, forward kinematics and tension bounds.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+
+use cdpr_core::CableRobot;
+use cdpr_core::planar::{Exit, Sophia4};
+use cdpr_core::shao::{ShaoExo, ShaoParams};
+use cdpr_core::solve::{Bounds, Objective};
+use controller::low::{Command, Config, Fault, Input, LowLevel, Request, State};
+use nalgebra::{SVector, Vector2};
+use proptest::prelude::*;
+
+const LPC: f64 = 2.0 * std::f64::consts::PI * 0.016 / 4000.0;
+
+fn sophia4() -> Sophia4 {
+    Sophia4::new(
+        [
+            Exit::Fixed { x: -0.20, y: -0.30 },
+            Exit::Fixed { x: 0.20, y: -0.30 },
+            Exit::Fixed { x: 0.45, y: 0.30 },
+            Exit::Fixed { x: -0.45, y: 0.30 },
+        ],
+        0.8,
+        0.0,
+    )
+    .unwrap()
+}
+
+fn config() -> Config<2, 4> {
+    Config {
+        dt: 1e-3,
+        bounds: Bounds::uniform(5.0, 87.0).unwrap(),
+        drum_radius: 0.016,
+        length_per_count: LPC,
+        home: SVector::<f64, 2>::zeros(),
+        watchdog_periods: 3,
+        stale_encoder_periods: 5,
+        max_encoder_step: 400,
+        workspace_min: SVector::<f64, 2>::new(-0.25, -0.2),
+        workspace_max: SVector::<f64, 2>::new(0.25, 0.2),
+        workspace_margin: 0.03,
+        max_speed: 2.0,
+        velocity_cutoff_hz: 30.0,
+        fk_iterations: 4,
+        fk_tolerance: 1e-4,
+        gravity_compensation: true,
+        force_scaling: true,
+        objective: Objective::MinNorm,
+    }
+}
+
+/// Encoder counts of an ideal plant at pose `q`, with zero counts at the home pose.
+fn counts(r: &Sophia4, q: Vector2<f64>) -> [i64; 4] {
+    let l = r.kinematics(&q).unwrap().lengths;
+    let l0 = r.kinematics(&SVector::<f64, 2>::zeros()).unwrap().lengths;
+    std::array::from_fn(|i| ((l[i] - l0[i]) / LPC).round() as i64)
+}
+
+struct Rig {
+    robot: Sophia4,
+    low: LowLevel<Sophia4, 2, 4>,
+    enc_seq: u32,
+    cmd_seq: u32,
+    at: Vector2<f64>,
+}
+
+impl Rig {
+    fn new() -> Self {
+        let robot = sophia4();
+        let mut r = Rig {
+            robot,
+            low: LowLevel::new(robot, config()),
+            enc_seq: 0,
+            cmd_seq: 0,
+            at: Vector2::zeros(),
+        };
+        let out = r.step(
+            Vector2::zeros(),
+            Vector2::zeros(),
+            Request::Arm,
+            false,
+            true,
+        );
+        assert_eq!(out.state, State::Armed);
+        r
+    }
+
+    fn step(
+        &mut self,
+        q: Vector2<f64>,
+        wrench: Vector2<f64>,
+        request: Request,
+        estop: bool,
+        fresh: bool,
+    ) -> controller::low::Output<2, 4> {
+        self.enc_seq += 1;
+        if fresh {
+            self.cmd_seq += 1;
+        }
+        let input = Input {
+            encoder_counts: counts(&self.robot, q),
+            encoder_seq: self.enc_seq,
+            command: Command {
+                seq: self.cmd_seq,
+                wrench,
+            },
+            estop,
+            request,
+        };
+        let out = self.low.step(&input);
+        self.at = q;
+        let b = self.low.config().bounds;
+        for i in 0..4 {
+            assert!(
+                out.tensions[i] >= b.min[i] && out.tensions[i] <= b.max[i],
+                "tension {i} out of bounds: {}",
+                out.tensions[i]
+            );
+        }
+        out
+    }
+
+    /// Moves the ideal plant to `q` at 0.1 m/s, one 1 ms period at a time.
+    fn walk_to(&mut self, q: Vector2<f64>) -> controller::low::Output<2, 4> {
+        let from = self.at;
+        let n = (((q - from).norm() / 1e-4).ceil() as usize).max(1);
+        let mut out = None;
+        for k in 1..=n {
+            out = Some(self.step(
+                from + (q - from) * (k as f64 / n as f64),
+                Vector2::zeros(),
+                Request::None,
+                false,
+                true,
+            ));
+        }
+        out.unwrap()
+    }
+}
+
+#[test]
+fn arms_runs_and_holds_safe_on_watchdog_within_3_periods() {
+    let mut rig = Rig::new();
+    let q = Vector2::new(0.0, 0.0);
+    let out = rig.step(q, Vector2::new(3.0, 0.0), Request::None, false, true);
+    assert_eq!(out.state, State::Running);
+    assert!(
+        (out.exerted - Vector2::new(3.0, 0.0)).norm() < 1e-6,
+        "exerted {}",
+        out.exerted
+    );
+    // The high level stops: SafeHold within 3 periods.
+    let mut periods = 0;
+    loop {
+        periods += 1;
+        let out = rig.step(q, Vector2::new(3.0, 0.0), Request::None, false, false);
+        if out.state == State::SafeHold {
+            assert_eq!(out.fault, Some(Fault::Watchdog));
+            assert!(
+                out.exerted.norm() < 1e-6,
+                "SafeHold exerts no force: {}",
+                out.exerted
+            );
+            assert!(out.transition.is_some());
+            break;
+        }
+        assert!(periods < 3, "not in SafeHold after {periods} periods");
+    }
+    assert!(periods <= 3);
+    // The heartbeat returns: Running again.
+    let out = rig.step(q, Vector2::new(1.0, 0.0), Request::None, false, true);
+    assert_eq!(out.state, State::Running);
+}
+
+#[test]
+fn faults_latch_until_reset() {
+    let mut rig = Rig::new();
+    let q = Vector2::new(0.05, 0.02);
+    assert_eq!(rig.walk_to(q).state, State::Running);
+    let out = rig.step(q, Vector2::zeros(), Request::None, true, true);
+    assert_eq!(out.state, State::Fault);
+    assert_eq!(out.fault, Some(Fault::EmergencyStop));
+    assert_eq!(out.tensions, rig.low.config().bounds.min);
+    // E-stop released, commands keep coming: still latched.
+    let out = rig.step(q, Vector2::zeros(), Request::None, false, true);
+    assert_eq!(out.state, State::Fault);
+    let out = rig.step(q, Vector2::zeros(), Request::Reset, false, true);
+    assert_eq!(out.state, State::Idle);
+    assert!(!out.motors_enabled);
+}
+
+#[test]
+fn encoder_jump_stale_encoders_and_nan_commands_fault() {
+    let mut rig = Rig::new();
+    let q = Vector2::new(0.0, 0.0);
+    rig.step(q, Vector2::zeros(), Request::None, false, true);
+    // Jump: 1000 counts on one cable.
+    rig.enc_seq += 1;
+    let mut c = counts(&rig.robot, q);
+    c[2] += 1000;
+    let input = Input {
+        encoder_counts: c,
+        encoder_seq: rig.enc_seq,
+        command: Command {
+            seq: 99,
+            wrench: Vector2::zeros(),
+        },
+        estop: false,
+        request: Request::None,
+    };
+    let out = rig.low.step(&input);
+    assert_eq!(out.fault, Some(Fault::EncoderJump { cable: 2 }));
+
+    let mut rig = Rig::new();
+    rig.step(q, Vector2::zeros(), Request::None, false, true);
+    let out = rig.step(q, Vector2::new(f64::NAN, 0.0), Request::None, false, true);
+    assert_eq!(out.fault, Some(Fault::NonFiniteCommand));
+    assert_eq!(out.tensions, rig.low.config().bounds.min);
+
+    let mut rig = Rig::new();
+    rig.step(q, Vector2::zeros(), Request::None, false, true);
+    let input = Input {
+        encoder_counts: counts(&rig.robot, q),
+        encoder_seq: rig.enc_seq,
+        command: Command {
+            seq: 1000,
+            wrench: Vector2::zeros(),
+        },
+        estop: false,
+        request: Request::None,
+    };
+    let mut state = State::Running;
+    for k in 0..10 {
+        let mut i = input;
+        i.command.seq += k;
+        state = rig.low.step(&i).state;
+        if state == State::Fault {
+            break;
+        }
+    }
+    assert_eq!(state, State::Fault);
+}
+
+#[test]
+fn leaving_the_workspace_faults() {
+    let mut rig = Rig::new();
+    let mut q = Vector2::new(0.0, 0.0);
+    let mut last = None;
+    for _ in 0..400 {
+        q.x += 0.001;
+        let out = rig.step(q, Vector2::zeros(), Request::None, false, true);
+        if out.state == State::Fault {
+            last = out.fault;
+            break;
+        }
+    }
+    assert_eq!(last, Some(Fault::Workspace { coordinate: 0 }));
+    assert!(q.x > 0.28 - 1e-9 && q.x < 0.29, "faulted at x = {}", q.x);
+}
+
+#[test]
+fn force_scaling_keeps_direction_when_fmax_is_not_enough() {
+    let mut rig = Rig::new();
+    let q = Vector2::new(0.0, 0.1);
+    rig.walk_to(q);
+    let want = Vector2::new(0.0, 400.0);
+    let out = rig.step(q, want, Request::None, false, true);
+    assert_eq!(out.state, State::Running);
+    assert!(out.scale < 1.0 && out.scale > 0.0, "scale {}", out.scale);
+    let angle = (out.exerted.x).atan2(out.exerted.y).abs();
+    assert!(angle < 1e-6, "direction error {angle} rad");
+    assert!(
+        (out.tensions.max() - 87.0).abs() < 1e-9,
+        "the most loaded cable sits at f_max"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+    /// Forward kinematics recovers the pose to within the encoder resolution.
+    #[test]
+    fn forward_kinematics_tracks_a_moving_pose(x in -0.2..0.2f64, y in -0.15..0.15f64) {
+        let mut rig = Rig::new();
+        // Walk from home to (x, y) in small steps, as a hand would.
+        let steps = 200;
+        let mut out = None;
+        for k in 1..=steps {
+            let q = Vector2::new(x, y) * (k as f64 / steps as f64);
+            out = Some(rig.step(q, Vector2::zeros(), Request::None, false, true));
+        }
+        let out = out.unwrap();
+        prop_assert_eq!(out.state, State::Running);
+        prop_assert!((out.pose - Vector2::new(x, y)).norm() < 5.0 * LPC, "pose error {}", (out.pose - Vector2::new(x, y)).norm());
+    }
+}
+
+#[test]
+fn shoulder_forward_kinematics_converges() {
+    let robot = ShaoExo::new(ShaoParams {
+        base_radius: 1.0,
+        cuff_radius: 0.3,
+        cuff_distance: 1.0,
+        e1: 100f64.to_radians(),
+        e2: 0.0,
+        e3: 90f64.to_radians(),
+        e4: 90f64.to_radians(),
+        theta: 30f64.to_radians(),
+        phi: 30f64.to_radians(),
+        load: 1.0,
+    })
+    .unwrap();
+    let lpc = 1e-6;
+    let home = SVector::<f64, 3>::new(0.2, 0.3, 0.0);
+    let cfg = Config {
+        dt: 1e-3,
+        bounds: Bounds::uniform(0.0, 100.0).unwrap(),
+        drum_radius: 0.015,
+        length_per_count: lpc,
+        home,
+        watchdog_periods: 3,
+        stale_encoder_periods: 5,
+        max_encoder_step: 100_000,
+        workspace_min: SVector::repeat(-2.0),
+        workspace_max: SVector::repeat(2.0),
+        workspace_margin: 0.0,
+        max_speed: 100.0,
+        velocity_cutoff_hz: 30.0,
+        fk_iterations: 10,
+        fk_tolerance: 1e-5,
+        gravity_compensation: true,
+        force_scaling: true,
+        objective: Objective::MinNorm,
+    };
+    let mut low = LowLevel::new(robot, cfg);
+    let l0 = robot.kinematics(&home).unwrap().lengths;
+    let enc = |q: &SVector<f64, 3>| -> [i64; 4] {
+        let l = robot.kinematics(q).unwrap().lengths;
+        std::array::from_fn(|i| ((l[i] - l0[i]) / lpc).round() as i64)
+    };
+    let mut seq = 0;
+    let mut input = Input {
+        encoder_counts: enc(&home),
+        encoder_seq: 0,
+        command: Command {
+            seq: 0,
+            wrench: SVector::zeros(),
+        },
+        estop: false,
+        request: Request::Arm,
+    };
+    assert_eq!(low.step(&input).state, State::Armed);
+    input.request = Request::None;
+    let goal = SVector::<f64, 3>::new(0.5, 0.8, 0.1);
+    let mut out = None;
+    for k in 1..=300 {
+        seq += 1;
+        let q = home + (goal - home) * (k as f64 / 300.0);
+        input.encoder_counts = enc(&q);
+        input.encoder_seq = seq;
+        input.command.seq = seq;
+        out = Some(low.step(&input));
+    }
+    let out = out.unwrap();
+    assert_eq!(out.state, State::Running, "{:?}", out.fault);
+    assert!(
+        (out.pose - goal).norm() < 1e-4,
+        "pose error {}",
+        (out.pose - goal).norm()
+    );
+}
