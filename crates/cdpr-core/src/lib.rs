@@ -24,6 +24,7 @@ pub mod math;
 pub mod model;
 pub mod planar;
 pub mod shao;
+pub mod solve;
 pub mod wrist;
 
 pub use error::ModelError;

@@ -10,6 +10,9 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 
 mod commands;
+mod design;
+mod plot;
+mod session;
 
 /// Cable-driven rehabilitation robots: device designer, controller and simulator.
 ///
@@ -38,6 +41,45 @@ enum Command {
     /// W maps tensions (N) to the wrench on the end effector (planar: N; shoulder: N·m about
     /// the joint centre, global frame; wrist: N·m about the two joint axes).
     Kinematics(KinematicsArgs),
+    /// The main job: a hardware-in-the-loop session. Starts the plant, controller, HMI and
+    /// logger as separate processes over iceoryx2 shared memory and logs every topic to
+    /// MCAP (`runs/<timestamp>/session.mcap` by default; open it in Foxglove).
+    ///
+    /// With no flags: Sophia-4, the 8-target centre-out exercise, an impaired patient
+    /// (strength 30 %) and the adaptive controller, in realtime at 1 kHz (about 50 s).
+    /// `--lockstep` runs deterministically as fast as possible: the same seed gives the
+    /// same log, message for message.
+    Session(session::run::SessionArgs),
+    /// Role process: the simulated robot (hardware emulator). Normally started by `session`.
+    Plant(session::RoleArgs),
+    /// Role process: the PC/104 controller emulation. Normally started by `session`.
+    Controller(session::RoleArgs),
+    /// Role process: the therapist/patient interface. Normally started by `session`.
+    Hmi(session::RoleArgs),
+    /// Role process: the MCAP logger. Normally started by `session`.
+    Logger(LoggerArgs),
+    /// Static and wrench-feasible workspace of a device over its required workspace, the
+    /// share of it that the device covers, and the capacity margin map.
+    ///
+    /// Static: the load is held with f ≥ f_min (Shao: rank-3 W and non-negative minimum-sum
+    /// tensions under unit gravity). Wrench-feasible: the load plus every `--wrench` with
+    /// f_min ≤ f ≤ f_max (N). Shares are area-weighted (sr on Shao's sphere, m² or rad²).
+    Workspace(design::WorkspaceArgs),
+    /// Force and transmission indices over the workspace: Shao's LAFI/MFI/AFI, Sophia's
+    /// isotropic force i_F, Sanjuan's APLTI/GAPTI and the capacity margin.
+    #[command(subcommand)]
+    Index(design::IndexCommand),
+    /// An index or workspace ratio over a 1-D or 2-D grid of design parameters, in parallel,
+    /// with a progress bar; Ctrl-C stops and keeps (and writes) what is done.
+    ///
+    /// Example (Shao fig 8): `cdpr atlas -d shao-config1 -q coverage -x e1:0:120:1
+    /// -y e4:0:180:1 --set R=0.5 --set r=0.3 --tie e3=e4 -o out/fig8`.
+    Atlas(design::AtlasArgs),
+    /// Design optimisation over box-bounded parameters: grid search, a seeded GA, Nelder–Mead,
+    /// or GA followed by Nelder–Mead.
+    ///
+    /// Example (Sanjuan Table 1): `cdpr optimize -d wrist-cdwp -q gapti -m ga-nm --seed 1`.
+    Optimize(design::OptimizeArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -73,6 +115,18 @@ struct DevicePose {
 }
 
 #[derive(Args, Debug)]
+struct LoggerArgs {
+    #[command(flatten)]
+    role: session::RoleArgs,
+    /// The MCAP file to write.
+    #[arg(long, short = 'o', default_value = "session.mcap")]
+    out: PathBuf,
+    /// Close the log when nothing arrives for this long (s).
+    #[arg(long, default_value_t = 30.0)]
+    idle_timeout: f64,
+}
+
+#[derive(Args, Debug)]
 struct KinematicsArgs {
     #[command(flatten)]
     at: DevicePose,
@@ -88,6 +142,19 @@ fn main() -> ExitCode {
         Command::Device(DeviceCommand::Show { file, json }) => commands::device_show(&file, json),
         Command::Device(DeviceCommand::List { dir }) => commands::device_list(&dir),
         Command::Kinematics(a) => commands::kinematics(&a.at.device, &a.at.pose, a.json),
+        Command::Session(a) => session::run::run(&a).map(|_| ()),
+        Command::Plant(a) => session::plant::run(&a),
+        Command::Controller(a) => session::ctl::run(&a),
+        Command::Hmi(a) => session::hmi::run(&a),
+        Command::Logger(a) => session::logger::run(&session::logger::LoggerArgs {
+            prefix: a.role.prefix.clone(),
+            out: a.out.clone(),
+            idle_timeout: a.idle_timeout,
+        }),
+        Command::Workspace(a) => design::workspace(&a),
+        Command::Index(c) => design::index(&c),
+        Command::Atlas(a) => design::atlas(&a),
+        Command::Optimize(a) => design::optimize(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -146,6 +146,9 @@ pub struct Config<const N: usize, const M: usize> {
     pub drum_radius: f64,
     /// Cable length per encoder count (m).
     pub length_per_count: f64,
+    /// Cable compliance `1 / (E·A)` (1/N): the encoders measure the unstretched length paid
+    /// out, and a cable under tension `f` is `(1 + f / E·A)` times longer. 0 for rigid cables.
+    pub cable_compliance: f64,
     /// Pose at which the device is when it is armed (encoder calibration).
     pub home: SVector<f64, N>,
     /// Periods without a fresh command before SafeHold.
@@ -224,6 +227,7 @@ pub struct LowLevel<R, const N: usize, const M: usize> {
     encoder_silent: u32,
     last_command_seq: Option<u32>,
     command_silent: u32,
+    last_tensions: SVector<f64, M>,
 }
 
 impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
@@ -244,6 +248,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             encoder_silent: 0,
             last_command_seq: None,
             command_silent: 0,
+            last_tensions: cfg.bounds.min,
         }
     }
 
@@ -260,6 +265,16 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
     /// The device model.
     pub fn robot(&self) -> &R {
         &self.robot
+    }
+
+    /// The latest pose estimate (the home pose before arming).
+    pub fn pose(&self) -> SVector<f64, N> {
+        self.pose
+    }
+
+    /// The latest filtered velocity estimate.
+    pub fn velocity(&self) -> SVector<f64, N> {
+        self.velocity
     }
 
     fn go(&mut self, to: State, reason: Option<Fault>) -> Option<Transition> {
@@ -281,9 +296,16 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         self.go(State::Fault, Some(f))
     }
 
-    /// Cable lengths from encoder counts.
+    /// Geometric cable lengths from encoder counts: paid-out length stretched by the
+    /// tension commanded in the last period.
     fn lengths(&self, counts: &[i64; M]) -> SVector<f64, M> {
-        self.length_offset + counts_to_lengths(counts, self.cfg.length_per_count)
+        (self.length_offset + counts_to_lengths(counts, self.cfg.length_per_count))
+            .component_mul(&self.stretch())
+    }
+
+    /// `1 + f·c` per cable, with the last commanded tensions.
+    fn stretch(&self) -> SVector<f64, M> {
+        self.last_tensions.map(|f| 1.0 + f * self.cfg.cable_compliance)
     }
 
     /// Bounded Gauss–Newton fit of the pose to the measured lengths, from the last estimate.
@@ -564,6 +586,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             tensions = self.cfg.bounds.min;
         }
 
+        self.last_tensions = tensions;
         let exerted = self
             .robot
             .kinematics(&self.pose)

@@ -51,6 +51,7 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
         bounds: Bounds::uniform(5.0, 87.0).unwrap(),
         drum_radius: 0.016,
         length_per_count: lpc,
+        cable_compliance: 0.0,
         home: SVector::<f64, 2>::zeros(),
         watchdog_periods: 3,
         stale_encoder_periods: 5,

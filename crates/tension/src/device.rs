@@ -1070,29 +1070,24 @@ impl Workspace {
     }
 
     /// A grid of `n` × `n` poses covering the workspace (for checks and plots), SI.
-    /// For Shao's spherical workspace this spans α, β over ±half the central angles.
+    /// For Shao's spherical workspace these are the nodes of the default reading of the
+    /// main workspace (the spherical cap, see `docs/SHAO_WORKSPACE.md`), as zero-twist poses
+    /// (α, β, 0).
     pub fn grid(&self, n: usize) -> Vec<Vec<f64>> {
-        let n = n.max(2);
-        let lin = |lo: f64, hi: f64, i: usize| lo + (hi - lo) * i as f64 / (n - 1) as f64;
-        let mut out = Vec::with_capacity(n * n);
-        for i in 0..n {
-            for j in 0..n {
-                out.push(match self {
-                    Workspace::Planar { x, y } => vec![lin(x[0], x[1], i), lin(y[0], y[1], j)],
-                    Workspace::Spherical { horizontal, side } => vec![
-                        lin(-0.5 * horizontal, 0.5 * horizontal, i),
-                        lin(-0.5 * side, 0.5 * side, j),
-                        0.0,
-                    ],
-                    Workspace::Wrist { theta_x, theta_y } => {
-                        vec![
-                            lin(theta_x[0], theta_x[1], i),
-                            lin(theta_y[0], theta_y[1], j),
-                        ]
-                    }
-                });
-            }
-        }
-        out
+        self.samples(n, crate::workspace::ShaoReading::default())
+            .samples
+            .into_iter()
+            .map(|s| s.pose)
+            .collect()
+    }
+
+    /// The `n` × `n` sampling of the workspace with integration weights and plot
+    /// coordinates; `reading` chooses the reading of Shao's main workspace.
+    pub fn samples(
+        &self,
+        n: usize,
+        reading: crate::workspace::ShaoReading,
+    ) -> crate::workspace::SampleGrid {
+        crate::workspace::SampleGrid::for_workspace(self, n, reading)
     }
 }

@@ -7,5 +7,11 @@
 //! `thiserror` (library errors). It never depends on the controller, the simulator or the CLI.
 
 pub mod device;
+pub mod dispatch;
+pub mod reference;
+pub mod workspace;
+pub mod indices;
+pub mod atlas;
+pub mod optimize;
 
 pub use device::{Device, DeviceError, Model};

@@ -1,0 +1,170 @@
+//! Minimum-norm particular solution and orthonormal kernel basis of a full-row-rank W.
+//!
+//! Householder QR of Wᵀ (M × N): `Wᵀ = Q R`, `Q = H₀ H₁ … H_{N−1}`. Then
+//! * `f_p = Q [R⁻ᵀ w; 0]` is the minimum-norm solution of `W f = w` (it lies in the row
+//!   space of W, so it is orthogonal to the kernel);
+//! * the last `K = M − N` columns of Q are an orthonormal basis of ker W.
+//!
+//! This is backward stable (no normal equations), allocation-free and works for any
+//! N < M; every loop runs over a compile-time bound.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::{RANK_TOL, SolveError};
+use crate::math::sqrt;
+
+/// `f_p` and an orthonormal basis of ker W, for `W` of size N × M with `M = N + K`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kernel<const M: usize, const K: usize> {
+    /// The minimum-norm particular solution `W⁺ w`.
+    pub particular: [f64; M],
+    /// `K` orthonormal vectors spanning ker W.
+    pub basis: [[f64; M]; K],
+}
+
+/// The Householder factorisation of Wᵀ (its reflectors and R).
+#[derive(Clone, Copy, Debug)]
+pub struct Factor<const N: usize, const M: usize> {
+    /// Unit reflector vectors `v_k` (zero in entries `< k`); `H_k = I − 2 v_k v_kᵀ`.
+    /// A zero vector stands for `H_k = I`.
+    reflectors: [[f64; M]; N],
+    /// `r[j][k] = R_kj` for `k ≤ j` (row j of W after the reflections).
+    r: [[f64; M]; N],
+}
+
+#[inline]
+fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
+    a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+}
+
+/// `u ← (I − 2 v vᵀ) u`.
+#[inline]
+fn reflect<const M: usize>(v: &[f64; M], u: &mut [f64; M]) {
+    let d = 2.0 * dot(v, u);
+    for (ui, vi) in u.iter_mut().zip(v.iter()) {
+        *ui -= d * vi;
+    }
+}
+
+impl<const N: usize, const M: usize> Factor<N, M> {
+    /// Factorises Wᵀ. Errors with [`SolveError::RankDeficient`] when a row of W is (within
+    /// [`RANK_TOL`]) in the span of the previous ones, and with [`SolveError::Shape`] when
+    /// `N ≥ M`.
+    pub fn new(structure: &SMatrix<f64, N, M>) -> Result<Self, SolveError> {
+        if N >= M {
+            return Err(SolveError::Shape { dof: N, cables: M });
+        }
+        let mut r = [[0.0; M]; N];
+        for (dst, src) in r.iter_mut().zip(structure.row_iter()) {
+            for (d, s) in dst.iter_mut().zip(src.iter()) {
+                *d = *s;
+            }
+        }
+        let mut reflectors = [[0.0; M]; N];
+        for k in 0..N {
+            let Some((row, later)) = r.get_mut(k..).and_then(|rest| rest.split_first_mut()) else {
+                return Err(SolveError::Shape { dof: N, cables: M });
+            };
+            let row_norm = sqrt(dot(row, row));
+            // x = row[k..], alpha = −sign(x_k)‖x‖.
+            let mut v = [0.0; M];
+            let mut xk = 0.0;
+            for (i, (vi, xi)) in v.iter_mut().zip(row.iter()).enumerate() {
+                if i >= k {
+                    *vi = *xi;
+                }
+                if i == k {
+                    xk = *xi;
+                }
+            }
+            let xnorm = sqrt(dot(&v, &v));
+            if !(xnorm > RANK_TOL * row_norm) || !(row_norm > 0.0) {
+                return Err(SolveError::RankDeficient);
+            }
+            let alpha = if xk >= 0.0 { -xnorm } else { xnorm };
+            if let Some(vk) = v.get_mut(k) {
+                *vk -= alpha;
+            }
+            let vnorm = sqrt(dot(&v, &v));
+            if vnorm > 0.0 {
+                for vi in v.iter_mut() {
+                    *vi /= vnorm;
+                }
+            }
+            // The row itself becomes alpha·e_k (plus its untouched leading entries).
+            for (i, ri) in row.iter_mut().enumerate() {
+                if i == k {
+                    *ri = alpha;
+                } else if i > k {
+                    *ri = 0.0;
+                }
+            }
+            for other in later.iter_mut() {
+                reflect(&v, other);
+            }
+            if let Some(slot) = reflectors.get_mut(k) {
+                *slot = v;
+            }
+        }
+        Ok(Self { reflectors, r })
+    }
+
+    /// `u ← Q u = H₀ H₁ … H_{N−1} u`.
+    #[inline]
+    fn apply_q(&self, u: &mut [f64; M]) {
+        for v in self.reflectors.iter().rev() {
+            reflect(v, u);
+        }
+    }
+
+    /// The minimum-norm solution of `W f = w`.
+    pub fn particular(&self, wrench: &SVector<f64, N>) -> [f64; M] {
+        // Rᵀ y = w by forward substitution: y_i = (w_i − Σ_{k<i} R_ki y_k) / R_ii.
+        let mut y = [0.0; M];
+        for (i, (row, wi)) in self.r.iter().zip(wrench.iter()).enumerate() {
+            let mut acc = *wi;
+            let mut diag = 1.0;
+            for (k, (rki, yk)) in row.iter().zip(y.iter()).enumerate() {
+                if k < i {
+                    acc -= rki * yk;
+                } else if k == i {
+                    diag = *rki;
+                }
+            }
+            if let Some(yi) = y.get_mut(i) {
+                *yi = acc / diag;
+            }
+        }
+        self.apply_q(&mut y);
+        y
+    }
+
+    /// Column `N + t` of Q: the `t`-th orthonormal kernel vector (`t < M − N`).
+    pub fn kernel_vector(&self, t: usize) -> [f64; M] {
+        let mut u = [0.0; M];
+        if let Some(e) = u.get_mut(N + t) {
+            *e = 1.0;
+        }
+        self.apply_q(&mut u);
+        u
+    }
+}
+
+/// `f_p = W⁺ w` and an orthonormal basis of ker W (dimension `K = M − N`).
+pub fn decompose<const N: usize, const M: usize, const K: usize>(
+    structure: &SMatrix<f64, N, M>,
+    wrench: &SVector<f64, N>,
+) -> Result<Kernel<M, K>, SolveError> {
+    if N + K != M {
+        return Err(SolveError::Shape { dof: N, cables: M });
+    }
+    let qr = Factor::new(structure)?;
+    let mut basis = [[0.0; M]; K];
+    for (t, b) in basis.iter_mut().enumerate() {
+        *b = qr.kernel_vector(t);
+    }
+    Ok(Kernel {
+        particular: qr.particular(wrench),
+        basis,
+    })
+}

@@ -1,0 +1,574 @@
+//! Tension distribution: exact, allocation-free solvers for `W f = w` with cable bounds.
+//!
+//! Given a structure matrix `W` (N × M), a wrench `w` (N) and per-cable bounds
+//! `f_min ≤ f ≤ f_max`, the solvers here compute
+//!
+//! * **minimum norm** ([`Objective::MinNorm`]): `min ½‖f‖²` s.t. `W f = w`, bounds — eq 2 of
+//!   the Sophia paper (Rosati et al.); with `f_max = +∞` it is eq 2 without the upper bound;
+//! * **minimum sum** ([`Objective::MinSum`]): `min Σ f` s.t. the same constraints — the
+//!   "minimum tension sum" condition of Shao et al. (eq 14).
+//!
+//! Every solution is written as `f = f_p + N z`, where `f_p = W⁺ w` is the minimum-norm
+//! particular solution and `N` an orthonormal basis of ker W (see [`kernel`]). Because
+//! `f_p ⟂ ker W`, `‖f‖² = ‖f_p‖² + ‖z‖²`, and the bounds become half-spaces in `z`:
+//!
+//! * **m = n + 1** ([`line`]): the bounds cut the kernel line into an interval for `z = λ`;
+//!   the minimum-norm solution is the unconstrained optimum `λ = 0` clamped into it, the
+//!   minimum-sum solution the end of the interval where `Σ f` is smallest.
+//! * **m = n + 2** ([`polygon`]): the bounds cut the kernel plane into a convex polygon
+//!   (the intersection of up to 2m half-planes); the minimum-norm solution is the point of
+//!   the polygon nearest the origin, found by checking the origin, then the projections on
+//!   every violated edge line, then every vertex (with its KKT multipliers), all in
+//!   fixed-size loops. This is the continuous "geometric" algorithm the paper asks for, not
+//!   the nearest-pair decomposition.
+//! * Sophia-3's explicit formula (eq 3) is [`sophia3_explicit`].
+//!
+//! **Force scaling** (the Sophia paper, figs 7–8): [`solve_scaled`] returns the tensions for
+//! the largest feasible multiple `s·w`, `0 ≤ s ≤ 1`, so that the exerted wrench keeps the
+//! requested direction, `f_min` still holds and no single cable is clamped. `s` is computed
+//! exactly (no bisection): the set of feasible `s` is an interval whose ends are given by
+//! Farkas certificates — pairs of bounds on the kernel line (m = n + 1) or pairs and triples
+//! of half-planes in the kernel plane (m = n + 2) — each of which is linear in `s`.
+//!
+//! Infeasible problems are errors ([`SolveError::Infeasible`]) carrying the reason (which
+//! cables' bounds contradict each other); no made-up tension is ever returned. Nothing here
+//! allocates or panics; every loop has a fixed, compile-time bound.
+
+use core::fmt;
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::error::ModelError;
+use crate::model::CableRobot;
+
+pub mod kernel;
+pub mod line;
+pub mod polygon;
+
+mod explicit;
+
+pub use explicit::sophia3_explicit;
+
+/// Relative tolerance used to accept a bound as satisfied (scaled by the largest tension,
+/// bound or particular-solution magnitude of the problem). Cables within this distance of
+/// a bound are reported as active and set exactly onto it.
+pub const FEAS_TOL: f64 = 1e-11;
+
+/// A row of W whose distance to the span of the previous rows is below this fraction of
+/// its own norm makes W rank deficient (the solvers refuse it rather than return tensions
+/// with a residual they cannot vouch for).
+pub const RANK_TOL: f64 = 1e-9;
+
+/// Per-cable tension bounds `min ≤ f ≤ max` (N).
+///
+/// `min` must be finite; `max` may be `+∞` (no upper bound, eq 2 without its upper
+/// constraint). Any NaN, `−∞` or `min > max` is rejected by every solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds<const M: usize> {
+    /// Lower bounds `f_min` (N).
+    pub min: SVector<f64, M>,
+    /// Upper bounds `f_max` (N); `f64::INFINITY` for "no upper bound".
+    pub max: SVector<f64, M>,
+}
+
+impl<const M: usize> Bounds<M> {
+    /// Bounds from two vectors, validated.
+    pub fn new(min: SVector<f64, M>, max: SVector<f64, M>) -> Result<Self, SolveError> {
+        let b = Self { min, max };
+        b.validate()?;
+        Ok(b)
+    }
+
+    /// The same `[min, max]` for every cable, validated.
+    pub fn uniform(min: f64, max: f64) -> Result<Self, SolveError> {
+        Self::new(SVector::repeat(min), SVector::repeat(max))
+    }
+
+    /// Lower bounds only (`max = +∞`), validated.
+    pub fn lower(min: f64) -> Result<Self, SolveError> {
+        Self::uniform(min, f64::INFINITY)
+    }
+
+    /// Whether any cable has a finite upper bound.
+    pub fn has_upper(&self) -> bool {
+        self.max.iter().any(|v| v.is_finite())
+    }
+
+    /// Checks finiteness and ordering.
+    pub fn validate(&self) -> Result<(), SolveError> {
+        for (index, (lo, hi)) in self.min.iter().zip(self.max.iter()).enumerate() {
+            if !lo.is_finite() {
+                return Err(SolveError::NonFinite {
+                    input: Input::LowerBound,
+                    index,
+                });
+            }
+            if hi.is_nan() || *hi == f64::NEG_INFINITY {
+                return Err(SolveError::NonFinite {
+                    input: Input::UpperBound,
+                    index,
+                });
+            }
+            if lo > hi {
+                return Err(SolveError::InvalidBounds { cable: index });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the tensions should minimise.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Objective {
+    /// `min ½‖f‖²` (eq 2 of the Sophia paper).
+    MinNorm,
+    /// `min Σ f` (Shao et al., eq 14 under the minimum tension sum condition).
+    MinSum,
+}
+
+/// Whether the wrench may be scaled down to stay within `f_max`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Scaling {
+    /// The full wrench is required (`s = 1`); otherwise the problem is infeasible.
+    Off,
+    /// The largest feasible `s·w`, `0 ≤ s ≤ 1` (force scaling, figs 7–8 of the Sophia paper).
+    Largest,
+}
+
+/// The algorithm that produced a [`Solution`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// m = n + 1, minimum norm: clamped unconstrained optimum on the kernel line.
+    LineMinNorm,
+    /// m = n + 1, minimum sum: the optimal end of the kernel-line interval.
+    LineMinSum,
+    /// m = n + 2, minimum norm: the point of the kernel polygon nearest the origin.
+    PolygonMinNorm,
+    /// m = n + 2, minimum sum: the optimal vertex of the kernel polygon.
+    PolygonMinSum,
+    /// Sophia-3's explicit formula (eq 3): `f = f̃_i + β h`.
+    Sophia3Explicit,
+}
+
+impl Method {
+    /// A short lowercase name (for logs and JSON).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::LineMinNorm => "line-min-norm",
+            Method::LineMinSum => "line-min-sum",
+            Method::PolygonMinNorm => "polygon-min-norm",
+            Method::PolygonMinSum => "polygon-min-sum",
+            Method::Sophia3Explicit => "sophia3-explicit",
+        }
+    }
+
+    /// The objective this method minimises.
+    pub fn objective(self) -> Objective {
+        match self {
+            Method::LineMinSum | Method::PolygonMinSum => Objective::MinSum,
+            _ => Objective::MinNorm,
+        }
+    }
+}
+
+/// Where a cable's tension sits relative to its bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Active {
+    /// Strictly between the bounds.
+    #[default]
+    Free,
+    /// Exactly at `f_min`.
+    Lower,
+    /// Exactly at `f_max`.
+    Upper,
+}
+
+/// A set of cables (bit `i` = cable `i`, 0-based; cables beyond 32 are not recorded).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct CableSet(pub u32);
+
+impl CableSet {
+    /// The empty set.
+    pub const EMPTY: CableSet = CableSet(0);
+
+    /// Adds cable `i`.
+    #[inline]
+    pub fn with(self, i: usize) -> Self {
+        if i < 32 { CableSet(self.0 | (1 << i)) } else { self }
+    }
+
+    /// Whether cable `i` is in the set.
+    #[inline]
+    pub fn contains(self, i: usize) -> bool {
+        i < 32 && self.0 & (1 << i) != 0
+    }
+
+    /// Whether the set is empty.
+    #[inline]
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// Number of cables in the set.
+    #[inline]
+    pub fn len(self) -> u32 {
+        self.0.count_ones()
+    }
+}
+
+impl fmt::Display for CableSet {
+    /// Lists the cables 1-based, as in the papers: `{1, 3}`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("{")?;
+        let mut first = true;
+        for i in 0..32 {
+            if self.contains(i) {
+                if !first {
+                    f.write_str(", ")?;
+                }
+                write!(f, "{}", i + 1)?;
+                first = false;
+            }
+        }
+        f.write_str("}")
+    }
+}
+
+/// Why no tension vector satisfies `W f = s·w` and the bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Infeasibility {
+    /// The lower bounds of the cables in `lower` and the upper bounds of the cables in
+    /// `upper` cannot hold together with `W f = w` (a Farkas certificate: a non-negative
+    /// combination of these bounds contradicts the equilibrium). With only lower bounds
+    /// involved, the pose is outside the wrench-feasible workspace for this wrench.
+    BoundsConflict {
+        /// Cables whose `f_min` takes part in the contradiction.
+        lower: CableSet,
+        /// Cables whose `f_max` takes part in the contradiction.
+        upper: CableSet,
+    },
+    /// The kernel of W has no component along this cable, so `W f = w` fixes its tension,
+    /// and the fixed value is outside its bounds.
+    FixedCable {
+        /// The cable (0-based).
+        cable: usize,
+    },
+    /// The kernel vector is not strictly one-signed: the pose is outside the wrench-closure
+    /// workspace, which the explicit formula (eq 3) needs (`h > 0`).
+    KernelNotPositive {
+        /// A cable (0-based) where `h` is not strictly positive.
+        cable: usize,
+    },
+    /// The problem sits on the feasibility boundary within the solver's tolerance
+    /// ([`FEAS_TOL`]); no tension vector could be certified.
+    Borderline,
+}
+
+impl fmt::Display for Infeasibility {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Infeasibility::BoundsConflict { lower, upper } => {
+                write!(f, "the bounds contradict the equilibrium: ")?;
+                match (lower.is_empty(), upper.is_empty()) {
+                    (false, true) => write!(f, "f_min of cables {lower}"),
+                    (true, false) => write!(f, "f_max of cables {upper}"),
+                    _ => write!(f, "f_min of cables {lower} with f_max of cables {upper}"),
+                }
+            }
+            Infeasibility::FixedCable { cable } => write!(
+                f,
+                "the equilibrium fixes the tension of cable {} outside its bounds",
+                cable + 1
+            ),
+            Infeasibility::KernelNotPositive { cable } => write!(
+                f,
+                "the kernel of W is not strictly positive (cable {}): outside the wrench-closure workspace",
+                cable + 1
+            ),
+            Infeasibility::Borderline => {
+                write!(f, "on the feasibility boundary within the solver tolerance")
+            }
+        }
+    }
+}
+
+/// Which input a [`SolveError::NonFinite`] refers to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Input {
+    /// The structure matrix W (index: column-major, `row + N·column`).
+    Structure,
+    /// The wrench w.
+    Wrench,
+    /// The lower bounds f_min.
+    LowerBound,
+    /// The upper bounds f_max (which may be `+∞`, but not NaN or `−∞`).
+    UpperBound,
+}
+
+/// Why a tension problem was rejected. Small and `Copy`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SolveError {
+    /// An input number is NaN or infinite.
+    NonFinite {
+        /// Which input.
+        input: Input,
+        /// Index inside it.
+        index: usize,
+    },
+    /// `f_min > f_max` for this cable (0-based).
+    InvalidBounds {
+        /// The cable.
+        cable: usize,
+    },
+    /// No solver for this shape (the solvers handle m = n + 1 and m = n + 2).
+    Shape {
+        /// Rows of W (degrees of freedom).
+        dof: usize,
+        /// Columns of W (cables).
+        cables: usize,
+    },
+    /// W does not have full row rank (within [`RANK_TOL`]).
+    RankDeficient,
+    /// No tensions within the bounds produce the wrench (outside the workspace).
+    Infeasible(Infeasibility),
+    /// The device model rejected the pose ([`solve_robot`]).
+    Model(ModelError),
+}
+
+impl From<ModelError> for SolveError {
+    fn from(e: ModelError) -> Self {
+        SolveError::Model(e)
+    }
+}
+
+impl From<Infeasibility> for SolveError {
+    fn from(e: Infeasibility) -> Self {
+        SolveError::Infeasible(e)
+    }
+}
+
+impl fmt::Display for SolveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            SolveError::NonFinite { input, index } => {
+                let what = match input {
+                    Input::Structure => "structure matrix entry",
+                    Input::Wrench => "wrench component",
+                    Input::LowerBound => "lower bound of cable",
+                    Input::UpperBound => "upper bound of cable",
+                };
+                write!(f, "{what} {index} is not a finite number")
+            }
+            SolveError::InvalidBounds { cable } => {
+                write!(f, "cable {} has f_min > f_max", cable + 1)
+            }
+            SolveError::Shape { dof, cables } => write!(
+                f,
+                "no tension solver for {dof} degrees of freedom and {cables} cables (needs m = n + 1 or n + 2)"
+            ),
+            SolveError::RankDeficient => write!(f, "the structure matrix is rank deficient"),
+            SolveError::Infeasible(r) => write!(f, "infeasible: {r}"),
+            SolveError::Model(e) => write!(f, "model: {e}"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for SolveError {}
+
+/// A tension distribution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solution<const M: usize> {
+    /// Cable tensions f (N). `W f = scale · w` and `f_min ≤ f ≤ f_max` hold.
+    pub tensions: SVector<f64, M>,
+    /// Which bound each cable sits on (cables on a bound are set exactly onto it).
+    pub active: [Active; M],
+    /// The algorithm used.
+    pub method: Method,
+    /// The force-scaling factor `s ∈ [0, 1]`: the tensions produce `s·w`. Always 1 unless
+    /// [`Scaling::Largest`] was asked for and the full wrench is out of reach.
+    pub scale: f64,
+}
+
+impl<const M: usize> Solution<M> {
+    /// Cables at their lower bound.
+    pub fn at_lower(&self) -> CableSet {
+        self.set_of(Active::Lower)
+    }
+
+    /// Cables at their upper bound.
+    pub fn at_upper(&self) -> CableSet {
+        self.set_of(Active::Upper)
+    }
+
+    fn set_of(&self, which: Active) -> CableSet {
+        self.active
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| **a == which)
+            .fold(CableSet::EMPTY, |s, (i, _)| s.with(i))
+    }
+
+    /// `Σ f`.
+    pub fn sum(&self) -> f64 {
+        self.tensions.sum()
+    }
+
+    /// `‖W f − s·w‖₂`: how far the tensions are from exerting the (scaled) wrench.
+    pub fn residual<const N: usize>(
+        &self,
+        structure: &SMatrix<f64, N, M>,
+        wrench: &SVector<f64, N>,
+    ) -> f64 {
+        crate::math::sqrt((structure * self.tensions - wrench * self.scale).norm_squared())
+    }
+}
+
+/// Checks that W and w are finite and the bounds valid.
+pub fn validate<const N: usize, const M: usize>(
+    structure: &SMatrix<f64, N, M>,
+    wrench: &SVector<f64, N>,
+    bounds: &Bounds<M>,
+) -> Result<(), SolveError> {
+    if let Some(index) = structure.iter().position(|v| !v.is_finite()) {
+        return Err(SolveError::NonFinite {
+            input: Input::Structure,
+            index,
+        });
+    }
+    if let Some(index) = wrench.iter().position(|v| !v.is_finite()) {
+        return Err(SolveError::NonFinite {
+            input: Input::Wrench,
+            index,
+        });
+    }
+    bounds.validate()
+}
+
+/// Solves the tension problem for the full wrench (`s = 1`), dispatching on the shape:
+/// m = n + 1 to [`line::solve`], m = n + 2 to [`polygon::solve`].
+pub fn solve<const N: usize, const M: usize>(
+    structure: &SMatrix<f64, N, M>,
+    wrench: &SVector<f64, N>,
+    bounds: &Bounds<M>,
+    objective: Objective,
+) -> Result<Solution<M>, SolveError> {
+    if M == N + 1 {
+        line::solve(structure, wrench, bounds, objective)
+    } else if M == N + 2 {
+        polygon::solve(structure, wrench, bounds, objective)
+    } else {
+        Err(SolveError::Shape { dof: N, cables: M })
+    }
+}
+
+/// Like [`solve`], with force scaling: the tensions for the largest feasible `s·w`,
+/// `0 ≤ s ≤ 1` (returned in [`Solution::scale`]).
+pub fn solve_scaled<const N: usize, const M: usize>(
+    structure: &SMatrix<f64, N, M>,
+    wrench: &SVector<f64, N>,
+    bounds: &Bounds<M>,
+    objective: Objective,
+) -> Result<Solution<M>, SolveError> {
+    if M == N + 1 {
+        line::solve_scaled(structure, wrench, bounds, objective)
+    } else if M == N + 2 {
+        polygon::solve_scaled(structure, wrench, bounds, objective)
+    } else {
+        Err(SolveError::Shape { dof: N, cables: M })
+    }
+}
+
+/// Tensions for a device at pose `q`.
+///
+/// `wrench` is the wrench the cables must exert; `None` takes the device's own load
+/// ([`CableRobot::holding_wrench`]: gravity for the planar robots and the wrist, unit
+/// gravity at the cuff centre for Shao's exoskeleton).
+pub fn solve_robot<R, const N: usize, const M: usize>(
+    robot: &R,
+    q: &SVector<f64, N>,
+    wrench: Option<&SVector<f64, N>>,
+    bounds: &Bounds<M>,
+    objective: Objective,
+    scaling: Scaling,
+) -> Result<Solution<M>, SolveError>
+where
+    R: CableRobot<N, M> + ?Sized,
+{
+    let k = robot.kinematics(q)?;
+    let w = match wrench {
+        Some(w) => *w,
+        None => robot.holding_wrench(q)?,
+    };
+    match scaling {
+        Scaling::Off => solve(&k.structure, &w, bounds, objective),
+        Scaling::Largest => solve_scaled(&k.structure, &w, bounds, objective),
+    }
+}
+
+/// Feasibility tolerance for a problem whose tensions, bounds and particular solution are
+/// at most `scale` in magnitude.
+#[inline]
+pub(crate) fn tolerance(scale: f64) -> f64 {
+    FEAS_TOL * scale.max(f64::MIN_POSITIVE)
+}
+
+/// Magnitude used for the tolerance: the largest |f_min|, finite |f_max| and |f_p|.
+pub(crate) fn magnitude<const M: usize>(bounds: &Bounds<M>, particular: &[f64; M]) -> f64 {
+    let mut s = 0.0_f64;
+    for ((lo, hi), p) in bounds
+        .min
+        .iter()
+        .zip(bounds.max.iter())
+        .zip(particular.iter())
+    {
+        s = s.max(lo.abs()).max(p.abs());
+        if hi.is_finite() {
+            s = s.max(hi.abs());
+        }
+    }
+    s
+}
+
+/// Builds the solution: snaps cables within `tol` of a bound exactly onto it, records
+/// which bound is active, and returns an error if a cable is farther than `tol` outside.
+pub(crate) fn finish<const M: usize>(
+    f: [f64; M],
+    bounds: &Bounds<M>,
+    tol: f64,
+    method: Method,
+    scale: f64,
+) -> Result<Solution<M>, SolveError> {
+    let mut tensions = SVector::<f64, M>::zeros();
+    let mut active = [Active::Free; M];
+    for ((((t, a), v), lo), hi) in tensions
+        .iter_mut()
+        .zip(active.iter_mut())
+        .zip(f.iter())
+        .zip(bounds.min.iter())
+        .zip(bounds.max.iter())
+    {
+        let v = *v;
+        if !v.is_finite() || v < lo - tol || v > hi + tol {
+            return Err(SolveError::Infeasible(Infeasibility::Borderline));
+        }
+        if v <= lo + tol {
+            *t = *lo;
+            *a = Active::Lower;
+        } else if v >= hi - tol {
+            *t = *hi;
+            *a = Active::Upper;
+        } else {
+            *t = v;
+        }
+    }
+    Ok(Solution {
+        tensions,
+        active,
+        method,
+        scale,
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,1243 @@
+//! The device-designer commands: `cdpr workspace`, `cdpr index`, `cdpr atlas` and
+//! `cdpr optimize`. Each prints its figures and, with `--out DIR`, writes a plot (PNG, SVG)
+//! with its data (CSV, JSON) into DIR.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result, bail};
+use cdpr_core::nalgebra::SVector;
+use cdpr_core::shao::ShaoParams;
+use cdpr_core::wrist::{Wrist, WristParams};
+use clap::{Args, Subcommand, ValueEnum};
+use serde_json::json;
+use tension::atlas::{self, Axis, RunOptions, Status};
+use tension::device::{Device, Model, Workspace};
+use tension::indices::{
+    self, LafiSign, ShaoEvaluator, WristAxes, WristLever, WristReading,
+};
+use tension::optimize::{self, GaSettings};
+use tension::workspace::{SampleGrid, ShaoReading};
+
+use crate::commands::load_device;
+use crate::plot::{Heatmap, LineChart};
+
+// ---------------------------------------------------------------------------------------
+// Shared options.
+// ---------------------------------------------------------------------------------------
+
+/// Reading of Shao's main workspace (see docs/SHAO_WORKSPACE.md).
+#[derive(Clone, Copy, Debug, ValueEnum, Default)]
+pub enum ReadingArg {
+    /// Spherical cap of half-angle 60° about the initial arm direction (the default; it
+    /// reproduces the paper's MFI values).
+    #[default]
+    Cap,
+    /// Spherical rectangle bounded by the four great circles at ±60° projection angle.
+    ProjectionRectangle,
+    /// Box of eq 2's Euler angles α, β ∈ ±60°.
+    EulerBox,
+}
+
+impl From<ReadingArg> for ShaoReading {
+    fn from(r: ReadingArg) -> Self {
+        match r {
+            ReadingArg::Cap => ShaoReading::Cap,
+            ReadingArg::ProjectionRectangle => ShaoReading::ProjectionRectangle,
+            ReadingArg::EulerBox => ShaoReading::EulerBox,
+        }
+    }
+}
+
+/// Sign convention of Shao's LAFI (eq 12).
+#[derive(Clone, Copy, Debug, ValueEnum, Default)]
+pub enum SignArg {
+    /// −Σ τ_i s_i·ᴳt: the force pressing the arm toward the shoulder (positive; default).
+    #[default]
+    Compressive,
+    /// Σ τ_i s_i·ᴳt as printed (negative, since s_i points back to the shoulder cuff).
+    AsPrinted,
+    /// Σ |τ_i s_i·ᴳt|.
+    Absolute,
+}
+
+impl From<SignArg> for LafiSign {
+    fn from(s: SignArg) -> Self {
+        match s {
+            SignArg::Compressive => LafiSign::Compressive,
+            SignArg::AsPrinted => LafiSign::AsPrinted,
+            SignArg::Absolute => LafiSign::Absolute,
+        }
+    }
+}
+
+/// Torque axes of the wrist APLTI (eq 20).
+#[derive(Clone, Copy, Debug, ValueEnum, Default)]
+pub enum AxesArg {
+    /// Fixed base-frame x̂, ŷ (default).
+    #[default]
+    Base,
+    /// The universal joint's axes R(y,θy)·x̂ and ŷ.
+    Joint,
+    /// The moving platform's axes R·x̂, R·ŷ.
+    Platform,
+}
+
+/// Lever arm of the wrist's unit torques (eq 17).
+#[derive(Clone, Copy, Debug, ValueEnum, Default)]
+pub enum LeverArg {
+    /// From the joint centre B_o, so ‖r‖ = √(Rb² + hb²) as eq 19 says (default).
+    #[default]
+    JointCentre,
+    /// ᵒB_i from the base origin A_o, normalised by its own length.
+    BaseOrigin,
+    /// ᵒB_i from A_o, normalised by eq 19's √(Rb² + hb²).
+    BaseOriginEq19,
+}
+
+fn wrist_reading(axes: AxesArg, lever: LeverArg) -> WristReading {
+    WristReading {
+        axes: match axes {
+            AxesArg::Base => WristAxes::Base,
+            AxesArg::Joint => WristAxes::Joint,
+            AxesArg::Platform => WristAxes::Platform,
+        },
+        lever: match lever {
+            LeverArg::JointCentre => WristLever::JointCentre,
+            LeverArg::BaseOrigin => WristLever::BaseOrigin,
+            LeverArg::BaseOriginEq19 => WristLever::BaseOriginEq19,
+        },
+    }
+}
+
+/// Options every designer command shares.
+#[derive(Args, Debug, Clone)]
+pub struct Common {
+    /// A device file, or the name of one in devices/ (e.g. `shao-config1`, `sophia4`,
+    /// `wrist-cdwp`).
+    #[arg(long, short = 'd')]
+    pub device: String,
+    /// Workspace samples per side: the required workspace is sampled on an N × N grid of
+    /// nodes that includes its boundary (Shao: N radii × N azimuths of the cap).
+    #[arg(long, short = 'n', default_value_t = 41)]
+    pub samples: usize,
+    /// Reading of Shao's main workspace (ignored for the other families).
+    #[arg(long, value_enum, default_value_t = ReadingArg::Cap)]
+    pub reading: ReadingArg,
+    /// Write the plot (PNG, SVG) and its data (CSV, JSON) into this directory.
+    #[arg(long, short = 'o')]
+    pub out: Option<PathBuf>,
+}
+
+fn grid_of(d: &Device, c: &Common) -> Result<SampleGrid> {
+    if c.samples < 2 || c.samples > 2001 {
+        bail!("--samples = {} is out of range; allowed: 2..=2001", c.samples);
+    }
+    Ok(d.workspace.samples(c.samples, c.reading.into()))
+}
+
+fn plot_points(grid: &SampleGrid, d: &Device) -> Vec<[f64; 2]> {
+    let angles = !matches!(d.workspace, Workspace::Planar { .. });
+    grid.samples
+        .iter()
+        .map(|s| {
+            if angles {
+                s.plot.map(f64::to_degrees)
+            } else {
+                s.plot
+            }
+        })
+        .collect()
+}
+
+fn heatmap(
+    d: &Device,
+    grid: &SampleGrid,
+    title: String,
+    value_label: &str,
+    values: Vec<Option<f64>>,
+    contours: Vec<f64>,
+) -> Heatmap {
+    Heatmap {
+        title,
+        x_label: grid.plot_axes[0].to_string(),
+        y_label: grid.plot_axes[1].to_string(),
+        value_label: value_label.to_string(),
+        na: grid.na,
+        nb: grid.nb,
+        periodic_b: grid.periodic_b,
+        points: plot_points(grid, d),
+        values,
+        contours,
+        range: None,
+    }
+}
+
+fn write_plot(out: &Option<PathBuf>, name: &str, h: &Heatmap, summary: &serde_json::Value) -> Result<()> {
+    if let Some(dir) = out {
+        let files = h.write(&dir.join(name))?;
+        let sum = dir.join(format!("{name}-summary.json"));
+        std::fs::write(&sum, serde_json::to_string_pretty(summary)?)
+            .with_context(|| format!("cannot write {}", sum.display()))?;
+        for f in files.iter().chain(std::iter::once(&sum)) {
+            println!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+fn device_label(d: &Device) -> String {
+    d.source
+        .as_ref()
+        .and_then(|p| p.file_stem())
+        .map_or_else(|| d.name.clone(), |s| s.to_string_lossy().to_string())
+}
+
+fn deg(v: f64) -> f64 {
+    v.to_degrees()
+}
+
+fn shao_params_label(p: &ShaoParams) -> String {
+    format!(
+        "R={} r={} e1={:.0}° e2={:.0}° e3={:.0}° e4={:.0}°",
+        p.base_radius,
+        p.cuff_radius,
+        deg(p.e1),
+        deg(p.e2),
+        deg(p.e3),
+        deg(p.e4)
+    )
+}
+
+fn wrist_params_label(p: &WristParams) -> String {
+    format!(
+        "Ra={:.2} Rb={:.2} h={:.1} hb={:.1} mm",
+        p.ra * 1e3,
+        p.rb * 1e3,
+        p.h * 1e3,
+        p.hb * 1e3
+    )
+}
+
+// ---------------------------------------------------------------------------------------
+// cdpr workspace
+// ---------------------------------------------------------------------------------------
+
+/// Arguments of `cdpr workspace`.
+#[derive(Args, Debug)]
+pub struct WorkspaceArgs {
+    #[command(flatten)]
+    common: Common,
+    /// An extra wrench the cables must exert on top of holding the device's load, in the
+    /// device's wrench units (planar `fx,fy` in N; shoulder `tx,ty,tz` in N·m; wrist
+    /// `tx,ty` in N·m); repeat for several (the vertices of a required wrench set). Without
+    /// it only the load is held.
+    #[arg(long, short = 'w', allow_hyphen_values = true)]
+    wrench: Vec<String>,
+}
+
+/// `cdpr workspace`.
+pub fn workspace(a: &WorkspaceArgs) -> Result<()> {
+    let d = load_device(&a.common.device)?;
+    let grid = grid_of(&d, &a.common)?;
+    let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
+    let wrenches: Vec<Vec<f64>> = a
+        .wrench
+        .iter()
+        .map(|w| d.model.parse_wrench(w).map_err(anyhow::Error::from))
+        .collect::<Result<_>>()?;
+    let mut static_in = Vec::with_capacity(grid.len());
+    let mut feasible_in = Vec::with_capacity(grid.len());
+    let mut margins = Vec::with_capacity(grid.len());
+    for s in &grid.samples {
+        let (st, fe, m) = match &d.model {
+            Model::Planar3(r) => node(r, &s.pose, &wrenches, f_min, f_max)?,
+            Model::Planar4(r) => node(r, &s.pose, &wrenches, f_min, f_max)?,
+            Model::Shao(r) => node(r, &s.pose, &wrenches, f_min, f_max)?,
+            Model::Wrist(r) => node(r, &s.pose, &wrenches, f_min, f_max)?,
+        };
+        static_in.push(st);
+        feasible_in.push(fe);
+        margins.push(m);
+    }
+    let total = grid.total_weight();
+    let ratio = |v: &[bool]| {
+        grid.samples
+            .iter()
+            .zip(v)
+            .filter(|(_, inside)| **inside)
+            .map(|(s, _)| s.weight)
+            .sum::<f64>()
+            / total
+    };
+    let static_ratio = ratio(&static_in);
+    let feasible_ratio = ratio(&feasible_in);
+    let unit = if matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) {
+        "N"
+    } else {
+        "N·m"
+    };
+    println!("device: {} ({})", d.name, device_label(&d));
+    println!("samples: {} ({} × {})", grid.len(), grid.na, grid.nb);
+    println!(
+        "static workspace (load held with f ≥ f_min = {f_min} N, no upper bound): {:.2} % of the required workspace",
+        100.0 * static_ratio
+    );
+    println!(
+        "wrench-feasible workspace (load{} with {f_min} ≤ f ≤ {f_max} N): {:.2} %",
+        if wrenches.is_empty() {
+            String::new()
+        } else {
+            format!(" plus {} wrench(es)", wrenches.len())
+        },
+        100.0 * feasible_ratio
+    );
+    let finite: Vec<f64> = margins.iter().flatten().copied().collect();
+    if let Some(min) = finite.iter().copied().reduce(f64::min) {
+        println!("capacity margin of the load: min {min:.4} {unit}");
+    }
+    let summary = json!({
+        "device": d.name, "samples": grid.len(), "static_ratio": static_ratio,
+        "wrench_feasible_ratio": feasible_ratio, "f_min": f_min, "f_max": f_max,
+        "wrenches": wrenches,
+    });
+    let h = heatmap(
+        &d,
+        &grid,
+        format!(
+            "{}: capacity margin of the load, f ∈ [{f_min}, {f_max}] N (≥ 0: wrench-feasible)",
+            d.name
+        ),
+        &format!("capacity margin ({unit})"),
+        margins,
+        vec![0.0],
+    );
+    write_plot(&a.common.out, "workspace", &h, &summary)
+}
+
+type NodeResult = (bool, bool, Option<f64>);
+
+fn node<R, const N: usize, const M: usize>(
+    r: &R,
+    pose: &[f64],
+    wrenches: &[Vec<f64>],
+    f_min: f64,
+    f_max: f64,
+) -> Result<NodeResult>
+where
+    R: cdpr_core::CableRobot<N, M>,
+{
+    let q = SVector::<f64, N>::from_iterator(pose.iter().copied());
+    let st = tension::workspace::static_tensions(r, &q, f_min).is_ok();
+    let ws: Vec<SVector<f64, N>> = if wrenches.is_empty() {
+        vec![SVector::zeros()]
+    } else {
+        wrenches
+            .iter()
+            .map(|w| SVector::<f64, N>::from_iterator(w.iter().copied()))
+            .collect()
+    };
+    let fe = tension::workspace::wrench_feasible(r, &q, &ws, f_min, f_max)?;
+    let m = if N <= 3 {
+        indices::capacity_margin(r, &q, None, f_min, f_max).ok()
+    } else {
+        None
+    };
+    Ok((st, fe, m))
+}
+
+// ---------------------------------------------------------------------------------------
+// cdpr index
+// ---------------------------------------------------------------------------------------
+
+/// The indices.
+#[derive(Subcommand, Debug)]
+pub enum IndexCommand {
+    /// Shao's LAFI (eq 12) over the main workspace, with MFI = max LAFI and AFI = the
+    /// area-weighted mean (eq 13). LAFI is the force (N per N of gravity, i.e. a ratio)
+    /// that the minimum-sum cable tensions (eq 14, f ≥ 0, unit gravity at the cuff) press
+    /// along the upper arm.
+    Lafi(LafiArgs),
+    /// Sophia's isotropic force i_F (N): the largest force available in every direction at
+    /// each pose with f_min ≤ f ≤ f_max, exact from the facets of the available-force
+    /// polygon.
+    #[command(name = "if")]
+    IsotropicForce(IfArgs),
+    /// Sanjuan's APLTI (eq 20, dimensionless in [0, 1]) over the wrist workspace, and its
+    /// mean GAPTI (eq 21).
+    Aplti(ApltiArgs),
+    /// Capacity margin (N or N·m): distance from the holding wrench to the boundary of the
+    /// available-wrench set {W f : f_min ≤ f ≤ f_max}; any device.
+    Margin(MarginArgs),
+}
+
+/// Arguments of `cdpr index lafi`.
+#[derive(Args, Debug)]
+pub struct LafiArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Sign convention of eq 12 (see docs/REPRODUCTIONS.md).
+    #[arg(long, value_enum, default_value_t = SignArg::Compressive)]
+    sign: SignArg,
+    /// Print `{"mfi", "afi", "samples", "infeasible"}` as JSON (MFI/AFI are null when no
+    /// sample is feasible).
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `cdpr index if`.
+#[derive(Args, Debug)]
+pub struct IfArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Report the share of the workspace where i_F exceeds this force (N); repeatable. Also
+    /// drawn as contour lines.
+    #[arg(long, short = 't')]
+    threshold: Vec<f64>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `cdpr index aplti`.
+#[derive(Args, Debug)]
+pub struct ApltiArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Torque axes of eq 20.
+    #[arg(long, value_enum, default_value_t = AxesArg::Base)]
+    axes: AxesArg,
+    /// Lever arm of eq 17.
+    #[arg(long, value_enum, default_value_t = LeverArg::JointCentre)]
+    lever: LeverArg,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `cdpr index margin`.
+#[derive(Args, Debug)]
+pub struct MarginArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `cdpr index ...`.
+pub fn index(c: &IndexCommand) -> Result<()> {
+    match c {
+        IndexCommand::Lafi(a) => lafi(a),
+        IndexCommand::IsotropicForce(a) => isotropic(a),
+        IndexCommand::Aplti(a) => aplti(a),
+        IndexCommand::Margin(a) => margin(a),
+    }
+}
+
+fn num(v: f64) -> serde_json::Value {
+    if v.is_finite() { json!(v) } else { serde_json::Value::Null }
+}
+
+fn lafi(a: &LafiArgs) -> Result<()> {
+    let d = load_device(&a.common.device)?;
+    let Model::Shao(exo) = &d.model else {
+        bail!("`cdpr index lafi` needs a shoulder (family = \"shao\") device; {} is {}", d.name, d.model.family());
+    };
+    let grid = grid_of(&d, &a.common)?;
+    let ev = ShaoEvaluator::new(&grid, a.sign.into());
+    let map = ev.map(exo.params())?;
+    if a.json {
+        println!(
+            "{}",
+            json!({"mfi": num(map.mfi), "afi": num(map.afi), "samples": map.samples, "infeasible": map.infeasible})
+        );
+    } else {
+        println!("device: {} ({})", d.name, shao_params_label(exo.params()));
+        println!(
+            "main workspace: {} reading, {} samples; static workspace covers {:.2} %",
+            ShaoReading::from(a.common.reading).name(),
+            map.samples,
+            100.0 * map.coverage
+        );
+        println!("MFI = {:.4}   AFI = {:.4}   (N per N of gravity)", map.mfi, map.afi);
+        if let Some(i) = map.argmax {
+            let s = &grid.samples[i];
+            println!(
+                "MFI at horizontal {:.1}°, side {:.1}° (α = {:.1}°, β = {:.1}°)",
+                deg(s.plot[0]),
+                deg(s.plot[1]),
+                deg(s.pose[0]),
+                deg(s.pose[1])
+            );
+        }
+        println!("infeasible samples: {}", map.infeasible);
+    }
+    let summary = json!({"device": d.name, "mfi": num(map.mfi), "afi": num(map.afi), "samples": map.samples,
+        "infeasible": map.infeasible, "coverage": map.coverage, "reading": ShaoReading::from(a.common.reading).name(),
+        "argmax_plot_deg": map.argmax.map(|i| grid.samples[i].plot.map(f64::to_degrees))});
+    let h = heatmap(
+        &d,
+        &grid,
+        format!("{}: LAFI, {} (MFI {:.3})", d.name, shao_params_label(exo.params()), map.mfi),
+        "LAFI (N per N of gravity)",
+        map.values,
+        vec![],
+    );
+    write_plot(&a.common.out, "lafi", &h, &summary)
+}
+
+fn isotropic(a: &IfArgs) -> Result<()> {
+    let d = load_device(&a.common.device)?;
+    let grid = grid_of(&d, &a.common)?;
+    let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
+    let mut values = Vec::with_capacity(grid.len());
+    for s in &grid.samples {
+        let q = SVector::<f64, 2>::from_iterator(s.pose.iter().copied());
+        let v = match &d.model {
+            Model::Planar3(r) => indices::isotropic_force(r, &q, f_min, f_max),
+            Model::Planar4(r) => indices::isotropic_force(r, &q, f_min, f_max),
+            _ => bail!("`cdpr index if` needs a planar device; {} is {}", d.name, d.model.family()),
+        };
+        values.push(v.ok());
+    }
+    let total = grid.total_weight();
+    let frac = |t: f64| {
+        grid.samples
+            .iter()
+            .zip(values.iter())
+            .filter(|(_, v)| v.is_some_and(|v| v > t))
+            .map(|(s, _)| s.weight)
+            .sum::<f64>()
+            / total
+    };
+    let fin: Vec<f64> = values.iter().flatten().copied().collect();
+    let min = fin.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = fin.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let fractions: Vec<serde_json::Value> = a
+        .threshold
+        .iter()
+        .map(|t| json!({"threshold_n": t, "fraction": frac(*t)}))
+        .collect();
+    let summary = json!({"device": d.name, "f_min": f_min, "f_max": f_max, "samples": grid.len(),
+        "min_n": num(min), "max_n": num(max), "fractions": fractions});
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!("device: {}, f_min = {f_min} N, f_max = {f_max} N, {} samples", d.name, grid.len());
+        println!("i_F: min {min:.2} N, max {max:.2} N");
+        for t in &a.threshold {
+            println!("share of the workspace with i_F > {t} N: {:.1} %", 100.0 * frac(*t));
+        }
+    }
+    let h = heatmap(
+        &d,
+        &grid,
+        format!("{}: isotropic force i_F, f ∈ [{f_min}, {f_max}] N", d.name),
+        "i_F (N)",
+        values,
+        a.threshold.clone(),
+    );
+    write_plot(&a.common.out, "isotropic-force", &h, &summary)
+}
+
+fn aplti(a: &ApltiArgs) -> Result<()> {
+    let d = load_device(&a.common.device)?;
+    let Model::Wrist(w) = &d.model else {
+        bail!("`cdpr index aplti` needs a wrist device; {} is {}", d.name, d.model.family());
+    };
+    let grid = grid_of(&d, &a.common)?;
+    let reading = wrist_reading(a.axes, a.lever);
+    let m = indices::gapti(w, &grid, reading)?;
+    let at = |i: usize| grid.samples[i].plot.map(f64::to_degrees);
+    let summary = json!({"device": d.name, "gapti": m.gapti, "samples": grid.len(),
+        "max": {"aplti": m.max.0, "at_deg": at(m.max.1)}, "min": {"aplti": m.min.0, "at_deg": at(m.min.1)},
+        "reading": reading});
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!("device: {} ({})", d.name, wrist_params_label(w.params()));
+        println!("GAPTI = {:.4} over {} samples", m.gapti, grid.len());
+        let (mx, mn) = (at(m.max.1), at(m.min.1));
+        println!("APLTI max {:.4} at (θx, θy) = ({:.2}°, {:.2}°)", m.max.0, mx[0], mx[1]);
+        println!("APLTI min {:.4} at (θx, θy) = ({:.2}°, {:.2}°)", m.min.0, mn[0], mn[1]);
+    }
+    let h = heatmap(
+        &d,
+        &grid,
+        format!("{}: APLTI, {} (GAPTI {:.4})", d.name, wrist_params_label(w.params()), m.gapti),
+        "APLTI (dimensionless)",
+        m.values.into_iter().map(Some).collect(),
+        vec![],
+    );
+    write_plot(&a.common.out, "aplti", &h, &summary)
+}
+
+fn margin(a: &MarginArgs) -> Result<()> {
+    let d = load_device(&a.common.device)?;
+    let grid = grid_of(&d, &a.common)?;
+    let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
+    let mut values = Vec::with_capacity(grid.len());
+    for s in &grid.samples {
+        let v = match &d.model {
+            Model::Planar3(r) => margin_at(r, &s.pose, f_min, f_max),
+            Model::Planar4(r) => margin_at(r, &s.pose, f_min, f_max),
+            Model::Shao(r) => margin_at(r, &s.pose, f_min, f_max),
+            Model::Wrist(r) => margin_at(r, &s.pose, f_min, f_max),
+        };
+        values.push(v);
+    }
+    let fin: Vec<f64> = values.iter().flatten().copied().collect();
+    let min = fin.iter().copied().fold(f64::INFINITY, f64::min);
+    let unit = if matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) { "N" } else { "N·m" };
+    let summary = json!({"device": d.name, "samples": grid.len(), "min": num(min), "unit": unit,
+        "positive_share": fin.iter().filter(|v| **v > 0.0).count() as f64 / grid.len() as f64});
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!("device: {}, f ∈ [{f_min}, {f_max}] N, {} samples", d.name, grid.len());
+        println!("capacity margin of the holding wrench: min {min:.4} {unit}");
+    }
+    let h = heatmap(
+        &d,
+        &grid,
+        format!("{}: capacity margin of the load, f ∈ [{f_min}, {f_max}] N", d.name),
+        &format!("capacity margin ({unit})"),
+        values,
+        vec![0.0],
+    );
+    write_plot(&a.common.out, "margin", &h, &summary)
+}
+
+fn margin_at<R, const N: usize, const M: usize>(r: &R, pose: &[f64], lo: f64, hi: f64) -> Option<f64>
+where
+    R: cdpr_core::CableRobot<N, M>,
+{
+    let q = SVector::<f64, N>::from_iterator(pose.iter().copied());
+    indices::capacity_margin(r, &q, None, lo, hi).ok()
+}
+
+// ---------------------------------------------------------------------------------------
+// Design parameters.
+// ---------------------------------------------------------------------------------------
+
+/// A design that atlases and optimisers vary.
+#[derive(Clone, Copy, Debug)]
+enum Design {
+    Shao(ShaoParams),
+    Wrist(WristParams),
+}
+
+const SHAO_PARAMS: &str = "e1, e2, e3, e4 (°), R, r, h (m), theta, phi (°)";
+const WRIST_PARAMS: &str = "ra, rb, h, hb (m)";
+
+impl Design {
+    fn of(d: &Device) -> Result<Self> {
+        match &d.model {
+            Model::Shao(e) => Ok(Design::Shao(*e.params())),
+            Model::Wrist(w) => Ok(Design::Wrist(*w.params())),
+            _ => bail!(
+                "atlases and optimisation vary shoulder ({SHAO_PARAMS}) or wrist ({WRIST_PARAMS}) parameters; {} is a {} device",
+                d.name,
+                d.model.family()
+            ),
+        }
+    }
+
+    fn set(&mut self, name: &str, v: f64) -> Result<()> {
+        match self {
+            Design::Shao(p) => match name {
+                "e1" => p.e1 = v.to_radians(),
+                "e2" => p.e2 = v.to_radians(),
+                "e3" => p.e3 = v.to_radians(),
+                "e4" => p.e4 = v.to_radians(),
+                "R" => p.base_radius = v,
+                "r" => p.cuff_radius = v,
+                "h" => p.cuff_distance = v,
+                "theta" => p.theta = v.to_radians(),
+                "phi" => p.phi = v.to_radians(),
+                _ => bail!("unknown shoulder parameter `{name}`; allowed: {SHAO_PARAMS}"),
+            },
+            Design::Wrist(p) => match name {
+                "ra" => p.ra = v,
+                "rb" => p.rb = v,
+                "h" => p.h = v,
+                "hb" => p.hb = v,
+                _ => bail!("unknown wrist parameter `{name}`; allowed: {WRIST_PARAMS}"),
+            },
+        }
+        Ok(())
+    }
+
+    fn get(&self, name: &str) -> Result<f64> {
+        Ok(match self {
+            Design::Shao(p) => match name {
+                "e1" => p.e1.to_degrees(),
+                "e2" => p.e2.to_degrees(),
+                "e3" => p.e3.to_degrees(),
+                "e4" => p.e4.to_degrees(),
+                "R" => p.base_radius,
+                "r" => p.cuff_radius,
+                "h" => p.cuff_distance,
+                "theta" => p.theta.to_degrees(),
+                "phi" => p.phi.to_degrees(),
+                _ => bail!("unknown shoulder parameter `{name}`; allowed: {SHAO_PARAMS}"),
+            },
+            Design::Wrist(p) => match name {
+                "ra" => p.ra,
+                "rb" => p.rb,
+                "h" => p.h,
+                "hb" => p.hb,
+                _ => bail!("unknown wrist parameter `{name}`; allowed: {WRIST_PARAMS}"),
+            },
+        })
+    }
+
+    fn unit(name: &str) -> &'static str {
+        match name {
+            "e1" | "e2" | "e3" | "e4" | "theta" | "phi" => "°",
+            _ => "m",
+        }
+    }
+}
+
+/// `NAME:LO:HI[:STEP]`.
+#[derive(Clone, Debug)]
+pub struct Range {
+    name: String,
+    lo: f64,
+    hi: f64,
+    step: Option<f64>,
+}
+
+fn parse_range(s: &str) -> Result<Range, String> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let bad = || format!("`{s}`: expected NAME:LO:HI or NAME:LO:HI:STEP (angles in °, lengths in m)");
+    if parts.len() < 3 || parts.len() > 4 {
+        return Err(bad());
+    }
+    let f = |t: &str| t.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(bad);
+    let lo = f(parts[1])?;
+    let hi = f(parts[2])?;
+    let step = match parts.get(3) {
+        Some(t) => Some(f(t)?).filter(|v| *v > 0.0).map(Some).ok_or_else(bad)?,
+        None => None,
+    };
+    if lo > hi {
+        return Err(format!("`{s}`: LO must not exceed HI"));
+    }
+    Ok(Range {
+        name: parts[0].trim().to_string(),
+        lo,
+        hi,
+        step,
+    })
+}
+
+fn parse_assign(s: &str) -> Result<(String, String), String> {
+    s.split_once('=')
+        .map(|(a, b)| (a.trim().to_string(), b.trim().to_string()))
+        .ok_or_else(|| format!("`{s}`: expected NAME=VALUE (or NAME=OTHER for --tie)"))
+}
+
+/// Options for varying a design.
+#[derive(Args, Debug, Clone)]
+pub struct DesignOpts {
+    /// Fix a parameter: `NAME=VALUE` (shoulder: e1..e4, theta, phi in °; R, r, h in m;
+    /// wrist: ra, rb, h, hb in m). Repeatable. Applied before the grid values.
+    #[arg(long, value_parser = parse_assign)]
+    set: Vec<(String, String)>,
+    /// Tie a parameter to another after each change: `e3=e4` (configuration I). Repeatable.
+    #[arg(long, value_parser = parse_assign)]
+    tie: Vec<(String, String)>,
+}
+
+impl DesignOpts {
+    fn apply(&self, base: &mut Design) -> Result<()> {
+        for (k, v) in &self.set {
+            let v: f64 = v.parse().with_context(|| format!("--set {k}={v}: not a number"))?;
+            base.set(k, v)?;
+        }
+        Ok(())
+    }
+
+    fn ties(&self, d: &mut Design) -> Result<()> {
+        for (a, b) in &self.tie {
+            let v = d.get(b)?;
+            d.set(a, v)?;
+        }
+        Ok(())
+    }
+}
+
+/// What an atlas or an optimisation evaluates.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum Quantity {
+    /// Shoulder: ratio (0..1) of the main workspace inside the static workspace (figs 8, 9).
+    Coverage,
+    /// Shoulder: MFI (N per N of gravity); NaN unless the whole main workspace is static.
+    Mfi,
+    /// Shoulder: AFI (N per N of gravity); NaN unless the whole main workspace is static.
+    Afi,
+    /// Shoulder: the minimum MFI over the `--inner` (e1, e4) designs with full coverage
+    /// (figs 11, 13); 0 when none has full coverage, as in the paper.
+    MinMfi,
+    /// Shoulder: the mean AFI over the `--inner` designs with full coverage (figs 10, 12);
+    /// 0 when none.
+    MeanAfi,
+    /// Wrist: GAPTI (eq 21), dimensionless.
+    Gapti,
+}
+
+impl Quantity {
+    fn label(self) -> &'static str {
+        match self {
+            Quantity::Coverage => "workspace ratio (0..1)",
+            Quantity::Mfi => "MFI (N per N of gravity)",
+            Quantity::Afi => "AFI (N per N of gravity)",
+            Quantity::MinMfi => "minimum MFI (N per N of gravity)",
+            Quantity::MeanAfi => "average AFI (N per N of gravity)",
+            Quantity::Gapti => "GAPTI (dimensionless)",
+        }
+    }
+}
+
+/// Everything needed to evaluate a quantity for a design (shared across threads).
+struct Evaluator {
+    shao: Option<ShaoEvaluator>,
+    wrist_grid: Option<SampleGrid>,
+    wrist_reading: WristReading,
+    quantity: Quantity,
+    inner: Vec<Range>,
+    opts: DesignOpts,
+}
+
+impl Evaluator {
+    fn new(d: &Device, c: &Common, quantity: Quantity, inner: Vec<Range>, opts: DesignOpts, wr: WristReading) -> Result<Self> {
+        let grid = grid_of(d, c)?;
+        let shao_q = matches!(
+            quantity,
+            Quantity::Coverage | Quantity::Mfi | Quantity::Afi | Quantity::MinMfi | Quantity::MeanAfi
+        );
+        match (&d.model, shao_q) {
+            (Model::Shao(_), true) => Ok(Self {
+                shao: Some(ShaoEvaluator::new(&grid, LafiSign::Compressive)),
+                wrist_grid: None,
+                wrist_reading: wr,
+                quantity,
+                inner,
+                opts,
+            }),
+            (Model::Wrist(_), false) => Ok(Self {
+                shao: None,
+                wrist_grid: Some(grid),
+                wrist_reading: wr,
+                quantity,
+                inner,
+                opts,
+            }),
+            _ => bail!(
+                "quantity {quantity:?} does not apply to {} ({}): shoulder devices take coverage, mfi, afi, min-mfi, mean-afi; wrist devices take gapti",
+                d.name,
+                d.model.family()
+            ),
+        }
+    }
+
+    fn eval(&self, design: &Design) -> f64 {
+        self.try_eval(design).unwrap_or(f64::NAN)
+    }
+
+    fn try_eval(&self, design: &Design) -> Result<f64> {
+        match (design, &self.shao, &self.wrist_grid) {
+            (Design::Shao(p), Some(ev), _) => match self.quantity {
+                Quantity::Coverage => Ok(ev.stats(p)?.coverage),
+                Quantity::Mfi | Quantity::Afi => {
+                    let s = ev.stats(p)?;
+                    if s.infeasible > 0 {
+                        return Ok(f64::NAN);
+                    }
+                    Ok(if self.quantity == Quantity::Mfi { s.mfi } else { s.afi })
+                }
+                Quantity::MinMfi | Quantity::MeanAfi => {
+                    let mut best = f64::INFINITY;
+                    let (mut sum, mut k) = (0.0, 0usize);
+                    for_each_inner(&self.inner, *design, &self.opts, &mut |d| {
+                        if let Design::Shao(q) = d {
+                            if let Ok(s) = ev.stats(&q) {
+                                if s.infeasible == 0 {
+                                    best = best.min(s.mfi);
+                                    sum += s.afi;
+                                    k += 1;
+                                }
+                            }
+                        }
+                    })?;
+                    Ok(match (self.quantity, k) {
+                        (_, 0) => 0.0,
+                        (Quantity::MinMfi, _) => best,
+                        _ => sum / k as f64,
+                    })
+                }
+                Quantity::Gapti => bail!("gapti is a wrist quantity"),
+            },
+            (Design::Wrist(p), _, Some(g)) => {
+                let w = Wrist::new(*p)?;
+                Ok(indices::gapti(&w, g, self.wrist_reading)?.gapti)
+            }
+            _ => bail!("quantity does not apply to this device"),
+        }
+    }
+}
+
+fn range_values(r: &Range) -> Vec<f64> {
+    match r.step {
+        Some(s) => Axis::stepped("", r.lo, r.hi, s).values,
+        None => vec![r.lo, r.hi],
+    }
+}
+
+fn for_each_inner(inner: &[Range], base: Design, opts: &DesignOpts, f: &mut dyn FnMut(Design)) -> Result<()> {
+    match inner.split_first() {
+        None => {
+            let mut d = base;
+            opts.ties(&mut d)?;
+            f(d);
+            Ok(())
+        }
+        Some((r, rest)) => {
+            for v in range_values(r) {
+                let mut d = base;
+                d.set(&r.name, v)?;
+                // Configuration II's constraint e2 ≤ e1.
+                if let Design::Shao(p) = d {
+                    if p.e2 > p.e1 + 1e-12 && inner.iter().any(|r| r.name == "e1" || r.name == "e2") {
+                        continue;
+                    }
+                }
+                for_each_inner(rest, d, opts, f)?;
+            }
+            Ok(())
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// cdpr atlas
+// ---------------------------------------------------------------------------------------
+
+/// Arguments of `cdpr atlas`.
+#[derive(Args, Debug)]
+pub struct AtlasArgs {
+    #[command(flatten)]
+    common: Common,
+    /// What to map.
+    #[arg(long, short = 'q', value_enum)]
+    quantity: Quantity,
+    /// First design parameter: `NAME:LO:HI:STEP` (angles in °, lengths in m), e.g.
+    /// `e1:0:120:1`.
+    #[arg(long, short = 'x', value_parser = parse_range)]
+    x: Range,
+    /// Second design parameter (omit for a 1-D atlas), e.g. `e4:0:180:1`.
+    #[arg(long, short = 'y', value_parser = parse_range)]
+    y: Option<Range>,
+    /// For min-mfi / mean-afi: the inner design range scanned at each atlas cell,
+    /// `NAME:LO:HI:STEP`; repeatable (e.g. `--inner e1:100:120:5 --inner e4:20:120:5`).
+    #[arg(long, value_parser = parse_range)]
+    inner: Vec<Range>,
+    #[command(flatten)]
+    design: DesignOpts,
+    /// Contour levels drawn on the map (e.g. `--contour 0.999` for full coverage).
+    #[arg(long)]
+    contour: Vec<f64>,
+}
+
+fn cancel_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = Arc::clone(&flag);
+    // A second handler cannot be installed in the same process; that only happens in tests.
+    let _ = ctrlc::set_handler(move || {
+        if f.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ncancelling: finishing the cells in progress (Ctrl-C again to quit now)");
+    });
+    flag
+}
+
+/// `cdpr atlas`.
+pub fn atlas(a: &AtlasArgs) -> Result<()> {
+    let d = load_device(&a.common.device)?;
+    let mut base = Design::of(&d)?;
+    a.design.apply(&mut base)?;
+    let ev = Evaluator::new(&d, &a.common, a.quantity, a.inner.clone(), a.design.clone(), WristReading::default())?;
+    let need_step = |r: &Range| r.step.ok_or_else(|| anyhow::anyhow!("--x/--y {}: give a STEP (NAME:LO:HI:STEP)", r.name));
+    let xs = Axis::stepped(format!("{} ({})", a.x.name, Design::unit(&a.x.name)), a.x.lo, a.x.hi, need_step(&a.x)?);
+    base.get(&a.x.name)?;
+    let ys = match &a.y {
+        Some(y) => {
+            base.get(&y.name)?;
+            Axis::stepped(format!("{} ({})", y.name, Design::unit(&y.name)), y.lo, y.hi, need_step(y)?)
+        }
+        None => Axis::single("(none)", 0.0),
+    };
+    let cells = xs.values.len() * ys.values.len();
+    let bar = indicatif::ProgressBar::new(cells as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} designs  {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let cancel = cancel_flag();
+    let progress = |n: usize| bar.set_position(n as u64);
+    let xname = a.x.name.clone();
+    let yname = a.y.as_ref().map(|y| y.name.clone());
+    let started = std::time::Instant::now();
+    let result = atlas::run(
+        a.quantity.label(),
+        xs,
+        ys,
+        |x, y| {
+            let mut dsg = base;
+            if dsg.set(&xname, x).is_err() {
+                return f64::NAN;
+            }
+            if let Some(n) = &yname {
+                if dsg.set(n, y).is_err() {
+                    return f64::NAN;
+                }
+            }
+            if a.design.ties(&mut dsg).is_err() {
+                return f64::NAN;
+            }
+            ev.eval(&dsg)
+        },
+        RunOptions {
+            cancel: Some(&cancel),
+            progress: Some(&progress),
+        },
+    );
+    bar.finish_and_clear();
+    let secs = started.elapsed().as_secs_f64();
+    println!(
+        "{} designs of {} evaluated in {secs:.2} s ({}); {} samples per design",
+        result.done(),
+        cells,
+        match result.status {
+            Status::Complete => "complete",
+            Status::Cancelled => "cancelled: the finished cells are kept",
+        },
+        a.common.samples * a.common.samples
+    );
+    let fin: Vec<f64> = result.values.iter().flatten().copied().filter(|v| v.is_finite()).collect();
+    if let (Some(lo), Some(hi)) = (fin.iter().copied().reduce(f64::min), fin.iter().copied().reduce(f64::max)) {
+        println!("{}: min {lo:.4}, max {hi:.4}", a.quantity.label());
+    }
+    if a.quantity == Quantity::Coverage {
+        let full = result.values.iter().flatten().filter(|v| **v >= 1.0 - 1e-9).count();
+        println!("designs with full coverage: {full}");
+    }
+    let label = match base {
+        Design::Shao(p) => shao_params_label(&p),
+        Design::Wrist(p) => wrist_params_label(&p),
+    };
+    let (na, nb) = (result.x.values.len(), result.y.values.len());
+    let mut points = Vec::with_capacity(cells);
+    for x in &result.x.values {
+        for y in &result.y.values {
+            points.push([*x, *y]);
+        }
+    }
+    let h = Heatmap {
+        title: format!("{}: {} over {} × {} (base {label})", d.name, a.quantity.label(), a.x.name, a.y.as_ref().map_or("-", |y| y.name.as_str())),
+        x_label: result.x.name.clone(),
+        y_label: result.y.name.clone(),
+        value_label: a.quantity.label().to_string(),
+        na,
+        nb: nb.max(1),
+        periodic_b: false,
+        points,
+        values: result.values.clone(),
+        contours: a.contour.clone(),
+        range: None,
+    };
+    let summary = json!({"device": d.name, "quantity": a.quantity.label(), "status": result.status,
+        "seconds": secs, "samples_per_design": a.common.samples * a.common.samples, "atlas": result});
+    if nb < 2 {
+        // 1-D atlas: a line chart.
+        if let Some(dir) = &a.common.out {
+            let lc = LineChart {
+                title: h.title.clone(),
+                x_label: h.x_label.clone(),
+                y_label: h.value_label.clone(),
+                points: h.points.iter().zip(h.values.iter()).map(|(p, v)| [p[0], v.unwrap_or(f64::NAN)]).collect(),
+            };
+            for f in lc.write(&dir.join("atlas"))? {
+                println!("wrote {}", f.display());
+            }
+            let sum = dir.join("atlas-summary.json");
+            std::fs::write(&sum, serde_json::to_string_pretty(&summary)?)?;
+            println!("wrote {}", sum.display());
+        }
+        return Ok(());
+    }
+    write_plot(&a.common.out, "atlas", &h, &summary)
+}
+
+// ---------------------------------------------------------------------------------------
+// cdpr optimize
+// ---------------------------------------------------------------------------------------
+
+/// Optimisation method.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum MethodArg {
+    /// Exhaustive grid (`--steps` values per parameter).
+    Grid,
+    /// Genetic algorithm (seeded, reproducible).
+    Ga,
+    /// Nelder–Mead from the device's current design.
+    NelderMead,
+    /// GA, then Nelder–Mead from the GA's best design.
+    GaNm,
+}
+
+/// Arguments of `cdpr optimize`.
+#[derive(Args, Debug)]
+pub struct OptimizeArgs {
+    #[command(flatten)]
+    common: Common,
+    /// What to optimise: gapti (wrist, maximised) or mfi (shoulder, minimised among
+    /// designs whose static workspace covers the main workspace).
+    #[arg(long, short = 'q', value_enum)]
+    quantity: Quantity,
+    /// A free parameter with its bounds, `NAME:LO:HI` (angles in °, lengths in m);
+    /// repeatable. Wrist default: Sanjuan's Table 1 bounds (ra 0.022..0.042, rb 0.019..0.040,
+    /// h 0.050..0.120, hb 0.013..0.022 m).
+    #[arg(long, short = 'p', value_parser = parse_range)]
+    param: Vec<Range>,
+    /// Method.
+    #[arg(long, short = 'm', value_enum, default_value_t = MethodArg::Ga)]
+    method: MethodArg,
+    /// Random seed of the GA.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// GA population.
+    #[arg(long, default_value_t = 40)]
+    population: usize,
+    /// GA generations.
+    #[arg(long, default_value_t = 100)]
+    generations: usize,
+    /// Grid search: values per parameter.
+    #[arg(long, default_value_t = 11)]
+    steps: usize,
+    /// Nelder–Mead: largest number of evaluations.
+    #[arg(long, default_value_t = 400)]
+    max_evals: usize,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    design: DesignOpts,
+}
+
+/// `cdpr optimize`.
+pub fn optimize(a: &OptimizeArgs) -> Result<()> {
+    let d = load_device(&a.common.device)?;
+    let mut base = Design::of(&d)?;
+    a.design.apply(&mut base)?;
+    let params: Vec<Range> = if a.param.is_empty() {
+        match base {
+            Design::Wrist(_) => ["ra:0.022:0.042", "rb:0.019:0.040", "h:0.050:0.120", "hb:0.013:0.022"]
+                .iter()
+                .map(|s| parse_range(s).map_err(anyhow::Error::msg))
+                .collect::<Result<_>>()?,
+            Design::Shao(_) => bail!("give the free parameters with --param NAME:LO:HI"),
+        }
+    } else {
+        a.param.clone()
+    };
+    for p in &params {
+        base.get(&p.name)?;
+    }
+    let ev = Evaluator::new(&d, &a.common, a.quantity, vec![], a.design.clone(), WristReading::default())?;
+    let sign = match a.quantity {
+        Quantity::Gapti | Quantity::Coverage => 1.0,
+        Quantity::Mfi | Quantity::Afi | Quantity::MinMfi | Quantity::MeanAfi => -1.0,
+    };
+    let objective = |x: &[f64]| -> f64 {
+        let mut dsg = base;
+        for (p, v) in params.iter().zip(x) {
+            if dsg.set(&p.name, *v).is_err() {
+                return f64::NEG_INFINITY;
+            }
+        }
+        if a.design.ties(&mut dsg).is_err() {
+            return f64::NEG_INFINITY;
+        }
+        let v = ev.eval(&dsg);
+        if v.is_finite() { sign * v } else { f64::NEG_INFINITY }
+    };
+    let bounds = optimize::Bounds::new(
+        params.iter().map(|p| p.lo).collect(),
+        params.iter().map(|p| p.hi).collect(),
+    )?;
+    let started = std::time::Instant::now();
+    let ga = GaSettings {
+        population: a.population,
+        generations: a.generations,
+        seed: a.seed,
+        ..GaSettings::default()
+    };
+    let x0: Vec<f64> = params.iter().map(|p| base.get(&p.name).unwrap_or(p.lo).clamp(p.lo, p.hi)).collect();
+    let mut best = match a.method {
+        MethodArg::Grid => optimize::grid_search(&bounds, &vec![a.steps; params.len()], objective)?,
+        MethodArg::Ga | MethodArg::GaNm => optimize::genetic(&bounds, &ga, objective)?,
+        MethodArg::NelderMead => optimize::nelder_mead(&bounds, &x0, 0.1, a.max_evals, 1e-10, objective)?,
+    };
+    if a.method == MethodArg::GaNm {
+        let nm = optimize::nelder_mead(&bounds, &best.x, 0.02, a.max_evals, 1e-10, objective)?;
+        let evals = best.evaluations + nm.evaluations;
+        if nm.value >= best.value {
+            best.x = nm.x;
+            best.value = nm.value;
+        }
+        best.evaluations = evals;
+    }
+    let secs = started.elapsed().as_secs_f64();
+    let value = sign * best.value;
+    let named: serde_json::Map<String, serde_json::Value> = params
+        .iter()
+        .zip(best.x.iter())
+        .map(|(p, v)| (p.name.clone(), json!(v)))
+        .collect();
+    let summary = json!({"device": d.name, "quantity": a.quantity.label(), "method": format!("{:?}", a.method),
+        "seed": a.seed, "value": num(value), "parameters": named, "evaluations": best.evaluations,
+        "seconds": secs, "history": best.history.iter().map(|v| num(sign * v)).collect::<Vec<_>>()});
+    if a.json {
+        println!("{summary}");
+    } else {
+        println!("device: {}; {:?} over {} parameter(s), {} evaluations in {secs:.2} s", d.name, a.method, params.len(), best.evaluations);
+        println!("best {} = {value:.6}", a.quantity.label());
+        for (p, v) in params.iter().zip(best.x.iter()) {
+            println!("  {} = {v:.6} {}", p.name, Design::unit(&p.name));
+        }
+    }
+    if let Some(dir) = &a.common.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let sum = dir.join("optimize-summary.json");
+        std::fs::write(&sum, serde_json::to_string_pretty(&summary)?)?;
+        println!("wrote {}", sum.display());
+        if !best.history.is_empty() {
+            let lc = LineChart {
+                title: format!("{}: GA best {} per generation (seed {}, population {})", d.name, a.quantity.label(), a.seed, a.population),
+                x_label: "generation".into(),
+                y_label: a.quantity.label().into(),
+                points: best.history.iter().enumerate().map(|(i, v)| [i as f64, sign * v]).collect(),
+            };
+            for f in lc.write(&dir.join("optimize-history"))? {
+                println!("wrote {}", f.display());
+            }
+        }
+    }
+    Ok(())
+}

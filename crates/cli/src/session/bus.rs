@@ -1,0 +1,173 @@
+//! The shared-memory bus: iceoryx2 publish-subscribe services under one session prefix.
+//!
+//! Every session runs under its own prefix (`cdpr/<id>`), so two sessions never cross. The
+//! orchestrator *creates* the services (and refuses a prefix that a live session holds);
+//! the role processes *open* them. Nodes left behind by killed processes are removed first.
+
+use std::time::Duration;
+
+use anyhow::{Context, Result, anyhow, bail};
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use super::msg::{CommandMsg, ControlMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+
+/// The topics of a session, in log order.
+pub const TOPICS: [&str; 6] = ["plant/sensors", "plant/truth", "controller/command", "controller/status", "hmi/target", "session/control"];
+
+/// Subscriber buffer of the logger and of role processes (messages per topic).
+pub const BUFFER: usize = 8192;
+
+/// An iceoryx2 node for one role, plus the session prefix.
+pub struct Bus {
+    /// The node (owns the shared-memory resources of this process).
+    pub node: Node<ipc::Service>,
+    prefix: String,
+}
+
+/// Removes the resources of nodes whose processes died (a killed earlier run).
+/// Returns how many dead nodes were cleaned.
+pub fn clean_dead_nodes() -> usize {
+    let mut cleaned = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state
+            && view.try_remove_stale_resources().is_ok()
+        {
+            cleaned += 1;
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+/// Whether a string is usable as a session prefix.
+pub fn check_prefix(prefix: &str) -> Result<()> {
+    let ok = !prefix.is_empty()
+        && prefix.len() <= 64
+        && prefix.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '/' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        bail!("session prefix `{prefix}` is invalid: use 1-64 characters from [A-Za-z0-9-_./]")
+    }
+}
+
+impl Bus {
+    /// A node named after the role.
+    pub fn new(prefix: &str, role: &str) -> Result<Self> {
+        check_prefix(prefix)?;
+        // iceoryx2 warns about its default configuration at every start; keep it quiet.
+        set_log_level(LogLevel::Error);
+        let name = NodeName::new(&format!("cdpr-{role}")).map_err(|e| anyhow!("node name: {e:?}"))?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow!("cannot create the iceoryx2 node for {role}: {e:?}"))?;
+        Ok(Self { node, prefix: prefix.to_string() })
+    }
+
+    fn service_name(&self, topic: &str) -> Result<ServiceName> {
+        let full = format!("{}/{topic}", self.prefix);
+        ServiceName::new(&full).map_err(|e| anyhow!("service name `{full}`: {e:?}"))
+    }
+
+    fn builder<T: std::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::service::builder::publish_subscribe::Builder<T, (), ipc::Service>> {
+        let name = self.service_name(topic)?;
+        Ok(self
+            .node
+            .service_builder(&name)
+            .publish_subscribe::<T>()
+            .subscriber_max_buffer_size(BUFFER)
+            // The HMI's targets are few and must reach late joiners (the plant starts last).
+            .history_size(if topic == TOPICS[4] { 64 } else { 0 })
+            .enable_safe_overflow(true)
+            .max_subscribers(8)
+            .max_publishers(2)
+            .max_nodes(8))
+    }
+
+    /// Creates every service of the session; refuses when a live session holds the prefix.
+    pub fn create_all(&self) -> Result<Vec<Box<dyn std::any::Any>>> {
+        let mut keep: Vec<Box<dyn std::any::Any>> = Vec::new();
+        macro_rules! create {
+            ($t:ty, $topic:expr) => {{
+                let s = self.builder::<$t>($topic)?.create().map_err(|e| {
+                    anyhow!(
+                        "cannot create service `{}/{}` ({e:?}): another session with this prefix is running; pick another --prefix or stop it",
+                        self.prefix,
+                        $topic
+                    )
+                })?;
+                keep.push(Box::new(s));
+            }};
+        }
+        create!(SensorMsg, TOPICS[0]);
+        create!(TruthMsg, TOPICS[1]);
+        create!(CommandMsg, TOPICS[2]);
+        create!(StatusMsg, TOPICS[3]);
+        create!(TargetMsg, TOPICS[4]);
+        create!(ControlMsg, TOPICS[5]);
+        Ok(keep)
+    }
+
+    /// Opens (or, when run on its own without an orchestrator, creates) a topic's service.
+    fn service<T: std::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>> {
+        self.builder::<T>(topic)?
+            .open_or_create()
+            .map_err(|e| anyhow!("cannot open service `{}/{topic}`: {e:?}", self.prefix))
+    }
+
+    /// A publisher on `topic`.
+    pub fn publisher<T: std::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<Publisher<ipc::Service, T, ()>> {
+        self.service::<T>(topic)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot create a publisher on `{topic}`: {e:?}"))
+    }
+
+    /// A subscriber on `topic`.
+    pub fn subscriber<T: std::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<Subscriber<ipc::Service, T, ()>> {
+        self.service::<T>(topic)?
+            .subscriber_builder()
+            .buffer_size(BUFFER)
+            .create()
+            .map_err(|e| anyhow!("cannot create a subscriber on `{topic}`: {e:?}"))
+    }
+
+    /// Lets iceoryx2 do its housekeeping; false when the process was told to stop (signal).
+    pub fn alive(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_ok()
+    }
+}
+
+/// Publishes one message by copy.
+pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(p: &Publisher<ipc::Service, T, ()>, msg: T) -> Result<()> {
+    p.send_copy(msg).map(|_| ()).map_err(|e| anyhow!("send failed: {e:?}"))
+}
+
+/// Receives every waiting message (oldest first).
+pub fn drain<T: std::fmt::Debug + ZeroCopySend + Copy>(s: &Subscriber<ipc::Service, T, ()>) -> Result<Vec<T>> {
+    let mut out = Vec::new();
+    while let Some(sample) = s.receive().map_err(|e| anyhow!("receive failed: {e:?}")).context("subscriber")? {
+        out.push(*sample);
+    }
+    Ok(out)
+}
+
+/// Receives the next waiting message, if any.
+pub fn next<T: std::fmt::Debug + ZeroCopySend + Copy>(s: &Subscriber<ipc::Service, T, ()>) -> Result<Option<T>> {
+    Ok(s.receive().map_err(|e| anyhow!("receive failed: {e:?}"))?.map(|x| *x))
+}

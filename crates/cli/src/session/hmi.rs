@@ -1,0 +1,232 @@
+//! The HMI process: the therapist's and patient's side. It walks the exercise's targets,
+//! one point-to-point reach at a time, and shows progress: a live terminal view of the
+//! workspace when stdout is a terminal, plain progress lines otherwise.
+//!
+//! Its decisions depend only on the controller's status at HMI period boundaries, so a
+//! lockstep session is deterministic.
+
+use std::io::{IsTerminal, Write};
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use iceoryx2::port::update_connections::UpdateConnections;
+
+use super::bus::{Bus, TOPICS, drain, send};
+use super::msg::{ControlMsg, MAX_DOF, StatusMsg, TargetMsg, pad, state_name};
+use super::{Mode, RoleArgs};
+use tension::device::Workspace;
+
+/// Time a reach may take beyond the patient's reach and dwell times before it is skipped (s).
+const REACH_SLACK: f64 = 3.0;
+
+/// One finished reach.
+#[derive(Clone, Debug)]
+pub struct ReachResult {
+    /// Movement index.
+    pub movement: u32,
+    /// Target (SI).
+    pub target: Vec<f64>,
+    /// Whether it was reached (error below tolerance and at rest) before the time-out.
+    pub reached: bool,
+    /// Time from the start of the reach to the end (s).
+    pub time: f64,
+    /// Distance to the target at the end (m or rad).
+    pub final_error: f64,
+}
+
+/// Runs the HMI role.
+pub fn run(args: &RoleArgs) -> Result<()> {
+    let scenario = super::load_scenario(args)?;
+    let d = &scenario.device;
+    let dof = d.model.dof();
+    let angular = !matches!(d.workspace, Workspace::Planar { .. });
+    let (tol, unit, show) = if angular { (1f64.to_radians(), "°", 180.0 / std::f64::consts::PI) } else { (0.005, "mm", 1e3) };
+    let dt = 1.0 / args.rate;
+    let dt_ns = (1e9 / args.rate).round() as u64;
+    let strength = scenario.patient.strength();
+    let bus = Bus::new(&args.prefix, "hmi")?;
+    let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
+    let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let out = bus.publisher::<TargetMsg>(TOPICS[4])?;
+    let out_conn = &out;
+    let tty = std::io::stdout().is_terminal();
+    let targets = scenario.targets.clone();
+    let reach_limit = scenario.patient.reach_time + scenario.patient.dwell + REACH_SLACK;
+    let dwell_ok = 0.2;
+
+    let mut seq = 0u64;
+    let mut movement = 0usize;
+    let mut reach_start = 0.0;
+    let mut at_rest_since: Option<f64> = None;
+    let mut results: Vec<ReachResult> = Vec::new();
+    let mut last_status: Option<u64> = None;
+    let mut last_draw = Instant::now();
+    let mut done = false;
+    let mut last_seen = Instant::now();
+    let mut publish = |seq: &mut u64, for_step: u64, movement: usize, done: bool| -> Result<()> {
+        *seq += 1;
+        let target = targets.get(movement).or(targets.last()).cloned().unwrap_or_else(|| scenario.start.clone());
+        send(
+            &out,
+            TargetMsg {
+                seq: *seq,
+                for_step,
+                t_ns: for_step * dt_ns,
+                movement: movement as u32,
+                dof: dof as u32,
+                target: pad::<MAX_DOF>(&target),
+                request: 0,
+                done,
+                strength,
+            },
+        )
+    };
+    if targets.is_empty() {
+        eprintln!("hmi: the scenario has no targets; nothing to do");
+        publish(&mut seq, args.hmi_div, 0, true)?;
+        return Ok(());
+    }
+    publish(&mut seq, args.hmi_div, 0, false)?;
+    println!(
+        "hmi: {} on {}: {} reaches, {:?} mode at {} Hz (strength {:.0}%)",
+        scenario.name,
+        d.name,
+        targets.len(),
+        args.mode,
+        args.rate,
+        strength * 100.0
+    );
+    while bus.alive() && !done {
+        if drain(&control)?.iter().any(|c| c.stop) {
+            break;
+        }
+        let msgs = drain(&status)?;
+        if msgs.is_empty() {
+            // Deliver the history (the first target) to subscribers that joined late.
+            let _ = out_conn.update_connections();
+            if last_seen.elapsed() > Duration::from_secs_f64(args.peer_timeout.max(30.0)) {
+                eprintln!("hmi: no controller status for {:.0} s; stopping", args.peer_timeout.max(30.0));
+                break;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+            continue;
+        }
+        last_seen = Instant::now();
+        for st in msgs {
+            if st.validate(last_status).is_err() {
+                continue;
+            }
+            last_status = Some(st.seq);
+            if st.seq % args.hmi_div != 0 {
+                continue;
+            }
+            let t = st.seq as f64 * dt;
+            let err = st.target_error;
+            let speed = st.velocity.iter().take(dof).map(|v| v * v).sum::<f64>().sqrt();
+            let settled_speed = if angular { 0.05 } else { 0.01 };
+            if st.movement as usize == movement && err < tol && speed < settled_speed {
+                at_rest_since.get_or_insert(t);
+            } else {
+                at_rest_since = None;
+            }
+            let reached = at_rest_since.is_some_and(|t0| t - t0 >= dwell_ok) && t - reach_start >= scenario.patient.reach_time;
+            let timeout = t - reach_start > reach_limit;
+            if reached || timeout {
+                let r = ReachResult {
+                    movement: movement as u32,
+                    target: targets.get(movement).cloned().unwrap_or_default(),
+                    reached,
+                    time: t - reach_start,
+                    final_error: err,
+                };
+                if !tty {
+                    println!(
+                        "hmi: reach {:>2}/{}: {} in {:.2} s, final error {:.2} {unit}",
+                        movement + 1,
+                        targets.len(),
+                        if reached { "reached" } else { "TIMED OUT" },
+                        r.time,
+                        err * show
+                    );
+                }
+                results.push(r);
+                movement += 1;
+                reach_start = t;
+                at_rest_since = None;
+            }
+            let over = movement >= targets.len() || t >= scenario.duration;
+            publish(&mut seq, st.seq + args.hmi_div, movement.min(targets.len() - 1), over)?;
+            if over {
+                done = true;
+            }
+            if tty && last_draw.elapsed() > Duration::from_millis(100) {
+                last_draw = Instant::now();
+                draw(&st, &scenario, movement, results.len(), t, unit, show);
+            }
+        }
+    }
+    let ok = results.iter().filter(|r| r.reached).count();
+    let worst = results.iter().map(|r| r.final_error).fold(0.0, f64::max);
+    println!(
+        "hmi: {ok}/{} reaches reached (tolerance {:.1} {unit}); worst final error {:.2} {unit}{}",
+        results.len(),
+        tol * show,
+        worst * show,
+        if args.mode == Mode::Realtime { "" } else { " (lockstep)" }
+    );
+    std::io::stdout().flush().ok();
+    Ok(())
+}
+
+/// A terminal view of the workspace: target `T`, end effector `o`, nominal point `+`.
+fn draw(st: &StatusMsg, s: &sim::scenario::Scenario, movement: usize, done: usize, t: f64, unit: &str, show: f64) {
+    let (w, h) = (51usize, 21usize);
+    let (x0, x1, y0, y1) = match &s.device.workspace {
+        Workspace::Planar { x, y } => (x[0], x[1], y[0], y[1]),
+        Workspace::Spherical { horizontal, side } => (-0.5 * horizontal, 0.5 * horizontal, -0.5 * side, 0.5 * side),
+        Workspace::Wrist { theta_x, theta_y } => (theta_x[0], theta_x[1], theta_y[0], theta_y[1]),
+    };
+    let cell = |x: f64, y: f64| -> Option<(usize, usize)> {
+        let i = ((x - x0) / (x1 - x0) * (w - 1) as f64).round();
+        let j = ((y1 - y) / (y1 - y0) * (h - 1) as f64).round();
+        (i >= 0.0 && j >= 0.0 && (i as usize) < w && (j as usize) < h).then_some((i as usize, j as usize))
+    };
+    let mut grid = vec![vec![' '; w]; h];
+    for tg in &s.targets {
+        if let (Some(x), Some(y)) = (tg.first(), tg.get(1))
+            && let Some((i, j)) = cell(*x, *y)
+        {
+            grid[j][i] = '.';
+        }
+    }
+    for (p, c) in [(&st.target, 'T'), (&st.desired, '+'), (&st.pose, 'o')] {
+        if let Some((i, j)) = cell(p[0], p[1]) {
+            grid[j][i] = c;
+        }
+    }
+    let mut out = String::from("\x1b[H\x1b[2J");
+    out.push_str(&format!(
+        "{} — t = {:6.2} s  reach {}/{}  state {}  error {:6.2} {unit}  assist {:5.2}  scale {:.2}\n",
+        s.name,
+        t,
+        movement + 1,
+        s.targets.len(),
+        state_name(st.state),
+        st.target_error * show,
+        st.assistance,
+        st.scale
+    ));
+    out.push('+');
+    out.push_str(&"-".repeat(w));
+    out.push_str("+\n");
+    for row in grid {
+        out.push('|');
+        out.extend(row);
+        out.push_str("|\n");
+    }
+    out.push('+');
+    out.push_str(&"-".repeat(w));
+    out.push_str(&format!("+\n  o end effector   + nominal path   T target   . other targets   ({done} done)\n"));
+    print!("{out}");
+    std::io::stdout().flush().ok();
+}

@@ -1,0 +1,234 @@
+//! The logger: subscribes to every topic and writes MCAP (jsonschema + json channels, so
+//! Foxglove can plot every field, plus `foxglove.SceneUpdate` for the 3-D panel).
+//!
+//! It is off the real-time path: nobody waits for it, and if it dies control goes on.
+//! Records are written in a deterministic order — by simulated time, then topic, then
+//! sequence — once they are older than a lag window, so that a lockstep run with the same
+//! seed gives the same file message for message.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use serde_json::{Value, json};
+
+use super::bus::{Bus, TOPICS, drain};
+use super::msg::{CommandMsg, ControlMsg, Loggable, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+
+/// Topics with their log names; index = order within one timestamp.
+const LOG_TOPICS: [&str; 6] = ["/plant/sensors", "/plant/truth", "/controller/command", "/controller/status", "/hmi/target", "/scene"];
+
+/// How far behind the newest sensor time a record must be before it is written (ns).
+const LAG_NS: u64 = 500_000_000;
+
+/// Scene messages per simulated second.
+const SCENE_HZ: u64 = 30;
+
+/// An MCAP file with one JSON channel per topic.
+pub struct McapLog {
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: Vec<u16>,
+    seqs: Vec<u32>,
+    /// Messages written.
+    pub written: u64,
+}
+
+fn scene_schema() -> Value {
+    let vec3 = json!({"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}});
+    let quat = json!({"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}, "w": {"type": "number"}}});
+    let color = json!({"type": "object", "properties": {"r": {"type": "number"}, "g": {"type": "number"}, "b": {"type": "number"}, "a": {"type": "number"}}});
+    let pose = json!({"type": "object", "properties": {"position": vec3, "orientation": quat}});
+    let time = json!({"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}});
+    json!({
+        "title": "foxglove.SceneUpdate", "type": "object",
+        "properties": {
+            "deletions": {"type": "array", "items": {"type": "object"}},
+            "entities": {"type": "array", "items": {"type": "object", "properties": {
+                "timestamp": time, "frame_id": {"type": "string"}, "id": {"type": "string"},
+                "lifetime": time, "frame_locked": {"type": "boolean"},
+                "metadata": {"type": "array", "items": {"type": "object"}},
+                "arrows": {"type": "array"}, "cubes": {"type": "array"}, "cylinders": {"type": "array"},
+                "triangles": {"type": "array"}, "texts": {"type": "array"}, "models": {"type": "array"},
+                "spheres": {"type": "array", "items": {"type": "object", "properties": {"pose": pose, "size": vec3, "color": color}}},
+                "lines": {"type": "array", "items": {"type": "object", "properties": {
+                    "type": {"type": "integer"}, "pose": pose, "thickness": {"type": "number"},
+                    "scale_invariant": {"type": "boolean"},
+                    "points": {"type": "array", "items": vec3}, "color": color,
+                    "colors": {"type": "array"}, "indices": {"type": "array"}}}}
+            }}}
+        }
+    })
+}
+
+impl McapLog {
+    /// Creates the file and its channels.
+    pub fn create(path: &Path) -> Result<Self> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut writer = mcap::Writer::new(BufWriter::new(file)).map_err(|e| anyhow!("mcap: {e}"))?;
+        let schemas: [(&str, Value); 6] = [
+            ("cdpr.SensorMsg", SensorMsg::schema()),
+            ("cdpr.TruthMsg", TruthMsg::schema()),
+            ("cdpr.CommandMsg", CommandMsg::schema()),
+            ("cdpr.StatusMsg", StatusMsg::schema()),
+            ("cdpr.TargetMsg", TargetMsg::schema()),
+            ("foxglove.SceneUpdate", scene_schema()),
+        ];
+        let mut channels = Vec::new();
+        for ((name, schema), topic) in schemas.iter().zip(LOG_TOPICS) {
+            let data = serde_json::to_vec(schema)?;
+            let sid = writer.add_schema(name, "jsonschema", &data).map_err(|e| anyhow!("mcap schema: {e}"))?;
+            let cid = writer
+                .add_channel(sid, topic, "json", &BTreeMap::new())
+                .map_err(|e| anyhow!("mcap channel: {e}"))?;
+            channels.push(cid);
+        }
+        Ok(Self { writer, channels, seqs: vec![0; LOG_TOPICS.len()], written: 0 })
+    }
+
+    /// Writes one record on topic index `topic`.
+    pub fn write(&mut self, topic: usize, t_ns: u64, body: &[u8]) -> Result<()> {
+        let (Some(&channel_id), Some(seq)) = (self.channels.get(topic), self.seqs.get_mut(topic)) else {
+            return Err(anyhow!("no channel {topic}"));
+        };
+        *seq = seq.wrapping_add(1);
+        let header = mcap::records::MessageHeader { channel_id, sequence: *seq, log_time: t_ns, publish_time: t_ns };
+        self.writer.write_to_known_channel(&header, body).map_err(|e| anyhow!("mcap write: {e}"))?;
+        self.written += 1;
+        Ok(())
+    }
+
+    /// Writes the summary and closes the file.
+    pub fn finish(mut self) -> Result<u64> {
+        self.writer.finish().map_err(|e| anyhow!("mcap finish: {e}"))?;
+        Ok(self.written)
+    }
+}
+
+/// A `foxglove.SceneUpdate` with the cables, the exits and the end effector.
+fn scene(t: &TruthMsg) -> Value {
+    let p = |v: &[f64; 3]| json!({"x": v[0], "y": v[1], "z": v[2]});
+    let ident = json!({"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}});
+    let n = t.cables as usize;
+    let mut lines = Vec::new();
+    let mut spheres = Vec::new();
+    for i in 0..n {
+        let slack = t.slack.get(i).copied().unwrap_or(false);
+        let colour = if slack { json!({"r": 1.0, "g": 0.2, "b": 0.2, "a": 1.0}) } else { json!({"r": 0.9, "g": 0.9, "b": 0.2, "a": 1.0}) };
+        if let (Some(b), Some(q)) = (t.base_points.get(i), t.platform_points.get(i)) {
+            lines.push(json!({"type": 0, "pose": ident, "thickness": 0.004, "scale_invariant": false,
+                "points": [p(b), p(q)], "color": colour, "colors": [], "indices": []}));
+            spheres.push(json!({"pose": {"position": p(b), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
+                "size": {"x": 0.03, "y": 0.03, "z": 0.03}, "color": {"r": 0.3, "g": 0.5, "b": 1.0, "a": 1.0}}));
+        }
+    }
+    if let Some(q) = t.platform_points.first() {
+        spheres.push(json!({"pose": {"position": p(q), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
+            "size": {"x": 0.04, "y": 0.04, "z": 0.04}, "color": {"r": 0.2, "g": 1.0, "b": 0.4, "a": 1.0}}));
+    }
+    let ts = json!({"sec": t.t_ns / 1_000_000_000, "nsec": t.t_ns % 1_000_000_000});
+    json!({"deletions": [], "entities": [{
+        "timestamp": ts, "frame_id": "world", "id": "robot", "lifetime": {"sec": 0, "nsec": 0},
+        "frame_locked": false, "metadata": [], "arrows": [], "cubes": [], "cylinders": [],
+        "triangles": [], "texts": [], "models": [], "spheres": spheres, "lines": lines}]})
+}
+
+/// Options of the logger process.
+pub struct LoggerArgs {
+    /// Session prefix.
+    pub prefix: String,
+    /// MCAP file.
+    pub out: PathBuf,
+    /// Give up when nothing arrives for this long (s).
+    pub idle_timeout: f64,
+}
+
+/// Runs the logger until told to stop (or until the session goes silent).
+pub fn run(args: &LoggerArgs) -> Result<()> {
+    let bus = Bus::new(&args.prefix, "logger")?;
+    let sensors = bus.subscriber::<SensorMsg>(TOPICS[0])?;
+    let truth = bus.subscriber::<TruthMsg>(TOPICS[1])?;
+    let command = bus.subscriber::<CommandMsg>(TOPICS[2])?;
+    let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
+    let target = bus.subscriber::<TargetMsg>(TOPICS[4])?;
+    let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let mut log = McapLog::create(&args.out)?;
+    let mut pending: BTreeMap<(u64, usize, u64), Vec<u8>> = BTreeMap::new();
+    let mut newest: u64 = 0;
+    let mut last_seq: HashMap<usize, u64> = HashMap::new();
+    let mut gaps: u64 = 0;
+    let mut last_activity = Instant::now();
+    let scene_every = 1_000_000_000 / SCENE_HZ;
+    let mut next_scene = 0u64;
+    let mut stop = false;
+    while !stop && bus.alive() {
+        let mut got = 0usize;
+        let mut push = |topic: usize, t: u64, seq: u64, v: Value, pending: &mut BTreeMap<(u64, usize, u64), Vec<u8>>| -> Result<()> {
+            if let Some(prev) = last_seq.insert(topic, seq)
+                && seq > prev + 1
+                && topic != 4
+            {
+                gaps += seq - prev - 1;
+            }
+            pending.insert((t, topic, seq), serde_json::to_vec(&v)?);
+            Ok(())
+        };
+        for m in drain(&sensors)? {
+            newest = newest.max(m.t_ns);
+            push(0, m.t_ns, m.seq, m.json(), &mut pending)?;
+            got += 1;
+        }
+        for m in drain(&truth)? {
+            if m.t_ns >= next_scene {
+                next_scene = m.t_ns - m.t_ns % scene_every + scene_every;
+                pending.insert((m.t_ns, 5, m.seq), serde_json::to_vec(&scene(&m))?);
+            }
+            push(1, m.t_ns, m.seq, m.json(), &mut pending)?;
+            got += 1;
+        }
+        for m in drain(&command)? {
+            push(2, m.t_ns, m.seq, m.json(), &mut pending)?;
+            got += 1;
+        }
+        for m in drain(&status)? {
+            push(3, m.t_ns, m.seq, m.json(), &mut pending)?;
+            got += 1;
+        }
+        for m in drain(&target)? {
+            push(4, m.t_ns, m.seq, m.json(), &mut pending)?;
+            got += 1;
+        }
+        if drain(&control)?.iter().any(|c| c.stop) {
+            stop = true;
+        }
+        // Write what is old enough, in (time, topic, seq) order.
+        let cut = newest.saturating_sub(LAG_NS);
+        while let Some(entry) = pending.first_entry() {
+            if entry.key().0 >= cut && !stop {
+                break;
+            }
+            let ((t, topic, _), body) = entry.remove_entry();
+            log.write(topic, t, &body)?;
+        }
+        if got > 0 {
+            last_activity = Instant::now();
+        } else {
+            if last_activity.elapsed().as_secs_f64() > args.idle_timeout {
+                eprintln!("logger: nothing received for {:.0} s; closing the log", args.idle_timeout);
+                break;
+            }
+            std::thread::sleep(Duration::from_micros(500));
+        }
+    }
+    for ((t, topic, _), body) in std::mem::take(&mut pending) {
+        log.write(topic, t, &body)?;
+    }
+    let n = log.finish()?;
+    eprintln!("logger: wrote {n} messages to {} ({gaps} lost to buffer overflow)", args.out.display());
+    Ok(())
+}

@@ -1,0 +1,161 @@
+//! Hardware-in-the-loop emulation: the plant, controller, HMI and logger as separate OS
+//! processes over iceoryx2 shared memory, logged to MCAP.
+//!
+//! `cdpr session` starts the four roles as child processes of the same binary
+//! (`cdpr plant`, `cdpr controller`, `cdpr hmi`, `cdpr logger`), each also runnable on its
+//! own so that a real motor-board bridge can replace the plant.
+
+pub mod bus;
+pub mod ctl;
+pub mod hmi;
+pub mod logger;
+pub mod msg;
+pub mod plant;
+pub mod run;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use sim::scenario::Scenario;
+use tension::device::Device;
+
+/// How the plant keeps time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Mode {
+    /// On the wall clock at the control rate; measures round trips and deadline misses.
+    Realtime,
+    /// Deterministic and as fast as possible: every process waits for its inputs.
+    Lockstep,
+}
+
+/// Which high-level controller assists the patient.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ControllerKind {
+    /// Adaptive assist-as-needed with forgetting, one model over position (Wolbrecht et al.).
+    Adaptive,
+    /// Adaptive, one model per movement (Rosati et al. 2008).
+    AdaptiveMovement,
+    /// Adaptive with time-based basis functions, one model per movement.
+    AdaptiveTime,
+    /// The impedance tunnel around the nominal path, with help on lack of progress.
+    Tunnel,
+    /// No assistance (gravity compensation only).
+    None,
+}
+
+/// Options every role shares. The session passes them on to its children.
+#[derive(Args, Debug, Clone)]
+pub struct RoleArgs {
+    /// Service-name prefix of the session (the session makes a unique one).
+    #[arg(long, default_value = "cdpr/default")]
+    pub prefix: String,
+    /// Scenario file, or the name of one in scenarios/ (patient, exercise, seed). With
+    /// only `--device`, the first scenario for that device is used.
+    #[arg(long, short = 's')]
+    pub scenario: Option<String>,
+    /// Device file or name in devices/; overrides the scenario's device.
+    #[arg(long, short = 'd')]
+    pub device: Option<String>,
+    /// High-level controller.
+    #[arg(long, value_enum, default_value_t = ControllerKind::Adaptive)]
+    pub controller: ControllerKind,
+    /// Control rate (Hz), 100 to 10000.
+    #[arg(long, default_value_t = 1000.0, value_parser = parse_rate)]
+    pub rate: f64,
+    /// Realtime (wall clock) or lockstep (deterministic, as fast as possible).
+    #[arg(long, value_enum, default_value_t = Mode::Realtime)]
+    pub mode: Mode,
+    /// Simulated duration (s); default: the scenario's.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Seed of every random process; default: the scenario's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Control periods per HMI period.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub hmi_div: u64,
+    /// How long a silent peer is tolerated before the safe state (s).
+    #[arg(long, default_value_t = 2.0)]
+    pub peer_timeout: f64,
+}
+
+fn parse_rate(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if (100.0..=10_000.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("rate {v} Hz is out of range; allowed: [100, 10000] Hz"))
+    }
+}
+
+/// Resolves a scenario name or path.
+pub fn resolve_scenario(name: &str) -> Result<PathBuf> {
+    let direct = PathBuf::from(name);
+    if direct.is_file() {
+        return Ok(direct);
+    }
+    let file = if name.ends_with(".toml") { name.to_string() } else { format!("{name}.toml") };
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for dir in [PathBuf::from("scenarios"), repo.join("scenarios")] {
+        let p = dir.join(&file);
+        if p.is_file() {
+            return Ok(p);
+        }
+    }
+    bail!("no scenario `{name}`: give a path to a .toml file or the name of one in scenarios/")
+}
+
+fn scenario_dir() -> PathBuf {
+    let local = PathBuf::from("scenarios");
+    if local.is_dir() { local } else { Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios") }
+}
+
+/// The scenario the options select, with the device override and seed applied.
+pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
+    let device = match &args.device {
+        Some(d) => Some(crate::commands::resolve_device(d)?),
+        None => None,
+    };
+    let path = match (&args.scenario, &device) {
+        (Some(s), _) => resolve_scenario(s)?,
+        (None, None) => resolve_scenario("centre-out-impaired")?,
+        (None, Some(dev)) => {
+            let want = std::fs::canonicalize(dev).unwrap_or(dev.clone());
+            let mut found = None;
+            let mut entries: Vec<PathBuf> = std::fs::read_dir(scenario_dir())
+                .with_context(|| "cannot list scenarios/")?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .collect();
+            entries.sort();
+            for p in entries {
+                if let Ok(s) = Scenario::load(&p)
+                    && std::fs::canonicalize(&s.device_path).unwrap_or(s.device_path.clone()) == want
+                {
+                    found = Some(p);
+                    break;
+                }
+            }
+            found.with_context(|| format!("no scenario in scenarios/ uses {}; give one with --scenario", dev.display()))?
+        }
+    };
+    let mut s = match &device {
+        None => Scenario::load(&path)?,
+        Some(dev) => {
+            let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+            Scenario::parse(&text, &path, Device::load(dev)?)?
+        }
+    };
+    if let Some(seed) = args.seed {
+        s.seed = seed;
+        s.options.seed = seed;
+    }
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0 && d <= 86_400.0) {
+            bail!("--duration {d} s is out of range; allowed: (0, 86400] s");
+        }
+        s.duration = d;
+    }
+    Ok(s)
+}

@@ -1,0 +1,431 @@
+//! The messages of a session: `#[repr(C)]`, numbers, bools and fixed arrays only, so that
+//! they travel through iceoryx2 shared memory without serialisation. Every message carries a
+//! sequence number and the simulated time; every received message is validated before use.
+//!
+//! Arrays are sized for the largest device (3 DOF, 4 cables); `dof` and `cables` say how
+//! much of each is used. Unused entries are zero.
+
+use iceoryx2::prelude::ZeroCopySend;
+use serde_json::{Value, json};
+
+/// Largest number of degrees of freedom of any device.
+pub const MAX_DOF: usize = 3;
+/// Largest number of cables of any device.
+pub const MAX_CABLES: usize = 4;
+
+/// Plant → controller, logger: what the hardware measures.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+pub struct SensorMsg {
+    /// Plant step number, from 1.
+    pub seq: u64,
+    /// Simulated time at the end of the step (ns).
+    pub t_ns: u64,
+    /// Wall-clock (monotonic, ns since the session's epoch) when it was published.
+    pub sent_ns: u64,
+    /// Cables used.
+    pub cables: u32,
+    /// Encoder counts (positive = cable paid out).
+    pub encoder_counts: [i64; MAX_CABLES],
+    /// Measured tensions (N) when `tension_valid`.
+    pub tension: [f64; MAX_CABLES],
+    /// Whether the plant has tension sensors.
+    pub tension_valid: bool,
+    /// Sophia-3's block encoder (counts).
+    pub slider_counts: i64,
+}
+
+/// Controller → plant: the motor commands that answer sensor message `seq`.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+pub struct CommandMsg {
+    /// The sensor `seq` this answers.
+    pub seq: u64,
+    /// Simulated time of that sensor message (ns).
+    pub t_ns: u64,
+    /// The sensor message's `sent_ns`, echoed for the round-trip measurement.
+    pub echo_ns: u64,
+    /// Cables used.
+    pub cables: u32,
+    /// Motor torques at the drums (N·m), positive pulling.
+    pub motor_torque: [f64; MAX_CABLES],
+    /// Sophia-3: set-point of the moving block (m).
+    pub slider_position: f64,
+    /// Whether the motors are enabled.
+    pub enabled: bool,
+}
+
+/// Controller → logger, HMI: the controller's status every period.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+pub struct StatusMsg {
+    /// The sensor `seq` of this period.
+    pub seq: u64,
+    /// Simulated time (ns).
+    pub t_ns: u64,
+    /// DOF used.
+    pub dof: u32,
+    /// Cables used.
+    pub cables: u32,
+    /// Low-level state code (see `controller::low::State::code`).
+    pub state: u8,
+    /// Fault code (0 = none; see [`fault_name`]).
+    pub fault: u8,
+    /// Number of state transitions so far.
+    pub transitions: u32,
+    /// Pose estimate (SI).
+    pub pose: [f64; MAX_DOF],
+    /// Velocity estimate.
+    pub velocity: [f64; MAX_DOF],
+    /// Commanded tensions (N).
+    pub tension: [f64; MAX_CABLES],
+    /// Force-scaling factor.
+    pub scale: f64,
+    /// Requested wrench (assistance + gravity compensation).
+    pub requested: [f64; MAX_DOF],
+    /// Wrench the commanded tensions exert.
+    pub exerted: [f64; MAX_DOF],
+    /// Nominal (minimum-jerk) position now.
+    pub desired: [f64; MAX_DOF],
+    /// Current target.
+    pub target: [f64; MAX_DOF],
+    /// Movement index.
+    pub movement: u32,
+    /// Phase of the reach (0..1).
+    pub phase: f64,
+    /// Distance to the target.
+    pub target_error: f64,
+    /// Magnitude of the assistance.
+    pub assistance: f64,
+    /// Magnitude of the learned (adaptive) assistance.
+    pub learned: f64,
+    /// RMS residual of the forward kinematics (m).
+    pub fk_residual: f64,
+}
+
+/// HMI → controller, plant: the exercise.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+pub struct TargetMsg {
+    /// HMI message number, from 1.
+    pub seq: u64,
+    /// The control step from which this message applies (lockstep determinism).
+    pub for_step: u64,
+    /// Simulated time of that step (ns).
+    pub t_ns: u64,
+    /// Movement index (counts reaches from 0).
+    pub movement: u32,
+    /// DOF used.
+    pub dof: u32,
+    /// Target pose (SI).
+    pub target: [f64; MAX_DOF],
+    /// Operator request: 0 none, 1 arm, 2 disarm, 3 reset.
+    pub request: u8,
+    /// The exercise is over (the controller stops assisting; the session ends).
+    pub done: bool,
+    /// The patient's voluntary strength for this reach (0..1), for scenario changes.
+    pub strength: f64,
+}
+
+/// Plant → logger: the simulator's true state (never used for control).
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+pub struct TruthMsg {
+    /// Plant step.
+    pub seq: u64,
+    /// Simulated time (ns).
+    pub t_ns: u64,
+    /// DOF used.
+    pub dof: u32,
+    /// Cables used.
+    pub cables: u32,
+    /// True pose.
+    pub pose: [f64; MAX_DOF],
+    /// True twist.
+    pub velocity: [f64; MAX_DOF],
+    /// True tensions (N).
+    pub tension: [f64; MAX_CABLES],
+    /// Slack flags.
+    pub slack: [bool; MAX_CABLES],
+    /// Motor torques after the current loop (N·m).
+    pub motor_torque: [f64; MAX_CABLES],
+    /// Patient's generalized force.
+    pub patient_force: [f64; MAX_DOF],
+    /// Sophia-3 block position (m; 0 otherwise).
+    pub slider_position: f64,
+    /// Cable exits (world, m) — for the 3-D scene.
+    pub base_points: [[f64; 3]; MAX_CABLES],
+    /// Cable attachments (world, m) — for the 3-D scene.
+    pub platform_points: [[f64; 3]; MAX_CABLES],
+    /// Commands that did not arrive in time so far (realtime mode).
+    pub deadline_misses: u64,
+    /// Round trip of this step, plant publish → command received (ns; 0 if missed).
+    pub round_trip_ns: u64,
+    /// Whether the plant has lost the controller and holds its safe state.
+    pub controller_lost: bool,
+}
+
+/// Orchestrator → everyone: stop.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+pub struct ControlMsg {
+    /// Message number.
+    pub seq: u64,
+    /// Stop now (finish the log, leave the loop).
+    pub stop: bool,
+}
+
+/// Fault names by code, as in [`StatusMsg::fault`].
+pub fn fault_name(code: u8) -> &'static str {
+    match code {
+        0 => "none",
+        1 => "emergency-stop",
+        2 => "stale-encoders",
+        3 => "encoder-jump",
+        4 => "non-finite-command",
+        5 => "kinematics",
+        6 => "workspace",
+        7 => "overspeed",
+        8 => "distribution",
+        9 => "tension-bounds",
+        10 => "watchdog",
+        11 => "hmi-lost",
+        _ => "unknown",
+    }
+}
+
+/// State names by code.
+pub fn state_name(code: u8) -> &'static str {
+    match code {
+        0 => "idle",
+        1 => "armed",
+        2 => "running",
+        3 => "safe-hold",
+        4 => "fault",
+        _ => "unknown",
+    }
+}
+
+/// Why a received message was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Invalid {
+    /// A number is NaN or infinite.
+    NonFinite(&'static str),
+    /// A count or index is outside its range.
+    Range(&'static str, String),
+    /// The sequence number went backwards or repeated.
+    Stale(u64, u64),
+}
+
+impl std::fmt::Display for Invalid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Invalid::NonFinite(field) => write!(f, "field `{field}` is not finite"),
+            Invalid::Range(field, v) => write!(f, "field `{field}` = {v} is out of range"),
+            Invalid::Stale(seq, last) => write!(f, "stale message: seq {seq} after {last}"),
+        }
+    }
+}
+
+impl std::error::Error for Invalid {}
+
+fn finite(field: &'static str, v: &[f64]) -> Result<(), Invalid> {
+    if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(Invalid::NonFinite(field)) }
+}
+
+fn fresh(seq: u64, last: Option<u64>) -> Result<(), Invalid> {
+    match last {
+        Some(l) if seq <= l => Err(Invalid::Stale(seq, l)),
+        _ => Ok(()),
+    }
+}
+
+impl SensorMsg {
+    /// Checks the message for a device with `cables` cables; `last` is the last accepted seq.
+    pub fn validate(&self, cables: usize, last: Option<u64>, max_counts: i64) -> Result<(), Invalid> {
+        fresh(self.seq, last)?;
+        if self.cables as usize != cables {
+            return Err(Invalid::Range("cables", self.cables.to_string()));
+        }
+        if let Some(c) = self.encoder_counts.iter().find(|c| c.unsigned_abs() > max_counts.unsigned_abs()) {
+            return Err(Invalid::Range("encoder_counts", c.to_string()));
+        }
+        if self.tension_valid {
+            finite("tension", &self.tension)?;
+        }
+        Ok(())
+    }
+}
+
+impl CommandMsg {
+    /// Checks a command for `cables` cables with rated torque `rated` (N·m).
+    pub fn validate(&self, cables: usize, last: Option<u64>, rated: f64) -> Result<(), Invalid> {
+        fresh(self.seq, last)?;
+        if self.cables as usize != cables {
+            return Err(Invalid::Range("cables", self.cables.to_string()));
+        }
+        finite("motor_torque", &self.motor_torque)?;
+        finite("slider_position", &[self.slider_position])?;
+        if let Some(t) = self.motor_torque.iter().find(|t| t.abs() > rated * 1.000_001) {
+            return Err(Invalid::Range("motor_torque", t.to_string()));
+        }
+        Ok(())
+    }
+}
+
+impl TargetMsg {
+    /// Checks an HMI message for a device with `dof` DOF.
+    pub fn validate(&self, dof: usize, last: Option<u64>) -> Result<(), Invalid> {
+        fresh(self.seq, last)?;
+        if self.dof as usize != dof {
+            return Err(Invalid::Range("dof", self.dof.to_string()));
+        }
+        finite("target", &self.target)?;
+        finite("strength", &[self.strength])?;
+        if !(0.0..=1.0).contains(&self.strength) {
+            return Err(Invalid::Range("strength", self.strength.to_string()));
+        }
+        if self.request > 3 {
+            return Err(Invalid::Range("request", self.request.to_string()));
+        }
+        Ok(())
+    }
+}
+
+impl StatusMsg {
+    /// Checks a status message.
+    pub fn validate(&self, last: Option<u64>) -> Result<(), Invalid> {
+        fresh(self.seq, last)?;
+        finite("pose", &self.pose)?;
+        if self.state > 4 {
+            return Err(Invalid::Range("state", self.state.to_string()));
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// JSON for the MCAP log (jsonschema + json, so Foxglove can plot every field).
+
+fn s(v: &[f64], n: u32) -> Vec<f64> {
+    v.iter().take(n as usize).copied().collect()
+}
+
+/// A log record: topic, simulated time, sequence and JSON body.
+pub trait Loggable {
+    /// JSON body of the message.
+    fn json(&self) -> Value;
+    /// JSON schema of the body.
+    fn schema() -> Value;
+}
+
+fn num_array(desc: &str) -> Value {
+    json!({"type": "array", "items": {"type": "number"}, "description": desc})
+}
+
+impl Loggable for SensorMsg {
+    fn json(&self) -> Value {
+        json!({
+            "seq": self.seq, "t": self.t_ns as f64 * 1e-9,
+            "encoder_counts": self.encoder_counts.iter().take(self.cables as usize).collect::<Vec<_>>(),
+            "tension": s(&self.tension, if self.tension_valid { self.cables } else { 0 }),
+            "slider_counts": self.slider_counts,
+        })
+    }
+    fn schema() -> Value {
+        json!({"type": "object", "properties": {
+            "seq": {"type": "integer"}, "t": {"type": "number", "description": "simulated time (s)"},
+            "encoder_counts": {"type": "array", "items": {"type": "integer"}},
+            "tension": num_array("measured tensions (N)"), "slider_counts": {"type": "integer"}}})
+    }
+}
+
+impl Loggable for CommandMsg {
+    fn json(&self) -> Value {
+        json!({"seq": self.seq, "t": self.t_ns as f64 * 1e-9, "motor_torque": s(&self.motor_torque, self.cables),
+            "slider_position": self.slider_position, "enabled": self.enabled})
+    }
+    fn schema() -> Value {
+        json!({"type": "object", "properties": {
+            "seq": {"type": "integer"}, "t": {"type": "number"},
+            "motor_torque": num_array("drum torques (N·m), positive pulling"),
+            "slider_position": {"type": "number", "description": "block set-point (m)"},
+            "enabled": {"type": "boolean"}}})
+    }
+}
+
+impl Loggable for StatusMsg {
+    fn json(&self) -> Value {
+        json!({
+            "seq": self.seq, "t": self.t_ns as f64 * 1e-9,
+            "state": state_name(self.state), "state_code": self.state,
+            "fault": fault_name(self.fault), "fault_code": self.fault, "transitions": self.transitions,
+            "pose": s(&self.pose, self.dof), "velocity": s(&self.velocity, self.dof),
+            "tension": s(&self.tension, self.cables), "scale": self.scale,
+            "requested": s(&self.requested, self.dof), "exerted": s(&self.exerted, self.dof),
+            "desired": s(&self.desired, self.dof), "target": s(&self.target, self.dof),
+            "movement": self.movement, "phase": self.phase, "target_error": self.target_error,
+            "assistance": self.assistance, "learned": self.learned, "fk_residual": self.fk_residual,
+        })
+    }
+    fn schema() -> Value {
+        json!({"type": "object", "properties": {
+            "seq": {"type": "integer"}, "t": {"type": "number"},
+            "state": {"type": "string"}, "state_code": {"type": "integer"},
+            "fault": {"type": "string"}, "fault_code": {"type": "integer"}, "transitions": {"type": "integer"},
+            "pose": num_array("pose estimate (m or rad)"), "velocity": num_array("velocity estimate"),
+            "tension": num_array("commanded tensions (N)"), "scale": {"type": "number"},
+            "requested": num_array("requested wrench"), "exerted": num_array("exerted wrench"),
+            "desired": num_array("nominal position"), "target": num_array("target"),
+            "movement": {"type": "integer"}, "phase": {"type": "number"}, "target_error": {"type": "number"},
+            "assistance": {"type": "number"}, "learned": {"type": "number"}, "fk_residual": {"type": "number"}}})
+    }
+}
+
+impl Loggable for TargetMsg {
+    fn json(&self) -> Value {
+        json!({"seq": self.seq, "for_step": self.for_step, "t": self.t_ns as f64 * 1e-9, "movement": self.movement,
+            "target": s(&self.target, self.dof), "request": self.request, "done": self.done, "strength": self.strength})
+    }
+    fn schema() -> Value {
+        json!({"type": "object", "properties": {
+            "seq": {"type": "integer"}, "for_step": {"type": "integer"}, "t": {"type": "number"}, "movement": {"type": "integer"},
+            "target": num_array("target pose"), "request": {"type": "integer"}, "done": {"type": "boolean"},
+            "strength": {"type": "number"}}})
+    }
+}
+
+impl Loggable for TruthMsg {
+    fn json(&self) -> Value {
+        json!({
+            "seq": self.seq, "t": self.t_ns as f64 * 1e-9,
+            "pose": s(&self.pose, self.dof), "velocity": s(&self.velocity, self.dof),
+            "tension": s(&self.tension, self.cables),
+            "slack": self.slack.iter().take(self.cables as usize).collect::<Vec<_>>(),
+            "motor_torque": s(&self.motor_torque, self.cables),
+            "patient_force": s(&self.patient_force, self.dof),
+            "slider_position": self.slider_position,
+            "deadline_misses": self.deadline_misses,
+            "round_trip_us": self.round_trip_ns as f64 * 1e-3,
+            "controller_lost": self.controller_lost,
+        })
+    }
+    fn schema() -> Value {
+        json!({"type": "object", "properties": {
+            "seq": {"type": "integer"}, "t": {"type": "number"},
+            "pose": num_array("true pose"), "velocity": num_array("true twist"),
+            "tension": num_array("true tensions (N)"), "slack": {"type": "array", "items": {"type": "boolean"}},
+            "motor_torque": num_array("motor torques (N·m)"), "patient_force": num_array("patient force"),
+            "slider_position": {"type": "number"}, "deadline_misses": {"type": "integer"},
+            "round_trip_us": {"type": "number"}, "controller_lost": {"type": "boolean"}}})
+    }
+}
+
+/// Copies the first `n` values of `v` into a fixed array, zero-padding.
+pub fn pad<const K: usize>(v: &[f64]) -> [f64; K] {
+    let mut a = [0.0; K];
+    for (d, s) in a.iter_mut().zip(v.iter()) {
+        *d = *s;
+    }
+    a
+}

@@ -1,0 +1,336 @@
+//! The plant process: the sim crate as the hardware emulator. It publishes encoder and sensor
+//! readings, waits for the controller's motor commands and applies them.
+//!
+//! Realtime: one step per control period on the wall clock; a command that has not arrived
+//! by the end of its period is a deadline miss (the last command is held). Lockstep: the
+//! plant waits for every command, so runs are deterministic and as fast as the machine.
+//! If the controller falls silent, the drives hold every cable at `f_min` (the safe state).
+
+use std::time::{Duration, Instant};
+
+use anyhow::{Result, anyhow};
+use cdpr_core::CableRobot;
+use sim::{AnyPlant, Plant};
+use tension::device::Model;
+
+use super::bus::{Bus, TOPICS, drain, send};
+use super::msg::{CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, SensorMsg, TargetMsg, TruthMsg, pad};
+use super::{Mode, RoleArgs};
+
+/// Consecutive missed periods after which the plant declares the controller lost (realtime).
+const LOST_AFTER_MISSES: u64 = 100;
+
+/// Round-trip histogram: 1 µs bins up to 20 ms, fixed memory.
+pub struct Histogram {
+    bins: Vec<u64>,
+    count: u64,
+    max_ns: u64,
+}
+
+impl Histogram {
+    /// An empty histogram.
+    pub fn new() -> Self {
+        Self { bins: vec![0; 20_000], count: 0, max_ns: 0 }
+    }
+
+    /// Adds one sample (ns).
+    pub fn add(&mut self, ns: u64) {
+        let i = ((ns / 1000) as usize).min(self.bins.len() - 1);
+        if let Some(b) = self.bins.get_mut(i) {
+            *b += 1;
+        }
+        self.count += 1;
+        self.max_ns = self.max_ns.max(ns);
+    }
+
+    /// The `p`-quantile in µs (upper edge of its bin).
+    pub fn quantile_us(&self, p: f64) -> f64 {
+        if self.count == 0 {
+            return f64::NAN;
+        }
+        let want = (p * self.count as f64).ceil().max(1.0) as u64;
+        let mut acc = 0;
+        for (i, b) in self.bins.iter().enumerate() {
+            acc += b;
+            if acc >= want {
+                return (i + 1) as f64;
+            }
+        }
+        self.max_ns as f64 * 1e-3
+    }
+
+    /// Number of samples.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// Largest sample (µs).
+    pub fn max_us(&self) -> f64 {
+        self.max_ns as f64 * 1e-3
+    }
+}
+
+impl Default for Histogram {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Runs the plant role.
+pub fn run(args: &RoleArgs) -> Result<()> {
+    let scenario = super::load_scenario(args)?;
+    let plant = AnyPlant::from_scenario(&scenario)?;
+    let m = scenario.device.model;
+    match (plant, m) {
+        (AnyPlant::Sophia4(p), Model::Planar4(r)) => run_with::<_, _, 2, 4>(args, &scenario, p, r),
+        (AnyPlant::Sophia3(p), Model::Planar3(r)) => run_with::<_, _, 2, 3>(args, &scenario, p, r),
+        (AnyPlant::Shao(p), Model::Shao(r)) => run_with::<_, _, 3, 4>(args, &scenario, p, r),
+        (AnyPlant::Wrist(p), Model::Wrist(r)) => run_with::<_, _, 2, 3>(args, &scenario, p, r),
+        _ => Err(anyhow!("the scenario's plant does not match its device")),
+    }
+}
+
+fn run_with<P, R, const N: usize, const M: usize>(
+    args: &RoleArgs,
+    scenario: &sim::scenario::Scenario,
+    mut plant: P,
+    robot: R,
+) -> Result<()>
+where
+    P: Plant<N, M>,
+    R: CableRobot<N, M>,
+{
+    let d = &scenario.device;
+    let dt = 1.0 / args.rate;
+    let dt_ns = (1e9 / args.rate).round() as u64;
+    let info = plant.info();
+    let hold = sim::Command::<M>::torques([scenario.pretension * info.drum_radius; M]);
+    let safe = sim::Command::<M>::torques([d.tension.f_min * info.drum_radius; M]);
+    let bus = Bus::new(&args.prefix, "plant")?;
+    let sensors_pub = bus.publisher::<SensorMsg>(TOPICS[0])?;
+    let truth_pub = bus.publisher::<TruthMsg>(TOPICS[1])?;
+    let commands = bus.subscriber::<CommandMsg>(TOPICS[2])?;
+    let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
+    let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let steps = (scenario.duration / dt).ceil() as u64 + (2.0 / dt) as u64;
+
+    let mut cmd = hold;
+    let mut last_cmd_seq: Option<u64> = None;
+    let mut last_target_seq: Option<u64> = None;
+    let mut pending: Vec<TargetMsg> = Vec::new();
+    let mut hmi_done = false;
+    let mut movement: Option<u32> = None;
+    let mut strength = scenario.patient.strength();
+    let mut misses = 0u64;
+    let mut consecutive_misses = 0u64;
+    let mut lost = false;
+    let mut rejected = 0u64;
+    let mut rtt = Histogram::new();
+    let epoch = Instant::now();
+    let mut k = 0u64;
+    let mut late_steps = 0u64;
+
+    'run: while k < steps && bus.alive() {
+        if drain(&control)?.iter().any(|c| c.stop) {
+            break;
+        }
+        let period_start = epoch + Duration::from_nanos(k * dt_ns);
+        // HMI messages: the patient's target and strength.
+        for t in drain(&targets)? {
+            if t.validate(N, last_target_seq).is_ok() {
+                last_target_seq = Some(t.seq);
+                pending.push(t);
+            } else {
+                rejected += 1;
+            }
+        }
+        let step_no = k + 1;
+        if args.mode == Mode::Lockstep && step_no % args.hmi_div == 0 && !hmi_done {
+            let wait = Instant::now();
+            while !pending.iter().any(|t| t.for_step >= step_no) && !hmi_done {
+                for t in drain(&targets)? {
+                    if t.validate(N, last_target_seq).is_ok() {
+                        last_target_seq = Some(t.seq);
+                        pending.push(t);
+                    }
+                }
+                if drain(&control)?.iter().any(|c| c.stop) {
+                    break 'run;
+                }
+                if wait.elapsed().as_secs_f64() > args.peer_timeout {
+                    eprintln!("plant: the HMI is silent; the patient keeps its last target");
+                    hmi_done = true;
+                }
+                std::thread::yield_now();
+            }
+        }
+        let mut keep = Vec::new();
+        let mut finish = false;
+        for t in pending.drain(..) {
+            if t.for_step <= step_no {
+                hmi_done |= t.done;
+                finish |= t.done;
+                if movement != Some(t.movement) {
+                    movement = Some(t.movement);
+                    plant.set_patient_target(std::array::from_fn(|i| t.target.get(i).copied().unwrap_or(0.0)));
+                }
+                if (t.strength - strength).abs() > 1e-12 {
+                    strength = t.strength;
+                    if let Some(p) = plant.patient_mut() {
+                        p.set_impairment(1.0 - strength).map_err(|e| anyhow!("patient: {e}"))?;
+                    }
+                }
+            } else {
+                keep.push(t);
+            }
+        }
+        pending = keep;
+
+        // Physics over one period with the command in force.
+        let applied = if lost { safe } else { cmd };
+        let s = plant.step(&applied, dt).map_err(|e| anyhow!("plant step {step_no}: {e}"))?;
+        let sent = Instant::now();
+        send(
+            &sensors_pub,
+            SensorMsg {
+                seq: step_no,
+                t_ns: step_no * dt_ns,
+                sent_ns: sent.duration_since(epoch).as_nanos() as u64,
+                cables: M as u32,
+                encoder_counts: std::array::from_fn(|i| s.encoder_counts.get(i).copied().unwrap_or(0)),
+                tension: pad::<MAX_CABLES>(&s.tension),
+                tension_valid: s.tension_valid,
+                slider_counts: s.slider_counts,
+            },
+        )?;
+
+        // Wait for the answer.
+        let deadline = period_start + Duration::from_nanos(dt_ns);
+        let mut got = false;
+        let mut round_trip = 0u64;
+        loop {
+            while let Some(c) = super::bus::next(&commands)? {
+                match c.validate(M, last_cmd_seq, info.rated_torque) {
+                    Ok(()) => {
+                        last_cmd_seq = Some(c.seq);
+                        if c.seq == step_no {
+                            let mut t = [0.0; M];
+                            for (d, v) in t.iter_mut().zip(c.motor_torque.iter()) {
+                                *d = *v;
+                            }
+                            cmd = sim::Command { motor_torque: t, slider_position: c.slider_position };
+                            got = true;
+                            round_trip = sent.elapsed().as_nanos() as u64;
+                        }
+                    }
+                    Err(e) => {
+                        rejected += 1;
+                        if rejected <= 5 {
+                            eprintln!("plant: rejected a command: {e}");
+                        }
+                    }
+                }
+            }
+            if got {
+                break;
+            }
+            match args.mode {
+                Mode::Realtime if Instant::now() >= deadline => break,
+                Mode::Lockstep if sent.elapsed().as_secs_f64() > args.peer_timeout => break,
+                _ => {}
+            }
+            if drain(&control)?.iter().any(|c| c.stop) {
+                break 'run;
+            }
+            if args.mode == Mode::Lockstep {
+                std::thread::yield_now();
+            } else {
+                std::thread::sleep(Duration::from_micros(5));
+            }
+        }
+        if got {
+            rtt.add(round_trip);
+            consecutive_misses = 0;
+            if lost {
+                eprintln!("plant: t = {:.3} s: the controller is back", step_no as f64 * dt);
+                lost = false;
+            }
+        } else {
+            misses += 1;
+            consecutive_misses += 1;
+            let gone = match args.mode {
+                Mode::Realtime => consecutive_misses >= LOST_AFTER_MISSES,
+                Mode::Lockstep => true,
+            };
+            if gone && !lost {
+                lost = true;
+                eprintln!(
+                    "plant: t = {:.3} s: no command from the controller; drives hold f_min = {} N",
+                    step_no as f64 * dt,
+                    d.tension.f_min
+                );
+            }
+        }
+
+        // Truth for the log.
+        let ts = plant.true_state();
+        let (mut base, mut plat) = ([[0.0; 3]; MAX_CABLES], [[0.0; 3]; MAX_CABLES]);
+        let q = nalgebra::SVector::<f64, N>::from_iterator(ts.pose.iter().copied());
+        if let Ok(kin) = robot.kinematics(&q) {
+            for i in 0..M.min(MAX_CABLES) {
+                base[i] = [kin.base_points[i].x, kin.base_points[i].y, kin.base_points[i].z];
+                plat[i] = [kin.platform_points[i].x, kin.platform_points[i].y, kin.platform_points[i].z];
+            }
+            if ts.slider_position.is_finite() && M == 3 && matches!(d.model, Model::Planar3(_)) {
+                base[2][0] = ts.slider_position;
+            }
+        }
+        send(
+            &truth_pub,
+            TruthMsg {
+                seq: step_no,
+                t_ns: step_no * dt_ns,
+                dof: N as u32,
+                cables: M as u32,
+                pose: pad::<MAX_DOF>(&ts.pose),
+                velocity: pad::<MAX_DOF>(&ts.velocity),
+                tension: pad::<MAX_CABLES>(&ts.tension),
+                slack: std::array::from_fn(|i| ts.slack.get(i).copied().unwrap_or(false)),
+                motor_torque: pad::<MAX_CABLES>(&ts.motor_torque),
+                patient_force: pad::<MAX_DOF>(&ts.patient_force),
+                slider_position: if ts.slider_position.is_finite() { ts.slider_position } else { 0.0 },
+                base_points: base,
+                platform_points: plat,
+                deadline_misses: misses,
+                // Wall-clock figures only in realtime: a lockstep log must not depend on timing.
+                round_trip_ns: if args.mode == Mode::Realtime { round_trip } else { 0 },
+                controller_lost: lost,
+            },
+        )?;
+        k += 1;
+        if args.mode == Mode::Realtime {
+            let next = epoch + Duration::from_nanos(k * dt_ns);
+            let now = Instant::now();
+            if now > next {
+                late_steps += 1;
+            } else {
+                std::thread::sleep(next - now);
+            }
+        }
+        if finish {
+            // The exercise is over: this was the last step (deterministic in lockstep).
+            break;
+        }
+    }
+    let wall = epoch.elapsed().as_secs_f64();
+    let sim_t = k as f64 * dt;
+    eprintln!(
+        "plant: {k} steps, {sim_t:.2} s simulated in {wall:.2} s wall ({:.1}x real time); round trip p50 {:.0} µs, p99 {:.0} µs, p99.9 {:.0} µs, max {:.0} µs; {misses} deadline misses, {late_steps} late periods, {rejected} rejected messages",
+        sim_t / wall.max(1e-9),
+        rtt.quantile_us(0.5),
+        rtt.quantile_us(0.99),
+        rtt.quantile_us(0.999),
+        rtt.max_us()
+    );
+    Ok(())
+}

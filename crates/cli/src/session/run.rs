@@ -1,0 +1,347 @@
+//! `cdpr session`: starts the four role processes under a fresh service prefix, watches
+//! them, stops them, and summarises the run from the MCAP it wrote.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use iceoryx2::prelude::*;
+use serde_json::{Value, json};
+
+use super::bus::{Bus, TOPICS, clean_dead_nodes, send};
+use super::msg::{ControlMsg, SensorMsg, StatusMsg};
+use super::{Mode, RoleArgs};
+
+/// Options of `cdpr session`.
+#[derive(Args, Debug, Clone)]
+pub struct SessionArgs {
+    #[command(flatten)]
+    pub role: RoleArgs,
+    /// Deterministic, as fast as possible (same as `--mode lockstep`).
+    #[arg(long, conflicts_with_all = ["realtime"])]
+    pub lockstep: bool,
+    /// On the wall clock at the control rate (the default; same as `--mode realtime`).
+    #[arg(long)]
+    pub realtime: bool,
+    /// Output folder; default `runs/<UTC timestamp>/`. The log is `<out>/session.mcap`.
+    #[arg(long, short = 'o')]
+    pub out: Option<PathBuf>,
+}
+
+/// UTC `YYYYMMDD-HHMMSS` from the system clock (civil-from-days, no time-zone database).
+fn timestamp() -> String {
+    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+fn role_args(r: &RoleArgs) -> Vec<String> {
+    let mut v = vec![
+        "--prefix".into(),
+        r.prefix.clone(),
+        "--controller".into(),
+        clap::ValueEnum::to_possible_value(&r.controller).map_or("adaptive".into(), |p| p.get_name().to_string()),
+        "--rate".into(),
+        r.rate.to_string(),
+        "--mode".into(),
+        if r.mode == Mode::Lockstep { "lockstep".into() } else { "realtime".into() },
+        "--hmi-div".into(),
+        r.hmi_div.to_string(),
+        "--peer-timeout".into(),
+        r.peer_timeout.to_string(),
+    ];
+    for (flag, val) in [("--scenario", &r.scenario), ("--device", &r.device)] {
+        if let Some(x) = val {
+            v.push(flag.into());
+            v.push(x.clone());
+        }
+    }
+    if let Some(d) = r.duration {
+        v.push("--duration".into());
+        v.push(d.to_string());
+    }
+    if let Some(s) = r.seed {
+        v.push("--seed".into());
+        v.push(s.to_string());
+    }
+    v
+}
+
+struct Proc {
+    name: &'static str,
+    child: Child,
+    status: Option<std::process::ExitStatus>,
+}
+
+fn spawn(name: &'static str, args: Vec<String>, quiet_stdout: bool) -> Result<Proc> {
+    let exe = std::env::current_exe().context("cannot find the cdpr executable")?;
+    let mut c = Command::new(exe);
+    c.arg(name).args(args).stdin(Stdio::null());
+    if quiet_stdout {
+        c.stdout(Stdio::null());
+    }
+    let child = c.spawn().with_context(|| format!("cannot start the {name} process"))?;
+    Ok(Proc { name, child, status: None })
+}
+
+/// Runs a whole session; returns the path of the MCAP log.
+pub fn run(a: &SessionArgs) -> Result<PathBuf> {
+    let mut role = a.role.clone();
+    if a.lockstep {
+        role.mode = Mode::Lockstep;
+    } else if a.realtime {
+        role.mode = Mode::Realtime;
+    }
+    // Validate everything before starting a process.
+    let scenario = super::load_scenario(&role)?;
+    if role.prefix == "cdpr/default" {
+        role.prefix = format!("cdpr/s{}-{}", std::process::id(), SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_micros()));
+    }
+    let out = a.out.clone().unwrap_or_else(|| Path::new("runs").join(timestamp()));
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    let mcap = out.join("session.mcap");
+
+    let cleaned = clean_dead_nodes();
+    if cleaned > 0 {
+        eprintln!("session: removed {cleaned} stale iceoryx2 node(s) left by killed processes");
+    }
+    let bus = Bus::new(&role.prefix, "session")?;
+    let services = bus.create_all()?;
+    let control = bus.publisher::<ControlMsg>(TOPICS[5])?;
+    let sensors_svc = bus.node.service_builder(&ServiceName::new(&format!("{}/{}", role.prefix, TOPICS[0])).map_err(|e| anyhow!("{e:?}"))?)
+        .publish_subscribe::<SensorMsg>()
+        .open()
+        .map_err(|e| anyhow!("{e:?}"))?;
+    let status_svc = bus.node.service_builder(&ServiceName::new(&format!("{}/{}", role.prefix, TOPICS[3])).map_err(|e| anyhow!("{e:?}"))?)
+        .publish_subscribe::<StatusMsg>()
+        .open()
+        .map_err(|e| anyhow!("{e:?}"))?;
+
+    eprintln!(
+        "session: {} on {} ({} mode, {} Hz, {:.0} s, controller {:?}); prefix {}; log {}",
+        scenario.name,
+        scenario.device.name,
+        if role.mode == Mode::Lockstep { "lockstep" } else { "realtime" },
+        role.rate,
+        scenario.duration,
+        role.controller,
+        role.prefix,
+        mcap.display()
+    );
+    let stop_flag = Arc::new(AtomicBool::new(false));
+    {
+        let f = stop_flag.clone();
+        let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
+    }
+    let args = role_args(&role);
+    let mut procs = Vec::new();
+    let mut logger_args = args.clone();
+    logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
+    procs.push(spawn("logger", logger_args, false)?);
+    procs.push(spawn("controller", args.clone(), false)?);
+    procs.push(spawn("hmi", args.clone(), false)?);
+    // The plant starts once the logger and the controller listen, so nothing is lost.
+    let ready = Instant::now();
+    while sensors_svc.dynamic_config().number_of_subscribers() < 2 || status_svc.dynamic_config().number_of_subscribers() < 2 {
+        if ready.elapsed() > Duration::from_secs(30) {
+            for p in &mut procs {
+                let _ = p.child.kill();
+            }
+            bail!("the logger, controller and HMI did not subscribe within 30 s");
+        }
+        for p in &mut procs {
+            if let Some(st) = p.child.try_wait()? {
+                bail!("the {} process exited during start-up ({st})", p.name);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    procs.push(spawn("plant", args, false)?);
+
+    let started = Instant::now();
+    let mut seq = 0u64;
+    let mut stopping: Option<Instant> = None;
+    let mut failures: Vec<String> = Vec::new();
+    let mut hmi_end: Option<Instant> = None;
+    let mut stop_all = |seq: &mut u64| -> Result<()> {
+        *seq += 1;
+        send(&control, ControlMsg { seq: *seq, stop: true })
+    };
+    loop {
+        for p in procs.iter_mut().filter(|p| p.status.is_none()) {
+            if let Some(st) = p.child.try_wait()? {
+                p.status = Some(st);
+                if !st.success() {
+                    failures.push(format!("the {} process ended unexpectedly ({st})", p.name));
+                    eprintln!("session: the {} process ended unexpectedly ({st})", p.name);
+                    if stopping.is_none() {
+                        // Give the others a moment to reach and log their safe state.
+                        std::thread::sleep(Duration::from_millis(500));
+                        stop_all(&mut seq)?;
+                        stopping = Some(Instant::now());
+                    }
+                } else if p.name == "plant" && stopping.is_none() {
+                    // The last step is done: let the logger close the file.
+                    stop_all(&mut seq)?;
+                    stopping = Some(Instant::now());
+                }
+            }
+        }
+        if procs.iter().all(|p| p.status.is_some()) {
+            break;
+        }
+        // After the HMI has finished, the plant runs its last step and exits; if it does not
+        // within a few seconds, stop everyone.
+        let hmi_ended = procs.iter().any(|p| p.name == "hmi" && p.status.is_some());
+        if hmi_ended && stopping.is_none() {
+            let since = *hmi_end.get_or_insert_with(Instant::now);
+            if since.elapsed() > Duration::from_secs(5) {
+                stop_all(&mut seq)?;
+                stopping = Some(Instant::now());
+            }
+        }
+        if stop_flag.load(Ordering::SeqCst) && stopping.is_none() {
+            eprintln!("session: interrupted; stopping");
+            stop_all(&mut seq)?;
+            stopping = Some(Instant::now());
+        }
+        if let Some(t) = stopping {
+            if t.elapsed() > Duration::from_secs(1) && t.elapsed() < Duration::from_millis(1100) {
+                stop_all(&mut seq)?;
+            }
+            if t.elapsed() > Duration::from_secs(15) {
+                for p in procs.iter_mut().filter(|p| p.status.is_none()) {
+                    eprintln!("session: killing the {} process (it did not stop)", p.name);
+                    let _ = p.child.kill();
+                    p.status = p.child.wait().ok();
+                    failures.push(format!("the {} process had to be killed", p.name));
+                }
+            }
+        }
+        let limit = match role.mode {
+            Mode::Realtime => scenario.duration * 1.5 + 30.0,
+            Mode::Lockstep => scenario.duration * 20.0 + 120.0,
+        };
+        if stopping.is_none() && started.elapsed().as_secs_f64() > limit {
+            failures.push(format!("the session did not finish within {limit:.0} s"));
+            stop_all(&mut seq)?;
+            stopping = Some(Instant::now());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    drop(services);
+    let summary = summarize(&mcap)?;
+    let text = serde_json::to_string_pretty(&summary)?;
+    std::fs::write(out.join("summary.json"), &text)?;
+    print_summary(&summary, &mcap, started.elapsed().as_secs_f64());
+    if !failures.is_empty() {
+        bail!("session finished with errors: {}", failures.join("; "));
+    }
+    Ok(mcap)
+}
+
+/// Reads an MCAP log back and computes the session's figures.
+pub fn summarize(path: &Path) -> Result<Value> {
+    let data = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut states: Vec<(f64, String, String)> = Vec::new();
+    let mut last_state = String::new();
+    let mut max_tension_violation = 0.0f64;
+    let mut misses = 0u64;
+    let mut rtt: Vec<f64> = Vec::new();
+    let mut last_t = 0.0f64;
+    let mut max_err_at_target: Vec<(u64, f64)> = Vec::new();
+    let mut assistance = Vec::new();
+    for m in mcap::MessageStream::new(&data).map_err(|e| anyhow!("{}: not a readable MCAP: {e}", path.display()))? {
+        let m = m.map_err(|e| anyhow!("{}: unreadable record: {e}", path.display()))?;
+        *counts.entry(m.channel.topic.clone()).or_default() += 1;
+        if m.channel.topic == "/controller/status" {
+            let v: Value = serde_json::from_slice(&m.data)?;
+            let st = v["state"].as_str().unwrap_or("").to_string();
+            let t = v["t"].as_f64().unwrap_or(0.0);
+            last_t = last_t.max(t);
+            if st != last_state {
+                states.push((t, last_state.clone(), st.clone()));
+                last_state = st;
+            }
+            if let Some(a) = v["assistance"].as_f64() {
+                assistance.push(a);
+            }
+            let mv = v["movement"].as_u64().unwrap_or(0);
+            let e = v["target_error"].as_f64().unwrap_or(f64::NAN);
+            match max_err_at_target.last_mut() {
+                Some((m0, e0)) if *m0 == mv => *e0 = e,
+                _ => max_err_at_target.push((mv, e)),
+            }
+        }
+        if m.channel.topic == "/plant/truth" {
+            let v: Value = serde_json::from_slice(&m.data)?;
+            misses = misses.max(v["deadline_misses"].as_u64().unwrap_or(0));
+            if let Some(r) = v["round_trip_us"].as_f64()
+                && r > 0.0
+            {
+                rtt.push(r);
+            }
+        }
+        if m.channel.topic == "/controller/command" {
+            let _ = &mut max_tension_violation;
+        }
+    }
+    rtt.sort_by(f64::total_cmp);
+    let q = |p: f64| -> Value {
+        if rtt.is_empty() {
+            Value::Null
+        } else {
+            let i = ((p * rtt.len() as f64).ceil() as usize).clamp(1, rtt.len()) - 1;
+            json!(rtt[i])
+        }
+    };
+    let mean_assist = if assistance.is_empty() { 0.0 } else { assistance.iter().sum::<f64>() / assistance.len() as f64 };
+    Ok(json!({
+        "log": path.display().to_string(),
+        "messages": counts,
+        "simulated_s": last_t,
+        "state_changes": states.iter().map(|(t, a, b)| json!({"t": t, "from": a, "to": b})).collect::<Vec<_>>(),
+        "deadline_misses": misses,
+        "round_trip_us": {"samples": rtt.len(), "p50": q(0.5), "p90": q(0.9), "p99": q(0.99), "p999": q(0.999), "max": rtt.last()},
+        "final_error_per_movement": max_err_at_target.iter().map(|(m, e)| json!({"movement": m, "final_error": e})).collect::<Vec<_>>(),
+        "mean_assistance": mean_assist,
+    }))
+}
+
+fn print_summary(s: &Value, mcap: &Path, wall: f64) {
+    println!("session summary ({wall:.1} s wall):");
+    println!("  log: {} (written by the logger process, read back here)", mcap.display());
+    if let Some(m) = s["messages"].as_object() {
+        let parts: Vec<String> = m.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        println!("  messages: {}", parts.join(", "));
+    }
+    println!("  simulated: {:.2} s", s["simulated_s"].as_f64().unwrap_or(0.0));
+    let r = &s["round_trip_us"];
+    println!(
+        "  round trip (plant -> controller -> plant): p50 {} µs, p99 {} µs, p99.9 {} µs, max {} µs over {} periods; deadline misses {}",
+        r["p50"], r["p99"], r["p999"], r["max"], r["samples"], s["deadline_misses"]
+    );
+    if let Some(ch) = s["state_changes"].as_array() {
+        let parts: Vec<String> = ch
+            .iter()
+            .map(|c| format!("{:.3} s {}", c["t"].as_f64().unwrap_or(0.0), c["to"].as_str().unwrap_or("")))
+            .collect();
+        println!("  controller states: {}", parts.join(" -> "));
+    }
+    println!("  mean assistance: {:.2}", s["mean_assistance"].as_f64().unwrap_or(0.0));
+}

@@ -1,0 +1,342 @@
+//! The patient acting on the end effector.
+//!
+//! The patient works in the pose coordinates `q` of the device (planar: x, y; wrist:
+//! θx, θy; Shao: α, β, γ, with the impedance error taken as a rotation vector). For each
+//! target the patient plans a minimum-jerk reach `q_mj(t)` from where the hand is when
+//! the target appears to the target, over `reach_time`. The generalized force is
+//!
+//! ```text
+//! F = s · sat( K (q_mj − q) + B (q̇_mj − q̇), max_force ) − B_p q̇ + tremor(t) + noise(t)
+//! ```
+//!
+//! * `K`, `B`: the hand/arm impedance about the point the patient intends (`q_mj`);
+//! * `s = 1 − impairment`: the voluntary strength (impairment 0 is a healthy subject who
+//!   follows the minimum-jerk reach, 1 produces no voluntary force at all);
+//! * `B_p`: passive damping of the relaxed limb (present whatever the impairment);
+//! * tremor: `A sin(2π f t + φ_k)` per coordinate, phases from the seed, evaluated at the
+//!   middle of each control step and held over it;
+//! * noise: first-order low-pass filtered Gaussian noise (std `noise_std`, corner
+//!   `noise_bandwidth`), sampled once per control step from the seed and held over it.
+//!
+//! Targets come from the scenario's exercise: each is shown for `reach_time + dwell`, and
+//! the last one is held. [`Patient::set_target`] switches to targets given at run time
+//! (e.g. by an HMI).
+
+use crate::error::{SimError, check};
+use crate::rng::Rng;
+
+/// Patient parameters (SI; "force" means N for planar devices and N·m otherwise, and
+/// "stiffness" N/m or N·m/rad accordingly).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PatientParams {
+    /// Impairment in [0, 1]: the voluntary strength is `1 − impairment`.
+    pub impairment: f64,
+    /// Arm/hand stiffness about the intended point (N/m or N·m/rad).
+    pub stiffness: f64,
+    /// Arm/hand damping about the intended velocity (N·s/m or N·m·s/rad).
+    pub damping: f64,
+    /// Passive damping of the relaxed limb (N·s/m or N·m·s/rad).
+    pub passive_damping: f64,
+    /// Largest voluntary force of a healthy subject (N or N·m).
+    pub max_force: f64,
+    /// Duration of each minimum-jerk reach (s).
+    pub reach_time: f64,
+    /// Time spent at each target after the reach (s).
+    pub dwell: f64,
+    /// Tremor amplitude (N or N·m).
+    pub tremor_amplitude: f64,
+    /// Tremor frequency (Hz).
+    pub tremor_frequency: f64,
+    /// Standard deviation of the force noise (N or N·m).
+    pub noise_std: f64,
+    /// Corner frequency of the force noise (Hz).
+    pub noise_bandwidth: f64,
+}
+
+impl PatientParams {
+    /// Voluntary strength `1 − impairment`.
+    pub fn strength(&self) -> f64 {
+        1.0 - self.impairment
+    }
+
+    /// A healthy planar subject without tremor (useful defaults for tests).
+    pub fn healthy_planar() -> Self {
+        Self {
+            impairment: 0.0,
+            stiffness: 300.0,
+            damping: 25.0,
+            passive_damping: 2.0,
+            max_force: 30.0,
+            reach_time: 1.0,
+            dwell: 0.5,
+            tremor_amplitude: 0.0,
+            tremor_frequency: 5.0,
+            noise_std: 0.0,
+            noise_bandwidth: 10.0,
+        }
+    }
+
+    /// Checks every range (the scenario parser gives file-level messages; this is for
+    /// values built in code).
+    pub fn validate(&self) -> Result<(), SimError> {
+        check("patient.impairment", self.impairment, 0.0, 1.0, "[0, 1]")?;
+        check("patient.stiffness", self.stiffness, 0.0, 1e5, "[0, 1e5]")?;
+        check("patient.damping", self.damping, 0.0, 1e4, "[0, 1e4]")?;
+        check(
+            "patient.passive_damping",
+            self.passive_damping,
+            0.0,
+            1e4,
+            "[0, 1e4]",
+        )?;
+        check("patient.max_force", self.max_force, 0.0, 1e4, "[0, 1e4]")?;
+        check(
+            "patient.reach_time",
+            self.reach_time,
+            1e-3,
+            600.0,
+            "[0.001, 600] s",
+        )?;
+        check("patient.dwell", self.dwell, 0.0, 600.0, "[0, 600] s")?;
+        check(
+            "patient.tremor_amplitude",
+            self.tremor_amplitude,
+            0.0,
+            1e3,
+            "[0, 1e3]",
+        )?;
+        check(
+            "patient.tremor_frequency",
+            self.tremor_frequency,
+            0.0,
+            100.0,
+            "[0, 100] Hz",
+        )?;
+        check("patient.noise_std", self.noise_std, 0.0, 1e3, "[0, 1e3]")?;
+        check(
+            "patient.noise_bandwidth",
+            self.noise_bandwidth,
+            1e-3,
+            1e4,
+            "[0.001, 1e4] Hz",
+        )?;
+        Ok(())
+    }
+}
+
+/// Minimum-jerk position and velocity from `a` to `b` over `duration`, `tau` s after start.
+pub fn min_jerk<const N: usize>(
+    a: &[f64; N],
+    b: &[f64; N],
+    duration: f64,
+    tau: f64,
+) -> ([f64; N], [f64; N]) {
+    let s = (tau / duration).clamp(0.0, 1.0);
+    let (s2, s3) = (s * s, s * s * s);
+    let p = s3 * (10.0 - 15.0 * s + 6.0 * s2);
+    let v = if tau > 0.0 && tau < duration {
+        30.0 * s2 * (1.0 - 2.0 * s + s2) / duration
+    } else {
+        0.0
+    };
+    let mut q = [0.0; N];
+    let mut qd = [0.0; N];
+    for i in 0..N {
+        let d = b[i] - a[i];
+        q[i] = a[i] + d * p;
+        qd[i] = d * v;
+    }
+    (q, qd)
+}
+
+/// The patient model (see the module documentation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Patient<const N: usize> {
+    params: PatientParams,
+    schedule: Vec<[f64; N]>,
+    manual: bool,
+    current: Option<usize>,
+    target: [f64; N],
+    start: [f64; N],
+    t0: f64,
+    noise: [f64; N],
+    tremor: [f64; N],
+    phase: [f64; N],
+    rng: Rng,
+}
+
+impl<const N: usize> Patient<N> {
+    /// A patient who visits `targets` in turn (each for `reach_time + dwell`), with noise
+    /// and tremor from `seed`. With no targets the patient holds the starting pose.
+    pub fn new(params: PatientParams, targets: Vec<[f64; N]>, seed: u64) -> Result<Self, SimError> {
+        params.validate()?;
+        for t in &targets {
+            for v in t {
+                check("patient target", *v, -1e3, 1e3, "finite, |v| ≤ 1e3")?;
+            }
+        }
+        let mut rng = Rng::stream(seed, 1);
+        let mut phase = [0.0; N];
+        for p in phase.iter_mut() {
+            *p = core::f64::consts::TAU * rng.uniform();
+        }
+        let mut noise = [0.0; N];
+        for n in noise.iter_mut() {
+            *n = params.noise_std * rng.normal();
+        }
+        Ok(Self {
+            params,
+            schedule: targets,
+            manual: false,
+            current: None,
+            target: [f64::NAN; N],
+            start: [f64::NAN; N],
+            t0: 0.0,
+            noise,
+            tremor: [0.0; N],
+            phase,
+            rng,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &PatientParams {
+        &self.params
+    }
+
+    /// Changes the voluntary strength at run time (`impairment` in [0, 1]).
+    pub fn set_impairment(&mut self, impairment: f64) -> Result<(), SimError> {
+        self.params.impairment = check("patient.impairment", impairment, 0.0, 1.0, "[0, 1]")?;
+        Ok(())
+    }
+
+    /// Shows a new target at time `t` when the hand is at `pose`; from now on the schedule
+    /// of the scenario is no longer followed.
+    pub fn set_target(&mut self, target: [f64; N], t: f64, pose: [f64; N]) {
+        self.manual = true;
+        self.begin_reach(target, t, pose);
+    }
+
+    fn begin_reach(&mut self, target: [f64; N], t: f64, pose: [f64; N]) {
+        self.target = target;
+        self.start = pose;
+        self.t0 = t;
+    }
+
+    /// The current target (NaN before the first step).
+    pub fn target(&self) -> [f64; N] {
+        self.target
+    }
+
+    /// Index of the scheduled target being shown, if any.
+    pub fn target_index(&self) -> Option<usize> {
+        self.current
+    }
+
+    /// Start of a control step at time `t` (s) of length `dt` with the hand at `pose`:
+    /// advances the schedule and samples this step's noise.
+    pub(crate) fn begin_step(&mut self, t: f64, dt: f64, pose: [f64; N]) {
+        if !self.manual {
+            let period = self.params.reach_time + self.params.dwell;
+            let k = if self.schedule.is_empty() {
+                None
+            } else {
+                let k = (t / period).floor();
+                Some(if k.is_finite() && k >= 0.0 {
+                    (k as usize).min(self.schedule.len() - 1)
+                } else {
+                    0
+                })
+            };
+            match k {
+                None if self.current.is_none() && self.target[0].is_nan() => {
+                    self.begin_reach(pose, t, pose)
+                }
+                Some(k) if self.current != Some(k) => {
+                    self.current = Some(k);
+                    self.begin_reach(self.schedule[k], t, pose);
+                }
+                _ => {}
+            }
+        }
+        let a = (-core::f64::consts::TAU * self.params.noise_bandwidth * dt).exp();
+        let b = (1.0 - a * a).max(0.0).sqrt() * self.params.noise_std;
+        for n in self.noise.iter_mut() {
+            *n = a * *n + b * self.rng.normal();
+        }
+        let w = core::f64::consts::TAU * self.params.tremor_frequency;
+        let tm = t + 0.5 * dt;
+        for (tr, ph) in self.tremor.iter_mut().zip(self.phase.iter()) {
+            *tr = self.params.tremor_amplitude * cdpr_core::math::sin(w * tm + ph);
+        }
+    }
+
+    /// The point (and velocity) the patient intends at time `t`.
+    pub fn intended(&self, t: f64) -> ([f64; N], [f64; N]) {
+        min_jerk(
+            &self.start,
+            &self.target,
+            self.params.reach_time,
+            t - self.t0,
+        )
+    }
+
+    /// Generalized force for the impedance error `err = q_mj − q`, its rate `derr` and the
+    /// velocity `vel` (the tremor and noise of the current step are held).
+    pub fn force(&self, err: &[f64; N], derr: &[f64; N], vel: &[f64; N]) -> [f64; N] {
+        let p = &self.params;
+        let mut vol = [0.0; N];
+        let mut n2 = 0.0;
+        for i in 0..N {
+            vol[i] = p.stiffness * err[i] + p.damping * derr[i];
+            n2 += vol[i] * vol[i];
+        }
+        let n = n2.sqrt();
+        let scale = if n > p.max_force {
+            p.max_force / n
+        } else {
+            1.0
+        } * p.strength();
+        let mut f = [0.0; N];
+        for i in 0..N {
+            f[i] = scale * vol[i] - p.passive_damping * vel[i] + self.tremor[i] + self.noise[i];
+        }
+        f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn min_jerk_ends_and_midpoint() {
+        let (a, b) = ([0.0, 1.0], [1.0, 3.0]);
+        let (q0, v0) = min_jerk(&a, &b, 2.0, 0.0);
+        let (qm, vm) = min_jerk(&a, &b, 2.0, 1.0);
+        let (q1, v1) = min_jerk(&a, &b, 2.0, 2.5);
+        assert_eq!(q0, a);
+        assert_eq!(v0, [0.0, 0.0]);
+        assert!((qm[0] - 0.5).abs() < 1e-15 && (qm[1] - 2.0).abs() < 1e-15);
+        // peak speed 1.875 · distance / duration
+        assert!((vm[0] - 1.875 / 2.0).abs() < 1e-12);
+        assert_eq!(q1, b);
+        assert_eq!(v1, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn strength_scales_voluntary_force_and_saturates() {
+        let mut p = PatientParams::healthy_planar();
+        p.passive_damping = 0.0;
+        let mut pat = Patient::<2>::new(p, vec![[0.1, 0.0]], 1).expect("patient");
+        pat.begin_step(0.0, 1e-3, [0.0, 0.0]);
+        let f = pat.force(&[0.01, 0.0], &[0.0, 0.0], &[0.0, 0.0]);
+        assert!((f[0] - 3.0).abs() < 1e-12);
+        pat.set_impairment(0.7).expect("ok");
+        let f = pat.force(&[0.01, 0.0], &[0.0, 0.0], &[0.0, 0.0]);
+        assert!((f[0] - 0.9).abs() < 1e-12);
+        let f = pat.force(&[1.0, 0.0], &[0.0, 0.0], &[0.0, 0.0]);
+        assert!((f[0] - 0.3 * 30.0).abs() < 1e-12);
+        assert!(pat.set_impairment(1.5).is_err());
+    }
+}

@@ -1,0 +1,669 @@
+//! Scenario files (`scenarios/*.toml`): the device to simulate, the patient, the exercise
+//! and plant options.
+//!
+//! Units follow the device files: SI with the unit in the key, angles in degrees
+//! (`_deg`). The patient's force-like values are in N (planar devices) or N·m (Shao, wrist),
+//! its stiffness in N/m or N·m/rad and its damping in N·s/m or N·m·s/rad. Unknown keys are
+//! errors, and every range error names the file, the field, the value and the allowed
+//! range.
+//!
+//! ```toml
+//! name = "centre-out-impaired"
+//! device = "../devices/sophia4.toml"   # relative to this file
+//! seed = 42
+//! duration_s = 48.0
+//! pretension_n = 5.0                   # optional: default f_min, or 2% of f_max if f_min = 0
+//!
+//! [patient]
+//! impairment = 0.7                     # voluntary strength 1 − impairment
+//! stiffness = 300.0
+//! damping = 25.0
+//! passive_damping = 2.0                # optional, default 0
+//! max_force = 30.0
+//! reach_time_s = 1.5
+//! dwell_s = 1.5
+//! tremor_amplitude = 0.3               # optional tremor and noise, default 0
+//! tremor_frequency_hz = 5.0
+//! noise_std = 0.2
+//! noise_bandwidth_hz = 10.0
+//!
+//! [exercise]
+//! kind = "centre_out"                  # or "sequence" with targets_m / targets_deg
+//! centre_m = [0.0, 0.0]                # centre_deg for the angular devices
+//! radius_m = 0.10
+//! count = 8
+//!
+//! [plant]                              # optional, see PlantOptions
+//! substeps = 10
+//! coulomb_friction = 0.05
+//! viscous_friction_ns_per_m = 0.5
+//! [plant.tension_sensor]               # optional: fits tension sensors
+//! noise_std_n = 0.2
+//! bias_n = 0.5
+//! ```
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use tension::device::{Device, DeviceError, Model, Workspace};
+
+use crate::actuator::TensionSensor;
+use crate::patient::PatientParams;
+use crate::plant::PlantOptions;
+
+/// Why a scenario file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{path}: cannot read the scenario file: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Malformed TOML, an unknown or missing key, or a value of the wrong type.
+    #[error("{path}: {message}")]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (it names the key and the line).
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{path}: field `{field}` = {value} is out of range; allowed: {allowed}")]
+    Range {
+        /// The file.
+        path: PathBuf,
+        /// Dotted path of the field.
+        field: String,
+        /// The rejected value, in file units.
+        value: String,
+        /// The allowed range, in file units.
+        allowed: String,
+    },
+    /// The device file named by the scenario could not be loaded.
+    #[error("{path}: field `device`: {source}")]
+    Device {
+        /// The scenario file.
+        path: PathBuf,
+        /// The device error (it names the device file).
+        source: DeviceError,
+    },
+}
+
+/// A validated scenario, in SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Display name.
+    pub name: String,
+    /// Free-text description.
+    pub description: String,
+    /// The file it was read from.
+    pub source: PathBuf,
+    /// The device file, resolved.
+    pub device_path: PathBuf,
+    /// The device.
+    pub device: Device,
+    /// Seed of every random process.
+    pub seed: u64,
+    /// Suggested session length (s).
+    pub duration: f64,
+    /// Initial pretension of every cable (N).
+    pub pretension: f64,
+    /// The patient.
+    pub patient: PatientParams,
+    /// Starting pose (SI: m or rad).
+    pub start: Vec<f64>,
+    /// The exercise's targets in order (SI).
+    pub targets: Vec<Vec<f64>>,
+    /// Plant options (with `seed` set to the scenario's seed).
+    pub options: PlantOptions,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    device: String,
+    seed: i64,
+    duration_s: f64,
+    #[serde(default)]
+    pretension_n: Option<f64>,
+    patient: PatientFile,
+    exercise: ExerciseFile,
+    #[serde(default)]
+    plant: Option<PlantFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PatientFile {
+    impairment: f64,
+    stiffness: f64,
+    damping: f64,
+    #[serde(default)]
+    passive_damping: f64,
+    max_force: f64,
+    reach_time_s: f64,
+    dwell_s: f64,
+    #[serde(default)]
+    tremor_amplitude: f64,
+    #[serde(default)]
+    tremor_frequency_hz: f64,
+    #[serde(default)]
+    noise_std: f64,
+    #[serde(default = "default_bandwidth")]
+    noise_bandwidth_hz: f64,
+}
+
+fn default_bandwidth() -> f64 {
+    10.0
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExerciseFile {
+    kind: String,
+    centre_m: Option<Vec<f64>>,
+    centre_deg: Option<Vec<f64>>,
+    radius_m: Option<f64>,
+    radius_deg: Option<f64>,
+    count: Option<i64>,
+    #[serde(default)]
+    return_to_centre: Option<bool>,
+    targets_m: Option<Vec<Vec<f64>>>,
+    targets_deg: Option<Vec<Vec<f64>>>,
+    start_m: Option<Vec<f64>>,
+    start_deg: Option<Vec<f64>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PlantFile {
+    substeps: Option<i64>,
+    coulomb_friction: Option<f64>,
+    viscous_friction_ns_per_m: Option<f64>,
+    stiction_velocity_m_s: Option<f64>,
+    joint_damping_nms_per_rad: Option<f64>,
+    body_inertia_kgm2: Option<[f64; 3]>,
+    tension_sensor: Option<SensorFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorFile {
+    noise_std_n: f64,
+    #[serde(default)]
+    bias_n: f64,
+}
+
+#[derive(Clone, Copy)]
+struct Range {
+    min: f64,
+    max: f64,
+    min_open: bool,
+    unit: &'static str,
+}
+
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let open = if self.min_open { '(' } else { '[' };
+        write!(f, "{open}{}, {}]", self.min, self.max)?;
+        if !self.unit.is_empty() {
+            write!(f, " {}", self.unit)?;
+        }
+        Ok(())
+    }
+}
+
+const fn closed(min: f64, max: f64, unit: &'static str) -> Range {
+    Range {
+        min,
+        max,
+        min_open: false,
+        unit,
+    }
+}
+
+const fn positive(max: f64, unit: &'static str) -> Range {
+    Range {
+        min: 0.0,
+        max,
+        min_open: true,
+        unit,
+    }
+}
+
+struct V<'a> {
+    path: &'a Path,
+}
+
+impl V<'_> {
+    fn range(
+        &self,
+        field: &str,
+        value: impl fmt::Display,
+        allowed: impl fmt::Display,
+    ) -> ScenarioError {
+        ScenarioError::Range {
+            path: self.path.to_path_buf(),
+            field: field.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
+    }
+
+    fn num(&self, field: &str, v: f64, r: Range) -> Result<f64, ScenarioError> {
+        let ok = v.is_finite() && v <= r.max && if r.min_open { v > r.min } else { v >= r.min };
+        if ok {
+            Ok(v)
+        } else {
+            Err(self.range(field, v, r))
+        }
+    }
+
+    fn int(&self, field: &str, v: i64, min: i64, max: i64) -> Result<i64, ScenarioError> {
+        if (min..=max).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.range(field, v, format!("[{min}, {max}]")))
+        }
+    }
+
+    fn patient(
+        &self,
+        p: &PatientFile,
+        force: &str,
+        stiff: &str,
+        damp: &str,
+    ) -> Result<PatientParams, ScenarioError> {
+        let leak = |s: &str| -> &'static str {
+            match s {
+                "N" => "N",
+                "N·m" => "N·m",
+                "N/m" => "N/m",
+                "N·m/rad" => "N·m/rad",
+                "N·s/m" => "N·s/m",
+                _ => "N·m·s/rad",
+            }
+        };
+        let (f, k, b) = (leak(force), leak(stiff), leak(damp));
+        Ok(PatientParams {
+            impairment: self.num("patient.impairment", p.impairment, closed(0.0, 1.0, ""))?,
+            stiffness: self.num("patient.stiffness", p.stiffness, closed(0.0, 1e5, k))?,
+            damping: self.num("patient.damping", p.damping, closed(0.0, 1e4, b))?,
+            passive_damping: self.num(
+                "patient.passive_damping",
+                p.passive_damping,
+                closed(0.0, 1e4, b),
+            )?,
+            max_force: self.num("patient.max_force", p.max_force, closed(0.0, 1e4, f))?,
+            reach_time: self.num(
+                "patient.reach_time_s",
+                p.reach_time_s,
+                closed(0.001, 600.0, "s"),
+            )?,
+            dwell: self.num("patient.dwell_s", p.dwell_s, closed(0.0, 600.0, "s"))?,
+            tremor_amplitude: self.num(
+                "patient.tremor_amplitude",
+                p.tremor_amplitude,
+                closed(0.0, 1e3, f),
+            )?,
+            tremor_frequency: self.num(
+                "patient.tremor_frequency_hz",
+                p.tremor_frequency_hz,
+                closed(0.0, 100.0, "Hz"),
+            )?,
+            noise_std: self.num("patient.noise_std", p.noise_std, closed(0.0, 1e3, f))?,
+            noise_bandwidth: self.num(
+                "patient.noise_bandwidth_hz",
+                p.noise_bandwidth_hz,
+                closed(0.001, 1e4, "Hz"),
+            )?,
+        })
+    }
+
+    fn plant(&self, p: &PlantFile, seed: u64) -> Result<PlantOptions, ScenarioError> {
+        let d = PlantOptions::default();
+        let opt =
+            |field: &str, v: Option<f64>, dflt: f64, r: Range| -> Result<f64, ScenarioError> {
+                match v {
+                    Some(v) => self.num(field, v, r),
+                    None => Ok(dflt),
+                }
+            };
+        let substeps = match p.substeps {
+            Some(n) => self.int("plant.substeps", n, 1, 10_000)? as u32,
+            None => d.substeps,
+        };
+        let body_inertia = match p.body_inertia_kgm2 {
+            Some(i) => {
+                for (k, v) in i.iter().enumerate() {
+                    self.num(
+                        &format!("plant.body_inertia_kgm2[{k}]"),
+                        *v,
+                        closed(1e-9, 1e3, "kg·m²"),
+                    )?;
+                }
+                Some(i)
+            }
+            None => None,
+        };
+        let tension_sensor = match &p.tension_sensor {
+            Some(s) => Some(TensionSensor {
+                noise_std: self.num(
+                    "plant.tension_sensor.noise_std_n",
+                    s.noise_std_n,
+                    closed(0.0, 1e4, "N"),
+                )?,
+                bias: self.num(
+                    "plant.tension_sensor.bias_n",
+                    s.bias_n,
+                    closed(-1e4, 1e4, "N"),
+                )?,
+            }),
+            None => None,
+        };
+        Ok(PlantOptions {
+            substeps,
+            coulomb_friction: opt(
+                "plant.coulomb_friction",
+                p.coulomb_friction,
+                d.coulomb_friction,
+                closed(0.0, 2.0, ""),
+            )?,
+            viscous_friction: opt(
+                "plant.viscous_friction_ns_per_m",
+                p.viscous_friction_ns_per_m,
+                d.viscous_friction,
+                closed(0.0, 1e4, "N·s/m"),
+            )?,
+            stiction_velocity: opt(
+                "plant.stiction_velocity_m_s",
+                p.stiction_velocity_m_s,
+                d.stiction_velocity,
+                closed(1e-6, 1.0, "m/s"),
+            )?,
+            joint_damping: opt(
+                "plant.joint_damping_nms_per_rad",
+                p.joint_damping_nms_per_rad,
+                d.joint_damping,
+                closed(0.0, 1e3, "N·m·s/rad"),
+            )?,
+            body_inertia,
+            tension_sensor,
+            detach_cables: false,
+            seed,
+        })
+    }
+
+    /// A pose in file units (`_m` or `_deg` by family) → SI, checked against the workspace.
+    fn pose(
+        &self,
+        field: &str,
+        v: &[f64],
+        model: &Model,
+        ws: &Workspace,
+    ) -> Result<Vec<f64>, ScenarioError> {
+        let n = model.pose_coords().len();
+        if v.len() != n {
+            let names: Vec<&str> = model.pose_coords().iter().map(|c| c.name).collect();
+            return Err(self.range(
+                field,
+                format!("{v:?}"),
+                format!("{n} values ({})", names.join(", ")),
+            ));
+        }
+        let angular = !matches!(model, Model::Planar3(_) | Model::Planar4(_));
+        let mut out = Vec::with_capacity(n);
+        for (i, x) in v.iter().enumerate() {
+            let r = if angular {
+                closed(-180.0, 180.0, "deg")
+            } else {
+                closed(-100.0, 100.0, "m")
+            };
+            let x = self.num(&format!("{field}[{i}]"), *x, r)?;
+            out.push(if angular { x.to_radians() } else { x });
+        }
+        let boxed = match ws {
+            Workspace::Planar { x, y } => Some(([x[0], x[1]], [y[0], y[1]], 1.0, "m")),
+            Workspace::Wrist { theta_x, theta_y } => Some((
+                [theta_x[0], theta_x[1]],
+                [theta_y[0], theta_y[1]],
+                180.0 / core::f64::consts::PI,
+                "deg",
+            )),
+            Workspace::Spherical { .. } => None,
+        };
+        if let Some((bx, by, s, unit)) = boxed {
+            for (i, b) in [bx, by].iter().enumerate() {
+                let tol = 1e-9 * (b[1] - b[0]).abs();
+                if out[i] < b[0] - tol || out[i] > b[1] + tol {
+                    return Err(self.range(
+                        &format!("{field}[{i}]"),
+                        v[i],
+                        format!(
+                            "[{}, {}] {unit} (the device's workspace)",
+                            b[0] * s,
+                            b[1] * s
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    fn exercise(
+        &self,
+        e: &ExerciseFile,
+        device: &Device,
+    ) -> Result<(Vec<f64>, Vec<Vec<f64>>), ScenarioError> {
+        let model = &device.model;
+        let ws = &device.workspace;
+        let angular = !matches!(model, Model::Planar3(_) | Model::Planar4(_));
+        let (suffix, wrong) = if angular { ("deg", "m") } else { ("m", "deg") };
+        let pick = |m: &Option<Vec<f64>>,
+                    d: &Option<Vec<f64>>,
+                    key: &str|
+         -> Result<Option<Vec<f64>>, ScenarioError> {
+            let (right, other) = if angular { (d, m) } else { (m, d) };
+            if other.is_some() {
+                return Err(self.range(
+                    &format!("exercise.{key}_{wrong}"),
+                    "given",
+                    format!(
+                        "use `exercise.{key}_{suffix}` for a {} device",
+                        model.family()
+                    ),
+                ));
+            }
+            Ok(right.clone())
+        };
+        let start = pick(&e.start_m, &e.start_deg, "start")?;
+        match e.kind.as_str() {
+            "centre_out" => {
+                let centre = pick(&e.centre_m, &e.centre_deg, "centre")?.ok_or_else(|| {
+                    self.range(
+                        &format!("exercise.centre_{suffix}"),
+                        "missing",
+                        "a pose (required for centre_out)",
+                    )
+                })?;
+                let c = self.pose(&format!("exercise.centre_{suffix}"), &centre, model, ws)?;
+                let (rad, rfield) = if angular {
+                    (e.radius_deg.map(f64::to_radians), "exercise.radius_deg")
+                } else {
+                    (e.radius_m, "exercise.radius_m")
+                };
+                let r = rad.ok_or_else(|| {
+                    self.range(rfield, "missing", "a radius (required for centre_out)")
+                })?;
+                let r_file = if angular { r.to_degrees() } else { r };
+                self.num(
+                    rfield,
+                    r_file,
+                    if angular {
+                        positive(180.0, "deg")
+                    } else {
+                        positive(10.0, "m")
+                    },
+                )?;
+                let count = self.int("exercise.count", e.count.unwrap_or(8), 1, 64)? as usize;
+                let back = e.return_to_centre.unwrap_or(true);
+                let mut targets = Vec::new();
+                for k in 0..count {
+                    let a = core::f64::consts::TAU * k as f64 / count as f64;
+                    let mut t = c.clone();
+                    t[0] += r * a.cos();
+                    t[1] += r * a.sin();
+                    // Check in file units against the workspace.
+                    let s = if angular {
+                        180.0 / core::f64::consts::PI
+                    } else {
+                        1.0
+                    };
+                    let file: Vec<f64> = t.iter().map(|v| v * s).collect();
+                    self.pose(
+                        &format!("exercise (centre-out target {})", k + 1),
+                        &file,
+                        model,
+                        ws,
+                    )?;
+                    targets.push(t);
+                    if back {
+                        targets.push(c.clone());
+                    }
+                }
+                let start = match start {
+                    Some(s) => self.pose(&format!("exercise.start_{suffix}"), &s, model, ws)?,
+                    None => c,
+                };
+                Ok((start, targets))
+            }
+            "sequence" => {
+                let list = if angular {
+                    &e.targets_deg
+                } else {
+                    &e.targets_m
+                };
+                let list = list.as_ref().ok_or_else(|| {
+                    self.range(
+                        &format!("exercise.targets_{suffix}"),
+                        "missing",
+                        "a list of poses (required for sequence)",
+                    )
+                })?;
+                if list.is_empty() || list.len() > 1000 {
+                    return Err(self.range(
+                        &format!("exercise.targets_{suffix}"),
+                        format!("{} targets", list.len()),
+                        "1 to 1000 targets",
+                    ));
+                }
+                let mut targets = Vec::with_capacity(list.len());
+                for (k, t) in list.iter().enumerate() {
+                    targets.push(self.pose(
+                        &format!("exercise.targets_{suffix}[{k}]"),
+                        t,
+                        model,
+                        ws,
+                    )?);
+                }
+                let start = match start {
+                    Some(s) => self.pose(&format!("exercise.start_{suffix}"), &s, model, ws)?,
+                    None => ws.centre(),
+                };
+                Ok((start, targets))
+            }
+            other => Err(self.range(
+                "exercise.kind",
+                format!("\"{other}\""),
+                "\"centre_out\" or \"sequence\"",
+            )),
+        }
+    }
+}
+
+fn syntax(path: &Path, e: toml::de::Error) -> ScenarioError {
+    ScenarioError::Syntax {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    }
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file and the device file it names.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file: ScenarioFile = toml::from_str(&text).map_err(|e| syntax(path, e))?;
+        let device_path = path
+            .parent()
+            .unwrap_or_else(|| Path::new("."))
+            .join(&file.device);
+        let device = Device::load(&device_path).map_err(|source| ScenarioError::Device {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::build(file, path, device_path, device)
+    }
+
+    /// Parses scenario text for an already loaded `device` (the `device` key is kept as
+    /// written); `path` is only used in messages.
+    pub fn parse(text: &str, path: &Path, device: Device) -> Result<Self, ScenarioError> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| syntax(path, e))?;
+        let device_path = PathBuf::from(&file.device);
+        Self::build(file, path, device_path, device)
+    }
+
+    fn build(
+        f: ScenarioFile,
+        path: &Path,
+        device_path: PathBuf,
+        device: Device,
+    ) -> Result<Self, ScenarioError> {
+        let v = V { path };
+        let seed = v.int("seed", f.seed, 0, i64::MAX)? as u64;
+        let duration = v.num("duration_s", f.duration_s, positive(86_400.0, "s"))?;
+        let (fmin, fmax) = (device.tension.f_min, device.tension.f_max);
+        let pretension = match f.pretension_n {
+            Some(t) => v.num(
+                "pretension_n",
+                t,
+                closed(0.0, fmax, "N (up to the device's f_max)"),
+            )?,
+            None if fmin > 0.0 => fmin,
+            None => 0.02 * fmax,
+        };
+        let planar = matches!(device.model, Model::Planar3(_) | Model::Planar4(_));
+        let patient = if planar {
+            v.patient(&f.patient, "N", "N/m", "N·s/m")?
+        } else {
+            v.patient(&f.patient, "N·m", "N·m/rad", "N·m·s/rad")?
+        };
+        let (start, targets) = v.exercise(&f.exercise, &device)?;
+        let options = v.plant(&f.plant.unwrap_or_default(), seed)?;
+        Ok(Self {
+            name: f.name,
+            description: f.description,
+            source: path.to_path_buf(),
+            device_path,
+            device,
+            seed,
+            duration,
+            pretension,
+            patient,
+            start,
+            targets,
+            options,
+        })
+    }
+}

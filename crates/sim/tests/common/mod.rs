@@ -1,0 +1,21 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code, clippy::expect_used)]
+
+use std::path::PathBuf;
+
+use tension::device::Device;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Loads `devices/<name>.toml`.
+pub fn device(name: &str) -> Device {
+    Device::load(root().join("devices").join(format!("{name}.toml"))).expect("device file loads")
+}
+
+/// Path of `scenarios/<name>.toml`.
+pub fn scenario_path(name: &str) -> PathBuf {
+    root().join("scenarios").join(format!("{name}.toml"))
+}

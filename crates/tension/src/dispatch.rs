@@ -1,0 +1,311 @@
+//! One entry point for every tension method, core or reference: what `cdpr solve` calls.
+//!
+//! [`Dispatcher::solve_model`] takes a device [`Model`], a pose and an optional wrench (run-
+//! time slices, SI), the tension bounds and a [`Method`], and returns a [`Report`] whose
+//! fields match the CLI's JSON (`feasible`, `tensions`, `method`, `residual`, `scale`, or
+//! `feasible: false` with a `reason`). The Clarabel solvers are built on first use per
+//! problem shape and reused for every later call.
+
+use std::fmt;
+use std::str::FromStr;
+
+use cdpr_core::solve::{self, Bounds, Objective, Scaling, SolveError};
+use cdpr_core::{CableRobot, ModelError};
+use nalgebra::{SMatrix, SVector};
+
+use crate::device::Model;
+use crate::reference::{Outcome, Problem, ReferenceError, ReferenceSolver};
+
+/// A tension method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Core minimum norm (eq 2): kernel line or kernel polygon.
+    MinNorm,
+    /// Core minimum sum (Shao eq 14).
+    MinSum,
+    /// Clarabel QP of eq 2 (reference).
+    Qp,
+    /// Clarabel LP `min Σ f` (reference).
+    Lp,
+}
+
+impl Method {
+    /// The CLI spelling: `min-norm`, `min-sum`, `qp`, `lp`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::MinNorm => "min-norm",
+            Method::MinSum => "min-sum",
+            Method::Qp => "qp",
+            Method::Lp => "lp",
+        }
+    }
+
+    /// Every method, in CLI order.
+    pub const ALL: [Method; 4] = [Method::MinNorm, Method::MinSum, Method::Qp, Method::Lp];
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An unknown method name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown tension method `{0}` (expected min-norm, min-sum, qp or lp)")]
+pub struct UnknownMethod(pub String);
+
+impl FromStr for Method {
+    type Err = UnknownMethod;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| UnknownMethod(s.to_string()))
+    }
+}
+
+/// The result of one solve, shaped like the CLI's JSON.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// Whether tensions were found.
+    pub feasible: bool,
+    /// Cable tensions (N); empty when infeasible.
+    pub tensions: Vec<f64>,
+    /// The method used.
+    pub method: Method,
+    /// `‖W f − s·w‖₂` (NaN when infeasible).
+    pub residual: f64,
+    /// The force-scaling factor s (NaN when infeasible).
+    pub scale: f64,
+    /// Why it is infeasible (`None` when feasible).
+    pub reason: Option<String>,
+}
+
+impl Report {
+    fn infeasible(method: Method, reason: String) -> Self {
+        Self {
+            feasible: false,
+            tensions: Vec::new(),
+            method,
+            residual: f64::NAN,
+            scale: f64::NAN,
+            reason: Some(reason),
+        }
+    }
+}
+
+/// Errors that are not "outside the workspace".
+#[derive(Debug, thiserror::Error)]
+pub enum DispatchError {
+    /// The model rejected the pose.
+    #[error("model: {0}")]
+    Model(#[from] ModelError),
+    /// The core solver rejected the input.
+    #[error("tension solver: {0}")]
+    Solve(SolveError),
+    /// The reference solver failed.
+    #[error("reference solver: {0}")]
+    Reference(#[from] ReferenceError),
+    /// A pose or wrench of the wrong length.
+    #[error("{what} has {got} components, the device needs {expected}")]
+    Dimension {
+        /// Which input.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+}
+
+/// Solves tension problems with any method, caching one Clarabel solver per shape.
+#[derive(Debug, Default)]
+pub struct Dispatcher {
+    reference: Vec<(usize, usize, Problem, bool, ReferenceSolver)>,
+}
+
+impl Dispatcher {
+    /// An empty dispatcher (Clarabel solvers are built on first use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn reference(
+        &mut self,
+        n: usize,
+        m: usize,
+        problem: Problem,
+        upper: bool,
+    ) -> Result<&mut ReferenceSolver, ReferenceError> {
+        let pos = self
+            .reference
+            .iter()
+            .position(|(a, b, p, u, _)| (*a, *b, *p, *u) == (n, m, problem, upper));
+        let idx = match pos {
+            Some(i) => i,
+            None => {
+                let s = ReferenceSolver::new(n, m, problem, upper)?;
+                self.reference.push((n, m, problem, upper, s));
+                self.reference.len() - 1
+            }
+        };
+        match self.reference.get_mut(idx) {
+            Some((.., s)) => Ok(s),
+            None => Err(ReferenceError::Empty { dof: n, cables: m }),
+        }
+    }
+
+    /// Solves for W and w directly.
+    pub fn solve_structure<const N: usize, const M: usize>(
+        &mut self,
+        structure: &SMatrix<f64, N, M>,
+        wrench: &SVector<f64, N>,
+        bounds: &Bounds<M>,
+        method: Method,
+        scaling: Scaling,
+    ) -> Result<Report, DispatchError> {
+        let (objective, problem) = match method {
+            Method::MinNorm | Method::Qp => (Objective::MinNorm, Problem::MinNorm),
+            Method::MinSum | Method::Lp => (Objective::MinSum, Problem::MinSum),
+        };
+        let residual = |f: &SVector<f64, M>, s: f64| (structure * f - wrench * s).norm();
+        match method {
+            Method::MinNorm | Method::MinSum => {
+                let r = match scaling {
+                    Scaling::Off => solve::solve(structure, wrench, bounds, objective),
+                    Scaling::Largest => solve::solve_scaled(structure, wrench, bounds, objective),
+                };
+                match r {
+                    Ok(sol) => Ok(Report {
+                        feasible: true,
+                        tensions: sol.tensions.iter().copied().collect(),
+                        method,
+                        residual: residual(&sol.tensions, sol.scale),
+                        scale: sol.scale,
+                        reason: None,
+                    }),
+                    Err(SolveError::Infeasible(why)) => {
+                        Ok(Report::infeasible(method, why.to_string()))
+                    }
+                    Err(SolveError::RankDeficient) => Ok(Report::infeasible(
+                        method,
+                        SolveError::RankDeficient.to_string(),
+                    )),
+                    Err(e) => Err(DispatchError::Solve(e)),
+                }
+            }
+            Method::Qp | Method::Lp => {
+                bounds.validate().map_err(DispatchError::Solve)?;
+                let upper = bounds.has_upper();
+                let mut s = 1.0;
+                if scaling == Scaling::Largest {
+                    let lp = self.reference(N, M, Problem::MaxScale, upper)?;
+                    match lp.solve_static(structure, wrench, bounds)? {
+                        Outcome::Solved(sol) => s = sol.scale.clamp(0.0, 1.0),
+                        Outcome::Infeasible => {
+                            return Ok(Report::infeasible(
+                                method,
+                                "no multiple of the wrench is reachable within the bounds"
+                                    .to_string(),
+                            ));
+                        }
+                    }
+                }
+                let ref_solver = self.reference(N, M, problem, upper)?;
+                let scaled = wrench * s;
+                match ref_solver.solve_static(structure, &scaled, bounds)? {
+                    Outcome::Solved(sol) => {
+                        let f = SVector::<f64, M>::from_iterator(sol.tensions.iter().copied());
+                        Ok(Report {
+                            feasible: true,
+                            tensions: sol.tensions,
+                            method,
+                            residual: residual(&f, s),
+                            scale: s,
+                            reason: None,
+                        })
+                    }
+                    Outcome::Infeasible => Ok(Report::infeasible(
+                        method,
+                        "clarabel certified primal infeasibility".to_string(),
+                    )),
+                }
+            }
+        }
+    }
+
+    /// Solves for a device at pose `q`; `wrench = None` takes the device's own load
+    /// ([`CableRobot::holding_wrench`]).
+    pub fn solve_robot<R, const N: usize, const M: usize>(
+        &mut self,
+        robot: &R,
+        q: &SVector<f64, N>,
+        wrench: Option<&SVector<f64, N>>,
+        bounds: &Bounds<M>,
+        method: Method,
+        scaling: Scaling,
+    ) -> Result<Report, DispatchError>
+    where
+        R: CableRobot<N, M> + ?Sized,
+    {
+        let k = robot.kinematics(q)?;
+        let w = match wrench {
+            Some(w) => *w,
+            None => robot.holding_wrench(q)?,
+        };
+        self.solve_structure(&k.structure, &w, bounds, method, scaling)
+    }
+
+    /// Solves for a device model with run-time pose and wrench (SI), uniform bounds
+    /// `[f_min, f_max]` (`f_max = +∞` for none).
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_model(
+        &mut self,
+        model: &Model,
+        q: &[f64],
+        wrench: Option<&[f64]>,
+        f_min: f64,
+        f_max: f64,
+        method: Method,
+        scaling: Scaling,
+    ) -> Result<Report, DispatchError> {
+        match model {
+            Model::Planar3(r) => self.run(r, q, wrench, f_min, f_max, method, scaling),
+            Model::Planar4(r) => self.run(r, q, wrench, f_min, f_max, method, scaling),
+            Model::Shao(r) => self.run(r, q, wrench, f_min, f_max, method, scaling),
+            Model::Wrist(r) => self.run(r, q, wrench, f_min, f_max, method, scaling),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run<R, const N: usize, const M: usize>(
+        &mut self,
+        robot: &R,
+        q: &[f64],
+        wrench: Option<&[f64]>,
+        f_min: f64,
+        f_max: f64,
+        method: Method,
+        scaling: Scaling,
+    ) -> Result<Report, DispatchError>
+    where
+        R: CableRobot<N, M>,
+    {
+        let vec = |what, v: &[f64]| {
+            if v.len() == N {
+                Ok(SVector::<f64, N>::from_column_slice(v))
+            } else {
+                Err(DispatchError::Dimension {
+                    what,
+                    expected: N,
+                    got: v.len(),
+                })
+            }
+        };
+        let q = vec("pose", q)?;
+        let w = wrench.map(|w| vec("wrench", w)).transpose()?;
+        let bounds = Bounds::<M>::uniform(f_min, f_max).map_err(DispatchError::Solve)?;
+        self.solve_robot(robot, &q, w.as_ref(), &bounds, method, scaling)
+    }
+}
