@@ -55,7 +55,12 @@ fn main() {
         RunOptions::default(),
     );
     let kernel_s = t0.elapsed().as_secs_f64();
-    let full_cov = a.values.iter().flatten().filter(|v| **v >= 1.0 - 1e-9).count();
+    let full_cov = a
+        .values
+        .iter()
+        .flatten()
+        .filter(|v| **v >= 1.0 - 1e-9)
+        .count();
     let kernel_ns = kernel_s * 1e9 / solves as f64;
     println!(
         "kernel-line atlas: {designs} designs × {} samples = {solves} solves in {kernel_s:.2} s \
@@ -76,7 +81,11 @@ fn main() {
         "coverage",
         x.clone(),
         y.clone(),
-        |e1, e4| ev.stats_with(&config_i(e1, e4), Backend::Clarabel).unwrap().coverage,
+        |e1, e4| {
+            ev.stats_with(&config_i(e1, e4), Backend::Clarabel)
+                .unwrap()
+                .coverage
+        },
         RunOptions::default(),
     );
     let clarabel_s = t0.elapsed().as_secs_f64();
@@ -110,7 +119,9 @@ fn main() {
         .configure_from_args();
     let p = config_i(100.0, 90.0);
     let mut g = c.benchmark_group(format!("shao-design-{}-samples", grid.len()));
-    g.bench_function("kernel-line", |bch| bch.iter(|| ev.stats(black_box(&p)).unwrap()));
+    g.bench_function("kernel-line", |bch| {
+        bch.iter(|| ev.stats(black_box(&p)).unwrap())
+    });
     g.bench_function("clarabel-lp", |bch| {
         bch.iter(|| ev.stats_with(black_box(&p), Backend::Clarabel).unwrap())
     });

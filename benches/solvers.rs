@@ -1,1 +1,269 @@
-fn main(){}
+//! Tension solvers: the allocation-free core (`cdpr_core::solve`) against the Clarabel
+//! reference (`tension::reference`), on the same inputs.
+//!
+//! For each device (Sophia-4 2×4, Sophia-3 2×3, Shao config I 3×4, wrist 2×3) a fixed set
+//! of poses spread over the workspace is prepared (W and w computed up front, so only the
+//! solve is timed); every iteration solves the next pose of the set. Groups:
+//! `<device>/core_min_norm`, `core_min_sum`, `clarabel_qp`, `clarabel_lp` (full wrench,
+//! feasible poses); `<device>/core_scaled` and `clarabel_max_scale` (poses whose wrench
+//! exceeds f_max, force scaling); `sophia3/core_eq3` (the explicit formula).
+//!
+//! `cargo bench --bench solvers` measures; `cargo test --benches` runs each once.
+
+use std::hint::black_box;
+
+use cdpr_core::CableRobot;
+use cdpr_core::planar::{Exit, PlanarRobot};
+use cdpr_core::shao::{ShaoExo, ShaoParams};
+use cdpr_core::solve::{self, Bounds, Objective};
+use cdpr_core::wrist::{Wrist, WristParams};
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::{SMatrix, SVector};
+use tension::reference::{Problem, ReferenceSolver};
+
+type Case<const N: usize, const M: usize> = (SMatrix<f64, N, M>, SVector<f64, N>);
+
+/// Keeps the poses whose full wrench is feasible (`full`) or needs scaling (`!full`).
+fn select<const N: usize, const M: usize>(
+    all: Vec<Case<N, M>>,
+    b: &Bounds<M>,
+    full: bool,
+) -> Vec<Case<N, M>> {
+    let v: Vec<_> = all
+        .into_iter()
+        .filter(|(w, f)| {
+            let ok = solve::solve(w, f, b, Objective::MinNorm).is_ok();
+            let scaled = solve::solve_scaled(w, f, b, Objective::MinNorm)
+                .is_ok_and(|s| s.scale < 1.0 && s.scale > 0.0);
+            if full { ok } else { scaled }
+        })
+        .collect();
+    assert!(v.len() >= 8, "too few benchmark poses ({})", v.len());
+    v
+}
+
+fn bench_family<const N: usize, const M: usize>(
+    c: &mut Criterion,
+    name: &str,
+    cases: &[Case<N, M>],
+    scaled: &[Case<N, M>],
+    b: &Bounds<M>,
+) {
+    let mut g = c.benchmark_group(name);
+    let upper = b.has_upper();
+    for (label, obj) in [
+        ("core_min_norm", Objective::MinNorm),
+        ("core_min_sum", Objective::MinSum),
+    ] {
+        let mut i = 0;
+        g.bench_function(label, |bn| {
+            bn.iter(|| {
+                i = (i + 1) % cases.len();
+                let (w, f) = &cases[i];
+                solve::solve(black_box(w), black_box(f), black_box(b), obj)
+            })
+        });
+    }
+    for (label, problem) in [
+        ("clarabel_qp", Problem::MinNorm),
+        ("clarabel_lp", Problem::MinSum),
+    ] {
+        let mut r = ReferenceSolver::new(N, M, problem, upper).unwrap();
+        let mut i = 0;
+        g.bench_function(label, |bn| {
+            bn.iter(|| {
+                i = (i + 1) % cases.len();
+                let (w, f) = &cases[i];
+                r.solve_static(black_box(w), black_box(f), black_box(b))
+                    .unwrap()
+            })
+        });
+    }
+    let mut i = 0;
+    g.bench_function("core_scaled", |bn| {
+        bn.iter(|| {
+            i = (i + 1) % scaled.len();
+            let (w, f) = &scaled[i];
+            solve::solve_scaled(black_box(w), black_box(f), black_box(b), Objective::MinNorm)
+        })
+    });
+    let mut r = ReferenceSolver::new(N, M, Problem::MaxScale, upper).unwrap();
+    let mut i = 0;
+    g.bench_function("clarabel_max_scale", |bn| {
+        bn.iter(|| {
+            i = (i + 1) % scaled.len();
+            let (w, f) = &scaled[i];
+            r.solve_static(black_box(w), black_box(f), black_box(b))
+                .unwrap()
+        })
+    });
+    g.finish();
+}
+
+/// A grid of planar poses, with the holding wrench plus a position-dependent force.
+fn planar_cases<const M: usize>(r: &PlanarRobot<M>, force: f64) -> Vec<Case<2, M>> {
+    let mut v = Vec::new();
+    for i in 0..8 {
+        for j in 0..8 {
+            let q = SVector::<f64, 2>::new(-0.35 + 0.1 * i as f64, -0.25 + 0.07 * j as f64);
+            let Ok(k) = r.kinematics(&q) else { continue };
+            let extra = SVector::<f64, 2>::new(-force * q.x * 4.0, -force * q.y * 4.0);
+            v.push((k.structure, r.holding_wrench(&q).unwrap() + extra));
+        }
+    }
+    v
+}
+
+fn sophia4(c: &mut Criterion) {
+    let r = PlanarRobot::new(
+        [
+            Exit::Fixed { x: -0.2, y: -0.3 },
+            Exit::Fixed { x: 0.2, y: -0.3 },
+            Exit::Fixed { x: 0.45, y: 0.3 },
+            Exit::Fixed { x: -0.45, y: 0.3 },
+        ],
+        1.0,
+        30f64.to_radians(),
+    )
+    .unwrap();
+    let b = Bounds::<4>::uniform(1.0, 40.0).unwrap();
+    let cases = select(planar_cases(&r, 10.0), &b, true);
+    let scaled = select(planar_cases(&r, 80.0), &b, false);
+    bench_family(c, "sophia4", &cases, &scaled, &b);
+    if std::env::var_os("PROBE").is_some() {
+        let mut i = 0;
+        c.bench_function("probe/decompose", |bn| {
+            bn.iter(|| {
+                i = (i + 1) % cases.len();
+                let (w, f) = &cases[i];
+                solve::kernel::decompose::<2, 4, 2>(black_box(w), black_box(f))
+            })
+        });
+        c.bench_function("probe/kernelplane", |bn| {
+            bn.iter(|| {
+                i = (i + 1) % cases.len();
+                let (w, f) = &cases[i];
+                solve::polygon::KernelPlane::new(black_box(w), black_box(f), &b)
+            })
+        });
+        c.bench_function("probe/planes", |bn| {
+            bn.iter(|| {
+                i = (i + 1) % cases.len();
+                let (w, f) = &cases[i];
+                let kp = solve::polygon::KernelPlane::new(black_box(w), black_box(f), &b).unwrap();
+                kp.planes(&b, 1.0)
+            })
+        });
+        c.bench_function("probe/sqrt", |bn| {
+            let mut x = 1.2345f64;
+            bn.iter(|| {
+                x = cdpr_core::math::sqrt(black_box(x) + 1.0);
+                x
+            })
+        });
+    }
+}
+
+fn sophia3(c: &mut Criterion) {
+    let r = PlanarRobot::new(
+        [
+            Exit::Fixed { x: -0.45, y: 0.25 },
+            Exit::Fixed { x: 0.45, y: 0.25 },
+            Exit::Slider {
+                y: -0.25,
+                x_min: -0.2,
+                x_max: 0.2,
+            },
+        ],
+        1.0,
+        30f64.to_radians(),
+    )
+    .unwrap();
+    let b = Bounds::<3>::uniform(1.0, 40.0).unwrap();
+    let cases = select(planar_cases(&r, 10.0), &b, true);
+    let scaled = select(planar_cases(&r, 80.0), &b, false);
+    bench_family(c, "sophia3", &cases, &scaled, &b);
+    let f_min = b.min;
+    let mut i = 0;
+    c.bench_function("sophia3/core_eq3", |bn| {
+        bn.iter(|| {
+            i = (i + 1) % cases.len();
+            let (w, f) = &cases[i];
+            solve::sophia3_explicit(black_box(w), black_box(f), black_box(&f_min))
+        })
+    });
+}
+
+fn shao(c: &mut Criterion) {
+    let deg = std::f64::consts::PI / 180.0;
+    let exo = ShaoExo::new(ShaoParams {
+        base_radius: 1.0,
+        cuff_radius: 0.3,
+        cuff_distance: 1.0,
+        e1: 100.0 * deg,
+        e2: 0.0,
+        e3: 90.0 * deg,
+        e4: 90.0 * deg,
+        theta: 30.0 * deg,
+        phi: 30.0 * deg,
+        load: 1.0,
+    })
+    .unwrap();
+    let mk = |torque: f64| {
+        let mut v = Vec::new();
+        for i in 0..8 {
+            for j in 0..8 {
+                let q = SVector::<f64, 3>::new(
+                    (-50.0 + 100.0 * i as f64 / 7.0) * deg,
+                    (-50.0 + 100.0 * j as f64 / 7.0) * deg,
+                    0.0,
+                );
+                let Ok(k) = exo.kinematics(&q) else { continue };
+                let g = exo.holding_wrench(&q).unwrap();
+                v.push((k.structure, g * torque));
+            }
+        }
+        v
+    };
+    let b = Bounds::<4>::uniform(0.1, 8.0).unwrap();
+    let cases = select(mk(1.0), &b, true);
+    let scaled = select(mk(12.0), &b, false);
+    bench_family(c, "shao", &cases, &scaled, &b);
+}
+
+fn wrist(c: &mut Criterion) {
+    let deg = std::f64::consts::PI / 180.0;
+    let wr = Wrist::new(WristParams {
+        ra: 0.030_705_59,
+        rb: 0.040,
+        h: 0.120,
+        hb: 0.019,
+        load_mass: 0.5,
+        load_com: 0.08,
+        gravity_dir: [0.0, 0.3, -1.0],
+    })
+    .unwrap();
+    let mk = |gain: f64| {
+        let mut v = Vec::new();
+        for i in 0..8 {
+            for j in 0..8 {
+                let q = SVector::<f64, 2>::new(
+                    (-70.0 + 140.0 * i as f64 / 7.0) * deg,
+                    (-70.0 + 140.0 * j as f64 / 7.0) * deg,
+                );
+                let Ok(k) = wr.kinematics(&q) else { continue };
+                let g = wr.holding_wrench(&q).unwrap();
+                // Holding plus a centring spring (N·m/rad).
+                v.push((k.structure, g - q * gain));
+            }
+        }
+        v
+    };
+    let b = Bounds::<3>::uniform(2.0, 150.0).unwrap();
+    let cases = select(mk(0.5), &b, true);
+    let scaled = select(mk(8.0), &b, false);
+    bench_family(c, "wrist", &cases, &scaled, &b);
+}
+
+criterion_group!(benches, sophia4, sophia3, shao, wrist);
+criterion_main!(benches);

@@ -18,6 +18,8 @@
 pub use cdpr_core as core;
 pub use controller;
 #[cfg(feature = "std")]
+pub mod rig;
+#[cfg(feature = "std")]
 pub use sim;
 #[cfg(feature = "std")]
 pub use tension;

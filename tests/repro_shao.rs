@@ -51,8 +51,14 @@ fn optimal_configuration_i_mfi_is_1_527() {
     let g = main_workspace(41);
     let ev = ShaoEvaluator::new(&g, LafiSign::Compressive);
     let m = ev.map(&config_i(0.3, 1.0, 100.0, 90.0)).unwrap();
-    println!("config I: MFI {:.4}, AFI {:.4}, infeasible {}", m.mfi, m.afi, m.infeasible);
-    assert_eq!(m.infeasible, 0, "the optimal design covers the main workspace");
+    println!(
+        "config I: MFI {:.4}, AFI {:.4}, infeasible {}",
+        m.mfi, m.afi, m.infeasible
+    );
+    assert_eq!(
+        m.infeasible, 0,
+        "the optimal design covers the main workspace"
+    );
     assert!(rel(m.mfi, 1.527) < 0.005, "MFI {} vs paper 1.527", m.mfi);
 }
 
@@ -61,7 +67,10 @@ fn optimal_configuration_ii_mfi_is_1_168() {
     let g = main_workspace(41);
     let ev = ShaoEvaluator::new(&g, LafiSign::Compressive);
     let m = ev.map(&config_ii(0.3, 1.0, 120.0, 25.0, 180.0)).unwrap();
-    println!("config II: MFI {:.4}, AFI {:.4}, infeasible {}", m.mfi, m.afi, m.infeasible);
+    println!(
+        "config II: MFI {:.4}, AFI {:.4}, infeasible {}",
+        m.mfi, m.afi, m.infeasible
+    );
     assert_eq!(m.infeasible, 0);
     assert!(rel(m.mfi, 1.168) < 0.005, "MFI {} vs paper 1.168", m.mfi);
 }
@@ -78,9 +87,15 @@ fn other_readings_of_the_workspace_do_not_give_both_mfis() {
     );
     let r1 = rect.map(&config_i(0.3, 1.0, 100.0, 90.0)).unwrap();
     assert!(r1.infeasible > 0);
-    let euler = ShaoEvaluator::new(&shao_grid(d, d, 41, 41, ShaoReading::EulerBox), LafiSign::Compressive);
+    let euler = ShaoEvaluator::new(
+        &shao_grid(d, d, 41, 41, ShaoReading::EulerBox),
+        LafiSign::Compressive,
+    );
     let e1 = euler.map(&config_i(0.3, 1.0, 100.0, 90.0)).unwrap();
-    println!("rectangle: config I infeasible {}; euler box: config I MFI {:.4}", r1.infeasible, e1.mfi);
+    println!(
+        "rectangle: config I infeasible {}; euler box: config I MFI {:.4}",
+        r1.infeasible, e1.mfi
+    );
     assert!(rel(e1.mfi, 1.527) > 0.05);
 }
 
@@ -158,14 +173,24 @@ fn at(a: &[(f64, f64, f64)], e1: f64, e4: f64) -> f64 {
 fn fig_8_configuration_i_full_coverage_region() {
     let a = atlas(|e1, e4| config_i(0.3, 0.5, e1, e4));
     let full: Vec<_> = a.iter().filter(|c| c.2 >= 1.0 - 1e-9).collect();
-    println!("config I full coverage (e1, e4): {:?}", full.iter().map(|c| (c.0, c.1)).collect::<Vec<_>>());
+    println!(
+        "config I full coverage (e1, e4): {:?}",
+        full.iter().map(|c| (c.0, c.1)).collect::<Vec<_>>()
+    );
     assert!(!full.is_empty());
     // Below (or on) the line e1 = e4, at the right of the design space.
     assert!(full.iter().all(|c| c.1 <= c.0 && c.0 >= 90.0));
     // "Roughly e1 ∈ [100°, 120°], e4 ∈ [20°, 120°]": most of the region is in that box, and
     // the box's interior core is fully covered.
-    let inside = full.iter().filter(|c| c.0 >= 100.0 && (20.0..=120.0).contains(&c.1)).count();
-    assert!(inside as f64 >= 0.8 * full.len() as f64, "{inside} of {}", full.len());
+    let inside = full
+        .iter()
+        .filter(|c| c.0 >= 100.0 && (20.0..=120.0).contains(&c.1))
+        .count();
+    assert!(
+        inside as f64 >= 0.8 * full.len() as f64,
+        "{inside} of {}",
+        full.len()
+    );
     for e4 in [40.0, 60.0, 80.0] {
         for e1 in [100.0, 110.0, 120.0] {
             assert!(at(&a, e1, e4) >= 1.0 - 1e-9, "({e1}, {e4})");
@@ -176,10 +201,16 @@ fn fig_8_configuration_i_full_coverage_region() {
     for c in &a {
         let (e1, e4, v) = *c;
         if e4 > e1 + 10.0 && e1 + 10.0 <= 120.0 && e4 < 180.0 && e1 > 0.0 {
-            assert!(at(&a, e1 + 10.0, e4) >= v - 0.02, "upper region at ({e1}, {e4})");
+            assert!(
+                at(&a, e1 + 10.0, e4) >= v - 0.02,
+                "upper region at ({e1}, {e4})"
+            );
         }
         if e4 + 10.0 < e1 - 10.0 && e4 > 0.0 {
-            assert!(at(&a, e1, e4 + 10.0) >= v - 0.02, "lower region at ({e1}, {e4})");
+            assert!(
+                at(&a, e1, e4 + 10.0) >= v - 0.02,
+                "lower region at ({e1}, {e4})"
+            );
         }
     }
 }
@@ -188,11 +219,22 @@ fn fig_8_configuration_i_full_coverage_region() {
 fn fig_9_configuration_ii_full_coverage_region() {
     let a = atlas(|e1, e4| config_ii(0.3, 0.5, e1, 30.0, e4));
     let full: Vec<_> = a.iter().filter(|c| c.2 >= 1.0 - 1e-9).collect();
-    println!("config II full coverage (e1, e4): {:?}", full.iter().map(|c| (c.0, c.1)).collect::<Vec<_>>());
+    println!(
+        "config II full coverage (e1, e4): {:?}",
+        full.iter().map(|c| (c.0, c.1)).collect::<Vec<_>>()
+    );
     // Above the line e1 = e4, "roughly e1 ∈ [100°, 120°], e4 ∈ [140°, 180°]".
     assert!(!full.is_empty());
-    assert!(full.iter().all(|c| c.1 > c.0 && c.0 >= 100.0 && c.1 >= 130.0));
-    for (e1, e4) in [(110.0, 160.0), (110.0, 180.0), (120.0, 140.0), (120.0, 180.0)] {
+    assert!(
+        full.iter()
+            .all(|c| c.1 > c.0 && c.0 >= 100.0 && c.1 >= 130.0)
+    );
+    for (e1, e4) in [
+        (110.0, 160.0),
+        (110.0, 180.0),
+        (120.0, 140.0),
+        (120.0, 180.0),
+    ] {
         assert!(at(&a, e1, e4) >= 1.0 - 1e-9, "({e1}, {e4})");
     }
 }
@@ -208,7 +250,11 @@ fn min_mfi_mean_afi(ev: &ShaoEvaluator, designs: impl Iterator<Item = ShaoParams
             k += 1;
         }
     }
-    if k == 0 { (0.0, 0.0) } else { (best, sum / k as f64) }
+    if k == 0 {
+        (0.0, 0.0)
+    } else {
+        (best, sum / k as f64)
+    }
 }
 
 #[test]
@@ -234,10 +280,16 @@ fn figs_10_11_configuration_i_force_falls_with_r_big_and_rises_with_r_small() {
             let (m, f) = table[a][b];
             assert!(m > 0.0 && f > 0.0);
             if a + 1 < 3 {
-                assert!(table[a + 1][b].0 < m && table[a + 1][b].1 < f, "falls as R grows");
+                assert!(
+                    table[a + 1][b].0 < m && table[a + 1][b].1 < f,
+                    "falls as R grows"
+                );
             }
             if b + 1 < 3 {
-                assert!(table[a][b + 1].0 > m && table[a][b + 1].1 > f, "rises as r grows");
+                assert!(
+                    table[a][b + 1].0 > m && table[a][b + 1].1 > f,
+                    "rises as r grows"
+                );
             }
         }
     }
@@ -249,7 +301,9 @@ fn figs_12_13_configuration_ii_minimum_force() {
     let ev = ShaoEvaluator::new(&g, LafiSign::Compressive);
     let inner = |r: f64, big: f64, e2: f64| {
         (0..3).flat_map(move |i| {
-            (0..5).map(move |j| config_ii(r, big, 100.0 + 10.0 * i as f64, e2, 140.0 + 10.0 * j as f64))
+            (0..5).map(move |j| {
+                config_ii(r, big, 100.0 + 10.0 * i as f64, e2, 140.0 + 10.0 * j as f64)
+            })
         })
     };
     let mut best = (f64::INFINITY, 0.0, 0.0, 0.0);

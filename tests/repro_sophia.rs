@@ -19,7 +19,12 @@ use tension::indices::isotropic_force;
 use tension::workspace::ShaoReading;
 
 fn device(name: &str) -> Device {
-    Device::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("devices").join(name)).unwrap()
+    Device::load(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("devices")
+            .join(name),
+    )
+    .unwrap()
 }
 
 /// Area share of the workspace with i_F > threshold, and the i_F values.
@@ -50,7 +55,11 @@ fn fig_3_sophia4_share_above_60_n() {
     let (s60, v) = share(&d, 60.0);
     let (s50, _) = share(&d, 50.0);
     let max = v.iter().copied().fold(0.0, f64::max);
-    println!("Sophia-4: i_F > 60 N on {:.1} %, > 50 N on {:.1} %, max {max:.2} N", 100.0 * s60, 100.0 * s50);
+    println!(
+        "Sophia-4: i_F > 60 N on {:.1} %, > 50 N on {:.1} %, max {max:.2} N",
+        100.0 * s60,
+        100.0 * s50
+    );
     // What this geometry gives (the paper: "greater than 60 N inside most of the
     // workspace"): 46 % above 60 N, 66 % above 50 N. Asserted as computed, ±1 %.
     assert!((s60 - 0.462).abs() < 0.01, "{s60}");
@@ -62,13 +71,18 @@ fn fig_4_sophia3_share_above_50_n_with_tracking_block() {
     let d = device("sophia3.toml");
     let (s50, v) = share(&d, 50.0);
     let max = v.iter().copied().fold(0.0, f64::max);
-    println!("Sophia-3: i_F > 50 N on {:.1} %, max {max:.2} N", 100.0 * s50);
+    println!(
+        "Sophia-3: i_F > 50 N on {:.1} %, max {max:.2} N",
+        100.0 * s50
+    );
     // "A static force greater than 50 N is obtained inside most of the workspace": 57 %.
     assert!(s50 > 0.5);
     assert!((s50 - 0.572).abs() < 0.01, "{s50}");
     // "The boundary effect caused by cables alignment is totally eliminated near the linear
     // guide": along the lower edge, within the block's travel, i_F stays well above zero.
-    let Model::Planar3(r) = &d.model else { unreachable!() };
+    let Model::Planar3(r) = &d.model else {
+        unreachable!()
+    };
     for x in [-0.15, 0.0, 0.15] {
         let q = SVector::<f64, 2>::new(x, -0.2);
         assert!(isotropic_force(r, &q, 5.0, 87.0).unwrap() > 20.0);
@@ -88,8 +102,14 @@ fn isotropic_force_is_exact_against_sampled_directions() {
                 Model::Planar4(r) => (isotropic_force(r, &q, 5.0, 87.0).unwrap(), sampled(r, &q)),
                 _ => unreachable!(),
             };
-            assert!(sampled >= exact - 1e-6, "{name} ({x}, {y}): {sampled} < {exact}");
-            assert!(sampled <= exact * 1.002 + 1e-9, "{name} ({x}, {y}): {sampled} vs {exact}");
+            assert!(
+                sampled >= exact - 1e-6,
+                "{name} ({x}, {y}): {sampled} < {exact}"
+            );
+            assert!(
+                sampled <= exact * 1.002 + 1e-9,
+                "{name} ({x}, {y}): {sampled} vs {exact}"
+            );
         }
     }
 }
@@ -102,7 +122,10 @@ fn sampled<R: CableRobot<2, M>, const M: usize>(r: &R, q: &SVector<f64, 2>) -> f
         .map(|i| {
             let a = i as f64 * std::f64::consts::TAU / 3600.0;
             let w = SVector::<f64, 2>::new(a.cos(), a.sin()) * big;
-            solve_scaled(&k.structure, &w, &bounds, Objective::MinNorm).unwrap().scale * big
+            solve_scaled(&k.structure, &w, &bounds, Objective::MinNorm)
+                .unwrap()
+                .scale
+                * big
         })
         .fold(f64::INFINITY, f64::min)
 }

@@ -320,3 +320,96 @@ pub fn kinematics(device: &str, pose: &str, as_json: bool) -> Result<()> {
     );
     Ok(())
 }
+
+/// Options of `cdpr solve`, already parsed.
+pub struct SolveOptions<'a> {
+    pub device: &'a str,
+    pub pose: Option<&'a str>,
+    pub wrench: Option<&'a str>,
+    pub poses: Option<&'a Path>,
+    pub method: tension::dispatch::Method,
+    pub scale: bool,
+    pub no_upper: bool,
+    pub json: bool,
+}
+
+fn report_json(r: &tension::dispatch::Report) -> serde_json::Value {
+    if r.feasible {
+        json!({"feasible": true, "tensions": r.tensions, "method": r.method.name(), "residual": r.residual, "scale": r.scale})
+    } else {
+        json!({"feasible": false, "reason": r.reason.clone().unwrap_or_default(), "method": r.method.name()})
+    }
+}
+
+pub fn solve(o: &SolveOptions) -> Result<()> {
+    use cdpr_core::solve::Scaling;
+    let d = load_device(o.device)?;
+    let f_max = if o.no_upper { f64::INFINITY } else { d.tension.f_max };
+    let scaling = if o.scale { Scaling::Largest } else { Scaling::Off };
+    let mut dispatcher = tension::dispatch::Dispatcher::new();
+    let mut one = |q: &[f64], w: Option<&[f64]>| -> Result<tension::dispatch::Report> {
+        Ok(dispatcher.solve_model(&d.model, q, w, d.tension.f_min, f_max, o.method, scaling)?)
+    };
+    let print = |r: &tension::dispatch::Report, q: &[f64]| {
+        if o.json {
+            println!("{}", report_json(r));
+        } else if r.feasible {
+            println!(
+                "pose {}: tensions {} N ({}, residual {:.1e}, scale {:.4})",
+                fmt_vec(q, 4),
+                fmt_vec(&r.tensions, 3),
+                r.method.name(),
+                r.residual,
+                r.scale
+            );
+        } else {
+            println!("pose {}: infeasible: {}", fmt_vec(q, 4), r.reason.clone().unwrap_or_default());
+        }
+    };
+    if let Some(file) = o.poses {
+        let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+        let np = d.model.pose_coords().iter().filter(|c| !c.optional).count();
+        let nq = d.model.pose_coords().len();
+        let nw = d.model.wrench_coords().len();
+        for (i, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            // A line is a pose, optionally followed by a wrench (CLI units).
+            let (pose_part, wrench_part) = if fields.len() >= np + nw && fields.len() <= nq + nw {
+                fields.split_at(fields.len() - nw)
+            } else {
+                (&fields[..], &[][..])
+            };
+            let q = d
+                .model
+                .parse_pose(&pose_part.join(","))
+                .with_context(|| format!("{} line {}", file.display(), i + 1))?;
+            let w = if wrench_part.is_empty() {
+                None
+            } else {
+                Some(
+                    d.model
+                        .parse_wrench(&wrench_part.join(","))
+                        .with_context(|| format!("{} line {}", file.display(), i + 1))?,
+                )
+            };
+            // A pose the model rejects is reported on its line; the others go on.
+            match one(&q, w.as_deref()) {
+                Ok(r) => print(&r, &q),
+                Err(e) => print(&tension::dispatch::Report::infeasible(o.method, format!("{e:#}")), &q),
+            }
+        }
+        return Ok(());
+    }
+    let Some(pose) = o.pose else {
+        bail!("give --pose (one pose) or --poses FILE (CSV, one pose per line)");
+    };
+    let q = d.model.parse_pose(pose)?;
+    let w = o.wrench.map(|w| d.model.parse_wrench(w)).transpose()?;
+    let r = one(&q, w.as_deref())?;
+    print(&r, &q);
+    Ok(())
+}

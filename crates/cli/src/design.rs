@@ -14,9 +14,7 @@ use clap::{Args, Subcommand, ValueEnum};
 use serde_json::json;
 use tension::atlas::{self, Axis, RunOptions, Status};
 use tension::device::{Device, Model, Workspace};
-use tension::indices::{
-    self, LafiSign, ShaoEvaluator, WristAxes, WristLever, WristReading,
-};
+use tension::indices::{self, LafiSign, ShaoEvaluator, WristAxes, WristLever, WristReading};
 use tension::optimize::{self, GaSettings};
 use tension::workspace::{SampleGrid, ShaoReading};
 
@@ -132,7 +130,10 @@ pub struct Common {
 
 fn grid_of(d: &Device, c: &Common) -> Result<SampleGrid> {
     if c.samples < 2 || c.samples > 2001 {
-        bail!("--samples = {} is out of range; allowed: 2..=2001", c.samples);
+        bail!(
+            "--samples = {} is out of range; allowed: 2..=2001",
+            c.samples
+        );
     }
     Ok(d.workspace.samples(c.samples, c.reading.into()))
 }
@@ -174,7 +175,12 @@ fn heatmap(
     }
 }
 
-fn write_plot(out: &Option<PathBuf>, name: &str, h: &Heatmap, summary: &serde_json::Value) -> Result<()> {
+fn write_plot(
+    out: &Option<PathBuf>,
+    name: &str,
+    h: &Heatmap,
+    summary: &serde_json::Value,
+) -> Result<()> {
     if let Some(dir) = out {
         let files = h.write(&dir.join(name))?;
         let sum = dir.join(format!("{name}-summary.json"));
@@ -437,13 +443,21 @@ pub fn index(c: &IndexCommand) -> Result<()> {
 }
 
 fn num(v: f64) -> serde_json::Value {
-    if v.is_finite() { json!(v) } else { serde_json::Value::Null }
+    if v.is_finite() {
+        json!(v)
+    } else {
+        serde_json::Value::Null
+    }
 }
 
 fn lafi(a: &LafiArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
     let Model::Shao(exo) = &d.model else {
-        bail!("`cdpr index lafi` needs a shoulder (family = \"shao\") device; {} is {}", d.name, d.model.family());
+        bail!(
+            "`cdpr index lafi` needs a shoulder (family = \"shao\") device; {} is {}",
+            d.name,
+            d.model.family()
+        );
     };
     let grid = grid_of(&d, &a.common)?;
     let ev = ShaoEvaluator::new(&grid, a.sign.into());
@@ -461,7 +475,10 @@ fn lafi(a: &LafiArgs) -> Result<()> {
             map.samples,
             100.0 * map.coverage
         );
-        println!("MFI = {:.4}   AFI = {:.4}   (N per N of gravity)", map.mfi, map.afi);
+        println!(
+            "MFI = {:.4}   AFI = {:.4}   (N per N of gravity)",
+            map.mfi, map.afi
+        );
         if let Some(i) = map.argmax {
             let s = &grid.samples[i];
             println!(
@@ -480,7 +497,12 @@ fn lafi(a: &LafiArgs) -> Result<()> {
     let h = heatmap(
         &d,
         &grid,
-        format!("{}: LAFI, {} (MFI {:.3})", d.name, shao_params_label(exo.params()), map.mfi),
+        format!(
+            "{}: LAFI, {} (MFI {:.3})",
+            d.name,
+            shao_params_label(exo.params()),
+            map.mfi
+        ),
         "LAFI (N per N of gravity)",
         map.values,
         vec![],
@@ -498,7 +520,11 @@ fn isotropic(a: &IfArgs) -> Result<()> {
         let v = match &d.model {
             Model::Planar3(r) => indices::isotropic_force(r, &q, f_min, f_max),
             Model::Planar4(r) => indices::isotropic_force(r, &q, f_min, f_max),
-            _ => bail!("`cdpr index if` needs a planar device; {} is {}", d.name, d.model.family()),
+            _ => bail!(
+                "`cdpr index if` needs a planar device; {} is {}",
+                d.name,
+                d.model.family()
+            ),
         };
         values.push(v.ok());
     }
@@ -525,10 +551,17 @@ fn isotropic(a: &IfArgs) -> Result<()> {
     if a.json {
         println!("{summary}");
     } else {
-        println!("device: {}, f_min = {f_min} N, f_max = {f_max} N, {} samples", d.name, grid.len());
+        println!(
+            "device: {}, f_min = {f_min} N, f_max = {f_max} N, {} samples",
+            d.name,
+            grid.len()
+        );
         println!("i_F: min {min:.2} N, max {max:.2} N");
         for t in &a.threshold {
-            println!("share of the workspace with i_F > {t} N: {:.1} %", 100.0 * frac(*t));
+            println!(
+                "share of the workspace with i_F > {t} N: {:.1} %",
+                100.0 * frac(*t)
+            );
         }
     }
     let h = heatmap(
@@ -545,7 +578,11 @@ fn isotropic(a: &IfArgs) -> Result<()> {
 fn aplti(a: &ApltiArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
     let Model::Wrist(w) = &d.model else {
-        bail!("`cdpr index aplti` needs a wrist device; {} is {}", d.name, d.model.family());
+        bail!(
+            "`cdpr index aplti` needs a wrist device; {} is {}",
+            d.name,
+            d.model.family()
+        );
     };
     let grid = grid_of(&d, &a.common)?;
     let reading = wrist_reading(a.axes, a.lever);
@@ -560,13 +597,24 @@ fn aplti(a: &ApltiArgs) -> Result<()> {
         println!("device: {} ({})", d.name, wrist_params_label(w.params()));
         println!("GAPTI = {:.4} over {} samples", m.gapti, grid.len());
         let (mx, mn) = (at(m.max.1), at(m.min.1));
-        println!("APLTI max {:.4} at (θx, θy) = ({:.2}°, {:.2}°)", m.max.0, mx[0], mx[1]);
-        println!("APLTI min {:.4} at (θx, θy) = ({:.2}°, {:.2}°)", m.min.0, mn[0], mn[1]);
+        println!(
+            "APLTI max {:.4} at (θx, θy) = ({:.2}°, {:.2}°)",
+            m.max.0, mx[0], mx[1]
+        );
+        println!(
+            "APLTI min {:.4} at (θx, θy) = ({:.2}°, {:.2}°)",
+            m.min.0, mn[0], mn[1]
+        );
     }
     let h = heatmap(
         &d,
         &grid,
-        format!("{}: APLTI, {} (GAPTI {:.4})", d.name, wrist_params_label(w.params()), m.gapti),
+        format!(
+            "{}: APLTI, {} (GAPTI {:.4})",
+            d.name,
+            wrist_params_label(w.params()),
+            m.gapti
+        ),
         "APLTI (dimensionless)",
         m.values.into_iter().map(Some).collect(),
         vec![],
@@ -590,19 +638,30 @@ fn margin(a: &MarginArgs) -> Result<()> {
     }
     let fin: Vec<f64> = values.iter().flatten().copied().collect();
     let min = fin.iter().copied().fold(f64::INFINITY, f64::min);
-    let unit = if matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) { "N" } else { "N·m" };
+    let unit = if matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) {
+        "N"
+    } else {
+        "N·m"
+    };
     let summary = json!({"device": d.name, "samples": grid.len(), "min": num(min), "unit": unit,
         "positive_share": fin.iter().filter(|v| **v > 0.0).count() as f64 / grid.len() as f64});
     if a.json {
         println!("{summary}");
     } else {
-        println!("device: {}, f ∈ [{f_min}, {f_max}] N, {} samples", d.name, grid.len());
+        println!(
+            "device: {}, f ∈ [{f_min}, {f_max}] N, {} samples",
+            d.name,
+            grid.len()
+        );
         println!("capacity margin of the holding wrench: min {min:.4} {unit}");
     }
     let h = heatmap(
         &d,
         &grid,
-        format!("{}: capacity margin of the load, f ∈ [{f_min}, {f_max}] N", d.name),
+        format!(
+            "{}: capacity margin of the load, f ∈ [{f_min}, {f_max}] N",
+            d.name
+        ),
         &format!("capacity margin ({unit})"),
         values,
         vec![0.0],
@@ -610,7 +669,12 @@ fn margin(a: &MarginArgs) -> Result<()> {
     write_plot(&a.common.out, "margin", &h, &summary)
 }
 
-fn margin_at<R, const N: usize, const M: usize>(r: &R, pose: &[f64], lo: f64, hi: f64) -> Option<f64>
+fn margin_at<R, const N: usize, const M: usize>(
+    r: &R,
+    pose: &[f64],
+    lo: f64,
+    hi: f64,
+) -> Option<f64>
 where
     R: cdpr_core::CableRobot<N, M>,
 {
@@ -713,11 +777,18 @@ pub struct Range {
 
 fn parse_range(s: &str) -> Result<Range, String> {
     let parts: Vec<&str> = s.split(':').collect();
-    let bad = || format!("`{s}`: expected NAME:LO:HI or NAME:LO:HI:STEP (angles in °, lengths in m)");
+    let bad =
+        || format!("`{s}`: expected NAME:LO:HI or NAME:LO:HI:STEP (angles in °, lengths in m)");
     if parts.len() < 3 || parts.len() > 4 {
         return Err(bad());
     }
-    let f = |t: &str| t.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(bad);
+    let f = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(bad)
+    };
     let lo = f(parts[1])?;
     let hi = f(parts[2])?;
     let step = match parts.get(3) {
@@ -756,7 +827,9 @@ pub struct DesignOpts {
 impl DesignOpts {
     fn apply(&self, base: &mut Design) -> Result<()> {
         for (k, v) in &self.set {
-            let v: f64 = v.parse().with_context(|| format!("--set {k}={v}: not a number"))?;
+            let v: f64 = v
+                .parse()
+                .with_context(|| format!("--set {k}={v}: not a number"))?;
             base.set(k, v)?;
         }
         Ok(())
@@ -814,11 +887,22 @@ struct Evaluator {
 }
 
 impl Evaluator {
-    fn new(d: &Device, c: &Common, quantity: Quantity, inner: Vec<Range>, opts: DesignOpts, wr: WristReading) -> Result<Self> {
+    fn new(
+        d: &Device,
+        c: &Common,
+        quantity: Quantity,
+        inner: Vec<Range>,
+        opts: DesignOpts,
+        wr: WristReading,
+    ) -> Result<Self> {
         let grid = grid_of(d, c)?;
         let shao_q = matches!(
             quantity,
-            Quantity::Coverage | Quantity::Mfi | Quantity::Afi | Quantity::MinMfi | Quantity::MeanAfi
+            Quantity::Coverage
+                | Quantity::Mfi
+                | Quantity::Afi
+                | Quantity::MinMfi
+                | Quantity::MeanAfi
         );
         match (&d.model, shao_q) {
             (Model::Shao(_), true) => Ok(Self {
@@ -858,20 +942,23 @@ impl Evaluator {
                     if s.infeasible > 0 {
                         return Ok(f64::NAN);
                     }
-                    Ok(if self.quantity == Quantity::Mfi { s.mfi } else { s.afi })
+                    Ok(if self.quantity == Quantity::Mfi {
+                        s.mfi
+                    } else {
+                        s.afi
+                    })
                 }
                 Quantity::MinMfi | Quantity::MeanAfi => {
                     let mut best = f64::INFINITY;
                     let (mut sum, mut k) = (0.0, 0usize);
                     for_each_inner(&self.inner, *design, &self.opts, &mut |d| {
-                        if let Design::Shao(q) = d {
-                            if let Ok(s) = ev.stats(&q) {
-                                if s.infeasible == 0 {
-                                    best = best.min(s.mfi);
-                                    sum += s.afi;
-                                    k += 1;
-                                }
-                            }
+                        if let Design::Shao(q) = d
+                            && let Ok(s) = ev.stats(&q)
+                            && s.infeasible == 0
+                        {
+                            best = best.min(s.mfi);
+                            sum += s.afi;
+                            k += 1;
                         }
                     })?;
                     Ok(match (self.quantity, k) {
@@ -898,7 +985,12 @@ fn range_values(r: &Range) -> Vec<f64> {
     }
 }
 
-fn for_each_inner(inner: &[Range], base: Design, opts: &DesignOpts, f: &mut dyn FnMut(Design)) -> Result<()> {
+fn for_each_inner(
+    inner: &[Range],
+    base: Design,
+    opts: &DesignOpts,
+    f: &mut dyn FnMut(Design),
+) -> Result<()> {
     match inner.split_first() {
         None => {
             let mut d = base;
@@ -911,10 +1003,11 @@ fn for_each_inner(inner: &[Range], base: Design, opts: &DesignOpts, f: &mut dyn 
                 let mut d = base;
                 d.set(&r.name, v)?;
                 // Configuration II's constraint e2 ≤ e1.
-                if let Design::Shao(p) = d {
-                    if p.e2 > p.e1 + 1e-12 && inner.iter().any(|r| r.name == "e1" || r.name == "e2") {
-                        continue;
-                    }
+                if let Design::Shao(p) = d
+                    && p.e2 > p.e1 + 1e-12
+                    && inner.iter().any(|r| r.name == "e1" || r.name == "e2")
+                {
+                    continue;
                 }
                 for_each_inner(rest, d, opts, f)?;
             }
@@ -971,22 +1064,44 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
     let mut base = Design::of(&d)?;
     a.design.apply(&mut base)?;
-    let ev = Evaluator::new(&d, &a.common, a.quantity, a.inner.clone(), a.design.clone(), WristReading::default())?;
-    let need_step = |r: &Range| r.step.ok_or_else(|| anyhow::anyhow!("--x/--y {}: give a STEP (NAME:LO:HI:STEP)", r.name));
-    let xs = Axis::stepped(format!("{} ({})", a.x.name, Design::unit(&a.x.name)), a.x.lo, a.x.hi, need_step(&a.x)?);
+    let ev = Evaluator::new(
+        &d,
+        &a.common,
+        a.quantity,
+        a.inner.clone(),
+        a.design.clone(),
+        WristReading::default(),
+    )?;
+    let need_step = |r: &Range| {
+        r.step
+            .ok_or_else(|| anyhow::anyhow!("--x/--y {}: give a STEP (NAME:LO:HI:STEP)", r.name))
+    };
+    let xs = Axis::stepped(
+        format!("{} ({})", a.x.name, Design::unit(&a.x.name)),
+        a.x.lo,
+        a.x.hi,
+        need_step(&a.x)?,
+    );
     base.get(&a.x.name)?;
     let ys = match &a.y {
         Some(y) => {
             base.get(&y.name)?;
-            Axis::stepped(format!("{} ({})", y.name, Design::unit(&y.name)), y.lo, y.hi, need_step(y)?)
+            Axis::stepped(
+                format!("{} ({})", y.name, Design::unit(&y.name)),
+                y.lo,
+                y.hi,
+                need_step(y)?,
+            )
         }
         None => Axis::single("(none)", 0.0),
     };
     let cells = xs.values.len() * ys.values.len();
     let bar = indicatif::ProgressBar::new(cells as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} designs  {elapsed} (eta {eta})")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} designs  {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let cancel = cancel_flag();
     let progress = |n: usize| bar.set_position(n as u64);
@@ -1002,10 +1117,10 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
             if dsg.set(&xname, x).is_err() {
                 return f64::NAN;
             }
-            if let Some(n) = &yname {
-                if dsg.set(n, y).is_err() {
-                    return f64::NAN;
-                }
+            if let Some(n) = &yname
+                && dsg.set(n, y).is_err()
+            {
+                return f64::NAN;
             }
             if a.design.ties(&mut dsg).is_err() {
                 return f64::NAN;
@@ -1029,18 +1144,41 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         },
         a.common.samples * a.common.samples
     );
-    let fin: Vec<f64> = result.values.iter().flatten().copied().filter(|v| v.is_finite()).collect();
-    if let (Some(lo), Some(hi)) = (fin.iter().copied().reduce(f64::min), fin.iter().copied().reduce(f64::max)) {
+    let fin: Vec<f64> = result
+        .values
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    if let (Some(lo), Some(hi)) = (
+        fin.iter().copied().reduce(f64::min),
+        fin.iter().copied().reduce(f64::max),
+    ) {
         println!("{}: min {lo:.4}, max {hi:.4}", a.quantity.label());
     }
     if a.quantity == Quantity::Coverage {
-        let full = result.values.iter().flatten().filter(|v| **v >= 1.0 - 1e-9).count();
+        let full = result
+            .values
+            .iter()
+            .flatten()
+            .filter(|v| **v >= 1.0 - 1e-9)
+            .count();
         println!("designs with full coverage: {full}");
     }
     let label = match base {
         Design::Shao(p) => shao_params_label(&p),
         Design::Wrist(p) => wrist_params_label(&p),
     };
+    let fixed: String = a
+        .design
+        .set
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .chain(a.design.tie.iter().map(|(k, v)| format!("{k}={v}")))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let _ = &label;
     let (na, nb) = (result.x.values.len(), result.y.values.len());
     let mut points = Vec::with_capacity(cells);
     for x in &result.x.values {
@@ -1049,7 +1187,16 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         }
     }
     let h = Heatmap {
-        title: format!("{}: {} over {} × {} (base {label})", d.name, a.quantity.label(), a.x.name, a.y.as_ref().map_or("-", |y| y.name.as_str())),
+        title: format!(
+            "{}: {}{}",
+            d.name,
+            a.quantity.label(),
+            if fixed.is_empty() {
+                String::new()
+            } else {
+                format!(" ({fixed})")
+            }
+        ),
         x_label: result.x.name.clone(),
         y_label: result.y.name.clone(),
         value_label: a.quantity.label().to_string(),
@@ -1070,7 +1217,12 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
                 title: h.title.clone(),
                 x_label: h.x_label.clone(),
                 y_label: h.value_label.clone(),
-                points: h.points.iter().zip(h.values.iter()).map(|(p, v)| [p[0], v.unwrap_or(f64::NAN)]).collect(),
+                points: h
+                    .points
+                    .iter()
+                    .zip(h.values.iter())
+                    .map(|(p, v)| [p[0], v.unwrap_or(f64::NAN)])
+                    .collect(),
             };
             for f in lc.write(&dir.join("atlas"))? {
                 println!("wrote {}", f.display());
@@ -1147,10 +1299,15 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
     a.design.apply(&mut base)?;
     let params: Vec<Range> = if a.param.is_empty() {
         match base {
-            Design::Wrist(_) => ["ra:0.022:0.042", "rb:0.019:0.040", "h:0.050:0.120", "hb:0.013:0.022"]
-                .iter()
-                .map(|s| parse_range(s).map_err(anyhow::Error::msg))
-                .collect::<Result<_>>()?,
+            Design::Wrist(_) => [
+                "ra:0.022:0.042",
+                "rb:0.019:0.040",
+                "h:0.050:0.120",
+                "hb:0.013:0.022",
+            ]
+            .iter()
+            .map(|s| parse_range(s).map_err(anyhow::Error::msg))
+            .collect::<Result<_>>()?,
             Design::Shao(_) => bail!("give the free parameters with --param NAME:LO:HI"),
         }
     } else {
@@ -1159,7 +1316,14 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
     for p in &params {
         base.get(&p.name)?;
     }
-    let ev = Evaluator::new(&d, &a.common, a.quantity, vec![], a.design.clone(), WristReading::default())?;
+    let ev = Evaluator::new(
+        &d,
+        &a.common,
+        a.quantity,
+        vec![],
+        a.design.clone(),
+        WristReading::default(),
+    )?;
     let sign = match a.quantity {
         Quantity::Gapti | Quantity::Coverage => 1.0,
         Quantity::Mfi | Quantity::Afi | Quantity::MinMfi | Quantity::MeanAfi => -1.0,
@@ -1175,7 +1339,11 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
             return f64::NEG_INFINITY;
         }
         let v = ev.eval(&dsg);
-        if v.is_finite() { sign * v } else { f64::NEG_INFINITY }
+        if v.is_finite() {
+            sign * v
+        } else {
+            f64::NEG_INFINITY
+        }
     };
     let bounds = optimize::Bounds::new(
         params.iter().map(|p| p.lo).collect(),
@@ -1188,11 +1356,16 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         seed: a.seed,
         ..GaSettings::default()
     };
-    let x0: Vec<f64> = params.iter().map(|p| base.get(&p.name).unwrap_or(p.lo).clamp(p.lo, p.hi)).collect();
+    let x0: Vec<f64> = params
+        .iter()
+        .map(|p| base.get(&p.name).unwrap_or(p.lo).clamp(p.lo, p.hi))
+        .collect();
     let mut best = match a.method {
         MethodArg::Grid => optimize::grid_search(&bounds, &vec![a.steps; params.len()], objective)?,
         MethodArg::Ga | MethodArg::GaNm => optimize::genetic(&bounds, &ga, objective)?,
-        MethodArg::NelderMead => optimize::nelder_mead(&bounds, &x0, 0.1, a.max_evals, 1e-10, objective)?,
+        MethodArg::NelderMead => {
+            optimize::nelder_mead(&bounds, &x0, 0.1, a.max_evals, 1e-10, objective)?
+        }
     };
     if a.method == MethodArg::GaNm {
         let nm = optimize::nelder_mead(&bounds, &best.x, 0.02, a.max_evals, 1e-10, objective)?;
@@ -1216,7 +1389,13 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
     if a.json {
         println!("{summary}");
     } else {
-        println!("device: {}; {:?} over {} parameter(s), {} evaluations in {secs:.2} s", d.name, a.method, params.len(), best.evaluations);
+        println!(
+            "device: {}; {:?} over {} parameter(s), {} evaluations in {secs:.2} s",
+            d.name,
+            a.method,
+            params.len(),
+            best.evaluations
+        );
         println!("best {} = {value:.6}", a.quantity.label());
         for (p, v) in params.iter().zip(best.x.iter()) {
             println!("  {} = {v:.6} {}", p.name, Design::unit(&p.name));
@@ -1229,10 +1408,21 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         println!("wrote {}", sum.display());
         if !best.history.is_empty() {
             let lc = LineChart {
-                title: format!("{}: GA best {} per generation (seed {}, population {})", d.name, a.quantity.label(), a.seed, a.population),
+                title: format!(
+                    "{}: GA best {} per generation (seed {}, population {})",
+                    d.name,
+                    a.quantity.label(),
+                    a.seed,
+                    a.population
+                ),
                 x_label: "generation".into(),
                 y_label: a.quantity.label().into(),
-                points: best.history.iter().enumerate().map(|(i, v)| [i as f64, sign * v]).collect(),
+                points: best
+                    .history
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| [i as f64, sign * v])
+                    .collect(),
             };
             for f in lc.write(&dir.join("optimize-history"))? {
                 println!("wrote {}", f.display());

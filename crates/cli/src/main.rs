@@ -13,6 +13,7 @@ mod commands;
 mod design;
 mod plot;
 mod session;
+mod wall;
 
 /// Cable-driven rehabilitation robots: device designer, controller and simulator.
 ///
@@ -41,6 +42,14 @@ enum Command {
     /// W maps tensions (N) to the wrench on the end effector (planar: N; shoulder: N·m about
     /// the joint centre, global frame; wrist: N·m about the two joint axes).
     Kinematics(KinematicsArgs),
+    /// Cable tensions at a pose: the allocation-free core solvers (min-norm, eq 2 of the
+    /// Sophia paper; min-sum, Shao eq 14) or the Clarabel reference (QP, LP).
+    ///
+    /// Tensions in N within the device's [f_min, f_max]. With no `--wrench`, the cables hold
+    /// the device's own load (Shao: unit gravity at the cuff centre, as in the paper).
+    /// `--json` prints `{"feasible", "tensions", "method", "residual", "scale"}` or
+    /// `{"feasible": false, "reason"}`; with `--poses FILE` one such line per pose.
+    Solve(SolveArgs),
     /// The main job: a hardware-in-the-loop session. Starts the plant, controller, HMI and
     /// logger as separate processes over iceoryx2 shared memory and logs every topic to
     /// MCAP (`runs/<timestamp>/session.mcap` by default; open it in Foxglove).
@@ -50,6 +59,17 @@ enum Command {
     /// `--lockstep` runs deterministically as fast as possible: the same seed gives the
     /// same log, message for message.
     Session(session::run::SessionArgs),
+    /// The Sophia paper's virtual-wall test (figs 6-8): the simulated Sophia-4 pushed into a
+    /// 3 N/mm wall at y = 150 mm until its cables saturate, with force scaling and with each
+    /// cable clamped at f_max. Prints the direction errors and writes PNG/SVG/CSV/JSON.
+    Wall {
+        /// Scenario whose device and plant are used (a Sophia-4 one).
+        #[arg(long, short = 's', default_value = "centre-out-impaired")]
+        scenario: String,
+        /// Output folder.
+        #[arg(long, short = 'o', default_value = "runs/wall")]
+        out: PathBuf,
+    },
     /// Role process: the simulated robot (hardware emulator). Normally started by `session`.
     Plant(session::RoleArgs),
     /// Role process: the PC/104 controller emulation. Normally started by `session`.
@@ -115,6 +135,35 @@ struct DevicePose {
 }
 
 #[derive(Args, Debug)]
+struct SolveArgs {
+    /// A device file, or the name of one in devices/.
+    #[arg(long, short = 'd')]
+    device: String,
+    /// The pose (see `cdpr kinematics --help` for the syntax and units).
+    #[arg(long, short = 'p', allow_hyphen_values = true)]
+    pose: Option<String>,
+    /// The wrench the cables must exert: planar `fx,fy` in N (`fx_n=…`), shoulder `tx,ty,tz`
+    /// in N·m about the joint centre (`tx_nm=…`), wrist `tx,ty` in N·m about its axes.
+    #[arg(long, short = 'w', allow_hyphen_values = true)]
+    wrench: Option<String>,
+    /// CSV of poses, one per line in CLI units, each optionally followed by a wrench.
+    #[arg(long)]
+    poses: Option<PathBuf>,
+    /// min-norm | min-sum (core, allocation-free) | qp | lp (Clarabel reference).
+    #[arg(long, short = 'm', default_value = "min-norm")]
+    method: tension::dispatch::Method,
+    /// Force scaling: when f_max is not enough, the largest feasible s·w (0 ≤ s ≤ 1).
+    #[arg(long)]
+    scale: bool,
+    /// Drop the upper bound f_max (eq 2 without its upper constraint).
+    #[arg(long)]
+    no_upper: bool,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
 struct LoggerArgs {
     #[command(flatten)]
     role: session::RoleArgs,
@@ -143,6 +192,17 @@ fn main() -> ExitCode {
         Command::Device(DeviceCommand::List { dir }) => commands::device_list(&dir),
         Command::Kinematics(a) => commands::kinematics(&a.at.device, &a.at.pose, a.json),
         Command::Session(a) => session::run::run(&a).map(|_| ()),
+        Command::Solve(a) => commands::solve(&commands::SolveOptions {
+            device: &a.device,
+            pose: a.pose.as_deref(),
+            wrench: a.wrench.as_deref(),
+            poses: a.poses.as_deref(),
+            method: a.method,
+            scale: a.scale,
+            no_upper: a.no_upper,
+            json: a.json,
+        }),
+        Command::Wall { scenario, out } => wall::run(&scenario, &out),
         Command::Plant(a) => session::plant::run(&a),
         Command::Controller(a) => session::ctl::run(&a),
         Command::Hmi(a) => session::hmi::run(&a),

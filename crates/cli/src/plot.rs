@@ -22,7 +22,7 @@ const FONT_PATHS: [&str; 3] = [
     "/usr/share/fonts/dejavu/DejaVuSans.ttf",
 ];
 
-fn register_font() -> Result<()> {
+pub(crate) fn register_font() -> Result<()> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
         let mut paths: Vec<PathBuf> = Vec::new();
@@ -87,7 +87,11 @@ fn colour(t: f64) -> RGBColor {
         (0.75, [94.0, 201.0, 98.0]),
         (1.0, [253.0, 231.0, 37.0]),
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let mut out = STOPS[4].1;
     for w in STOPS.windows(2) {
         let (a, b) = (w[0], w[1]);
@@ -125,7 +129,11 @@ impl Heatmap {
 
     fn cells(&self) -> Vec<([usize; 4], Option<f64>)> {
         let mut out = Vec::new();
-        let nbc = if self.periodic_b { self.nb } else { self.nb.saturating_sub(1) };
+        let nbc = if self.periodic_b {
+            self.nb
+        } else {
+            self.nb.saturating_sub(1)
+        };
         for i in 0..self.na.saturating_sub(1) {
             for j in 0..nbc {
                 let j1 = (j + 1) % self.nb;
@@ -205,10 +213,10 @@ impl Heatmap {
             y0 = y0.min(p[1]);
             y1 = y1.max(p[1]);
         }
-        if !(x1 > x0) {
+        if x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
             x1 = x0 + 1.0;
         }
-        if !(y1 > y0) {
+        if y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater) {
             y1 = y0 + 1.0;
         }
         let mut chart = ChartBuilder::on(&main)
@@ -245,7 +253,10 @@ impl Heatmap {
             let segs = self.contour(*level);
             chart
                 .draw_series(segs.into_iter().map(|s| {
-                    PathElement::new(vec![(s[0][0], s[0][1]), (s[1][0], s[1][1])], WHITE.stroke_width(2))
+                    PathElement::new(
+                        vec![(s[0][0], s[0][1]), (s[1][0], s[1][1])],
+                        WHITE.stroke_width(2),
+                    )
                 }))
                 .map_err(err)?;
         }
@@ -268,7 +279,10 @@ impl Heatmap {
         cb.draw_series((0..steps).map(|k| {
             let a = lo + (hi - lo) * k as f64 / steps as f64;
             let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], colour((k as f64 + 0.5) / steps as f64).filled())
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                colour((k as f64 + 0.5) / steps as f64).filled(),
+            )
         }))
         .map_err(err)?;
         for level in &self.contours {
@@ -342,11 +356,19 @@ impl LineChart {
         root.fill(&WHITE).map_err(err)?;
         let xs = self.points.iter().map(|p| p[0]);
         let ys = self.points.iter().map(|p| p[1]).filter(|v| v.is_finite());
-        let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(v), a.1.max(v)));
-        let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(v), a.1.max(v)));
+        let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+            (a.0.min(v), a.1.max(v))
+        });
+        let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+            (a.0.min(v), a.1.max(v))
+        });
         let (x0, x1) = if x1 > x0 { (x0, x1) } else { (0.0, 1.0) };
         let pad = ((y1 - y0).abs() * 0.05).max(1e-6);
-        let (y0, y1) = if y1.is_finite() { (y0 - pad, y1 + pad) } else { (0.0, 1.0) };
+        let (y0, y1) = if y1.is_finite() {
+            (y0 - pad, y1 + pad)
+        } else {
+            (0.0, 1.0)
+        };
         let mut chart = ChartBuilder::on(&root)
             .caption(&self.title, ("sans-serif", 18))
             .margin(12)
@@ -363,7 +385,10 @@ impl LineChart {
             .map_err(err)?;
         chart
             .draw_series(LineSeries::new(
-                self.points.iter().filter(|p| p[1].is_finite()).map(|p| (p[0], p[1])),
+                self.points
+                    .iter()
+                    .filter(|p| p[1].is_finite())
+                    .map(|p| (p[0], p[1])),
                 BLUE.stroke_width(2),
             ))
             .map_err(err)?;
@@ -378,7 +403,10 @@ impl LineChart {
                 .with_context(|| format!("cannot create {}", dir.display()))?;
         }
         let with = |ext: &str| base.with_extension(ext);
-        let mut csv = format!("# {}\n\"{}\",\"{}\"\n", self.title, self.x_label, self.y_label);
+        let mut csv = format!(
+            "# {}\n\"{}\",\"{}\"\n",
+            self.title, self.x_label, self.y_label
+        );
         for p in &self.points {
             csv += &format!("{},{}\n", p[0], p[1]);
         }

@@ -173,7 +173,8 @@ pub struct Config<const N: usize, const M: usize> {
     pub fk_tolerance: f64,
     /// Add the device's holding wrench (gravity compensation) to every request.
     pub gravity_compensation: bool,
-    /// Scale the wrench down instead of failing when `f_max` is not enough.
+    /// When `f_max` is not enough: scale the assistance down, keeping its direction (true),
+    /// or saturate each cable at `f_max` on its own (false, the paper's fig. 7 behaviour).
     pub force_scaling: bool,
     /// Objective of the distribution.
     pub objective: Objective,
@@ -327,7 +328,13 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             let r = k.lengths - measured;
             rms = libm::sqrt(r.norm_squared() / M as f64);
             let j: SMatrix<f64, M, N> = -(k.structure.transpose() * e);
-            let jtj = j.transpose() * j;
+            // Levenberg–Marquardt damping: keeps the step bounded where a pose coordinate is
+            // ill-determined (Shao's β at α = 0) at a negligible cost elsewhere.
+            let mut jtj = j.transpose() * j;
+            let damping = 1e-10 * (jtj.trace() + 1e-12);
+            for i in 0..N {
+                jtj[(i, i)] += damping;
+            }
             let Some(ch) = jtj.cholesky() else {
                 return Err(Fault::Kinematics { residual: rms });
             };
@@ -349,22 +356,90 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         Ok((q, rms))
     }
 
-    /// Zero-wrench distribution at the pose estimate, or `f_min` everywhere if even that is
-    /// impossible.
+    /// The wrench the cables hold without any assistance: the device's own load when
+    /// gravity compensation is on, else zero.
+    fn base_wrench(&self) -> SVector<f64, N> {
+        if self.cfg.gravity_compensation {
+            self.robot.holding_wrench(&self.pose).unwrap_or(SVector::zeros())
+        } else {
+            SVector::zeros()
+        }
+    }
+
+    /// The high level speaks generalized forces `Q` (dual to the pose rates); W is dual to
+    /// the twist `E q̇`, so the wrench is `w = E⁻ᵀ Q`. `E` is the identity for the planar
+    /// robots and the wrist; where it is singular (Shao at α = 0) the assistance is dropped
+    /// for that period rather than guessed.
+    fn to_structure_frame(&self, q_force: &SVector<f64, N>) -> SVector<f64, N> {
+        match self.robot.rate_map(&self.pose) {
+            Ok(e) if e == SMatrix::<f64, N, N>::identity() => *q_force,
+            Ok(e) => {
+                // Eᵀ w = Q  ⇔  (E Eᵀ) w = E Q, solved by Cholesky (fixed size, no allocation).
+                let Some(ch) = (e * e.transpose()).cholesky() else {
+                    return SVector::zeros();
+                };
+                let w = ch.solve(&(e * q_force));
+                let ok = w.iter().all(|v| v.is_finite())
+                    && (e.transpose() * w - q_force).norm() <= 1e-6 * (1.0 + q_force.norm());
+                if ok { w } else { SVector::zeros() }
+            }
+            Err(_) => SVector::zeros(),
+        }
+    }
+
+    /// The holding distribution (Armed, SafeHold): the base wrench and no assistance; the
+    /// zero wrench if the base cannot be held; `f_min` everywhere if neither can.
     fn pretension(&self) -> SVector<f64, M> {
-        self.robot
-            .kinematics(&self.pose)
-            .ok()
-            .and_then(|k| {
-                solve(
-                    &k.structure,
-                    &SVector::zeros(),
-                    &self.cfg.bounds,
-                    Objective::MinNorm,
-                )
-                .ok()
-            })
+        let Ok(k) = self.robot.kinematics(&self.pose) else {
+            return self.cfg.bounds.min;
+        };
+        solve(&k.structure, &self.base_wrench(), &self.cfg.bounds, Objective::MinNorm)
+            .or_else(|_| solve(&k.structure, &SVector::zeros(), &self.cfg.bounds, Objective::MinNorm))
             .map_or(self.cfg.bounds.min, |s| s.tensions)
+    }
+
+    /// Tensions for `base + s·assist` with the largest `s ∈ [0, 1]` that the bounds allow
+    /// (force scaling acts on the assistance only, so the load stays held and the
+    /// assistance keeps its direction). Without force scaling, `s` is 1 or 0.
+    fn distribute(
+        &self,
+        base: &SVector<f64, N>,
+        assist: &SVector<f64, N>,
+    ) -> Result<(SVector<f64, M>, f64), SolveError> {
+        let k = self.robot.kinematics(&self.pose).map_err(SolveError::Model)?;
+        let w = &k.structure;
+        let obj = self.cfg.objective;
+        let b = &self.cfg.bounds;
+        if let Ok(s) = solve(w, &(base + assist), b, obj) {
+            return Ok((s.tensions, 1.0));
+        }
+        if !self.cfg.force_scaling {
+            // The naive alternative the Sophia paper shows in its fig. 7: drop the upper bound,
+            // then saturate each cable at f_max on its own. The exerted wrench then changes
+            // direction; kept for comparison.
+            let open = Bounds { min: b.min, max: SVector::repeat(f64::INFINITY) };
+            let s = solve(w, &(base + assist), &open, obj)?;
+            return Ok((s.tensions.zip_map(&b.max, f64::min), 1.0));
+        }
+        if base.iter().all(|v| *v == 0.0) {
+            // Exact: the largest feasible multiple of the request.
+            return solve_scaled(w, assist, b, obj).map(|s| (s.tensions, s.scale));
+        }
+        // Feasible set of s is an interval containing 0 (if the base is holdable): bisect
+        // it, 40 halvings = s to 1e-12.
+        let mut lo = solve(w, base, b, obj)?;
+        let (mut s_lo, mut s_hi) = (0.0, 1.0);
+        for _ in 0..40 {
+            let mid = 0.5 * (s_lo + s_hi);
+            match solve(w, &(base + assist * mid), b, obj) {
+                Ok(sol) => {
+                    lo = sol;
+                    s_lo = mid;
+                }
+                Err(_) => s_hi = mid,
+            }
+        }
+        Ok((lo.tensions, s_lo))
     }
 
     /// One period.
@@ -499,58 +574,17 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             State::Idle | State::Fault => {}
             State::Armed | State::SafeHold => tensions = self.pretension(),
             State::Running => {
-                let gravity = if self.cfg.gravity_compensation {
-                    self.robot
-                        .holding_wrench(&self.pose)
-                        .unwrap_or(SVector::zeros())
-                } else {
-                    SVector::zeros()
-                };
-                requested = input.command.wrench + gravity;
-                let result = self
-                    .robot
-                    .kinematics(&self.pose)
-                    .map_err(SolveError::Model)
-                    .and_then(|k| {
-                        if self.cfg.force_scaling {
-                            solve_scaled(
-                                &k.structure,
-                                &requested,
-                                &self.cfg.bounds,
-                                self.cfg.objective,
-                            )
-                        } else {
-                            solve(
-                                &k.structure,
-                                &requested,
-                                &self.cfg.bounds,
-                                self.cfg.objective,
-                            )
-                        }
-                    });
-                match result {
-                    Ok(s) => {
-                        tensions = s.tensions;
-                        scale = s.scale;
+                let base = self.base_wrench();
+                let assist = self.to_structure_frame(&input.command.wrench);
+                requested = assist + base;
+                match self.distribute(&base, &assist) {
+                    Ok((t, s)) => {
+                        tensions = t;
+                        scale = s;
                     }
                     Err(e) => {
-                        // Unreachable wrench without scaling: hold pretension if possible.
-                        let pre = self.robot.kinematics(&self.pose).ok().and_then(|k| {
-                            solve(
-                                &k.structure,
-                                &SVector::zeros(),
-                                &self.cfg.bounds,
-                                Objective::MinNorm,
-                            )
-                            .ok()
-                        });
-                        match pre {
-                            Some(p) => {
-                                tensions = p.tensions;
-                                scale = 0.0;
-                            }
-                            None => note(self.latch(Fault::Distribution(e)), &mut transition),
-                        }
+                        // Even the holding wrench is out of reach here.
+                        note(self.latch(Fault::Distribution(e)), &mut transition);
                     }
                 }
             }

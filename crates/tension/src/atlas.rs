@@ -84,7 +84,10 @@ pub struct Atlas {
 impl Atlas {
     /// The value at `(i, j)`.
     pub fn get(&self, i: usize, j: usize) -> Option<f64> {
-        self.values.get(i * self.y.values.len() + j).copied().flatten()
+        self.values
+            .get(i * self.y.values.len() + j)
+            .copied()
+            .flatten()
     }
 
     /// Number of evaluated cells.

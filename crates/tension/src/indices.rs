@@ -339,14 +339,20 @@ impl ShaoEvaluator {
         let mut clarabel = match backend {
             Backend::Kernel => None,
             Backend::Clarabel => Some(
-                crate::reference::ReferenceSolver::new(3, 4, crate::reference::Problem::MinSum, false)
-                    .map_err(|e| IndexError::Reference(e.to_string()))?,
+                crate::reference::ReferenceSolver::new(
+                    3,
+                    4,
+                    crate::reference::Problem::MinSum,
+                    false,
+                )
+                .map_err(|e| IndexError::Reference(e.to_string()))?,
             ),
         };
         // Validates the parameters (ranges) exactly as the model does.
         ShaoExo::new(*params)?;
         let rb = base_rotation(params.theta, params.phi);
-        let ring = |rad: f64, e: f64, side: f64| Vector3::new(0.0, side * rad * e.sin(), rad * e.cos());
+        let ring =
+            |rad: f64, e: f64, side: f64| Vector3::new(0.0, side * rad * e.sin(), rad * e.cos());
         let (big, small) = (params.base_radius, params.cuff_radius);
         let b = [
             rb * ring(big, params.e1, 1.0),
@@ -383,8 +389,10 @@ impl ShaoEvaluator {
             let result = if ok {
                 let wrench = -(t.cross(&gvec));
                 let solved = match clarabel.as_mut() {
-                    None => cdpr_core::solve::line::solve(&w_mat, &wrench, &bounds, Objective::MinSum)
-                        .map(|s| s.tensions.into()),
+                    None => {
+                        cdpr_core::solve::line::solve(&w_mat, &wrench, &bounds, Objective::MinSum)
+                            .map(|s| s.tensions.into())
+                    }
                     Some(solver) => match solver.solve_static(&w_mat, &wrench, &bounds) {
                         Ok(crate::reference::Outcome::Solved(s)) => {
                             let mut f = [0.0; 4];
@@ -393,7 +401,9 @@ impl ShaoEvaluator {
                             }
                             Ok(f)
                         }
-                        _ => Err(SolveError::Infeasible(cdpr_core::solve::Infeasibility::Borderline)),
+                        _ => Err(SolveError::Infeasible(
+                            cdpr_core::solve::Infeasibility::Borderline,
+                        )),
                     },
                 };
                 match solved {
@@ -427,7 +437,11 @@ impl ShaoEvaluator {
     }
 
     /// [`ShaoEvaluator::stats`] with a chosen solver.
-    pub fn stats_with(&self, params: &ShaoParams, backend: Backend) -> Result<ShaoStats, IndexError> {
+    pub fn stats_with(
+        &self,
+        params: &ShaoParams,
+        backend: Backend,
+    ) -> Result<ShaoStats, IndexError> {
         let mut acc = Accumulator::default();
         self.for_each_with(params, backend, |_, w, r| acc.add(w, r.lafi))?;
         Ok(acc.finish(self.total_weight, self.nodes.len()))
@@ -652,14 +666,15 @@ pub fn wrist_aplti(
             WristLever::BaseOrigin => (*p, p.norm()),
             WristLever::BaseOriginEq19 => (*p, (p - h).norm()),
         };
-        *ti = if n > 0.0 { r.cross(s) / n } else { Vector3::zeros() };
+        *ti = if n > 0.0 {
+            r.cross(s) / n
+        } else {
+            Vector3::zeros()
+        };
     }
     let axes = match reading.axes {
         WristAxes::Base => [Vector3::x(), Vector3::y()],
-        WristAxes::Joint => [
-            cdpr_core::math::rot_y(q[1]) * Vector3::x(),
-            Vector3::y(),
-        ],
+        WristAxes::Joint => [cdpr_core::math::rot_y(q[1]) * Vector3::x(), Vector3::y()],
         WristAxes::Platform => {
             let r = Wrist::rotation(q[0], q[1]);
             [r * Vector3::x(), r * Vector3::y()]

@@ -3,8 +3,8 @@
 //! The std side of the device designer: device files, Clarabel reference solvers,
 //! workspaces, force indices, design atlases and optimisation.
 //!
-//! May depend on: `cdpr-core`, `nalgebra`, `clarabel`, `serde`/`toml`/`serde_json` and
-//! `thiserror` (library errors). It never depends on the controller, the simulator or the CLI.
+//! May depend on: `cdpr-core`, `nalgebra`, `clarabel`, `rayon` (atlases),
+//! `serde`/`toml`/`serde_json` and `thiserror` (library errors). It never depends on the controller, the simulator or the CLI.
 
 pub mod device;
 pub mod dispatch;

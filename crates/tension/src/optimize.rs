@@ -90,7 +90,11 @@ fn score(v: f64) -> f64 {
 
 /// Exhaustive search over `steps[i]` equally spaced values per parameter (endpoints
 /// included), in parallel. Ties go to the first point in row-major order.
-pub fn grid_search<F>(bounds: &Bounds, steps: &[usize], objective: F) -> Result<Optimum, OptimizeError>
+pub fn grid_search<F>(
+    bounds: &Bounds,
+    steps: &[usize],
+    objective: F,
+) -> Result<Optimum, OptimizeError>
 where
     F: Fn(&[f64]) -> f64 + Sync,
 {
@@ -115,7 +119,11 @@ where
         .reduce(
             || (usize::MAX, f64::NEG_INFINITY),
             |a, b| {
-                if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) { b } else { a }
+                if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
+                    b
+                } else {
+                    a
+                }
             },
         );
     let x = point(best.0.min(total.saturating_sub(1)));
@@ -205,7 +213,11 @@ impl Default for GaSettings {
 
 /// Real-coded GA: tournament selection, BLX-α crossover, Gaussian mutation clamped to the
 /// box, elitism. Maximises `objective`. Same seed → same result.
-pub fn genetic<F>(bounds: &Bounds, settings: &GaSettings, objective: F) -> Result<Optimum, OptimizeError>
+pub fn genetic<F>(
+    bounds: &Bounds,
+    settings: &GaSettings,
+    objective: F,
+) -> Result<Optimum, OptimizeError>
 where
     F: Fn(&[f64]) -> f64 + Sync,
 {
@@ -224,21 +236,25 @@ where
                 .collect()
         })
         .collect();
-    let eval = |pop: &[Vec<f64>]| -> Vec<f64> {
-        pop.par_iter().map(|x| score(objective(x))).collect()
-    };
+    let eval =
+        |pop: &[Vec<f64>]| -> Vec<f64> { pop.par_iter().map(|x| score(objective(x))).collect() };
     let mut fit = eval(&pop);
     let mut evaluations = pop.len();
     let best_of = |fit: &[f64]| {
-        fit.iter()
-            .enumerate()
-            .fold((0, f64::NEG_INFINITY), |b, (i, v)| if *v > b.1 { (i, *v) } else { b })
+        fit.iter().enumerate().fold(
+            (0, f64::NEG_INFINITY),
+            |b, (i, v)| if *v > b.1 { (i, *v) } else { b },
+        )
     };
     let mut history = vec![best_of(&fit).1];
     for _ in 0..s.generations {
         let mut order: Vec<usize> = (0..pop.len()).collect();
         order.sort_by(|a, b| fit[*b].total_cmp(&fit[*a]).then(a.cmp(b)));
-        let mut next: Vec<Vec<f64>> = order.iter().take(s.elite).map(|i| pop[*i].clone()).collect();
+        let mut next: Vec<Vec<f64>> = order
+            .iter()
+            .take(s.elite)
+            .map(|i| pop[*i].clone())
+            .collect();
         let pick = |rng: &mut SplitMix64| {
             let mut best = rng.index(pop.len());
             for _ in 1..s.tournament {
@@ -264,9 +280,9 @@ where
                 }
             }
             for c in [&mut c1, &mut c2] {
-                for d in 0..dim {
+                for ((v, lo), hi) in c.iter_mut().zip(bounds.lo.iter()).zip(bounds.hi.iter()) {
                     if rng.uniform() < s.mutation {
-                        c[d] += rng.normal() * s.mutation_scale * (bounds.hi[d] - bounds.lo[d]);
+                        *v += rng.normal() * s.mutation_scale * (hi - lo);
                     }
                 }
                 bounds.clamp(c);
@@ -310,7 +326,9 @@ where
 {
     let dim = bounds.dim();
     if x0.len() != dim {
-        return Err(OptimizeError::Setting("x0 has the wrong number of parameters"));
+        return Err(OptimizeError::Setting(
+            "x0 has the wrong number of parameters",
+        ));
     }
     // Minimise g = −objective.
     let evals = std::cell::Cell::new(0usize);
@@ -325,7 +343,11 @@ where
     for d in 0..dim {
         let mut p = start.clone();
         let h = step * (bounds.hi[d] - bounds.lo[d]);
-        p[d] = if p[d] + h <= bounds.hi[d] { p[d] + h } else { p[d] - h };
+        p[d] = if p[d] + h <= bounds.hi[d] {
+            p[d] + h
+        } else {
+            p[d] - h
+        };
         bounds.clamp(&mut p);
         simplex.push(p);
     }
@@ -365,7 +387,11 @@ where
             simplex[dim] = xr;
             vals[dim] = fr;
         } else {
-            let xc = if fr < vals[dim] { along(-0.5) } else { along(0.5) };
+            let xc = if fr < vals[dim] {
+                along(-0.5)
+            } else {
+                along(0.5)
+            };
             let fc = g(&xc);
             if fc < vals[dim].min(fr) {
                 simplex[dim] = xc;
@@ -382,10 +408,11 @@ where
             }
         }
     }
-    let (i, v) = vals
-        .iter()
-        .enumerate()
-        .fold((0, f64::INFINITY), |b, (i, v)| if *v < b.1 { (i, *v) } else { b });
+    let (i, v) =
+        vals.iter().enumerate().fold(
+            (0, f64::INFINITY),
+            |b, (i, v)| if *v < b.1 { (i, *v) } else { b },
+        );
     Ok(Optimum {
         x: simplex[i].clone(),
         value: -v,
@@ -413,7 +440,10 @@ mod tests {
         let again = genetic(&b, &GaSettings::default(), bowl).unwrap();
         assert_eq!(ga, again, "same seed, same run");
         let nm = nelder_mead(&b, &[0.9, 0.9], 0.1, 500, 1e-14, bowl).unwrap();
-        assert!((nm.x[0] - 0.3).abs() < 1e-5 && (nm.x[1] + 0.2).abs() < 1e-5, "{nm:?}");
+        assert!(
+            (nm.x[0] - 0.3).abs() < 1e-5 && (nm.x[1] + 0.2).abs() < 1e-5,
+            "{nm:?}"
+        );
         // A peak on the boundary is reached with clamping.
         let edge = |x: &[f64]| x[0] + x[1];
         let nm = nelder_mead(&b, &[0.0, 0.0], 0.2, 500, 1e-14, edge).unwrap();

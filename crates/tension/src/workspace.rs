@@ -194,7 +194,11 @@ pub fn pose_of_direction(u: &Vector3<f64>) -> [f64; 3] {
 
 /// Arm direction in the base frame at the zero-twist pose (α, β).
 pub fn direction_of_pose(alpha: f64, beta: f64) -> Vector3<f64> {
-    Vector3::new(alpha.cos(), beta.sin() * alpha.sin(), -beta.cos() * alpha.sin())
+    Vector3::new(
+        alpha.cos(),
+        beta.sin() * alpha.sin(),
+        -beta.cos() * alpha.sin(),
+    )
 }
 
 /// The chart of a reading: `(a, b)` → unit arm direction in the base frame.
@@ -231,7 +235,10 @@ pub fn shao_grid(
     let wa = trapezoid(na, a_rng[1] - a_rng[0]);
     let (b_nodes, wb): (Vec<f64>, Vec<f64>) = if periodic {
         let step = (b_rng[1] - b_rng[0]) / nb as f64;
-        ((0..nb).map(|j| b_rng[0] + step * j as f64).collect(), vec![step; nb])
+        (
+            (0..nb).map(|j| b_rng[0] + step * j as f64).collect(),
+            vec![step; nb],
+        )
     } else {
         (
             (0..nb).map(|j| lin(b_rng[0], b_rng[1], nb, j)).collect(),
@@ -367,7 +374,11 @@ mod tests {
         let rect = shao_grid(d, d, 201, 201, ShaoReading::ProjectionRectangle);
         let t = 60f64.to_radians().tan();
         let exact = 4.0 * (t * t / (1.0 + t * t)).asin();
-        assert!((rect.total_weight() - exact).abs() < 1e-3, "{}", rect.total_weight());
+        assert!(
+            (rect.total_weight() - exact).abs() < 1e-3,
+            "{}",
+            rect.total_weight()
+        );
         // Every node of each reading projects inside the two sectors.
         for r in ShaoReading::ALL {
             for s in &shao_grid(d, d, 21, 21, r).samples {

@@ -25,9 +25,10 @@ pub struct Kernel<const M: usize, const K: usize> {
 /// The Householder factorisation of Wᵀ (its reflectors and R).
 #[derive(Clone, Copy, Debug)]
 pub struct Factor<const N: usize, const M: usize> {
-    /// Unit reflector vectors `v_k` (zero in entries `< k`); `H_k = I − 2 v_k v_kᵀ`.
-    /// A zero vector stands for `H_k = I`.
+    /// Reflector vectors `v_k` (zero in entries `< k`); `H_k = I − β_k v_k v_kᵀ`.
     reflectors: [[f64; M]; N],
+    /// `β_k = 2 / ‖v_k‖²` (0 for `H_k = I`).
+    betas: [f64; N],
     /// `r[j][k] = R_kj` for `k ≤ j` (row j of W after the reflections).
     r: [[f64; M]; N],
 }
@@ -37,10 +38,10 @@ fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
 }
 
-/// `u ← (I − 2 v vᵀ) u`.
+/// `u ← (I − β v vᵀ) u`.
 #[inline]
-fn reflect<const M: usize>(v: &[f64; M], u: &mut [f64; M]) {
-    let d = 2.0 * dot(v, u);
+fn reflect<const M: usize>(v: &[f64; M], beta: f64, u: &mut [f64; M]) {
+    let d = beta * dot(v, u);
     for (ui, vi) in u.iter_mut().zip(v.iter()) {
         *ui -= d * vi;
     }
@@ -61,12 +62,13 @@ impl<const N: usize, const M: usize> Factor<N, M> {
             }
         }
         let mut reflectors = [[0.0; M]; N];
+        let mut betas = [0.0; N];
         for k in 0..N {
             let Some((row, later)) = r.get_mut(k..).and_then(|rest| rest.split_first_mut()) else {
                 return Err(SolveError::Shape { dof: N, cables: M });
             };
-            let row_norm = sqrt(dot(row, row));
-            // x = row[k..], alpha = −sign(x_k)‖x‖.
+            let row_norm2 = dot(row, row);
+            // x = row[k..], alpha = −sign(x_k)‖x‖ (the only square root of the step).
             let mut v = [0.0; M];
             let mut xk = 0.0;
             for (i, (vi, xi)) in v.iter_mut().zip(row.iter()).enumerate() {
@@ -77,20 +79,17 @@ impl<const N: usize, const M: usize> Factor<N, M> {
                     xk = *xi;
                 }
             }
-            let xnorm = sqrt(dot(&v, &v));
-            if !(xnorm > RANK_TOL * row_norm) || !(row_norm > 0.0) {
+            let xnorm2 = dot(&v, &v);
+            if !(xnorm2 > RANK_TOL * RANK_TOL * row_norm2) || !(row_norm2 > 0.0) {
                 return Err(SolveError::RankDeficient);
             }
+            let xnorm = sqrt(xnorm2);
             let alpha = if xk >= 0.0 { -xnorm } else { xnorm };
             if let Some(vk) = v.get_mut(k) {
                 *vk -= alpha;
             }
-            let vnorm = sqrt(dot(&v, &v));
-            if vnorm > 0.0 {
-                for vi in v.iter_mut() {
-                    *vi /= vnorm;
-                }
-            }
+            let vv = dot(&v, &v);
+            let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
             // The row itself becomes alpha·e_k (plus its untouched leading entries).
             for (i, ri) in row.iter_mut().enumerate() {
                 if i == k {
@@ -100,20 +99,25 @@ impl<const N: usize, const M: usize> Factor<N, M> {
                 }
             }
             for other in later.iter_mut() {
-                reflect(&v, other);
+                reflect(&v, beta, other);
             }
-            if let Some(slot) = reflectors.get_mut(k) {
+            if let (Some(slot), Some(b)) = (reflectors.get_mut(k), betas.get_mut(k)) {
                 *slot = v;
+                *b = beta;
             }
         }
-        Ok(Self { reflectors, r })
+        Ok(Self {
+            reflectors,
+            betas,
+            r,
+        })
     }
 
     /// `u ← Q u = H₀ H₁ … H_{N−1} u`.
     #[inline]
     fn apply_q(&self, u: &mut [f64; M]) {
-        for v in self.reflectors.iter().rev() {
-            reflect(v, u);
+        for (v, beta) in self.reflectors.iter().zip(self.betas.iter()).rev() {
+            reflect(v, *beta, u);
         }
     }
 

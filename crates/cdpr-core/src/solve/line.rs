@@ -1,9 +1,13 @@
 //! m = n + 1 (Sophia-3, Shao's exoskeleton, the wrist): the kernel of W is a line.
 //!
-//! Every solution is `f = s·f_p + λ h` with `f_p = W⁺ w` and `h` the unit kernel vector.
-//! Each bound `f_min,i ≤ f_i ≤ f_max,i` is a bound on λ, so together they cut the line into
-//! an interval `[λ_lo, λ_hi]`:
-//! * minimum norm: `‖f‖² = s²‖f_p‖² + λ²`, so the answer is `λ = 0` clamped into the interval;
+//! Every solution is `f = s·f_p + λ h` with `f_p` a particular solution and `h` the kernel
+//! vector. For 2 × 3 and 3 × 4 both come in closed form without a square root: `h` from
+//! the N × N cofactors of W (the generalized cross product), `f_p` by Cramer's rule on the
+//! best-conditioned N × N minor; other shapes use the Householder factorisation of
+//! [`super::kernel`]. Each bound `f_min,i ≤ f_i ≤ f_max,i` is a bound on λ, so together
+//! they cut the line into an interval `[λ_lo, λ_hi]`:
+//! * minimum norm: `‖f‖²` is a parabola in λ with its vertex at `λ₀ = −hᵀ f_p / hᵀ h`, so
+//!   the answer is `λ₀` clamped into the interval;
 //! * minimum sum: `Σ f = s Σ f_p + λ Σ h`, so the answer is the interval end at which
 //!   `λ Σ h` is smallest (if `Σ h = 0` every point is optimal and the minimum-norm one is
 //!   returned).
@@ -16,7 +20,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::kernel::{Kernel, decompose};
 use super::{
-    Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, finish, magnitude,
+    Bounds, CableSet, RANK_TOL, Infeasibility, Method, Objective, Solution, SolveError, finish, magnitude,
     tolerance, validate,
 };
 
@@ -51,12 +55,122 @@ pub struct Interval {
 /// The solution set `f = s·f_p + λ h` of one m = n + 1 problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KernelLine<const M: usize> {
-    /// `f_p = W⁺ w`.
+    /// A particular solution of `W f = w` (for 2 × 3 and 3 × 4, the one with a zero at the
+    /// largest kernel component, from Cramer's rule; otherwise `W⁺ w`).
     pub particular: [f64; M],
-    /// Unit kernel vector, signed so that `Σ h ≥ 0`.
+    /// The kernel vector, scaled so that `max |h_i| = 1` and `Σ h ≥ 0`.
     pub h: [f64; M],
+    /// `hᵀ h`.
+    pub hh: f64,
     /// Feasibility tolerance (N).
     pub tol: f64,
+}
+
+#[inline]
+fn at<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>, r: usize, c: usize) -> f64 {
+    w.get((r, c)).copied().unwrap_or(0.0)
+}
+
+#[inline]
+fn det2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+#[inline]
+fn det3(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> f64 {
+    a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+        + a[2] * (b[0] * c[1] - b[1] * c[0])
+}
+
+/// Product of the squared row norms of W (Hadamard's bound on det(W Wᵀ) = ‖h‖²).
+fn row_product<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>) -> f64 {
+    w.row_iter().map(|r| r.norm_squared()).product()
+}
+
+fn argmax_abs(h: &[f64]) -> usize {
+    let mut j = 0;
+    let mut best = -1.0;
+    for (i, v) in h.iter().enumerate() {
+        if v.abs() > best {
+            best = v.abs();
+            j = i;
+        }
+    }
+    j
+}
+
+fn widen<const K: usize, const M: usize>(v: &[f64; K]) -> [f64; M] {
+    let mut out = [0.0; M];
+    for (o, x) in out.iter_mut().zip(v.iter()) {
+        *o = *x;
+    }
+    out
+}
+
+/// 2 × 3: `h` by 2 × 2 cofactors, a particular solution by Cramer's rule (no square root).
+fn closed_form_2x3<const N: usize, const M: usize>(
+    w: &SMatrix<f64, N, M>,
+    f: &SVector<f64, N>,
+) -> Result<([f64; M], [f64; M]), SolveError> {
+    let c = [0, 1, 2].map(|j| [at(w, 0, j), at(w, 1, j)]);
+    let [c0, c1, c2] = &c;
+    let h = [det2(c1, c2), det2(c2, c0), det2(c0, c1)];
+    let hn2: f64 = h.iter().map(|v| v * v).sum();
+    if !(hn2 > RANK_TOL * RANK_TOL * row_product(w)) {
+        return Err(SolveError::RankDeficient);
+    }
+    let wv = [f.get(0).copied().unwrap_or(0.0), f.get(1).copied().unwrap_or(0.0)];
+    // The other two columns in cyclic order after j, so det(c_a, c_b) = h_j.
+    let (j, a, b) = match argmax_abs(&h) {
+        0 => (0, c1, c2),
+        1 => (1, c2, c0),
+        _ => (2, c0, c1),
+    };
+    let d = det2(a, b);
+    let (xa, xb) = (det2(&wv, b) / d, det2(a, &wv) / d);
+    let p = match j {
+        0 => [0.0, xa, xb],
+        1 => [xb, 0.0, xa],
+        _ => [xa, xb, 0.0],
+    };
+    Ok((widen(&p), widen(&h)))
+}
+
+/// 3 × 4: `h` by 3 × 3 cofactors, a particular solution by Cramer's rule (no square root).
+fn closed_form_3x4<const N: usize, const M: usize>(
+    w: &SMatrix<f64, N, M>,
+    f: &SVector<f64, N>,
+) -> Result<([f64; M], [f64; M]), SolveError> {
+    let c = [0, 1, 2, 3].map(|j| [at(w, 0, j), at(w, 1, j), at(w, 2, j)]);
+    let [c0, c1, c2, c3] = &c;
+    let h = [
+        det3(c1, c2, c3),
+        -det3(c0, c2, c3),
+        det3(c0, c1, c3),
+        -det3(c0, c1, c2),
+    ];
+    let hn2: f64 = h.iter().map(|v| v * v).sum();
+    if !(hn2 > RANK_TOL * RANK_TOL * row_product(w)) {
+        return Err(SolveError::RankDeficient);
+    }
+    let wv = [0, 1, 2].map(|i| f.get(i).copied().unwrap_or(0.0));
+    let (j, a, b, cc) = match argmax_abs(&h) {
+        0 => (0, c1, c2, c3),
+        1 => (1, c0, c2, c3),
+        2 => (2, c0, c1, c3),
+        _ => (3, c0, c1, c2),
+    };
+    let d = det3(a, b, cc);
+    let xa = det3(&wv, b, cc) / d;
+    let xb = det3(a, &wv, cc) / d;
+    let xc = det3(a, b, &wv) / d;
+    let p = match j {
+        0 => [0.0, xa, xb, xc],
+        1 => [xa, 0.0, xb, xc],
+        2 => [xa, xb, 0.0, xc],
+        _ => [xa, xb, xc, 0.0],
+    };
+    Ok((widen(&p), widen(&h)))
 }
 
 impl<const M: usize> KernelLine<M> {
@@ -67,17 +181,32 @@ impl<const M: usize> KernelLine<M> {
         bounds: &Bounds<M>,
     ) -> Result<Self, SolveError> {
         validate(structure, wrench, bounds)?;
-        let k: Kernel<M, 1> = decompose(structure, wrench)?;
-        let [mut h] = k.basis;
-        if h.iter().sum::<f64>() < 0.0 {
-            for v in h.iter_mut() {
-                *v = -*v;
-            }
+        let (particular, mut h) = if N == 2 && M == 3 {
+            closed_form_2x3(structure, wrench)?
+        } else if N == 3 && M == 4 {
+            closed_form_3x4(structure, wrench)?
+        } else {
+            let k: Kernel<M, 1> = decompose(structure, wrench)?;
+            let [h] = k.basis;
+            (k.particular, h)
+        };
+        let hmax = h.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if !(hmax > 0.0) {
+            return Err(SolveError::RankDeficient);
         }
-        let tol = tolerance(magnitude(bounds, &k.particular));
+        let scale = if h.iter().sum::<f64>() < 0.0 {
+            -1.0 / hmax
+        } else {
+            1.0 / hmax
+        };
+        for v in h.iter_mut() {
+            *v *= scale;
+        }
+        let tol = tolerance(magnitude(bounds, &particular));
         Ok(Self {
-            particular: k.particular,
+            particular,
             h,
+            hh: dot(&h, &h),
             tol,
         })
     }
@@ -158,7 +287,7 @@ impl<const M: usize> KernelLine<M> {
             let m = 0.5 * (iv.lo.value + iv.hi.value);
             (m, m)
         };
-        let lambda0 = -dot(&self.h, &self.particular);
+        let lambda0 = -dot(&self.h, &self.particular) / self.hh;
         match objective {
             Objective::MinSum => {
                 let c: f64 = self.h.iter().sum();

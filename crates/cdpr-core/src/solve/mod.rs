@@ -430,13 +430,13 @@ pub fn validate<const N: usize, const M: usize>(
     wrench: &SVector<f64, N>,
     bounds: &Bounds<M>,
 ) -> Result<(), SolveError> {
-    if let Some(index) = structure.iter().position(|v| !v.is_finite()) {
+    if let Some(index) = structure.as_slice().iter().position(|v| !v.is_finite()) {
         return Err(SolveError::NonFinite {
             input: Input::Structure,
             index,
         });
     }
-    if let Some(index) = wrench.iter().position(|v| !v.is_finite()) {
+    if let Some(index) = wrench.as_slice().iter().position(|v| !v.is_finite()) {
         return Err(SolveError::NonFinite {
             input: Input::Wrench,
             index,

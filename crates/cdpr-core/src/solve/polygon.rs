@@ -83,6 +83,102 @@ fn dot2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
     a[0] * b[0] + a[1] * b[1]
 }
 
+#[inline]
+fn at<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>, r: usize, c: usize) -> f64 {
+    w.get((r, c)).copied().unwrap_or(0.0)
+}
+
+/// 2 × 4 in closed form (two square roots, no loops): with (i, j) the pair of columns of
+/// largest |det|, each other column k gives the kernel vector
+/// `d e_k − det(c_k, c_j) e_i − det(c_i, c_k) e_j` (`d = det(c_i, c_j)`); the two are
+/// orthonormalised (Gram–Schmidt). `f_p = Wᵀ (W Wᵀ)⁻¹ w` with the explicit 2 × 2 inverse.
+fn closed_form_2x4<const N: usize, const M: usize>(
+    w: &SMatrix<f64, N, M>,
+    f: &SVector<f64, N>,
+) -> Result<Kernel<M, 2>, SolveError> {
+    let c = [0, 1, 2, 3].map(|j| [at(w, 0, j), at(w, 1, j)]);
+    let (f0, f1) = (
+        f.get(0).copied().unwrap_or(0.0),
+        f.get(1).copied().unwrap_or(0.0),
+    );
+    // Gram matrix G = W Wᵀ and its determinant (= Σ over column pairs of det², Cauchy–Binet).
+    let (mut g00, mut g01, mut g11) = (0.0, 0.0, 0.0);
+    for col in &c {
+        g00 += col[0] * col[0];
+        g01 += col[0] * col[1];
+        g11 += col[1] * col[1];
+    }
+    let gdet = g00 * g11 - g01 * g01;
+    if !(gdet > super::RANK_TOL * super::RANK_TOL * g00 * g11) {
+        return Err(SolveError::RankDeficient);
+    }
+    // f_p = Wᵀ y, G y = w.
+    let y0 = (g11 * f0 - g01 * f1) / gdet;
+    let y1 = (g00 * f1 - g01 * f0) / gdet;
+    let mut particular = [0.0; M];
+    for (p, col) in particular.iter_mut().zip(c.iter()) {
+        *p = col[0] * y0 + col[1] * y1;
+    }
+    // The best-conditioned column pair.
+    const PAIRS: [(usize, usize, usize, usize); 6] = [
+        (0, 1, 2, 3),
+        (0, 2, 1, 3),
+        (0, 3, 1, 2),
+        (1, 2, 0, 3),
+        (1, 3, 0, 2),
+        (2, 3, 0, 1),
+    ];
+    let col = |k: usize| c.get(k).copied().unwrap_or([0.0; 2]);
+    let mut best = (0.0_f64, PAIRS[0]);
+    for pr in PAIRS {
+        let d = cross(&col(pr.0), &col(pr.1));
+        if d.abs() > best.0.abs() || best.0 == 0.0 {
+            best = (d, pr);
+        }
+    }
+    let (d, (i, j, k, l)) = best;
+    let (ci, cj) = (col(i), col(j));
+    let kernel_of = |k: usize| {
+        let ck = col(k);
+        let mut u = [0.0; M];
+        for (t, v) in u.iter_mut().enumerate() {
+            *v = if t == k {
+                d
+            } else if t == i {
+                -cross(&ck, &cj)
+            } else if t == j {
+                -cross(&ci, &ck)
+            } else {
+                0.0
+            };
+        }
+        u
+    };
+    let mut n0 = kernel_of(k);
+    let mut n1 = kernel_of(l);
+    let d0: f64 = n0.iter().map(|v| v * v).sum();
+    let inv0 = 1.0 / crate::math::sqrt(d0);
+    for v in n0.iter_mut() {
+        *v *= inv0;
+    }
+    let proj: f64 = n0.iter().zip(n1.iter()).map(|(a, b)| a * b).sum();
+    for (v, a) in n1.iter_mut().zip(n0.iter()) {
+        *v -= proj * a;
+    }
+    let d1: f64 = n1.iter().map(|v| v * v).sum();
+    let inv1 = 1.0 / crate::math::sqrt(d1);
+    for v in n1.iter_mut() {
+        *v *= inv1;
+    }
+    if !(inv0.is_finite() && inv1.is_finite()) {
+        return Err(SolveError::RankDeficient);
+    }
+    Ok(Kernel {
+        particular,
+        basis: [n0, n1],
+    })
+}
+
 /// The solution set `f = s·f_p + N z` of one m = n + 2 problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KernelPlane<const M: usize> {
@@ -102,7 +198,11 @@ impl<const M: usize> KernelPlane<M> {
         bounds: &Bounds<M>,
     ) -> Result<Self, SolveError> {
         validate(structure, wrench, bounds)?;
-        let k: Kernel<M, 2> = decompose(structure, wrench)?;
+        let k: Kernel<M, 2> = if N == 2 && M == 4 {
+            closed_form_2x4(structure, wrench)?
+        } else {
+            decompose(structure, wrench)?
+        };
         let tol = tolerance(magnitude(bounds, &k.particular));
         Ok(Self {
             particular: k.particular,
@@ -188,24 +288,27 @@ impl<const M: usize> KernelPlane<M> {
         [n0.iter().sum(), n1.iter().sum()]
     }
 
-    /// The optimal z on the polygon, or `None` if no candidate point is inside (within `tol`).
+    /// The optimal z on the polygon of the wrench `s·w`: `Ok(None)` if no candidate point is
+    /// inside (within `tol`), an error if a cable the kernel does not reach is out of bounds.
     pub fn optimize(
         &self,
-        planes: &[[Plane; 2]; M],
+        bounds: &Bounds<M>,
+        s: f64,
         objective: Objective,
         tol: f64,
-    ) -> Option<[f64; 2]> {
-        match objective {
-            Objective::MinNorm => nearest(planes, tol),
+    ) -> Result<Option<[f64; 2]>, SolveError> {
+        let poly = Poly::new(self, bounds, s, tol)?;
+        Ok(match objective {
+            Objective::MinNorm => poly.nearest(),
             Objective::MinSum => {
                 let c = self.sum_gradient();
                 if dot2(&c, &c) <= ZERO_SUM * ZERO_SUM {
-                    nearest(planes, tol)
+                    poly.nearest()
                 } else {
-                    lowest(planes, &c, tol)
+                    poly.lowest(&c)
                 }
             }
-        }
+        })
     }
 
     /// The largest `s ∈ [0, 1]` for which the polygon is non-empty (exact, from the Farkas
@@ -236,19 +339,217 @@ impl<const M: usize> KernelPlane<M> {
     }
 }
 
-#[inline]
-fn inside<const M: usize>(planes: &[[Plane; 2]; M], z: &[f64; 2], tol: f64) -> bool {
-    planes
-        .as_flattened()
-        .iter()
-        .all(|p| !p.live || dot2(&p.a, z) <= p.b + tol)
+/// One edge line `aᵀ z = b` of the polygon (the bound of `cable`, `aᵀ z ≤ b` inside).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Edge {
+    a: [f64; 2],
+    nn: f64,
+    b: f64,
+    cable: usize,
+    live: bool,
 }
 
-/// Intersection of the edge lines of two planes, if they are not parallel.
+const NO_EDGE: Edge = Edge {
+    a: [0.0; 2],
+    nn: 0.0,
+    b: 0.0,
+    cable: 0,
+    live: false,
+};
+
+/// The kernel polygon at one scale, in the form the optimisers use: per cable,
+/// `f_min − tol ≤ p_i + n_iᵀ z ≤ f_max + tol`, plus its edge lines.
+struct Poly<const M: usize> {
+    p: [f64; M],
+    n: [[f64; 2]; M],
+    lo: [f64; M],
+    hi: [f64; M],
+    edges: [[Edge; 2]; M],
+    tol: f64,
+}
+
+impl<const M: usize> Poly<M> {
+    fn new(kp: &KernelPlane<M>, bounds: &Bounds<M>, s: f64, tol: f64) -> Result<Self, SolveError> {
+        let mut poly = Self {
+            p: [0.0; M],
+            n: [[0.0; 2]; M],
+            lo: [0.0; M],
+            hi: [0.0; M],
+            edges: [[NO_EDGE; 2]; M],
+            tol,
+        };
+        let [b0, b1] = &kp.basis;
+        for (i, ((((((p, n), lo), hi), e), pp), ((x, y), (fmin, fmax)))) in poly
+            .p
+            .iter_mut()
+            .zip(poly.n.iter_mut())
+            .zip(poly.lo.iter_mut())
+            .zip(poly.hi.iter_mut())
+            .zip(poly.edges.iter_mut())
+            .zip(kp.particular.iter())
+            .zip(
+                b0.iter()
+                    .zip(b1.iter())
+                    .zip(bounds.min.iter().zip(bounds.max.iter())),
+            )
+            .enumerate()
+        {
+            *p = s * pp;
+            *lo = *fmin;
+            *hi = *fmax;
+            let nn = x * x + y * y;
+            if nn <= ZERO_KERNEL * ZERO_KERNEL {
+                // The equilibrium fixes this tension.
+                if *p < fmin - tol || *p > fmax + tol {
+                    return Err(Infeasibility::FixedCable { cable: i }.into());
+                }
+                continue;
+            }
+            *n = [*x, *y];
+            e[0] = Edge {
+                a: [-x, -y],
+                nn,
+                b: *p - fmin,
+                cable: i,
+                live: true,
+            };
+            e[1] = Edge {
+                a: [*x, *y],
+                nn,
+                b: fmax - *p,
+                cable: i,
+                live: fmax.is_finite(),
+            };
+        }
+        Ok(poly)
+    }
+
+    /// Whether `p + N z` is within the bounds (± tol).
+    #[inline]
+    fn inside(&self, z: &[f64; 2]) -> bool {
+        let tol = self.tol;
+        self.p
+            .iter()
+            .zip(self.n.iter())
+            .zip(self.lo.iter().zip(self.hi.iter()))
+            .all(|((p, n), (lo, hi))| {
+                let f = p + n[0] * z[0] + n[1] * z[1];
+                f >= lo - tol && f <= hi + tol
+            })
+    }
+
+    /// The point of the polygon nearest the origin.
+    fn nearest(&self) -> Option<[f64; 2]> {
+        let tol = self.tol;
+        // (1) The origin.
+        if self.inside(&[0.0; 2]) {
+            return Some([0.0; 2]);
+        }
+        let flat = self.edges.as_flattened();
+        let violated = |e: &&Edge| e.live && e.b < -tol;
+        // (2) Projections on the violated edge lines: z = a b / ‖a‖² (KKT with one active
+        // bound, multiplier −b/‖a‖² > 0).
+        for e in flat.iter().filter(violated) {
+            let t = e.b / e.nn;
+            let z = [e.a[0] * t, e.a[1] * t];
+            if self.inside(&z) {
+                return Some(z);
+            }
+        }
+        // (3) Vertices with non-negative multipliers, z + μ_p a_p + μ_q a_q = 0. At such a
+        // vertex at least one of the two bounds is violated by the origin (otherwise
+        // ‖z‖² ≤ 0), so p runs over the violated ones only; the cheap multiplier test comes
+        // before the inside test.
+        for p in flat.iter().filter(violated) {
+            for q in flat.iter() {
+                // Pairs of two violated bounds are visited once.
+                if !q.live || q.cable == p.cable || (q.b < -tol && q.cable < p.cable) {
+                    continue;
+                }
+                let Some((z, det)) = vertex(p, q) else {
+                    continue;
+                };
+                let (mp, mq) = multipliers(p, q, &z, det);
+                if mp >= -tol && mq >= -tol && self.inside(&z) {
+                    return Some(z);
+                }
+            }
+        }
+        // Rounding only: the nearest vertex that is inside.
+        self.best_vertex(|z| dot2(z, z))
+    }
+
+    /// The vertex inside the polygon with the smallest `key`, over every pair of edge lines.
+    fn best_vertex(&self, key: impl Fn(&[f64; 2]) -> f64) -> Option<[f64; 2]> {
+        let flat = self.edges.as_flattened();
+        let mut best: Option<([f64; 2], f64)> = None;
+        for (k, p) in flat.iter().enumerate() {
+            if !p.live {
+                continue;
+            }
+            for q in flat.iter().skip(k + 1) {
+                if !q.live || q.cable == p.cable {
+                    continue;
+                }
+                let Some((z, _)) = vertex(p, q) else {
+                    continue;
+                };
+                if !self.inside(&z) {
+                    continue;
+                }
+                let v = key(&z);
+                if best.is_none_or(|(_, bv)| v < bv) {
+                    best = Some((z, v));
+                }
+            }
+        }
+        best.map(|(z, _)| z)
+    }
+
+    /// The vertex of the polygon minimising `cᵀ z` (ties: the one nearest the origin).
+    ///
+    /// An optimal vertex has multipliers `μ ≥ 0` with `c + μ_p a_p + μ_q a_q = 0`; those
+    /// are tested first (cheap), and only such vertices are tested for being inside. Among
+    /// them (several only when c is normal to an edge: a tie) the nearest the origin wins.
+    fn lowest(&self, c: &[f64; 2]) -> Option<[f64; 2]> {
+        let flat = self.edges.as_flattened();
+        // Relative multiplier tolerance: |c| ≤ √M and the normals have |a| ≤ 1.
+        let mu_tol = 1e-12 * (c[0].abs() + c[1].abs());
+        let mut best: Option<([f64; 2], f64)> = None;
+        for (k, p) in flat.iter().enumerate() {
+            if !p.live {
+                continue;
+            }
+            for q in flat.iter().skip(k + 1) {
+                if !q.live || q.cable == p.cable {
+                    continue;
+                }
+                let Some((z, det)) = vertex(p, q) else {
+                    continue;
+                };
+                let (mp, mq) = multipliers(p, q, c, det);
+                if mp < -mu_tol || mq < -mu_tol || !self.inside(&z) {
+                    continue;
+                }
+                let n = dot2(&z, &z);
+                if best.is_none_or(|(_, bn)| n < bn) {
+                    best = Some((z, n));
+                }
+            }
+        }
+        if best.is_none() {
+            // Rounding only: the lowest vertex that is inside.
+            return self.best_vertex(|z| dot2(c, z));
+        }
+        best.map(|(z, _)| z)
+    }
+}
+
+/// Intersection of two edge lines, if they are not parallel, with `det = a_p × a_q`.
 #[inline]
-fn vertex(p: &Plane, q: &Plane) -> Option<([f64; 2], f64)> {
+fn vertex(p: &Edge, q: &Edge) -> Option<([f64; 2], f64)> {
     let det = cross(&p.a, &q.a);
-    if !(det.abs() > PARALLEL * crate::math::sqrt(p.nn * q.nn)) {
+    if !(det * det > PARALLEL * PARALLEL * p.nn * q.nn) {
         return None;
     }
     let z = [
@@ -258,83 +559,13 @@ fn vertex(p: &Plane, q: &Plane) -> Option<([f64; 2], f64)> {
     Some((z, det))
 }
 
-/// The point of the polygon nearest the origin.
-fn nearest<const M: usize>(planes: &[[Plane; 2]; M], tol: f64) -> Option<[f64; 2]> {
-    let flat = planes.as_flattened();
-    // (1) The origin.
-    if flat.iter().all(|p| !p.live || p.b >= -tol) {
-        return Some([0.0; 2]);
-    }
-    // (2) Projections on the violated edge lines: z = a b / ‖a‖² (KKT with one active bound,
-    // multiplier −b/‖a‖² > 0).
-    for p in flat.iter().filter(|p| p.live && p.b < -tol) {
-        let t = p.b / p.nn;
-        let z = [p.a[0] * t, p.a[1] * t];
-        if inside(planes, &z, tol) {
-            return Some(z);
-        }
-    }
-    // (3) Vertices with non-negative multipliers: z + μ_p a_p + μ_q a_q = 0.
-    let mut best: Option<([f64; 2], f64)> = None;
-    for (k, p) in flat.iter().enumerate() {
-        if !p.live {
-            continue;
-        }
-        for q in flat.iter().skip(k + 1) {
-            if !q.live || q.cable == p.cable {
-                continue;
-            }
-            let Some((z, det)) = vertex(p, q) else {
-                continue;
-            };
-            if !inside(planes, &z, tol) {
-                continue;
-            }
-            let mu_p = (q.a[0] * z[1] - z[0] * q.a[1]) / det;
-            let mu_q = (z[0] * p.a[1] - p.a[0] * z[1]) / det;
-            if mu_p >= -tol && mu_q >= -tol {
-                return Some(z);
-            }
-            let n = dot2(&z, &z);
-            if best.is_none_or(|(_, bn)| n < bn) {
-                best = Some((z, n));
-            }
-        }
-    }
-    best.map(|(z, _)| z)
-}
-
-/// The vertex of the polygon minimising `cᵀ z` (ties: the one nearest the origin).
-fn lowest<const M: usize>(planes: &[[Plane; 2]; M], c: &[f64; 2], tol: f64) -> Option<[f64; 2]> {
-    let flat = planes.as_flattened();
-    let tie = tol * crate::math::sqrt(dot2(c, c));
-    let mut best: Option<([f64; 2], f64, f64)> = None;
-    for (k, p) in flat.iter().enumerate() {
-        if !p.live {
-            continue;
-        }
-        for q in flat.iter().skip(k + 1) {
-            if !q.live || q.cable == p.cable {
-                continue;
-            }
-            let Some((z, _)) = vertex(p, q) else {
-                continue;
-            };
-            if !inside(planes, &z, tol) {
-                continue;
-            }
-            let obj = dot2(c, &z);
-            let n = dot2(&z, &z);
-            let better = match best {
-                None => true,
-                Some((_, bo, bn)) => obj < bo - tie || (obj <= bo + tie && n < bn),
-            };
-            if better {
-                best = Some((z, obj, n));
-            }
-        }
-    }
-    best.map(|(z, _, _)| z)
+/// Multipliers `(μ_p, μ_q)` with `μ_p a_p + μ_q a_q = −g` (Cramer, `det = a_p × a_q`).
+#[inline]
+fn multipliers(p: &Edge, q: &Edge, g: &[f64; 2], det: f64) -> (f64, f64) {
+    (
+        (q.a[0] * g[1] - g[0] * q.a[1]) / det,
+        (g[0] * p.a[1] - p.a[0] * g[1]) / det,
+    )
 }
 
 /// Visits every Farkas certificate `α + s β ≥ 0` of the polygon (normalised so that its
@@ -416,10 +647,9 @@ fn solve_at<const M: usize>(
     s: f64,
     objective: Objective,
 ) -> Result<Solution<M>, SolveError> {
-    let planes = kp.planes(bounds, s)?;
-    match kp.optimize(&planes, objective, kp.tol) {
+    match kp.optimize(bounds, s, objective, kp.tol)? {
         Some(z) => finish(kp.point(s, z), bounds, kp.tol, method(objective), s),
-        None => Err(kp.conflict(&planes, s).into()),
+        None => Err(kp.conflict(&kp.planes(bounds, s)?, s).into()),
     }
 }
 
@@ -442,16 +672,15 @@ pub fn solve_scaled<const N: usize, const M: usize>(
     objective: Objective,
 ) -> Result<Solution<M>, SolveError> {
     let kp = KernelPlane::new(structure, wrench, bounds)?;
-    match solve_at(&kp, bounds, 1.0, objective) {
-        Err(SolveError::Infeasible(_)) => {}
-        done => return done,
+    // Fast path: the full wrench is feasible.
+    if let Ok(Some(z)) = kp.optimize(bounds, 1.0, objective, kp.tol) {
+        return finish(kp.point(1.0, z), bounds, kp.tol, method(objective), 1.0);
     }
     let s = kp.max_scale(bounds)?;
-    let planes = kp.planes(bounds, s)?;
     // At the largest s the polygon has shrunk to a point or a segment; allow a little more
     // slack than usual for the rounding in s before declaring it borderline.
     for tol in [kp.tol, 1e2 * kp.tol] {
-        if let Some(z) = kp.optimize(&planes, objective, tol) {
+        if let Some(z) = kp.optimize(bounds, s, objective, tol)? {
             return finish(kp.point(s, z), bounds, tol, method(objective), s);
         }
     }

@@ -11,10 +11,11 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use super::msg::{CommandMsg, ControlMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+use super::msg::{CommandMsg, ControlMsg, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
 
 /// The topics of a session, in log order.
-pub const TOPICS: [&str; 6] = ["plant/sensors", "plant/truth", "controller/command", "controller/status", "hmi/target", "session/control"];
+pub const TOPICS: [&str; 7] =
+    ["plant/sensors", "plant/truth", "controller/command", "controller/status", "hmi/target", "session/control", "logger/progress"];
 
 /// Subscriber buffer of the logger and of role processes (messages per topic).
 pub const BUFFER: usize = 8192;
@@ -83,7 +84,7 @@ impl Bus {
             .publish_subscribe::<T>()
             .subscriber_max_buffer_size(BUFFER)
             // The HMI's targets are few and must reach late joiners (the plant starts last).
-            .history_size(if topic == TOPICS[4] { 64 } else { 0 })
+            .history_size(if topic == TOPICS[4] || topic == TOPICS[6] { 64 } else { 0 })
             .enable_safe_overflow(true)
             .max_subscribers(8)
             .max_publishers(2)
@@ -111,6 +112,7 @@ impl Bus {
         create!(StatusMsg, TOPICS[3]);
         create!(TargetMsg, TOPICS[4]);
         create!(ControlMsg, TOPICS[5]);
+        create!(ProgressMsg, TOPICS[6]);
         Ok(keep)
     }
 
@@ -147,6 +149,34 @@ impl Bus {
             .map_err(|e| anyhow!("cannot create a subscriber on `{topic}`: {e:?}"))
     }
 
+    fn event(&self, topic: &str) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>> {
+        let name = self.service_name(&format!("{topic}/wake"))?;
+        self.node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(4)
+            .max_listeners(4)
+            .open_or_create()
+            .map_err(|e| anyhow!("cannot open event service `{}/{topic}/wake`: {e:?}", self.prefix))
+    }
+
+    /// A notifier that wakes the listeners of `topic` (sent after each message, so that the
+    /// reader blocks instead of polling).
+    pub fn notifier(&self, topic: &str) -> Result<iceoryx2::port::notifier::Notifier<ipc::Service>> {
+        self.event(topic)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot create a notifier on `{topic}`: {e:?}"))
+    }
+
+    /// A listener for the wake-ups of `topic`.
+    pub fn listener(&self, topic: &str) -> Result<iceoryx2::port::listener::Listener<ipc::Service>> {
+        self.event(topic)?
+            .listener_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot create a listener on `{topic}`: {e:?}"))
+    }
+
     /// Lets iceoryx2 do its housekeeping; false when the process was told to stop (signal).
     pub fn alive(&self) -> bool {
         self.node.wait(Duration::ZERO).is_ok()
@@ -156,6 +186,16 @@ impl Bus {
 /// Publishes one message by copy.
 pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(p: &Publisher<ipc::Service, T, ()>, msg: T) -> Result<()> {
     p.send_copy(msg).map(|_| ()).map_err(|e| anyhow!("send failed: {e:?}"))
+}
+
+/// Blocks until `listener` is woken or `timeout` passes.
+pub fn wait(listener: &iceoryx2::port::listener::Listener<ipc::Service>, timeout: Duration) {
+    let _ = listener.timed_wait(|_| {}, timeout);
+}
+
+/// Wakes the listeners (best effort: a missing listener is not an error).
+pub fn wake(notifier: &iceoryx2::port::notifier::Notifier<ipc::Service>) {
+    let _ = notifier.notify();
 }
 
 /// Receives every waiting message (oldest first).
@@ -170,4 +210,30 @@ pub fn drain<T: std::fmt::Debug + ZeroCopySend + Copy>(s: &Subscriber<ipc::Servi
 /// Receives the next waiting message, if any.
 pub fn next<T: std::fmt::Debug + ZeroCopySend + Copy>(s: &Subscriber<ipc::Service, T, ()>) -> Result<Option<T>> {
     Ok(s.receive().map_err(|e| anyhow!("receive failed: {e:?}"))?.map(|x| *x))
+}
+
+/// Waits (at most `timeout`) until the logger reports having received `seq` on topic index
+/// `topic`. Returns at once when no logger has ever reported.
+pub fn wait_for_logger(
+    progress: &Subscriber<ipc::Service, ProgressMsg, ()>,
+    latest: &mut Option<ProgressMsg>,
+    topic: usize,
+    seq: u64,
+    timeout: Duration,
+) -> Result<()> {
+    let start = std::time::Instant::now();
+    loop {
+        for p in drain(progress)? {
+            *latest = Some(p);
+        }
+        match latest {
+            None => return Ok(()),
+            Some(p) if p.received.get(topic).copied().unwrap_or(u64::MAX) >= seq => return Ok(()),
+            _ => {}
+        }
+        if start.elapsed() > timeout {
+            return Ok(());
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
 }

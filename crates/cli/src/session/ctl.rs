@@ -4,21 +4,17 @@
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
+use cdpr::rig::{self, K, P};
 use cdpr_core::CableRobot;
-use cdpr_core::solve::{Bounds, Objective};
-use controller::high::{self, AdaptiveConfig, Assistance, Basis, HighLevel, TunnelConfig};
+use controller::high::HighLevel;
 use controller::low::{self, Command, Fault, Input, LowLevel, Request};
 use nalgebra::SVector;
-use tension::device::{Device, Model, Workspace};
+use tension::device::Model;
 
-use super::bus::{Bus, TOPICS, drain, send};
-use super::msg::{CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, SensorMsg, StatusMsg, TargetMsg, pad};
-use super::{ControllerKind, Mode, RoleArgs};
+use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
+use super::msg::{CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, pad};
+use super::{Mode, RoleArgs};
 
-/// Basis functions of the adaptive controller (a 5 × 5 grid).
-const K: usize = 25;
-/// Parameter sets (movement-specific variant; shared models use set 0).
-const P: usize = 16;
 /// HMI silence after which the high level stops assisting (s).
 const HMI_TIMEOUT: f64 = 0.5;
 
@@ -36,31 +32,6 @@ fn fault_code(f: Option<Fault>) -> u8 {
         Some(Fault::Distribution(_)) => 8,
         Some(Fault::TensionBounds { .. }) => 9,
         Some(Fault::Watchdog) => 10,
-    }
-}
-
-/// Workspace box in pose coordinates, the margin, the speed limit and the gain scale for a
-/// device (planar: m; angular devices: rad).
-fn limits(d: &Device) -> (Vec<f64>, Vec<f64>, f64, f64) {
-    match &d.workspace {
-        Workspace::Planar { x, y } => (vec![x[0], y[0]], vec![x[1], y[1]], 0.03, 1.5),
-        Workspace::Spherical { horizontal, side } => {
-            let a = 0.5 * horizontal.max(*side);
-            (vec![-a, -std::f64::consts::PI, -1.0], vec![a, std::f64::consts::PI, 1.0], 0.35, 6.0)
-        }
-        Workspace::Wrist { theta_x, theta_y } => {
-            (vec![theta_x[0], theta_y[0]], vec![theta_x[1], theta_y[1]], 0.2, 8.0)
-        }
-    }
-}
-
-/// Gains per family: (kp, kd, lambda, gamma, forgetting, max_param, tunnel stiffness,
-/// tunnel half-width, max wrench).
-fn gains(d: &Device) -> [f64; 9] {
-    match d.model {
-        Model::Planar3(_) | Model::Planar4(_) => [150.0, 8.0, 10.0, 400.0, 0.1, 400.0, 500.0, 0.01, 60.0],
-        Model::Shao(_) => [1.0, 0.1, 5.0, 5.0, 0.1, 5.0, 3.0, 0.05, 2.0],
-        Model::Wrist(_) => [0.5, 0.02, 5.0, 2.0, 0.1, 2.0, 1.0, 0.05, 1.5],
     }
 }
 
@@ -82,75 +53,10 @@ where
 {
     let d = &scenario.device;
     let dt = 1.0 / args.rate;
-    let (lo, hi, margin, max_speed) = limits(d);
     let home = SVector::<f64, N>::from_iterator(scenario.start.iter().copied());
-    let max_counts_per_period = (max_speed.max(1.0) * 4.0 * dt / d.winch.length_per_count()).ceil() as i64 + 50;
-    let cfg = low::Config::<N, M> {
-        dt,
-        bounds: Bounds::uniform(d.tension.f_min, d.tension.f_max).map_err(|e| anyhow::anyhow!("tension bounds: {e}"))?,
-        drum_radius: d.winch.drum_radius,
-        length_per_count: d.winch.length_per_count(),
-        cable_compliance: 1.0 / d.cable.axial_stiffness,
-        home,
-        watchdog_periods: 3,
-        stale_encoder_periods: 50,
-        max_encoder_step: max_counts_per_period,
-        workspace_min: SVector::from_iterator(lo.iter().copied()),
-        workspace_max: SVector::from_iterator(hi.iter().copied()),
-        workspace_margin: margin,
-        max_speed,
-        velocity_cutoff_hz: 25.0,
-        fk_iterations: 6,
-        // Stretch is compensated with the commanded (not measured) tensions, so the fit can be
-        // off by Δf·L/(E·A), a few mm on nylon; the check is for gross failures (a slipping or
-        // broken cable), so 10 mm.
-        fk_tolerance: (20.0 * d.winch.length_per_count()).max(1e-2),
-        gravity_compensation: true,
-        force_scaling: true,
-        objective: Objective::MinNorm,
-    };
-    let g = gains(d);
-    let centres: [SVector<f64, N>; K] = std::array::from_fn(|k| {
-        let mut c = SVector::<f64, N>::zeros();
-        let (i, j) = (k % 5, k / 5);
-        let (a0, a1) = (lo.first().copied().unwrap_or(0.0), hi.first().copied().unwrap_or(0.0));
-        let (b0, b1) = (lo.get(1).copied().unwrap_or(0.0), hi.get(1).copied().unwrap_or(0.0));
-        if let Some(v) = c.get_mut(0) {
-            *v = a0 + (a1 - a0) * i as f64 / 4.0;
-        }
-        if let Some(v) = c.get_mut(1) {
-            *v = b0 + (b1 - b0) * j as f64 / 4.0;
-        }
-        if args.controller == ControllerKind::AdaptiveTime {
-            // Time basis: centres at phases 0..1.2 (the reach plus the dwell after it).
-            c = SVector::zeros();
-            c[0] = 1.2 * k as f64 / (K - 1) as f64;
-        }
-        c
-    });
-    let spacing = ((hi.first().copied().unwrap_or(1.0) - lo.first().copied().unwrap_or(0.0)) / 4.0).abs();
-    let hcfg = high::Config::<N, K> {
-        assistance: match args.controller {
-            ControllerKind::None => Assistance::None,
-            ControllerKind::Tunnel => Assistance::Tunnel,
-            _ => Assistance::Adaptive,
-        },
-        move_duration: scenario.patient.reach_time,
-        tunnel: TunnelConfig { stiffness: g[6], half_width: g[7], ..TunnelConfig::default() },
-        adaptive: AdaptiveConfig {
-            basis: if args.controller == ControllerKind::AdaptiveTime { Basis::Time } else { Basis::Position },
-            centres,
-            width: if args.controller == ControllerKind::AdaptiveTime { 0.06 } else { 0.7 * spacing },
-            kp: g[0],
-            kd: g[1],
-            lambda: g[2],
-            gamma: g[3],
-            forgetting: g[4],
-            max_param: g[5],
-        },
-        wall: None,
-        max_wrench: g[8],
-    };
+    let assist = args.controller.assist();
+    let cfg = rig::low_config::<N, M>(scenario, args.rate).map_err(|e| anyhow::anyhow!(e))?;
+    let hcfg = rig::high_config::<N>(scenario, assist);
     let mut lowl = LowLevel::new(robot, cfg);
     let mut highl: HighLevel<N, K, P> = HighLevel::new(hcfg);
 
@@ -160,6 +66,10 @@ where
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
     let cmd_pub = bus.publisher::<CommandMsg>(TOPICS[2])?;
     let status_pub = bus.publisher::<StatusMsg>(TOPICS[3])?;
+    let sensors_wake = bus.listener(TOPICS[0])?;
+    let command_wake = bus.notifier(TOPICS[2])?;
+    let progress = bus.subscriber::<ProgressMsg>(TOPICS[6])?;
+    let mut logged: Option<ProgressMsg> = None;
 
     let max_counts = (1e3 / d.winch.length_per_count()) as i64;
     let mut last_sensor: Option<u64> = None;
@@ -201,11 +111,7 @@ where
             if last_sensor.is_none() && started.elapsed() > Duration::from_secs(30) {
                 bail!("controller: no sensor message within 30 s of starting (is the plant running under prefix {}?)", args.prefix);
             }
-            if args.mode == Mode::Lockstep {
-                std::thread::yield_now();
-            } else {
-                std::thread::sleep(Duration::from_micros(20));
-            }
+            super::bus::wait(&sensors_wake, Duration::from_millis(10));
             continue;
         };
         last_msg = Instant::now();
@@ -256,11 +162,7 @@ where
                     movement = t.movement;
                     target = tq;
                     let from = lowl.pose();
-                    let slot = match args.controller {
-                        ControllerKind::AdaptiveMovement | ControllerKind::AdaptiveTime => movement as usize,
-                        _ => 0,
-                    };
-                    highl.set_target(slot, from, target);
+                    highl.set_target(assist.slot(movement as usize), from, target);
                 }
             } else {
                 keep.push(t);
@@ -306,6 +208,7 @@ where
                 enabled: out.motors_enabled,
             },
         )?;
+        super::bus::wake(&command_wake);
         let (desired, phase, learned, assistance) =
             h.map_or((pose, 1.0, 0.0, 0.0), |h| (h.desired, h.phase, h.learned, h.assistance));
         send(
@@ -350,6 +253,10 @@ where
     }
     if rejected > 0 {
         eprintln!("controller: {rejected} messages rejected by validation");
+    }
+    // Our samples live in our shared memory: let the logger take them before we exit.
+    if let Some(last) = last_sensor {
+        wait_for_logger(&progress, &mut logged, 3, last, Duration::from_secs(5))?;
     }
     Ok(())
 }

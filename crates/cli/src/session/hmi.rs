@@ -22,10 +22,6 @@ const REACH_SLACK: f64 = 3.0;
 /// One finished reach.
 #[derive(Clone, Debug)]
 pub struct ReachResult {
-    /// Movement index.
-    pub movement: u32,
-    /// Target (SI).
-    pub target: Vec<f64>,
     /// Whether it was reached (error below tolerance and at rest) before the time-out.
     pub reached: bool,
     /// Time from the start of the reach to the end (s).
@@ -63,7 +59,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     let mut last_draw = Instant::now();
     let mut done = false;
     let mut last_seen = Instant::now();
-    let mut publish = |seq: &mut u64, for_step: u64, movement: usize, done: bool| -> Result<()> {
+    let publish = |seq: &mut u64, for_step: u64, movement: usize, done: bool| -> Result<()> {
         *seq += 1;
         let target = targets.get(movement).or(targets.last()).cloned().unwrap_or_else(|| scenario.start.clone());
         send(
@@ -123,7 +119,8 @@ pub fn run(args: &RoleArgs) -> Result<()> {
             let t = st.seq as f64 * dt;
             let err = st.target_error;
             let speed = st.velocity.iter().take(dof).map(|v| v * v).sum::<f64>().sqrt();
-            let settled_speed = if angular { 0.05 } else { 0.01 };
+            // Encoder-derived speed is noisy on the coarse wrist encoders: judge rest loosely there.
+            let settled_speed = if angular { 0.2 } else { 0.01 };
             if st.movement as usize == movement && err < tol && speed < settled_speed {
                 at_rest_since.get_or_insert(t);
             } else {
@@ -133,8 +130,6 @@ pub fn run(args: &RoleArgs) -> Result<()> {
             let timeout = t - reach_start > reach_limit;
             if reached || timeout {
                 let r = ReachResult {
-                    movement: movement as u32,
-                    target: targets.get(movement).cloned().unwrap_or_default(),
                     reached,
                     time: t - reach_start,
                     final_error: err,

@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow};
 use serde_json::{Value, json};
 
-use super::bus::{Bus, TOPICS, drain};
-use super::msg::{CommandMsg, ControlMsg, Loggable, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+use super::bus::{Bus, TOPICS, drain, send};
+use super::msg::{CommandMsg, ControlMsg, Loggable, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
 
 /// Topics with their log names; index = order within one timestamp.
 const LOG_TOPICS: [&str; 6] = ["/plant/sensors", "/plant/truth", "/controller/command", "/controller/status", "/hmi/target", "/scene"];
@@ -157,6 +157,10 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
     let target = bus.subscriber::<TargetMsg>(TOPICS[4])?;
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let progress = bus.publisher::<ProgressMsg>(TOPICS[6])?;
+    let mut received = [0u64; 5];
+    let mut progress_seq = 0u64;
+    let mut last_progress = Instant::now();
     let mut log = McapLog::create(&args.out)?;
     let mut pending: BTreeMap<(u64, usize, u64), Vec<u8>> = BTreeMap::new();
     let mut newest: u64 = 0;
@@ -174,6 +178,9 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
                 && topic != 4
             {
                 gaps += seq - prev - 1;
+            }
+            if let Some(r) = received.get_mut(topic) {
+                *r = (*r).max(seq);
             }
             pending.insert((t, topic, seq), serde_json::to_vec(&v)?);
             Ok(())
@@ -214,6 +221,11 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             }
             let ((t, topic, _), body) = entry.remove_entry();
             log.write(topic, t, &body)?;
+        }
+        if got > 0 && last_progress.elapsed() > Duration::from_millis(2) {
+            last_progress = Instant::now();
+            progress_seq += 1;
+            send(&progress, ProgressMsg { seq: progress_seq, received })?;
         }
         if got > 0 {
             last_activity = Instant::now();

@@ -44,6 +44,20 @@ pub enum ControllerKind {
     None,
 }
 
+impl ControllerKind {
+    /// The assistance this selects.
+    pub fn assist(self) -> cdpr::rig::Assist {
+        use cdpr::rig::Assist;
+        match self {
+            ControllerKind::Adaptive => Assist::Adaptive,
+            ControllerKind::AdaptiveMovement => Assist::AdaptiveMovement,
+            ControllerKind::AdaptiveTime => Assist::AdaptiveTime,
+            ControllerKind::Tunnel => Assist::Tunnel,
+            ControllerKind::None => Assist::None,
+        }
+    }
+}
+
 /// Options every role shares. The session passes them on to its children.
 #[derive(Args, Debug, Clone)]
 pub struct RoleArgs {
@@ -67,7 +81,7 @@ pub struct RoleArgs {
     #[arg(long, value_enum, default_value_t = Mode::Realtime)]
     pub mode: Mode,
     /// Simulated duration (s); default: the scenario's.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// Seed of every random process; default: the scenario's.
     #[arg(long)]

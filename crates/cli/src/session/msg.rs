@@ -175,6 +175,19 @@ pub struct ControlMsg {
     pub stop: bool,
 }
 
+/// Logger → plant, controller: what has been received so far (highest seq per topic:
+/// sensors, truth, command, status, target). Lets writers wait for the logger before they
+/// exit (their samples live in their own shared memory) and throttles a lockstep run that
+/// outpaces the logger.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+pub struct ProgressMsg {
+    /// Message number.
+    pub seq: u64,
+    /// Highest sequence number received per topic.
+    pub received: [u64; 5],
+}
+
 /// Fault names by code, as in [`StatusMsg::fault`].
 pub fn fault_name(code: u8) -> &'static str {
     match code {

@@ -13,8 +13,8 @@ use cdpr_core::CableRobot;
 use sim::{AnyPlant, Plant};
 use tension::device::Model;
 
-use super::bus::{Bus, TOPICS, drain, send};
-use super::msg::{CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, SensorMsg, TargetMsg, TruthMsg, pad};
+use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
+use super::msg::{CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad};
 use super::{Mode, RoleArgs};
 
 /// Consecutive missed periods after which the plant declares the controller lost (realtime).
@@ -57,11 +57,6 @@ impl Histogram {
             }
         }
         self.max_ns as f64 * 1e-3
-    }
-
-    /// Number of samples.
-    pub fn count(&self) -> u64 {
-        self.count
     }
 
     /// Largest sample (µs).
@@ -112,6 +107,10 @@ where
     let commands = bus.subscriber::<CommandMsg>(TOPICS[2])?;
     let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let sensors_wake = bus.notifier(TOPICS[0])?;
+    let progress = bus.subscriber::<ProgressMsg>(TOPICS[6])?;
+    let mut logged: Option<ProgressMsg> = None;
+    let command_wake = bus.listener(TOPICS[2])?;
     let steps = (scenario.duration / dt).ceil() as u64 + (2.0 / dt) as u64;
 
     let mut cmd = hold;
@@ -203,6 +202,7 @@ where
                 slider_counts: s.slider_counts,
             },
         )?;
+        super::bus::wake(&sensors_wake);
 
         // Wait for the answer.
         let deadline = period_start + Duration::from_nanos(dt_ns);
@@ -242,11 +242,11 @@ where
             if drain(&control)?.iter().any(|c| c.stop) {
                 break 'run;
             }
-            if args.mode == Mode::Lockstep {
-                std::thread::yield_now();
-            } else {
-                std::thread::sleep(Duration::from_micros(5));
-            }
+            let left = match args.mode {
+                Mode::Realtime => deadline.saturating_duration_since(Instant::now()),
+                Mode::Lockstep => Duration::from_millis(10),
+            };
+            super::bus::wait(&command_wake, left.min(Duration::from_millis(10)));
         }
         if got {
             rtt.add(round_trip);
@@ -308,6 +308,12 @@ where
             },
         )?;
         k += 1;
+        // Lockstep may outrun the logger; keep it within 2 s of simulated time (this changes
+        // timing only, never content).
+        if args.mode == Mode::Lockstep && k % 500 == 0 {
+            let behind = (2.0 / dt) as u64;
+            wait_for_logger(&progress, &mut logged, 1, k.saturating_sub(behind), Duration::from_secs(2))?;
+        }
         if args.mode == Mode::Realtime {
             let next = epoch + Duration::from_nanos(k * dt_ns);
             let now = Instant::now();
@@ -322,6 +328,8 @@ where
             break;
         }
     }
+    // Our samples live in our shared memory: let the logger take them before we exit.
+    wait_for_logger(&progress, &mut logged, 1, k, Duration::from_secs(5))?;
     let wall = epoch.elapsed().as_secs_f64();
     let sim_t = k as f64 * dt;
     eprintln!(

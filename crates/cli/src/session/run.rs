@@ -177,7 +177,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut stopping: Option<Instant> = None;
     let mut failures: Vec<String> = Vec::new();
     let mut hmi_end: Option<Instant> = None;
-    let mut stop_all = |seq: &mut u64| -> Result<()> {
+    let stop_all = |seq: &mut u64| -> Result<()> {
         *seq += 1;
         send(&control, ControlMsg { seq: *seq, stop: true })
     };
