@@ -9,6 +9,7 @@
 //! exceeds f_max, force scaling); `sophia3/core_eq3` (the explicit formula).
 //!
 //! `cargo bench --bench solvers` measures; `cargo test --benches` runs each once.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use std::hint::black_box;
 
@@ -130,38 +131,6 @@ fn sophia4(c: &mut Criterion) {
     let cases = select(planar_cases(&r, 10.0), &b, true);
     let scaled = select(planar_cases(&r, 80.0), &b, false);
     bench_family(c, "sophia4", &cases, &scaled, &b);
-    if std::env::var_os("PROBE").is_some() {
-        let mut i = 0;
-        c.bench_function("probe/decompose", |bn| {
-            bn.iter(|| {
-                i = (i + 1) % cases.len();
-                let (w, f) = &cases[i];
-                solve::kernel::decompose::<2, 4, 2>(black_box(w), black_box(f))
-            })
-        });
-        c.bench_function("probe/kernelplane", |bn| {
-            bn.iter(|| {
-                i = (i + 1) % cases.len();
-                let (w, f) = &cases[i];
-                solve::polygon::KernelPlane::new(black_box(w), black_box(f), &b)
-            })
-        });
-        c.bench_function("probe/planes", |bn| {
-            bn.iter(|| {
-                i = (i + 1) % cases.len();
-                let (w, f) = &cases[i];
-                let kp = solve::polygon::KernelPlane::new(black_box(w), black_box(f), &b).unwrap();
-                kp.planes(&b, 1.0)
-            })
-        });
-        c.bench_function("probe/sqrt", |bn| {
-            let mut x = 1.2345f64;
-            bn.iter(|| {
-                x = cdpr_core::math::sqrt(black_box(x) + 1.0);
-                x
-            })
-        });
-    }
 }
 
 fn sophia3(c: &mut Criterion) {

@@ -6,7 +6,10 @@ use tension::device::Model;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
-    let path = args.get(1).cloned().unwrap_or_else(|| "scenarios/centre-out-impaired.toml".into());
+    let path = args
+        .get(1)
+        .cloned()
+        .unwrap_or_else(|| "scenarios/centre-out-impaired.toml".into());
     let secs: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5.0);
     let s = sim::Scenario::load(&path).map_err(|e| e.to_string())?;
     let plant = AnyPlant::from_scenario(&s).map_err(|e| e.to_string())?;

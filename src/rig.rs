@@ -49,9 +49,19 @@ pub fn limits(d: &Device) -> (Vec<f64>, Vec<f64>, f64, f64) {
         Workspace::Planar { x, y } => (vec![x[0], y[0]], vec![x[1], y[1]], 0.03, 1.5),
         Workspace::Spherical { horizontal, side } => {
             let a = 0.5 * horizontal.max(*side);
-            (vec![-a, -std::f64::consts::PI, -1.0], vec![a, std::f64::consts::PI, 1.0], 0.35, 6.0)
+            (
+                vec![-a, -std::f64::consts::PI, -1.0],
+                vec![a, std::f64::consts::PI, 1.0],
+                0.35,
+                6.0,
+            )
         }
-        Workspace::Wrist { theta_x, theta_y } => (vec![theta_x[0], theta_y[0]], vec![theta_x[1], theta_y[1]], 0.2, 8.0),
+        Workspace::Wrist { theta_x, theta_y } => (
+            vec![theta_x[0], theta_y[0]],
+            vec![theta_x[1], theta_y[1]],
+            0.2,
+            8.0,
+        ),
     }
 }
 
@@ -92,14 +102,19 @@ pub fn gains(d: &Device) -> Gains {
         max_wrench: mw,
     };
     match d.model {
-        Model::Planar3(_) | Model::Planar4(_) => g(150.0, 8.0, 10.0, 400.0, 0.1, 400.0, 500.0, 0.01, 60.0),
+        Model::Planar3(_) | Model::Planar4(_) => {
+            g(150.0, 8.0, 10.0, 400.0, 0.1, 400.0, 500.0, 0.01, 60.0)
+        }
         Model::Shao(_) => g(3.0, 0.3, 5.0, 5.0, 0.1, 10.0, 3.0, 0.05, 3.0),
         Model::Wrist(_) => g(0.5, 0.01, 5.0, 0.5, 0.1, 0.3, 1.0, 0.05, 0.5),
     }
 }
 
 /// The low level's configuration for a scenario at `rate` Hz.
-pub fn low_config<const N: usize, const M: usize>(s: &Scenario, rate: f64) -> Result<low::Config<N, M>, String> {
+pub fn low_config<const N: usize, const M: usize>(
+    s: &Scenario,
+    rate: f64,
+) -> Result<low::Config<N, M>, String> {
     let d = &s.device;
     let dt = 1.0 / rate;
     let (lo, hi, margin, max_speed) = limits(d);
@@ -109,7 +124,8 @@ pub fn low_config<const N: usize, const M: usize>(s: &Scenario, rate: f64) -> Re
         // A cable at zero tension goes slack and its encoder no longer measures the
         // geometry, so the controller keeps every cable at least at the scenario's
         // pretension even where the device's f_min is 0 (Shao's static-workspace condition).
-        bounds: Bounds::uniform(d.tension.f_min.max(s.pretension), d.tension.f_max).map_err(|e| format!("tension bounds: {e}"))?,
+        bounds: Bounds::uniform(d.tension.f_min.max(s.pretension), d.tension.f_max)
+            .map_err(|e| format!("tension bounds: {e}"))?,
         drum_radius: d.winch.drum_radius,
         length_per_count: lpc,
         cable_compliance: 1.0 / d.cable.axial_stiffness,
@@ -161,7 +177,8 @@ pub fn high_config<const N: usize>(s: &Scenario, assist: Assist) -> high::Config
         }
         c
     });
-    let spacing = ((hi.first().copied().unwrap_or(1.0) - lo.first().copied().unwrap_or(0.0)) / 4.0).abs();
+    let spacing =
+        ((hi.first().copied().unwrap_or(1.0) - lo.first().copied().unwrap_or(0.0)) / 4.0).abs();
     high::Config {
         assistance: match assist {
             Assist::None => Assistance::None,
@@ -169,7 +186,11 @@ pub fn high_config<const N: usize>(s: &Scenario, assist: Assist) -> high::Config
             _ => Assistance::Adaptive,
         },
         move_duration: s.patient.reach_time,
-        tunnel: TunnelConfig { stiffness: g.tunnel_stiffness, half_width: g.tunnel_half_width, ..TunnelConfig::default() },
+        tunnel: TunnelConfig {
+            stiffness: g.tunnel_stiffness,
+            half_width: g.tunnel_half_width,
+            ..TunnelConfig::default()
+        },
         adaptive: AdaptiveConfig {
             basis: if time { Basis::Time } else { Basis::Position },
             centres,
@@ -221,8 +242,21 @@ pub struct Rig<Pl, R, const N: usize, const M: usize> {
 
 impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize> Rig<Pl, R, N, M> {
     /// Builds the loops for `scenario` around `plant` and arms the low level.
-    pub fn new(scenario: &Scenario, plant: Pl, robot: R, assist: Assist, rate: f64) -> Result<Self, String> {
-        Self::with_configs(scenario, plant, robot, assist, low_config::<N, M>(scenario, rate)?, high_config::<N>(scenario, assist))
+    pub fn new(
+        scenario: &Scenario,
+        plant: Pl,
+        robot: R,
+        assist: Assist,
+        rate: f64,
+    ) -> Result<Self, String> {
+        Self::with_configs(
+            scenario,
+            plant,
+            robot,
+            assist,
+            low_config::<N, M>(scenario, rate)?,
+            high_config::<N>(scenario, assist),
+        )
     }
 
     /// Like [`Rig::new`] with explicit configurations.
@@ -243,14 +277,30 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
             high,
             assist,
             dt: 1.0 / rate,
-            sensors: sim::Sensors { step: 0, time: 0.0, encoder_counts: [0; M], tension: [0.0; M], tension_valid: false, slider_counts: 0 },
+            sensors: sim::Sensors {
+                step: 0,
+                time: 0.0,
+                encoder_counts: [0; M],
+                tension: [0.0; M],
+                tension_valid: false,
+                slider_counts: 0,
+            },
             step: 0,
-            command: Command { seq: 0, wrench: SVector::zeros() },
+            command: Command {
+                seq: 0,
+                wrench: SVector::zeros(),
+            },
             high_running: true,
             extra: SVector::zeros(),
             high_alive: true,
         };
-        rig.sensors = rig.plant.step(&sim::Command::torques([scenario.pretension * rig.low.config().drum_radius; M]), rig.dt).map_err(|e| e.to_string())?;
+        rig.sensors = rig
+            .plant
+            .step(
+                &sim::Command::torques([scenario.pretension * rig.low.config().drum_radius; M]),
+                rig.dt,
+            )
+            .map_err(|e| e.to_string())?;
         let out = rig.low.step(&Input {
             encoder_counts: rig.sensors.encoder_counts,
             encoder_seq: 0,
@@ -266,7 +316,8 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
 
     /// Starts reach `movement` to `target` (for both the high level and the patient).
     pub fn set_target(&mut self, movement: usize, target: SVector<f64, N>) {
-        self.high.set_target(self.assist.slot(movement), self.low.pose(), target);
+        self.high
+            .set_target(self.assist.slot(movement), self.low.pose(), target);
         let mut t = [0.0; N];
         for (d, s) in t.iter_mut().zip(target.iter()) {
             *d = *s;
@@ -279,8 +330,13 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
         self.step += 1;
         let running = matches!(self.low.state(), low::State::Running | low::State::Armed);
         let high = if self.high_alive && running && self.high_running {
-            let h = self.high.step(&self.low.pose(), &self.low.velocity(), self.dt);
-            self.command = Command { seq: h.command.seq, wrench: h.command.wrench + self.extra };
+            let h = self
+                .high
+                .step(&self.low.pose(), &self.low.velocity(), self.dt);
+            self.command = Command {
+                seq: h.command.seq,
+                wrench: h.command.wrench + self.extra,
+            };
             Some(h)
         } else {
             None
@@ -299,9 +355,19 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
         }
         self.sensors = self
             .plant
-            .step(&sim::Command { motor_torque: torque, slider_position: slider }, self.dt)
+            .step(
+                &sim::Command {
+                    motor_torque: torque,
+                    slider_position: slider,
+                },
+                self.dt,
+            )
             .map_err(|e| e.to_string())?;
-        Ok(Record { low: out, high, truth: self.plant.true_state() })
+        Ok(Record {
+            low: out,
+            high,
+            truth: self.plant.true_state(),
+        })
     }
 }
 
@@ -342,7 +408,9 @@ pub struct WallTrace {
 impl WallTrace {
     /// The samples as CSV.
     pub fn csv(&self) -> String {
-        let mut s = String::from("t_s,x_m,y_m,f1_n,f2_n,f3_n,f4_n,cmd1_n,cmd2_n,cmd3_n,cmd4_n,fx_req_n,fy_req_n,fx_n,fy_n,scale\n");
+        let mut s = String::from(
+            "t_s,x_m,y_m,f1_n,f2_n,f3_n,f4_n,cmd1_n,cmd2_n,cmd3_n,cmd4_n,fx_req_n,fy_req_n,fx_n,fy_n,scale\n",
+        );
         for p in &self.samples {
             s.push_str(&format!(
                 "{:.4},{:.6},{:.6},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.4}\n",
@@ -379,16 +447,30 @@ pub fn wall_trace(base: &Scenario, force_scaling: bool) -> Result<WallTrace, Str
     let mut low = low_config::<2, 4>(&s, 1000.0)?;
     low.force_scaling = force_scaling;
     let mut high = high_config::<2>(&s, Assist::None);
-    high.wall = Some(controller::high::VirtualWall::new(SVector::<f64, 2>::new(0.0, 1.0), 0.150, 3000.0));
+    high.wall = Some(controller::high::VirtualWall::new(
+        SVector::<f64, 2>::new(0.0, 1.0),
+        0.150,
+        3000.0,
+    ));
     high.max_wrench = 1e4;
     let mut rig = Rig::with_configs(&s, plant, robot, Assist::None, low, high)?;
     rig.set_target(0, SVector::<f64, 2>::new(0.08, 0.22));
     let f_max = s.device.tension.f_max;
-    let mut out = WallTrace { force_scaling, samples: Vec::new(), saturated_periods: 0, worst_direction_error_deg: 0.0, max_unwanted_fx: 0.0 };
+    let mut out = WallTrace {
+        force_scaling,
+        samples: Vec::new(),
+        saturated_periods: 0,
+        worst_direction_error_deg: 0.0,
+        max_unwanted_fx: 0.0,
+    };
     for k in 0..7000 {
         let rec = rig.step()?;
         if rec.low.state != low::State::Running {
-            return Err(format!("the controller left Running at t = {} s: {:?}", k as f64 * rig.dt, rec.low.fault));
+            return Err(format!(
+                "the controller left Running at t = {} s: {:?}",
+                k as f64 * rig.dt,
+                rec.low.fault
+            ));
         }
         let q = SVector::<f64, 2>::from(rec.truth.pose);
         let w = robot.kinematics(&q).map_err(|e| e.to_string())?.structure;
@@ -396,14 +478,21 @@ pub fn wall_trace(base: &Scenario, force_scaling: bool) -> Result<WallTrace, Str
         let req = rec.low.requested;
         if rec.low.tensions.iter().any(|t| *t >= f_max - 1e-6) && req.norm() > 10.0 {
             out.saturated_periods += 1;
-            let err = (exerted.x.atan2(-exerted.y) - req.x.atan2(-req.y)).abs().to_degrees();
+            let err = (exerted.x.atan2(-exerted.y) - req.x.atan2(-req.y))
+                .abs()
+                .to_degrees();
             out.worst_direction_error_deg = out.worst_direction_error_deg.max(err);
             out.max_unwanted_fx = out.max_unwanted_fx.max(exerted.x.abs());
         }
         out.samples.push(WallSample {
             t: k as f64 * rig.dt,
             pos: rec.truth.pose,
-            commanded: [rec.low.tensions[0], rec.low.tensions[1], rec.low.tensions[2], rec.low.tensions[3]],
+            commanded: [
+                rec.low.tensions[0],
+                rec.low.tensions[1],
+                rec.low.tensions[2],
+                rec.low.tensions[3],
+            ],
             tension: rec.truth.tension,
             requested: [req.x, req.y],
             exerted: [exerted.x, exerted.y],

@@ -17,11 +17,17 @@ use sim::{Plant, Scenario, Sophia4Plant};
 use tension::device::Model;
 
 fn scenario() -> Scenario {
-    Scenario::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/centre-out-impaired.toml")).unwrap()
+    Scenario::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/centre-out-impaired.toml"
+    ))
+    .unwrap()
 }
 
 fn rig(s: &Scenario, assist: Assist) -> Rig<Sophia4Plant, Sophia4, 2, 4> {
-    let Model::Planar4(robot) = s.device.model else { panic!("not Sophia-4") };
+    let Model::Planar4(robot) = s.device.model else {
+        panic!("not Sophia-4")
+    };
     let plant = match sim::AnyPlant::from_scenario(s).unwrap() {
         sim::AnyPlant::Sophia4(p) => p,
         _ => panic!("not a Sophia-4 plant"),
@@ -34,7 +40,11 @@ fn step(r: &mut Rig<Sophia4Plant, Sophia4, 2, 4>, s: &Scenario) -> Record<2, 4> 
     let rec = r.step().unwrap();
     let lo = s.device.tension.f_min.max(s.pretension);
     for t in rec.low.tensions.iter() {
-        assert!(*t >= lo - 1e-9 && *t <= s.device.tension.f_max + 1e-9, "commanded tension {t} outside [{lo}, {}]", s.device.tension.f_max);
+        assert!(
+            *t >= lo - 1e-9 && *t <= s.device.tension.f_max + 1e-9,
+            "commanded tension {t} outside [{lo}, {}]",
+            s.device.tension.f_max
+        );
     }
     rec
 }
@@ -54,19 +64,46 @@ fn wall_force_scaling_keeps_direction_and_clamping_does_not() {
         let lo = s.device.tension.f_min.max(s.pretension);
         for p in &trace.samples {
             for t in p.commanded {
-                assert!(t >= lo - 1e-9 && t <= s.device.tension.f_max + 1e-9, "commanded tension {t}");
+                assert!(
+                    t >= lo - 1e-9 && t <= s.device.tension.f_max + 1e-9,
+                    "commanded tension {t}"
+                );
             }
         }
         std::fs::write(out_dir().join(name), trace.csv()).unwrap();
     }
-    let (scaled_err, scaled_fx, n1) = (scaled.worst_direction_error_deg, scaled.max_unwanted_fx, scaled.saturated_periods);
-    let (clamped_err, clamped_fx, n2) = (clamped.worst_direction_error_deg, clamped.max_unwanted_fx, clamped.saturated_periods);
-    println!("wall, force scaling: {n1} saturated periods, worst direction error {scaled_err:.3}°, largest |fx| {scaled_fx:.2} N");
-    println!("wall, per-cable clamp: {n2} saturated periods, worst direction error {clamped_err:.3}°, largest |fx| {clamped_fx:.2} N");
-    assert!(n1 > 100 && n2 > 100, "the cables must actually saturate ({n1}, {n2} periods)");
-    assert!(scaled_err < 1.0, "with force scaling the direction error stays below 1°: {scaled_err}°");
-    assert!(clamped_err > 1.0, "without it the error grows past 1°: {clamped_err}°");
-    assert!(clamped_fx > 2.0 * scaled_fx.max(0.5), "an unwanted x force appears without scaling");
+    let (scaled_err, scaled_fx, n1) = (
+        scaled.worst_direction_error_deg,
+        scaled.max_unwanted_fx,
+        scaled.saturated_periods,
+    );
+    let (clamped_err, clamped_fx, n2) = (
+        clamped.worst_direction_error_deg,
+        clamped.max_unwanted_fx,
+        clamped.saturated_periods,
+    );
+    println!(
+        "wall, force scaling: {n1} saturated periods, worst direction error {scaled_err:.3}°, largest |fx| {scaled_fx:.2} N"
+    );
+    println!(
+        "wall, per-cable clamp: {n2} saturated periods, worst direction error {clamped_err:.3}°, largest |fx| {clamped_fx:.2} N"
+    );
+    assert!(
+        n1 > 100 && n2 > 100,
+        "the cables must actually saturate ({n1}, {n2} periods)"
+    );
+    assert!(
+        scaled_err < 1.0,
+        "with force scaling the direction error stays below 1°: {scaled_err}°"
+    );
+    assert!(
+        clamped_err > 1.0,
+        "without it the error grows past 1°: {clamped_err}°"
+    );
+    assert!(
+        clamped_fx > 2.0 * scaled_fx.max(0.5),
+        "an unwanted x force appears without scaling"
+    );
 }
 
 /// Runs the centre-out exercise; returns per-reach final errors (m) and mean assistance (N).
@@ -85,7 +122,12 @@ fn centre_out(raise_strength_after: Option<usize>, assist: Assist) -> (Vec<f64>,
         let mut last = None;
         for _ in 0..per_reach {
             let rec = step(&mut r, &s);
-            assert_eq!(rec.low.state, State::Running, "reach {m}: {:?}", rec.low.fault);
+            assert_eq!(
+                rec.low.state,
+                State::Running,
+                "reach {m}: {:?}",
+                rec.low.fault
+            );
             sum += rec.high.map_or(0.0, |h| h.assistance);
             last = Some(rec);
         }
@@ -106,21 +148,48 @@ fn impaired_patient_completes_centre_out_and_assistance_fades_when_strength_retu
         worst(&errors) * 1e3,
         worst(&unassisted) * 1e3
     );
-    assert!(worst(&errors) < worst(&unassisted), "assistance must help the impaired patient");
-    println!("centre-out, strength 30%: final errors (mm) {:?}", errors.iter().map(|e| (e * 1e4).round() / 10.0).collect::<Vec<_>>());
-    println!("  mean assistance per reach (N) {:?}", assist.iter().map(|a| (a * 100.0).round() / 100.0).collect::<Vec<_>>());
+    assert!(
+        worst(&errors) < worst(&unassisted),
+        "assistance must help the impaired patient"
+    );
+    println!(
+        "centre-out, strength 30%: final errors (mm) {:?}",
+        errors
+            .iter()
+            .map(|e| (e * 1e4).round() / 10.0)
+            .collect::<Vec<_>>()
+    );
+    println!(
+        "  mean assistance per reach (N) {:?}",
+        assist
+            .iter()
+            .map(|a| (a * 100.0).round() / 100.0)
+            .collect::<Vec<_>>()
+    );
     assert_eq!(errors.len(), 16);
     for (i, e) in errors.iter().enumerate() {
-        assert!(*e < 0.005, "reach {i}: final error {:.2} mm ≥ 5 mm", e * 1e3);
+        assert!(
+            *e < 0.005,
+            "reach {i}: final error {:.2} mm ≥ 5 mm",
+            e * 1e3
+        );
     }
     // Strength back to 100% after the first 8 reaches.
     let (_, assist_raised) = centre_out(Some(8), Assist::Adaptive);
     let before: f64 = assist_raised[4..8].iter().sum::<f64>() / 4.0;
     let after: f64 = assist_raised[12..16].iter().sum::<f64>() / 4.0;
     let same_tail: f64 = assist[12..16].iter().sum::<f64>() / 4.0;
-    println!("  strength raised after reach 8: mean assistance over reaches 5-8 {before:.2} N, over 13-16 {after:.2} N (still impaired: {same_tail:.2} N)");
-    assert!(after < before, "assistance must fall once the patient is strong ({before:.2} -> {after:.2} N)");
-    assert!(after < same_tail, "and fall below what the impaired patient still gets ({after:.2} vs {same_tail:.2} N)");
+    println!(
+        "  strength raised after reach 8: mean assistance over reaches 5-8 {before:.2} N, over 13-16 {after:.2} N (still impaired: {same_tail:.2} N)"
+    );
+    assert!(
+        after < before,
+        "assistance must fall once the patient is strong ({before:.2} -> {after:.2} N)"
+    );
+    assert!(
+        after < same_tail,
+        "and fall below what the impaired patient still gets ({after:.2} vs {same_tail:.2} N)"
+    );
 }
 
 #[test]
@@ -137,10 +206,18 @@ fn low_level_is_in_safehold_within_3_periods_when_the_high_level_stops() {
         periods += 1;
         let rec = step(&mut r, &s);
         if rec.low.state == State::SafeHold {
-            assert!(rec.low.exerted.norm() < 1e-6, "SafeHold exerts no assistance: {}", rec.low.exerted);
+            assert!(
+                rec.low.exerted.norm() < 1e-6,
+                "SafeHold exerts no assistance: {}",
+                rec.low.exerted
+            );
             break;
         }
-        assert!(periods < 3, "still {:?} after {periods} periods", rec.low.state);
+        assert!(
+            periods < 3,
+            "still {:?} after {periods} periods",
+            rec.low.state
+        );
     }
     println!("SafeHold after {periods} silent periods");
     assert!(periods <= 3);
@@ -148,6 +225,9 @@ fn low_level_is_in_safehold_within_3_periods_when_the_high_level_stops() {
     for _ in 0..2000 {
         let rec = step(&mut r, &s);
         assert_eq!(rec.low.state, State::SafeHold);
-        assert!(rec.truth.slack.iter().all(|s| !s), "a cable went slack in SafeHold");
+        assert!(
+            rec.truth.slack.iter().all(|s| !s),
+            "a cable went slack in SafeHold"
+        );
     }
 }

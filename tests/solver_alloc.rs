@@ -1,6 +1,7 @@
 //! Zero heap allocations over 100 000 core tension solves (every family, every method,
 //! with and without force scaling, feasible and infeasible cases).
-#![allow(unsafe_code)]
+#![allow(unsafe_code)] // the counting global allocator
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -156,20 +157,38 @@ fn zero_allocations_over_100k_core_solves() {
             0.0,
         );
         if let Ok(k) = shao.kinematics(&qs) {
-            psh.push((k.structure, shao.holding_wrench(&qs).unwrap() + extra.push(0.0) * 0.02));
+            psh.push((
+                k.structure,
+                shao.holding_wrench(&qs).unwrap() + extra.push(0.0) * 0.02,
+            ));
         }
         let qw = SVector::<f64, 2>::new(
             (-80.0 + 160.0 * t) * deg,
             (-80.0 + 160.0 * ((3.0 * t) % 1.0)) * deg,
         );
         if let Ok(k) = wrist.kinematics(&qw) {
-            pw.push((k.structure, wrist.holding_wrench(&qw).unwrap() + extra * 0.02));
+            pw.push((
+                k.structure,
+                wrist.holding_wrench(&qw).unwrap() + extra * 0.02,
+            ));
         }
     }
-    let b4 = [Bounds::<4>::uniform(1.0, 30.0).unwrap(), Bounds::lower(1.0).unwrap()];
-    let b3 = [Bounds::<3>::uniform(1.0, 30.0).unwrap(), Bounds::lower(1.0).unwrap()];
-    let bsh = [Bounds::<4>::uniform(0.1, 3.0).unwrap(), Bounds::lower(0.1).unwrap()];
-    let bw = [Bounds::<3>::uniform(2.0, 60.0).unwrap(), Bounds::lower(2.0).unwrap()];
+    let b4 = [
+        Bounds::<4>::uniform(1.0, 30.0).unwrap(),
+        Bounds::lower(1.0).unwrap(),
+    ];
+    let b3 = [
+        Bounds::<3>::uniform(1.0, 30.0).unwrap(),
+        Bounds::lower(1.0).unwrap(),
+    ];
+    let bsh = [
+        Bounds::<4>::uniform(0.1, 3.0).unwrap(),
+        Bounds::lower(0.1).unwrap(),
+    ];
+    let bw = [
+        Bounds::<3>::uniform(2.0, 60.0).unwrap(),
+        Bounds::lower(2.0).unwrap(),
+    ];
     let f_min3 = SVector::<f64, 3>::repeat(1.0);
     let objectives = [Objective::MinNorm, Objective::MinSum];
     let scalings = [Scaling::Off, Scaling::Largest];
@@ -211,6 +230,9 @@ fn zero_allocations_over_100k_core_solves() {
     });
     println!("{solves} solves, {ok} feasible, {allocations} allocations");
     assert!(solves >= 100_000);
-    assert!(ok > solves / 4 && ok < solves, "a mix of feasible and infeasible cases");
+    assert!(
+        ok > solves / 4 && ok < solves,
+        "a mix of feasible and infeasible cases"
+    );
     assert_eq!(allocations, 0, "core solvers allocated");
 }

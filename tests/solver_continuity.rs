@@ -10,6 +10,7 @@
 //! where the binding pair of bounds switches that point can jump (the LP `max s` has a
 //! whole edge of optima there). This is inherent to the *largest* s (the exerted force
 //! does not jump); the test shows it happens only with s < 1 and reports how often.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use cdpr_core::CableRobot;
 use cdpr_core::planar::{Exit, Sophia4};
@@ -48,6 +49,9 @@ fn wrench(r: &Sophia4, p: &Vector2<f64>) -> SVector<f64, 2> {
     g + Vector2::new(-k * p.x - 15.0 * p.y, -k * p.y + 15.0 * p.x)
 }
 
+/// Tensions, exerted force, scale and active set at one pose.
+type Step = (SVector<f64, 4>, SVector<f64, 2>, f64, [Active; 4]);
+
 #[derive(Default)]
 struct Walk {
     /// Largest tension jump / step over steps with s = 1 at both ends (N/m).
@@ -73,7 +77,7 @@ fn walk(r: &Sophia4, b: &Bounds<4>, a: Vector2<f64>, z: Vector2<f64>, steps: usi
         min_scale: 1.0,
         ..Walk::default()
     };
-    let mut prev: Option<(SVector<f64, 4>, SVector<f64, 2>, f64, [Active; 4])> = None;
+    let mut prev: Option<Step> = None;
     for i in 0..=steps {
         let p = a + (z - a) * (i as f64 / steps as f64);
         let k = r.kinematics(&p).unwrap();
@@ -177,7 +181,10 @@ fn min_norm_tensions_are_lipschitz_along_lines() {
     );
     // The paths do cross changes of the active cable set (where the nearest-pair method
     // would jump) and do reach force scaling.
-    assert!(total_changes >= 10, "only {total_changes} active-set changes");
+    assert!(
+        total_changes >= 10,
+        "only {total_changes} active-set changes"
+    );
     assert!(total_scaled_steps > 1000);
     // Tension jumps under scaling are isolated events, not the rule.
     assert!(total_scaled_jumps * 100 <= total_scaled_steps);

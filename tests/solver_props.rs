@@ -21,6 +21,7 @@
 //! valid solution needs tensions above 10⁴ × the bounds (ill-conditioned, beyond Clarabel's
 //! accuracy without equilibration). The run asserts each skip class stays below 1 % (0.1 %
 //! for the last two). The seed is fixed; `SOLVER_PROPS_RANDOM=1` draws a fresh one.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use std::cell::RefCell;
 
@@ -119,7 +120,10 @@ fn valid<const N: usize, const M: usize>(
         "residual {res:e} vs scale {scale:e}"
     );
     for ((x, lo), hi) in t.iter().zip(b.min.iter()).zip(b.max.iter()) {
-        prop_assert!(*x >= *lo && *x <= *hi, "bound violated: {lo} <= {x} <= {hi}");
+        prop_assert!(
+            *x >= *lo && *x <= *hi,
+            "bound violated: {lo} <= {x} <= {hi}"
+        );
     }
     prop_assert!((0.0..=1.0).contains(&sol.scale));
     Ok(())
@@ -176,7 +180,10 @@ fn check<const N: usize, const M: usize>(
     }
     let (tight, relaxed) = classify(w, f, b, false);
     prop_assert!(!tight || norm.is_ok(), "feasible with tighter bounds only");
-    prop_assert!(relaxed || norm.is_err(), "infeasible with looser bounds only");
+    prop_assert!(
+        relaxed || norm.is_err(),
+        "infeasible with looser bounds only"
+    );
 
     let qp = refs.get(Problem::MinNorm, upper).solve_static(w, f, b);
     let lp = refs.get(Problem::MinSum, upper).solve_static(w, f, b);
@@ -186,7 +193,7 @@ fn check<const N: usize, const M: usize>(
             // Only acceptable near the boundary (reported).
             st.reference_failed += 1;
             prop_assert!(
-                !(tight || !relaxed),
+                !tight && relaxed,
                 "clarabel failed on a clear case: {q:?} {l:?}"
             );
             return Ok(());
@@ -203,7 +210,9 @@ fn check<const N: usize, const M: usize>(
             )));
         };
         let Outcome::Solved(rl) = &lp else {
-            return Err(TestCaseError::fail("clarabel LP infeasible, clearly feasible"));
+            return Err(TestCaseError::fail(
+                "clarabel LP infeasible, clearly feasible",
+            ));
         };
         let rqv = SVector::<f64, M>::from_column_slice(&rq.tensions);
         let rel = inf_norm(&(cn.tensions - rqv)) / inf_norm(&rqv).max(1e-9);
@@ -248,8 +257,16 @@ fn check<const N: usize, const M: usize>(
             "core: {norm:?}"
         );
         prop_assert!(matches!(sum, Err(SolveError::Infeasible(_))));
-        prop_assert_eq!(&qp, &Outcome::Infeasible, "clarabel QP solved a clearly infeasible case");
-        prop_assert_eq!(&lp, &Outcome::Infeasible, "clarabel LP solved a clearly infeasible case");
+        prop_assert_eq!(
+            &qp,
+            &Outcome::Infeasible,
+            "clarabel QP solved a clearly infeasible case"
+        );
+        prop_assert_eq!(
+            &lp,
+            &Outcome::Infeasible,
+            "clarabel LP solved a clearly infeasible case"
+        );
     } else {
         st.near_boundary += 1;
     }
@@ -274,7 +291,7 @@ fn check<const N: usize, const M: usize>(
         Ok(o) => o,
         Err(e) => {
             st.reference_failed += 1;
-            prop_assert!(!(tight || !relaxed), "clarabel max-scale failed: {e}");
+            prop_assert!(!tight && relaxed, "clarabel max-scale failed: {e}");
             return Ok(());
         }
     };
@@ -319,17 +336,13 @@ fn bounds_strategy<const M: usize>(
 
 /// Extra wrench: zero a quarter of the time (pure holding), otherwise random.
 fn extra<const N: usize>(size: f64) -> impl Strategy<Value = SVector<f64, N>> {
-    (
-        proptest::collection::vec(-size..size, N),
-        0..4u8,
-    )
-        .prop_map(|(v, z)| {
-            if z == 0 {
-                SVector::zeros()
-            } else {
-                SVector::from_column_slice(&v)
-            }
-        })
+    (proptest::collection::vec(-size..size, N), 0..4u8).prop_map(|(v, z)| {
+        if z == 0 {
+            SVector::zeros()
+        } else {
+            SVector::from_column_slice(&v)
+        }
+    })
 }
 
 fn run_family<S, F, const N: usize, const M: usize>(name: &str, strategy: S, build: F)
@@ -382,13 +395,28 @@ where
         st.scaled_near_boundary * 100 <= compared,
         "{name}: too many near-boundary cases (scaled)"
     );
-    assert!(st.rank_deficient * 1000 <= st.cases, "{name}: rank deficiency");
-    assert!(st.extreme_tensions * 1000 <= st.cases, "{name}: extreme tensions");
+    assert!(
+        st.rank_deficient * 1000 <= st.cases,
+        "{name}: rank deficiency"
+    );
+    assert!(
+        st.extreme_tensions * 1000 <= st.cases,
+        "{name}: extreme tensions"
+    );
     assert!(st.model_rejected * 1000 <= u64::from(CASES));
     // Both outcomes must be well represented.
-    assert!(st.feasible * 10 >= compared, "{name}: too few feasible cases");
-    assert!(st.infeasible * 20 >= compared, "{name}: too few infeasible cases");
-    assert!(st.scaled_partial * 50 >= compared, "{name}: too few scaled cases");
+    assert!(
+        st.feasible * 10 >= compared,
+        "{name}: too few feasible cases"
+    );
+    assert!(
+        st.infeasible * 20 >= compared,
+        "{name}: too few infeasible cases"
+    );
+    assert!(
+        st.scaled_partial * 50 >= compared,
+        "{name}: too few scaled cases"
+    );
 }
 
 #[test]
@@ -399,7 +427,12 @@ fn sophia4_core_equals_clarabel() {
         0.0..1.0f64,
     );
     let pose = (-0.6..0.6f64, -0.45..0.45f64);
-    let strategy = (exits, pose, extra::<2>(15.0), bounds_strategy::<4>((0.2, 5.0), (2.0, 60.0)));
+    let strategy = (
+        exits,
+        pose,
+        extra::<2>(15.0),
+        bounds_strategy::<4>((0.2, 5.0), (2.0, 60.0)),
+    );
     run_family("sophia-4", strategy, |(d, (x, y), e, b)| {
         let (ex, mass, tilt) = d;
         let nominal = [(-0.2, -0.3), (0.2, -0.3), (0.45, 0.3), (-0.45, 0.3)];
@@ -426,7 +459,12 @@ fn sophia3_core_equals_clarabel() {
         0.0..1.0f64,
     );
     let pose = (-0.6..0.6f64, -0.45..0.45f64);
-    let strategy = (design, pose, extra::<2>(15.0), bounds_strategy::<3>((0.2, 5.0), (2.0, 60.0)));
+    let strategy = (
+        design,
+        pose,
+        extra::<2>(15.0),
+        bounds_strategy::<3>((0.2, 5.0), (2.0, 60.0)),
+    );
     run_family("sophia-3", strategy, |(d, (x, y), e, b)| {
         let (ex, (sy, x_min, x_max), mass, tilt) = d;
         let exits = [
@@ -460,7 +498,12 @@ fn shao_core_equals_clarabel() {
         (0.0..45.0f64, 0.0..45.0f64, 0.5..2.0f64),
     );
     let pose = (-80.0..80.0f64, -80.0..80.0f64, -20.0..20.0f64);
-    let strategy = (design, pose, extra::<3>(1.0), bounds_strategy::<4>((0.05, 1.0), (1.0, 20.0)));
+    let strategy = (
+        design,
+        pose,
+        extra::<3>(1.0),
+        bounds_strategy::<4>((0.05, 1.0), (1.0, 20.0)),
+    );
     run_family("shao", strategy, move |(d, (a, bt, g), e, b)| {
         let ((rr, r, h), (e1, e2, e3, e4), (theta, phi, load)) = d;
         let exo = ShaoExo::new(ShaoParams {
@@ -491,7 +534,12 @@ fn wrist_core_equals_clarabel() {
         proptest::collection::vec(-1.0..1.0f64, 3),
     );
     let pose = (-80.0..80.0f64, -80.0..80.0f64);
-    let strategy = (design, pose, extra::<2>(1.0), bounds_strategy::<3>((1.0, 10.0), (10.0, 300.0)));
+    let strategy = (
+        design,
+        pose,
+        extra::<2>(1.0),
+        bounds_strategy::<3>((1.0, 10.0), (10.0, 300.0)),
+    );
     run_family("wrist", strategy, move |(d, (tx, ty), e, b)| {
         let ((ra, rb, h, hb), (mass, com), g) = d;
         let wr = Wrist::new(WristParams {

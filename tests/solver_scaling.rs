@@ -3,6 +3,7 @@
 //! f_max bends the exerted force (an unwanted x component appears); with scaling the whole
 //! tension vector is scaled, so the exerted force keeps the requested direction, f_min
 //! holds, and no single cable is clamped.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use cdpr_core::CableRobot;
 use cdpr_core::planar::{Exit, Sophia4};
@@ -83,7 +84,10 @@ fn scaling_keeps_the_force_direction_into_a_virtual_wall() {
     );
     assert!(saturated > 20, "the path must reach saturation");
     assert!(last_s < 0.5);
-    assert!(worst_clamped.to_degrees() > 1.0, "clamping should bend the force");
+    assert!(
+        worst_clamped.to_degrees() > 1.0,
+        "clamping should bend the force"
+    );
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! Sophia-3's explicit formula (eq 3 of the Sophia paper) equals the kernel-line
 //! minimum-norm solver (eq 2 without upper bound) wherever the kernel is strictly positive,
 //! and is refused (with its reason) where it is not.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use cdpr_core::CableRobot;
 use cdpr_core::planar::{Exit, Sophia3};

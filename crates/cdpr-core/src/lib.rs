@@ -17,7 +17,10 @@
 //! * [`shao::ShaoExo`]: the 4-cable spherical-joint shoulder exoskeleton (Shao et al.);
 //! * [`wrist::Wrist`]: the 3-cable universal-joint wrist prosthesis (Sanjuan et al.).
 #![cfg_attr(not(feature = "std"), no_std)]
-#![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod error;
 pub mod math;

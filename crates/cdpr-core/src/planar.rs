@@ -45,7 +45,8 @@ impl Exit {
     pub fn position(&self, p: &Vector2<f64>) -> Vector2<f64> {
         match *self {
             Exit::Fixed { x, y } => Vector2::new(x, y),
-            Exit::Slider { y, x_min, x_max } => Vector2::new(p.x.clamp(x_min, x_max), y),
+            // max/min, not clamp: clamp carries a panic path.
+            Exit::Slider { y, x_min, x_max } => Vector2::new(p.x.max(x_min).min(x_max), y),
         }
     }
 

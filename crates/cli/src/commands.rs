@@ -344,8 +344,16 @@ fn report_json(r: &tension::dispatch::Report) -> serde_json::Value {
 pub fn solve(o: &SolveOptions) -> Result<()> {
     use cdpr_core::solve::Scaling;
     let d = load_device(o.device)?;
-    let f_max = if o.no_upper { f64::INFINITY } else { d.tension.f_max };
-    let scaling = if o.scale { Scaling::Largest } else { Scaling::Off };
+    let f_max = if o.no_upper {
+        f64::INFINITY
+    } else {
+        d.tension.f_max
+    };
+    let scaling = if o.scale {
+        Scaling::Largest
+    } else {
+        Scaling::Off
+    };
     let mut dispatcher = tension::dispatch::Dispatcher::new();
     let mut one = |q: &[f64], w: Option<&[f64]>| -> Result<tension::dispatch::Report> {
         Ok(dispatcher.solve_model(&d.model, q, w, d.tension.f_min, f_max, o.method, scaling)?)
@@ -363,11 +371,16 @@ pub fn solve(o: &SolveOptions) -> Result<()> {
                 r.scale
             );
         } else {
-            println!("pose {}: infeasible: {}", fmt_vec(q, 4), r.reason.clone().unwrap_or_default());
+            println!(
+                "pose {}: infeasible: {}",
+                fmt_vec(q, 4),
+                r.reason.clone().unwrap_or_default()
+            );
         }
     };
     if let Some(file) = o.poses {
-        let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+        let text = std::fs::read_to_string(file)
+            .with_context(|| format!("cannot read {}", file.display()))?;
         let np = d.model.pose_coords().iter().filter(|c| !c.optional).count();
         let nq = d.model.pose_coords().len();
         let nw = d.model.wrench_coords().len();
@@ -399,7 +412,10 @@ pub fn solve(o: &SolveOptions) -> Result<()> {
             // A pose the model rejects is reported on its line; the others go on.
             match one(&q, w.as_deref()) {
                 Ok(r) => print(&r, &q),
-                Err(e) => print(&tension::dispatch::Report::infeasible(o.method, format!("{e:#}")), &q),
+                Err(e) => print(
+                    &tension::dispatch::Report::infeasible(o.method, format!("{e:#}")),
+                    &q,
+                ),
             }
         }
         return Ok(());

@@ -23,7 +23,9 @@ where
     };
     let (top, bottom) = root.split_vertically(330);
     let ys: Vec<f64> = t.samples.iter().map(|s| s.pos[1] * 1e3).collect();
-    let (y0, y1) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(*v), a.1.max(*v)));
+    let (y0, y1) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+        (a.0.min(*v), a.1.max(*v))
+    });
     let colours = [RED, BLUE, GREEN, MAGENTA];
     let mut c = ChartBuilder::on(&top)
         .caption(title, ("sans-serif", 18))
@@ -32,35 +34,66 @@ where
         .y_label_area_size(60)
         .build_cartesian_2d(y0..y1, 0.0..f_max * 1.1)
         .map_err(err)?;
-    c.configure_mesh().x_desc("handle y (mm); wall at 150 mm").y_desc("cable tension (N)").draw().map_err(err)?;
+    c.configure_mesh()
+        .x_desc("handle y (mm); wall at 150 mm")
+        .y_desc("cable tension (N)")
+        .draw()
+        .map_err(err)?;
     for (i, col) in colours.iter().enumerate() {
-        c.draw_series(LineSeries::new(t.samples.iter().map(|s| (s.pos[1] * 1e3, s.tension[i])), col.stroke_width(2)))
-            .map_err(err)?
-            .label(format!("f{}", i + 1))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+        c.draw_series(LineSeries::new(
+            t.samples.iter().map(|s| (s.pos[1] * 1e3, s.tension[i])),
+            col.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label(format!("f{}", i + 1))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
     }
-    c.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(err)?;
-    let fmin = t.samples.iter().flat_map(|s| [s.exerted[0], s.exerted[1], s.requested[1]]).fold(0.0, f64::min);
-    let fmax = t.samples.iter().flat_map(|s| [s.exerted[0], s.exerted[1]]).fold(0.0, f64::max);
+    c.configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(err)?;
+    let fmin = t
+        .samples
+        .iter()
+        .flat_map(|s| [s.exerted[0], s.exerted[1], s.requested[1]])
+        .fold(0.0, f64::min);
+    let fmax = t
+        .samples
+        .iter()
+        .flat_map(|s| [s.exerted[0], s.exerted[1]])
+        .fold(0.0, f64::max);
     let mut c = ChartBuilder::on(&bottom)
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(60)
         .build_cartesian_2d(y0..y1, (fmin * 1.1 - 1.0)..(fmax * 1.1 + 5.0))
         .map_err(err)?;
-    c.configure_mesh().x_desc("handle y (mm)").y_desc("force on the handle (N)").draw().map_err(err)?;
-    let series: [(&str, RGBColor, Box<dyn Fn(&cdpr::rig::WallSample) -> f64>); 3] = [
-        ("requested Fy", BLACK, Box::new(|s| s.requested[1])),
-        ("exerted Fy", BLUE, Box::new(|s| s.exerted[1])),
-        ("exerted Fx (unwanted)", RED, Box::new(|s| s.exerted[0])),
+    c.configure_mesh()
+        .x_desc("handle y (mm)")
+        .y_desc("force on the handle (N)")
+        .draw()
+        .map_err(err)?;
+    type Pick = fn(&cdpr::rig::WallSample) -> f64;
+    let series: [(&str, RGBColor, Pick); 3] = [
+        ("requested Fy", BLACK, |s| s.requested[1]),
+        ("exerted Fy", BLUE, |s| s.exerted[1]),
+        ("exerted Fx (unwanted)", RED, |s| s.exerted[0]),
     ];
     for (name, col, f) in series {
-        c.draw_series(LineSeries::new(t.samples.iter().map(|s| (s.pos[1] * 1e3, f(s))), col.stroke_width(2)))
-            .map_err(err)?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+        c.draw_series(LineSeries::new(
+            t.samples.iter().map(|s| (s.pos[1] * 1e3, f(s))),
+            col.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label(name)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
     }
-    c.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(err)?;
+    c.configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -76,19 +109,40 @@ pub fn run(scenario: &str, out: &Path) -> Result<()> {
         let t = wall_trace(&s, scaling).map_err(|e| anyhow!(e))?;
         println!(
             "{}: {} periods with a cable at f_max; worst direction error {:.3}°; largest unwanted |Fx| {:.2} N",
-            if scaling { "force scaling      " } else { "per-cable clamping " },
+            if scaling {
+                "force scaling      "
+            } else {
+                "per-cable clamping "
+            },
             t.saturated_periods,
             t.worst_direction_error_deg,
             t.max_unwanted_fx
         );
-        let base = out.join(if scaling { "wall_scaled" } else { "wall_clamped" });
+        let base = out.join(if scaling {
+            "wall_scaled"
+        } else {
+            "wall_clamped"
+        });
         std::fs::write(base.with_extension("csv"), t.csv())?;
         std::fs::write(base.with_extension("json"), serde_json::to_string(&t)?)?;
         let png = base.with_extension("png");
-        draw(&t, BitMapBackend::new(&png, (900, 700)).into_drawing_area(), s.device.tension.f_max)?;
+        draw(
+            &t,
+            BitMapBackend::new(&png, (900, 700)).into_drawing_area(),
+            s.device.tension.f_max,
+        )?;
         let svg = base.with_extension("svg");
-        draw(&t, SVGBackend::new(&svg, (900, 700)).into_drawing_area(), s.device.tension.f_max)?;
-        written.extend([base.with_extension("csv"), base.with_extension("json"), png, svg]);
+        draw(
+            &t,
+            SVGBackend::new(&svg, (900, 700)).into_drawing_area(),
+            s.device.tension.f_max,
+        )?;
+        written.extend([
+            base.with_extension("csv"),
+            base.with_extension("json"),
+            png,
+            svg,
+        ]);
     }
     for w in written {
         println!("wrote {}", w.display());

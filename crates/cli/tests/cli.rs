@@ -133,19 +133,45 @@ fn solve_json_is_feasible_and_exact_and_matches_the_reference() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["feasible"], true);
     assert!(v["residual"].as_f64().unwrap() < 1e-9);
-    let core: Vec<f64> = v["tensions"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    let o = cdpr(&["solve", "-d", "shao-config1", "-p", "10,20", "--method", "qp", "--json"]);
+    let core: Vec<f64> = v["tensions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let o = cdpr(&[
+        "solve",
+        "-d",
+        "shao-config1",
+        "-p",
+        "10,20",
+        "--method",
+        "qp",
+        "--json",
+    ]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let qp: Vec<f64> = v["tensions"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let qp: Vec<f64> = v["tensions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     for (a, b) in core.iter().zip(&qp) {
-        assert!((a - b).abs() < 1e-6 * (1.0 + b.abs()), "core {core:?} vs Clarabel {qp:?}");
+        assert!(
+            (a - b).abs() < 1e-6 * (1.0 + b.abs()),
+            "core {core:?} vs Clarabel {qp:?}"
+        );
     }
     // Beyond f_max: infeasible with a reason, or scaled down with --scale.
-    let o = cdpr(&["solve", "-d", "sophia4", "-p", "0,0.1", "-w", "0,400", "--json"]);
+    let o = cdpr(&[
+        "solve", "-d", "sophia4", "-p", "0,0.1", "-w", "0,400", "--json",
+    ]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["feasible"], false);
     assert!(v["reason"].as_str().unwrap().contains("f_max"));
-    let o = cdpr(&["solve", "-d", "sophia4", "-p", "0,0.1", "-w", "0,400", "--scale", "--json"]);
+    let o = cdpr(&[
+        "solve", "-d", "sophia4", "-p", "0,0.1", "-w", "0,400", "--scale", "--json",
+    ]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let s = v["scale"].as_f64().unwrap();
     assert!(v["feasible"] == true && s > 0.0 && s < 1.0, "{v}");
@@ -157,12 +183,25 @@ fn solve_poses_file_prints_one_line_per_pose_and_reports_bad_poses_in_place() {
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("poses.csv");
     std::fs::write(&f, "# x, y [, fx, fy]\n0,0\n0.1,0.1,3,4\n0.2,-0.3\n").unwrap();
-    let o = cdpr(&["solve", "-d", "sophia4", "--poses", f.to_str().unwrap(), "--json"]);
+    let o = cdpr(&[
+        "solve",
+        "-d",
+        "sophia4",
+        "--poses",
+        f.to_str().unwrap(),
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let lines: Vec<serde_json::Value> = stdout(&o).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lines: Vec<serde_json::Value> = stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     assert_eq!(lines.len(), 3);
     assert_eq!(lines[0]["feasible"], true);
     assert_eq!(lines[1]["feasible"], true);
-    assert_eq!(lines[2]["feasible"], false, "the handle on an exit has a zero-length cable");
+    assert_eq!(
+        lines[2]["feasible"], false,
+        "the handle on an exit has a zero-length cable"
+    );
     assert!(lines[2]["reason"].as_str().unwrap().contains("zero length"));
 }

@@ -36,7 +36,11 @@ fn summary(dir: &Path) -> Value {
 }
 
 fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 #[test]
@@ -52,8 +56,18 @@ fn lockstep_with_the_same_seed_gives_the_same_mcap_message_for_message() {
     assert!(ma.len() > 100_000, "a 3 s log is not {} bytes", ma.len());
     assert!(ma == mb, "same seed, different logs");
     let s = summary(&a);
-    for topic in ["/plant/sensors", "/plant/truth", "/controller/command", "/controller/status", "/hmi/target", "/scene"] {
-        assert!(s["messages"][topic].as_u64().unwrap_or(0) > 0, "no {topic} in the log: {s}");
+    for topic in [
+        "/plant/sensors",
+        "/plant/truth",
+        "/controller/command",
+        "/controller/status",
+        "/hmi/target",
+        "/scene",
+    ] {
+        assert!(
+            s["messages"][topic].as_u64().unwrap_or(0) > 0,
+            "no {topic} in the log: {s}"
+        );
     }
     // Every control period is logged on every per-period topic.
     let n = s["messages"]["/plant/sensors"].as_u64().unwrap();
@@ -70,7 +84,15 @@ fn two_sessions_at_once_do_not_cross() {
     let (a, b) = (out("par-a"), out("par-b"));
     let spawn = |dir: &Path| {
         Command::new(env!("CARGO_BIN_EXE_cdpr"))
-            .args(["session", "--lockstep", "--duration", "2", "--seed", "3", "--out"])
+            .args([
+                "session",
+                "--lockstep",
+                "--duration",
+                "2",
+                "--seed",
+                "3",
+                "--out",
+            ])
             .arg(dir)
             .current_dir(root())
             .output()
@@ -83,7 +105,10 @@ fn two_sessions_at_once_do_not_cross() {
     assert!(ra.status.success(), "{}", text(&ra));
     assert!(rb.status.success(), "{}", text(&rb));
     // Crossed topics would interleave two plants' messages: the logs would differ.
-    assert!(std::fs::read(a.join("session.mcap")).unwrap() == std::fs::read(b.join("session.mcap")).unwrap());
+    assert!(
+        std::fs::read(a.join("session.mcap")).unwrap()
+            == std::fs::read(b.join("session.mcap")).unwrap()
+    );
 }
 
 #[test]
@@ -91,7 +116,15 @@ fn a_prefix_in_use_is_refused_with_a_clear_message() {
     let a = out("prefix-a");
     let prefix = format!("cdpr/test-prefix-{}", std::process::id());
     let mut first = Command::new(env!("CARGO_BIN_EXE_cdpr"))
-        .args(["session", "--lockstep", "--duration", "6", "--prefix", &prefix, "--out"])
+        .args([
+            "session",
+            "--lockstep",
+            "--duration",
+            "6",
+            "--prefix",
+            &prefix,
+            "--out",
+        ])
         .arg(&a)
         .current_dir(root())
         .stdout(std::process::Stdio::null())
@@ -103,10 +136,20 @@ fn a_prefix_in_use_is_refused_with_a_clear_message() {
     while !a.join("session.mcap").exists() && t.elapsed() < Duration::from_secs(30) {
         std::thread::sleep(Duration::from_millis(50));
     }
-    let o = session(&["--lockstep", "--duration", "1", "--prefix", &prefix], &out("prefix-b"));
+    let o = session(
+        &["--lockstep", "--duration", "1", "--prefix", &prefix],
+        &out("prefix-b"),
+    );
     let _ = first.wait();
-    assert!(!o.status.success(), "a second session on a live prefix must be refused");
-    assert!(text(&o).contains("another session with this prefix is running"), "{}", text(&o));
+    assert!(
+        !o.status.success(),
+        "a second session on a live prefix must be refused"
+    );
+    assert!(
+        text(&o).contains("another session with this prefix is running"),
+        "{}",
+        text(&o)
+    );
 }
 
 #[test]
@@ -118,11 +161,17 @@ fn realtime_session_measures_round_trips_and_deadline_misses() {
     let rtt = &s["round_trip_us"];
     assert!(rtt["samples"].as_u64().unwrap() > 2000, "{s}");
     let p50 = rtt["p50"].as_f64().unwrap();
-    assert!(p50 > 0.0 && p50 < 1000.0, "median round trip {p50} µs at 1 kHz");
+    assert!(
+        p50 > 0.0 && p50 < 1000.0,
+        "median round trip {p50} µs at 1 kHz"
+    );
     assert!(s["deadline_misses"].as_u64().is_some());
     let simulated = s["simulated_s"].as_f64().unwrap();
     assert!((simulated - 3.0).abs() < 0.2, "simulated {simulated} s");
-    println!("realtime 3 s: round trip p50 {p50} µs, p99 {} µs, deadline misses {}", rtt["p99"], s["deadline_misses"]);
+    println!(
+        "realtime 3 s: round trip p50 {p50} µs, p99 {} µs, deadline misses {}",
+        rtt["p99"], s["deadline_misses"]
+    );
 }
 
 #[test]
@@ -132,10 +181,22 @@ fn shoulder_and_wrist_sessions_run() {
         let o = session(&["--lockstep", "--device", dev, "--duration", "4"], &d);
         assert!(o.status.success(), "{dev}: {}", text(&o));
         let s = summary(&d);
-        assert!(s["messages"]["/controller/status"].as_u64().unwrap() >= 4000, "{dev}: {s}");
-        let states: Vec<&str> = s["state_changes"].as_array().unwrap().iter().map(|c| c["to"].as_str().unwrap()).collect();
+        assert!(
+            s["messages"]["/controller/status"].as_u64().unwrap() >= 4000,
+            "{dev}: {s}"
+        );
+        let states: Vec<&str> = s["state_changes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["to"].as_str().unwrap())
+            .collect();
         assert!(!states.contains(&"fault"), "{dev}: {states:?}");
-        assert!(text(&o).contains("reached"), "{dev}: no reach completed\n{}", text(&o));
+        assert!(
+            text(&o).contains("reached"),
+            "{dev}: no reach completed\n{}",
+            text(&o)
+        );
     }
 }
 
@@ -153,4 +214,47 @@ fn bad_arguments_are_errors_not_panics() {
         assert!(text(&o).contains(needle), "{args:?}: {}", text(&o));
         assert!(!text(&o).contains("panicked"));
     }
+}
+
+#[test]
+fn services_left_by_a_killed_session_are_cleaned_up() {
+    let a = out("stale-a");
+    let prefix = format!("cdpr/test-stale-{}", std::process::id());
+    let mut first = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args([
+            "session",
+            "--lockstep",
+            "--duration",
+            "30",
+            "--prefix",
+            &prefix,
+            "--out",
+        ])
+        .arg(&a)
+        .current_dir(root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while !a.join("session.mcap").exists() && t.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    // SIGKILL the session and every role process: nothing gets to clean up.
+    let killed = Command::new("pkill")
+        .args(["-9", "-f", &prefix])
+        .status()
+        .unwrap();
+    assert!(
+        killed.success(),
+        "pkill found no process of the first session"
+    );
+    let _ = first.wait();
+    let o = session(
+        &["--lockstep", "--duration", "1", "--prefix", &prefix],
+        &out("stale-b"),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("stale iceoryx2 node"), "{}", text(&o));
 }

@@ -229,6 +229,8 @@ pub struct LowLevel<R, const N: usize, const M: usize> {
     last_command_seq: Option<u32>,
     command_silent: u32,
     last_tensions: SVector<f64, M>,
+    /// W at the pose estimate of this period (computed once, used by every stage).
+    structure: Option<SMatrix<f64, N, M>>,
 }
 
 impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
@@ -250,6 +252,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             last_command_seq: None,
             command_silent: 0,
             last_tensions: cfg.bounds.min,
+            structure: None,
         }
     }
 
@@ -306,14 +309,15 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
 
     /// `1 + f·c` per cable, with the last commanded tensions.
     fn stretch(&self) -> SVector<f64, M> {
-        self.last_tensions.map(|f| 1.0 + f * self.cfg.cable_compliance)
+        self.last_tensions
+            .map(|f| 1.0 + f * self.cfg.cable_compliance)
     }
 
     /// Bounded Gauss–Newton fit of the pose to the measured lengths, from the last estimate.
     fn forward_kinematics(
         &self,
         measured: &SVector<f64, M>,
-    ) -> Result<(SVector<f64, N>, f64), Fault> {
+    ) -> Result<(SVector<f64, N>, f64, SMatrix<f64, N, M>), Fault> {
         let mut q = self.pose;
         let mut rms = f64::INFINITY;
         for _ in 0..self.cfg.fk_iterations.max(1) {
@@ -340,7 +344,8 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             };
             let delta = ch.solve(&(-(j.transpose() * r)));
             q += delta;
-            if delta.norm() < 1e-12 {
+            // 1e-9 (m or rad) is far below any encoder's resolution.
+            if delta.norm() < 1e-9 {
                 break;
             }
         }
@@ -353,14 +358,16 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         if !rms.is_finite() || rms > self.cfg.fk_tolerance || q.iter().any(|v| !v.is_finite()) {
             return Err(Fault::Kinematics { residual: rms });
         }
-        Ok((q, rms))
+        Ok((q, rms, k.structure))
     }
 
     /// The wrench the cables hold without any assistance: the device's own load when
     /// gravity compensation is on, else zero.
     fn base_wrench(&self) -> SVector<f64, N> {
         if self.cfg.gravity_compensation {
-            self.robot.holding_wrench(&self.pose).unwrap_or(SVector::zeros())
+            self.robot
+                .holding_wrench(&self.pose)
+                .unwrap_or(SVector::zeros())
         } else {
             SVector::zeros()
         }
@@ -390,11 +397,11 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
     /// The holding distribution (Armed, SafeHold): the base wrench and no assistance; the
     /// zero wrench if the base cannot be held; `f_min` everywhere if neither can.
     fn pretension(&self) -> SVector<f64, M> {
-        let Ok(k) = self.robot.kinematics(&self.pose) else {
+        let Some(w) = self.structure.as_ref() else {
             return self.cfg.bounds.min;
         };
-        solve(&k.structure, &self.base_wrench(), &self.cfg.bounds, Objective::MinNorm)
-            .or_else(|_| solve(&k.structure, &SVector::zeros(), &self.cfg.bounds, Objective::MinNorm))
+        solve(w, &self.base_wrench(), &self.cfg.bounds, Objective::MinNorm)
+            .or_else(|_| solve(w, &SVector::zeros(), &self.cfg.bounds, Objective::MinNorm))
             .map_or(self.cfg.bounds.min, |s| s.tensions)
     }
 
@@ -406,8 +413,9 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         base: &SVector<f64, N>,
         assist: &SVector<f64, N>,
     ) -> Result<(SVector<f64, M>, f64), SolveError> {
-        let k = self.robot.kinematics(&self.pose).map_err(SolveError::Model)?;
-        let w = &k.structure;
+        let Some(w) = self.structure.as_ref() else {
+            return Err(SolveError::RankDeficient);
+        };
         let obj = self.cfg.objective;
         let b = &self.cfg.bounds;
         if let Ok(s) = solve(w, &(base + assist), b, obj) {
@@ -417,7 +425,10 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             // The naive alternative the Sophia paper shows in its fig. 7: drop the upper bound,
             // then saturate each cable at f_max on its own. The exerted wrench then changes
             // direction; kept for comparison.
-            let open = Bounds { min: b.min, max: SVector::repeat(f64::INFINITY) };
+            let open = Bounds {
+                min: b.min,
+                max: SVector::repeat(f64::INFINITY),
+            };
             let s = solve(w, &(base + assist), &open, obj)?;
             return Ok((s.tensions.zip_map(&b.max, f64::min), 1.0));
         }
@@ -426,10 +437,10 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             return solve_scaled(w, assist, b, obj).map(|s| (s.tensions, s.scale));
         }
         // Feasible set of s is an interval containing 0 (if the base is holdable): bisect
-        // it, 40 halvings = s to 1e-12.
+        // it, 30 halvings = s to 1e-9.
         let mut lo = solve(w, base, b, obj)?;
         let (mut s_lo, mut s_hi) = (0.0, 1.0);
-        for _ in 0..40 {
+        for _ in 0..30 {
             let mid = 0.5 * (s_lo + s_hi);
             match solve(w, &(base + assist * mid), b, obj) {
                 Ok(sol) => {
@@ -475,14 +486,17 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         {
             note(self.latch(Fault::StaleEncoders), &mut transition);
         }
-        if let Some(prev) = self.last_counts {
-            if self.state != State::Fault && self.state != State::Idle {
-                for (i, (a, b)) in prev.iter().zip(input.encoder_counts.iter()).enumerate() {
-                    if a.abs_diff(*b) > self.cfg.max_encoder_step.unsigned_abs() {
-                        note(self.latch(Fault::EncoderJump { cable: i }), &mut transition);
-                        break;
-                    }
-                }
+        if let Some(prev) = self.last_counts
+            && self.state != State::Fault
+            && self.state != State::Idle
+        {
+            let limit = self.cfg.max_encoder_step.unsigned_abs();
+            if let Some(cable) = prev
+                .iter()
+                .zip(input.encoder_counts.iter())
+                .position(|(a, b)| a.abs_diff(*b) > limit)
+            {
+                note(self.latch(Fault::EncoderJump { cable }), &mut transition);
             }
         }
         self.last_counts = Some(input.encoder_counts);
@@ -491,8 +505,11 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         if input.request == Request::Arm && self.state == State::Idle {
             match self.robot.kinematics(&self.cfg.home) {
                 Ok(k) => {
-                    self.length_offset = k.lengths
+                    // The encoders read paid-out (unstretched) length; the geometry at home
+                    // is stretched by the tension the cables hold now.
+                    self.length_offset = k.lengths.component_div(&self.stretch())
                         - counts_to_lengths(&input.encoder_counts, self.cfg.length_per_count);
+                    self.structure = Some(k.structure);
                     self.calibrated = true;
                     self.pose = self.cfg.home;
                     self.velocity = SVector::zeros();
@@ -512,7 +529,8 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         if self.calibrated && self.state != State::Idle {
             let measured = self.lengths(&input.encoder_counts);
             match self.forward_kinematics(&measured) {
-                Ok((q, res)) => {
+                Ok((q, res, w)) => {
+                    self.structure = Some(w);
                     let raw = (q - self.pose) / self.cfg.dt;
                     let tc = 1.0 / (2.0 * core::f64::consts::PI * self.cfg.velocity_cutoff_hz);
                     let a = self.cfg.dt / (self.cfg.dt + tc);
@@ -521,6 +539,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
                     fk_residual = res;
                 }
                 Err(f) => {
+                    self.structure = None;
                     if self.state != State::Fault {
                         note(self.latch(f), &mut transition);
                     }
@@ -611,7 +630,8 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
                 }
                 *t = *lo;
             }
-            *t = t.clamp(*lo, *hi);
+            // max/min, not clamp: clamp carries a panic path (and its formatting code).
+            *t = t.max(*lo).min(*hi);
         }
         if let Some(cable) = bad {
             note(self.latch(Fault::TensionBounds { cable }), &mut transition);
@@ -621,10 +641,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         }
 
         self.last_tensions = tensions;
-        let exerted = self
-            .robot
-            .kinematics(&self.pose)
-            .map_or(SVector::zeros(), |k| k.structure * tensions);
+        let exerted = self.structure.map_or(SVector::zeros(), |w| w * tensions);
         let fault = match self.state {
             State::Fault => self.fault,
             State::SafeHold => Some(Fault::Watchdog),

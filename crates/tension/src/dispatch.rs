@@ -83,7 +83,8 @@ pub struct Report {
 }
 
 impl Report {
-    fn infeasible(method: Method, reason: String) -> Self {
+    /// A report for a problem without a solution.
+    pub fn infeasible(method: Method, reason: String) -> Self {
         Self {
             feasible: false,
             tensions: Vec::new(),
@@ -99,7 +100,7 @@ impl Report {
 #[derive(Debug, thiserror::Error)]
 pub enum DispatchError {
     /// The model rejected the pose.
-    #[error("model: {0}")]
+    #[error("the device model rejected the pose")]
     Model(#[from] ModelError),
     /// The core solver rejected the input.
     #[error("tension solver: {0}")]

@@ -6,12 +6,12 @@
 //! May depend on: `cdpr-core`, `nalgebra`, `clarabel`, `rayon` (atlases),
 //! `serde`/`toml`/`serde_json` and `thiserror` (library errors). It never depends on the controller, the simulator or the CLI.
 
+pub mod atlas;
 pub mod device;
 pub mod dispatch;
+pub mod indices;
+pub mod optimize;
 pub mod reference;
 pub mod workspace;
-pub mod indices;
-pub mod atlas;
-pub mod optimize;
 
 pub use device::{Device, DeviceError, Model};

@@ -20,8 +20,8 @@ use nalgebra::{SMatrix, SVector};
 
 use super::kernel::{Kernel, decompose};
 use super::{
-    Bounds, CableSet, RANK_TOL, Infeasibility, Method, Objective, Solution, SolveError, finish, magnitude,
-    tolerance, validate,
+    Bounds, CableSet, Infeasibility, Method, Objective, RANK_TOL, Solution, SolveError, finish,
+    magnitude, tolerance, validate,
 };
 
 /// Kernel components below this (the kernel vector has unit norm) are treated as zero: the
@@ -119,7 +119,10 @@ fn closed_form_2x3<const N: usize, const M: usize>(
     if !(hn2 > RANK_TOL * RANK_TOL * row_product(w)) {
         return Err(SolveError::RankDeficient);
     }
-    let wv = [f.get(0).copied().unwrap_or(0.0), f.get(1).copied().unwrap_or(0.0)];
+    let wv = [
+        f.get(0).copied().unwrap_or(0.0),
+        f.get(1).copied().unwrap_or(0.0),
+    ];
     // The other two columns in cyclic order after j, so det(c_a, c_b) = h_j.
     let (j, a, b) = match argmax_abs(&h) {
         0 => (0, c1, c2),
@@ -294,10 +297,10 @@ impl<const M: usize> KernelLine<M> {
                 if c > ZERO_SUM && l.is_finite() {
                     l
                 } else {
-                    lambda0.clamp(l, u)
+                    lambda0.max(l).min(u)
                 }
             }
-            Objective::MinNorm => lambda0.clamp(l, u),
+            Objective::MinNorm => lambda0.max(l).min(u),
         }
     }
 
@@ -518,7 +521,13 @@ pub fn solve_scaled<const N: usize, const M: usize>(
     let s = line.max_scale(bounds)?;
     let iv = line.interval(bounds, s)?;
     let lambda = line.pick(&iv, objective);
-    finish(line.point(s, lambda), bounds, line.tol, method(objective), s)
+    finish(
+        line.point(s, lambda),
+        bounds,
+        line.tol,
+        method(objective),
+        s,
+    )
 }
 
 fn method(objective: Objective) -> Method {

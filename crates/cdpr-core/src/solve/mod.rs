@@ -34,6 +34,9 @@
 //! cables' bounds contradict each other); no made-up tension is ever returned. Nothing here
 //! allocates or panics; every loop has a fixed, compile-time bound.
 
+// `!(x > t)` is deliberate throughout: a NaN must fail every "large enough" test.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use core::fmt;
 
 use nalgebra::{SMatrix, SVector};
@@ -95,7 +98,20 @@ impl<const M: usize> Bounds<M> {
     }
 
     /// Checks finiteness and ordering.
+    #[inline]
     pub fn validate(&self) -> Result<(), SolveError> {
+        // Fast path, branch-free: every f_min finite (x · 0 is NaN otherwise) and
+        // f_min ≤ f_max (false for a NaN or −∞ f_max).
+        let finite = self.min.iter().map(|v| v * 0.0).sum::<f64>() == 0.0;
+        if finite
+            && self
+                .min
+                .iter()
+                .zip(self.max.iter())
+                .fold(true, |ok, (lo, hi)| ok & (lo <= hi))
+        {
+            return Ok(());
+        }
         for (index, (lo, hi)) in self.min.iter().zip(self.max.iter()).enumerate() {
             if !lo.is_finite() {
                 return Err(SolveError::NonFinite {
@@ -194,7 +210,11 @@ impl CableSet {
     /// Adds cable `i`.
     #[inline]
     pub fn with(self, i: usize) -> Self {
-        if i < 32 { CableSet(self.0 | (1 << i)) } else { self }
+        if i < 32 {
+            CableSet(self.0 | (1 << i))
+        } else {
+            self
+        }
     }
 
     /// Whether cable `i` is in the set.
@@ -430,6 +450,12 @@ pub fn validate<const N: usize, const M: usize>(
     wrench: &SVector<f64, N>,
     bounds: &Bounds<M>,
 ) -> Result<(), SolveError> {
+    // Fast path, branch-free: x · 0 is 0 for every finite x and NaN otherwise.
+    let sum = structure.as_slice().iter().map(|v| v * 0.0).sum::<f64>()
+        + wrench.as_slice().iter().map(|v| v * 0.0).sum::<f64>();
+    if sum == 0.0 {
+        return bounds.validate();
+    }
     if let Some(index) = structure.as_slice().iter().position(|v| !v.is_finite()) {
         return Err(SolveError::NonFinite {
             input: Input::Structure,

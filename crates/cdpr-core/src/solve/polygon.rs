@@ -156,22 +156,21 @@ fn closed_form_2x4<const N: usize, const M: usize>(
     };
     let mut n0 = kernel_of(k);
     let mut n1 = kernel_of(l);
+    // Gram–Schmidt with both normalisations at the end (independent, so they overlap).
     let d0: f64 = n0.iter().map(|v| v * v).sum();
-    let inv0 = 1.0 / crate::math::sqrt(d0);
-    for v in n0.iter_mut() {
-        *v *= inv0;
-    }
-    let proj: f64 = n0.iter().zip(n1.iter()).map(|(a, b)| a * b).sum();
+    let proj = n0.iter().zip(n1.iter()).map(|(a, b)| a * b).sum::<f64>() / d0;
     for (v, a) in n1.iter_mut().zip(n0.iter()) {
         *v -= proj * a;
     }
     let d1: f64 = n1.iter().map(|v| v * v).sum();
+    let inv0 = 1.0 / crate::math::sqrt(d0);
     let inv1 = 1.0 / crate::math::sqrt(d1);
-    for v in n1.iter_mut() {
-        *v *= inv1;
-    }
     if !(inv0.is_finite() && inv1.is_finite()) {
         return Err(SolveError::RankDeficient);
+    }
+    for (a, b) in n0.iter_mut().zip(n1.iter_mut()) {
+        *a *= inv0;
+        *b *= inv1;
     }
     Ok(Kernel {
         particular,
@@ -346,110 +345,144 @@ struct Edge {
     nn: f64,
     b: f64,
     cable: usize,
-    live: bool,
 }
 
-const NO_EDGE: Edge = Edge {
-    a: [0.0; 2],
-    nn: 0.0,
-    b: 0.0,
-    cable: 0,
-    live: false,
-};
-
-/// The kernel polygon at one scale, in the form the optimisers use: per cable,
-/// `f_min − tol ≤ p_i + n_iᵀ z ≤ f_max + tol`, plus its edge lines.
-struct Poly<const M: usize> {
-    p: [f64; M],
-    n: [[f64; 2]; M],
-    lo: [f64; M],
-    hi: [f64; M],
-    edges: [[Edge; 2]; M],
+/// The kernel polygon at one scale, as the optimisers see it: per cable,
+/// `f_min − tol ≤ s p_i + n_iᵀ z ≤ f_max + tol`. Edges are computed on the fly.
+struct Poly<'a, const M: usize> {
+    kp: &'a KernelPlane<M>,
+    lo: &'a [f64],
+    hi: &'a [f64],
+    s: f64,
     tol: f64,
+    /// The bounds the origin violates (at most one per cable).
+    violated: [Option<Edge>; M],
 }
 
-impl<const M: usize> Poly<M> {
-    fn new(kp: &KernelPlane<M>, bounds: &Bounds<M>, s: f64, tol: f64) -> Result<Self, SolveError> {
+impl<'a, const M: usize> Poly<'a, M> {
+    fn new(
+        kp: &'a KernelPlane<M>,
+        bounds: &'a Bounds<M>,
+        s: f64,
+        tol: f64,
+    ) -> Result<Self, SolveError> {
         let mut poly = Self {
-            p: [0.0; M],
-            n: [[0.0; 2]; M],
-            lo: [0.0; M],
-            hi: [0.0; M],
-            edges: [[NO_EDGE; 2]; M],
+            kp,
+            lo: bounds.min.as_slice(),
+            hi: bounds.max.as_slice(),
+            s,
             tol,
+            violated: [None; M],
         };
-        let [b0, b1] = &kp.basis;
-        for (i, ((((((p, n), lo), hi), e), pp), ((x, y), (fmin, fmax)))) in poly
-            .p
-            .iter_mut()
-            .zip(poly.n.iter_mut())
-            .zip(poly.lo.iter_mut())
-            .zip(poly.hi.iter_mut())
-            .zip(poly.edges.iter_mut())
-            .zip(kp.particular.iter())
-            .zip(
-                b0.iter()
-                    .zip(b1.iter())
-                    .zip(bounds.min.iter().zip(bounds.max.iter())),
-            )
-            .enumerate()
-        {
-            *p = s * pp;
-            *lo = *fmin;
-            *hi = *fmax;
-            let nn = x * x + y * y;
-            if nn <= ZERO_KERNEL * ZERO_KERNEL {
+        let mut violated = [None; M];
+        for (i, v) in violated.iter_mut().enumerate() {
+            let (p, _, nn) = poly.cable(i);
+            let (lo, hi) = poly.bounds(i);
+            if nn == 0.0 {
                 // The equilibrium fixes this tension.
-                if *p < fmin - tol || *p > fmax + tol {
+                if p < lo - tol || p > hi + tol {
                     return Err(Infeasibility::FixedCable { cable: i }.into());
                 }
-                continue;
+            } else if p < lo - tol {
+                *v = poly.edge(i, false);
+            } else if p > hi + tol {
+                *v = poly.edge(i, true);
             }
-            *n = [*x, *y];
-            e[0] = Edge {
-                a: [-x, -y],
-                nn,
-                b: *p - fmin,
-                cable: i,
-                live: true,
-            };
-            e[1] = Edge {
-                a: [*x, *y],
-                nn,
-                b: fmax - *p,
-                cable: i,
-                live: fmax.is_finite(),
-            };
         }
+        poly.violated = violated;
         Ok(poly)
     }
 
-    /// Whether `p + N z` is within the bounds (± tol).
+    /// `(s p_i, n_i, ‖n_i‖²)`, with `n_i = 0` for a cable the kernel does not reach.
+    #[inline]
+    fn cable(&self, i: usize) -> (f64, [f64; 2], f64) {
+        let [b0, b1] = &self.kp.basis;
+        let p = self.s * self.kp.particular.get(i).copied().unwrap_or(0.0);
+        let n = [
+            b0.get(i).copied().unwrap_or(0.0),
+            b1.get(i).copied().unwrap_or(0.0),
+        ];
+        let nn = n[0] * n[0] + n[1] * n[1];
+        if nn <= ZERO_KERNEL * ZERO_KERNEL {
+            (p, [0.0; 2], 0.0)
+        } else {
+            (p, n, nn)
+        }
+    }
+
+    #[inline]
+    fn bounds(&self, i: usize) -> (f64, f64) {
+        (
+            self.lo.get(i).copied().unwrap_or(f64::NEG_INFINITY),
+            self.hi.get(i).copied().unwrap_or(f64::INFINITY),
+        )
+    }
+
+    /// The edge line of cable i's lower or upper bound (`None`: no such line).
+    #[inline]
+    fn edge(&self, i: usize, upper: bool) -> Option<Edge> {
+        let (p, n, nn) = self.cable(i);
+        let (lo, hi) = self.bounds(i);
+        if nn == 0.0 {
+            None
+        } else if upper {
+            hi.is_finite().then_some(Edge {
+                a: n,
+                nn,
+                b: hi - p,
+                cable: i,
+            })
+        } else {
+            Some(Edge {
+                a: [-n[0], -n[1]],
+                nn,
+                b: p - lo,
+                cable: i,
+            })
+        }
+    }
+
+    /// Whether `s p + N z` is within the bounds (± tol).
     #[inline]
     fn inside(&self, z: &[f64; 2]) -> bool {
         let tol = self.tol;
-        self.p
+        let [b0, b1] = &self.kp.basis;
+        self.kp
+            .particular
             .iter()
-            .zip(self.n.iter())
+            .zip(b0.iter().zip(b1.iter()))
             .zip(self.lo.iter().zip(self.hi.iter()))
-            .all(|((p, n), (lo, hi))| {
-                let f = p + n[0] * z[0] + n[1] * z[1];
+            .all(|((p, (x, y)), (lo, hi))| {
+                let f = self.s * p + x * z[0] + y * z[1];
                 f >= lo - tol && f <= hi + tol
             })
+    }
+
+    /// Visits every edge line (cable by cable, lower then upper bound).
+    #[inline]
+    fn for_each_edge(&self, mut visit: impl FnMut(Edge) -> bool) -> bool {
+        for i in 0..M {
+            for upper in [false, true] {
+                if let Some(e) = self.edge(i, upper)
+                    && visit(e)
+                {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// The point of the polygon nearest the origin.
     fn nearest(&self) -> Option<[f64; 2]> {
         let tol = self.tol;
         // (1) The origin.
-        if self.inside(&[0.0; 2]) {
+        if self.violated.iter().all(|v| v.is_none()) {
             return Some([0.0; 2]);
         }
-        let flat = self.edges.as_flattened();
-        let violated = |e: &&Edge| e.live && e.b < -tol;
         // (2) Projections on the violated edge lines: z = a b / ‖a‖² (KKT with one active
         // bound, multiplier −b/‖a‖² > 0).
-        for e in flat.iter().filter(violated) {
+        for e in self.violated.iter().flatten() {
             let t = e.b / e.nn;
             let z = [e.a[0] * t, e.a[1] * t];
             if self.inside(&z) {
@@ -460,46 +493,80 @@ impl<const M: usize> Poly<M> {
         // vertex at least one of the two bounds is violated by the origin (otherwise
         // ‖z‖² ≤ 0), so p runs over the violated ones only; the cheap multiplier test comes
         // before the inside test.
-        for p in flat.iter().filter(violated) {
-            for q in flat.iter() {
+        let mut found = None;
+        for p in self.violated.iter().flatten() {
+            let hit = self.for_each_edge(|q| {
                 // Pairs of two violated bounds are visited once.
-                if !q.live || q.cable == p.cable || (q.b < -tol && q.cable < p.cable) {
-                    continue;
+                if q.cable == p.cable || (q.b < -tol && q.cable < p.cable) {
+                    return false;
                 }
-                let Some((z, det)) = vertex(p, q) else {
-                    continue;
+                let Some((z, det)) = vertex(p, &q) else {
+                    return false;
                 };
-                let (mp, mq) = multipliers(p, q, &z, det);
+                let (mp, mq) = multipliers(p, &q, &z, det);
                 if mp >= -tol && mq >= -tol && self.inside(&z) {
-                    return Some(z);
+                    found = Some(z);
+                    return true;
                 }
+                false
+            });
+            if hit {
+                return found;
             }
         }
         // Rounding only: the nearest vertex that is inside.
-        self.best_vertex(|z| dot2(z, z))
+        self.best_vertex(|z| dot2(z, z), None)
     }
 
-    /// The vertex inside the polygon with the smallest `key`, over every pair of edge lines.
-    fn best_vertex(&self, key: impl Fn(&[f64; 2]) -> f64) -> Option<[f64; 2]> {
-        let flat = self.edges.as_flattened();
+    /// The vertex inside the polygon with the smallest `key` (optionally only those whose
+    /// multipliers for `-g` are non-negative, within `mu_tol`; one with both strictly
+    /// positive is the unique optimum and returned at once), over every pair of edges.
+    fn best_vertex(
+        &self,
+        key: impl Fn(&[f64; 2]) -> f64,
+        kkt: Option<(&[f64; 2], f64)>,
+    ) -> Option<[f64; 2]> {
+        let mut edges = [[None; 2]; M];
+        for (i, e) in edges.iter_mut().enumerate() {
+            *e = [self.edge(i, false), self.edge(i, true)];
+        }
         let mut best: Option<([f64; 2], f64)> = None;
-        for (k, p) in flat.iter().enumerate() {
-            if !p.live {
-                continue;
-            }
-            for q in flat.iter().skip(k + 1) {
-                if !q.live || q.cable == p.cable {
-                    continue;
-                }
-                let Some((z, _)) = vertex(p, q) else {
-                    continue;
-                };
-                if !self.inside(&z) {
-                    continue;
-                }
-                let v = key(&z);
-                if best.is_none_or(|(_, bv)| v < bv) {
-                    best = Some((z, v));
+        for (i, ei) in edges.iter().enumerate() {
+            for p in ei.iter().flatten() {
+                for ej in edges.iter().skip(i + 1) {
+                    for q in ej.iter().flatten() {
+                        let mut strict = false;
+                        if let Some((g, mu_tol)) = kkt {
+                            // Multiplier signs first, without dividing: μ = num / det.
+                            let det = cross(&p.a, &q.a);
+                            let np = q.a[0] * g[1] - g[0] * q.a[1];
+                            let nq = g[0] * p.a[1] - p.a[0] * g[1];
+                            let (np, nq, d) = if det < 0.0 {
+                                (-np, -nq, -det)
+                            } else {
+                                (np, nq, det)
+                            };
+                            if np < -mu_tol * d || nq < -mu_tol * d {
+                                continue;
+                            }
+                            strict = np > mu_tol * d && nq > mu_tol * d;
+                        }
+                        let Some((z, _)) = vertex(p, q) else {
+                            continue;
+                        };
+                        if !self.inside(&z) {
+                            continue;
+                        }
+                        if strict {
+                            // Both multipliers strictly positive at two independent active
+                            // bounds: the optimum is this vertex alone.
+                            return Some(z);
+                        }
+                        let v = key(&z);
+                        if best.is_none_or(|(_, bv)| v < bv) {
+                            best = Some((z, v));
+                        }
+                    }
                 }
             }
         }
@@ -512,59 +579,35 @@ impl<const M: usize> Poly<M> {
     /// are tested first (cheap), and only such vertices are tested for being inside. Among
     /// them (several only when c is normal to an edge: a tie) the nearest the origin wins.
     fn lowest(&self, c: &[f64; 2]) -> Option<[f64; 2]> {
-        let flat = self.edges.as_flattened();
         // Relative multiplier tolerance: |c| ≤ √M and the normals have |a| ≤ 1.
         let mu_tol = 1e-12 * (c[0].abs() + c[1].abs());
-        let mut best: Option<([f64; 2], f64)> = None;
-        for (k, p) in flat.iter().enumerate() {
-            if !p.live {
-                continue;
-            }
-            for q in flat.iter().skip(k + 1) {
-                if !q.live || q.cable == p.cable {
-                    continue;
-                }
-                let Some((z, det)) = vertex(p, q) else {
-                    continue;
-                };
-                let (mp, mq) = multipliers(p, q, c, det);
-                if mp < -mu_tol || mq < -mu_tol || !self.inside(&z) {
-                    continue;
-                }
-                let n = dot2(&z, &z);
-                if best.is_none_or(|(_, bn)| n < bn) {
-                    best = Some((z, n));
-                }
-            }
-        }
-        if best.is_none() {
+        self.best_vertex(|z| dot2(z, z), Some((c, mu_tol)))
             // Rounding only: the lowest vertex that is inside.
-            return self.best_vertex(|z| dot2(c, z));
-        }
-        best.map(|(z, _)| z)
+            .or_else(|| self.best_vertex(|z| dot2(c, z), None))
     }
 }
 
-/// Intersection of two edge lines, if they are not parallel, with `det = a_p × a_q`.
+/// Intersection of two edge lines, if they are not parallel, with `1 / (a_p × a_q)`.
 #[inline]
 fn vertex(p: &Edge, q: &Edge) -> Option<([f64; 2], f64)> {
     let det = cross(&p.a, &q.a);
     if !(det * det > PARALLEL * PARALLEL * p.nn * q.nn) {
         return None;
     }
+    let inv = 1.0 / det;
     let z = [
-        (p.b * q.a[1] - p.a[1] * q.b) / det,
-        (p.a[0] * q.b - p.b * q.a[0]) / det,
+        (p.b * q.a[1] - p.a[1] * q.b) * inv,
+        (p.a[0] * q.b - p.b * q.a[0]) * inv,
     ];
-    Some((z, det))
+    Some((z, inv))
 }
 
-/// Multipliers `(μ_p, μ_q)` with `μ_p a_p + μ_q a_q = −g` (Cramer, `det = a_p × a_q`).
+/// Multipliers `(μ_p, μ_q)` with `μ_p a_p + μ_q a_q = −g` (Cramer, `inv = 1 / (a_p × a_q)`).
 #[inline]
-fn multipliers(p: &Edge, q: &Edge, g: &[f64; 2], det: f64) -> (f64, f64) {
+fn multipliers(p: &Edge, q: &Edge, g: &[f64; 2], inv: f64) -> (f64, f64) {
     (
-        (q.a[0] * g[1] - g[0] * q.a[1]) / det,
-        (g[0] * p.a[1] - p.a[0] * g[1]) / det,
+        (q.a[0] * g[1] - g[0] * q.a[1]) * inv,
+        (g[0] * p.a[1] - p.a[0] * g[1]) * inv,
     )
 }
 

@@ -87,7 +87,12 @@ fn validation() {
     // Shape.
     let sq = SMatrix::<f64, 2, 2>::identity();
     assert!(matches!(
-        solve(&sq, &f, &Bounds::<2>::lower(0.0).unwrap(), Objective::MinNorm),
+        solve(
+            &sq,
+            &f,
+            &Bounds::<2>::lower(0.0).unwrap(),
+            Objective::MinNorm
+        ),
         Err(SolveError::Shape { dof: 2, cables: 2 })
     ));
 }
@@ -154,7 +159,9 @@ fn sophia3_formula_matches_line() {
     let w = sophia3_w(0.0, 0.6);
     assert!(matches!(
         sophia3_explicit(&w, &Vector2::new(0.0, -1.0), &f_min),
-        Err(SolveError::Infeasible(Infeasibility::KernelNotPositive { .. }))
+        Err(SolveError::Infeasible(
+            Infeasibility::KernelNotPositive { .. }
+        ))
     ));
 }
 

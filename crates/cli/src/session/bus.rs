@@ -14,8 +14,15 @@ use iceoryx2::prelude::*;
 use super::msg::{CommandMsg, ControlMsg, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
 
 /// The topics of a session, in log order.
-pub const TOPICS: [&str; 7] =
-    ["plant/sensors", "plant/truth", "controller/command", "controller/status", "hmi/target", "session/control", "logger/progress"];
+pub const TOPICS: [&str; 7] = [
+    "plant/sensors",
+    "plant/truth",
+    "controller/command",
+    "controller/status",
+    "hmi/target",
+    "session/control",
+    "logger/progress",
+];
 
 /// Subscriber buffer of the logger and of role processes (messages per topic).
 pub const BUFFER: usize = 8192;
@@ -46,7 +53,9 @@ pub fn clean_dead_nodes() -> usize {
 pub fn check_prefix(prefix: &str) -> Result<()> {
     let ok = !prefix.is_empty()
         && prefix.len() <= 64
-        && prefix.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '/' | '.'));
+        && prefix
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '/' | '.'));
     if ok {
         Ok(())
     } else {
@@ -60,12 +69,16 @@ impl Bus {
         check_prefix(prefix)?;
         // iceoryx2 warns about its default configuration at every start; keep it quiet.
         set_log_level(LogLevel::Error);
-        let name = NodeName::new(&format!("cdpr-{role}")).map_err(|e| anyhow!("node name: {e:?}"))?;
+        let name =
+            NodeName::new(&format!("cdpr-{role}")).map_err(|e| anyhow!("node name: {e:?}"))?;
         let node = NodeBuilder::new()
             .name(&name)
             .create::<ipc::Service>()
             .map_err(|e| anyhow!("cannot create the iceoryx2 node for {role}: {e:?}"))?;
-        Ok(Self { node, prefix: prefix.to_string() })
+        Ok(Self {
+            node,
+            prefix: prefix.to_string(),
+        })
     }
 
     fn service_name(&self, topic: &str) -> Result<ServiceName> {
@@ -84,7 +97,11 @@ impl Bus {
             .publish_subscribe::<T>()
             .subscriber_max_buffer_size(BUFFER)
             // The HMI's targets are few and must reach late joiners (the plant starts last).
-            .history_size(if topic == TOPICS[4] || topic == TOPICS[6] { 64 } else { 0 })
+            .history_size(if topic == TOPICS[4] || topic == TOPICS[6] {
+                64
+            } else {
+                0
+            })
             .enable_safe_overflow(true)
             .max_subscribers(8)
             .max_publishers(2)
@@ -120,7 +137,8 @@ impl Bus {
     fn service<T: std::fmt::Debug + ZeroCopySend + 'static>(
         &self,
         topic: &str,
-    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>> {
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>>
+    {
         self.builder::<T>(topic)?
             .open_or_create()
             .map_err(|e| anyhow!("cannot open service `{}/{topic}`: {e:?}", self.prefix))
@@ -149,7 +167,10 @@ impl Bus {
             .map_err(|e| anyhow!("cannot create a subscriber on `{topic}`: {e:?}"))
     }
 
-    fn event(&self, topic: &str) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>> {
+    fn event(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>> {
         let name = self.service_name(&format!("{topic}/wake"))?;
         self.node
             .service_builder(&name)
@@ -157,12 +178,20 @@ impl Bus {
             .max_notifiers(4)
             .max_listeners(4)
             .open_or_create()
-            .map_err(|e| anyhow!("cannot open event service `{}/{topic}/wake`: {e:?}", self.prefix))
+            .map_err(|e| {
+                anyhow!(
+                    "cannot open event service `{}/{topic}/wake`: {e:?}",
+                    self.prefix
+                )
+            })
     }
 
     /// A notifier that wakes the listeners of `topic` (sent after each message, so that the
     /// reader blocks instead of polling).
-    pub fn notifier(&self, topic: &str) -> Result<iceoryx2::port::notifier::Notifier<ipc::Service>> {
+    pub fn notifier(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::port::notifier::Notifier<ipc::Service>> {
         self.event(topic)?
             .notifier_builder()
             .create()
@@ -170,7 +199,10 @@ impl Bus {
     }
 
     /// A listener for the wake-ups of `topic`.
-    pub fn listener(&self, topic: &str) -> Result<iceoryx2::port::listener::Listener<ipc::Service>> {
+    pub fn listener(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::port::listener::Listener<ipc::Service>> {
         self.event(topic)?
             .listener_builder()
             .create()
@@ -184,8 +216,13 @@ impl Bus {
 }
 
 /// Publishes one message by copy.
-pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(p: &Publisher<ipc::Service, T, ()>, msg: T) -> Result<()> {
-    p.send_copy(msg).map(|_| ()).map_err(|e| anyhow!("send failed: {e:?}"))
+pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(
+    p: &Publisher<ipc::Service, T, ()>,
+    msg: T,
+) -> Result<()> {
+    p.send_copy(msg)
+        .map(|_| ())
+        .map_err(|e| anyhow!("send failed: {e:?}"))
 }
 
 /// Blocks until `listener` is woken or `timeout` passes.
@@ -199,17 +236,27 @@ pub fn wake(notifier: &iceoryx2::port::notifier::Notifier<ipc::Service>) {
 }
 
 /// Receives every waiting message (oldest first).
-pub fn drain<T: std::fmt::Debug + ZeroCopySend + Copy>(s: &Subscriber<ipc::Service, T, ()>) -> Result<Vec<T>> {
+pub fn drain<T: std::fmt::Debug + ZeroCopySend + Copy>(
+    s: &Subscriber<ipc::Service, T, ()>,
+) -> Result<Vec<T>> {
     let mut out = Vec::new();
-    while let Some(sample) = s.receive().map_err(|e| anyhow!("receive failed: {e:?}")).context("subscriber")? {
+    while let Some(sample) = s
+        .receive()
+        .map_err(|e| anyhow!("receive failed: {e:?}"))
+        .context("subscriber")?
+    {
         out.push(*sample);
     }
     Ok(out)
 }
 
 /// Receives the next waiting message, if any.
-pub fn next<T: std::fmt::Debug + ZeroCopySend + Copy>(s: &Subscriber<ipc::Service, T, ()>) -> Result<Option<T>> {
-    Ok(s.receive().map_err(|e| anyhow!("receive failed: {e:?}"))?.map(|x| *x))
+pub fn next<T: std::fmt::Debug + ZeroCopySend + Copy>(
+    s: &Subscriber<ipc::Service, T, ()>,
+) -> Result<Option<T>> {
+    Ok(s.receive()
+        .map_err(|e| anyhow!("receive failed: {e:?}"))?
+        .map(|x| *x))
 }
 
 /// Waits (at most `timeout`) until the logger reports having received `seq` on topic index

@@ -12,7 +12,9 @@ use nalgebra::SVector;
 use tension::device::Model;
 
 use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
-use super::msg::{CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, pad};
+use super::msg::{
+    CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, pad,
+};
 use super::{Mode, RoleArgs};
 
 /// HMI silence after which the high level stops assisting (s).
@@ -47,7 +49,11 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     }
 }
 
-fn run_with<R, const N: usize, const M: usize>(args: &RoleArgs, scenario: &sim::scenario::Scenario, robot: R) -> Result<()>
+fn run_with<R, const N: usize, const M: usize>(
+    args: &RoleArgs,
+    scenario: &sim::scenario::Scenario,
+    robot: R,
+) -> Result<()>
 where
     R: CableRobot<N, M> + Copy,
 {
@@ -83,7 +89,10 @@ where
     let mut rejected = 0u64;
     let started = Instant::now();
     let mut last_msg = Instant::now();
-    let mut high_cmd = Command { seq: 0, wrench: SVector::<f64, N>::zeros() };
+    let mut high_cmd = Command {
+        seq: 0,
+        wrench: SVector::<f64, N>::zeros(),
+    };
     let mut request = Request::None;
 
     'run: while bus.alive() {
@@ -104,12 +113,20 @@ where
             }
         }
         let Some(s) = super::bus::next(&sensors)? else {
-            if last_msg.elapsed() > Duration::from_secs_f64(args.peer_timeout) && last_sensor.is_some() {
-                eprintln!("controller: no sensor message for {:.1} s; the plant is gone, stopping", args.peer_timeout);
+            if last_msg.elapsed() > Duration::from_secs_f64(args.peer_timeout())
+                && last_sensor.is_some()
+            {
+                eprintln!(
+                    "controller: no sensor message for {:.1} s; the plant is gone, stopping",
+                    args.peer_timeout()
+                );
                 break;
             }
             if last_sensor.is_none() && started.elapsed() > Duration::from_secs(30) {
-                bail!("controller: no sensor message within 30 s of starting (is the plant running under prefix {}?)", args.prefix);
+                bail!(
+                    "controller: no sensor message within 30 s of starting (is the plant running under prefix {}?)",
+                    args.prefix
+                );
             }
             super::bus::wait(&sensors_wake, Duration::from_millis(10));
             continue;
@@ -122,7 +139,7 @@ where
         }
         last_sensor = Some(s.seq);
         // Lockstep: at HMI boundaries wait for the HMI's message for this step.
-        if args.mode == Mode::Lockstep && s.seq % args.hmi_div == 0 && !hmi_done {
+        if args.mode == Mode::Lockstep && s.seq.is_multiple_of(args.hmi_div) && !hmi_done {
             let wait_start = Instant::now();
             while !pending_targets.iter().any(|t| t.for_step >= s.seq) && !hmi_done {
                 for t in drain(&targets)? {
@@ -134,7 +151,7 @@ where
                 if drain(&control)?.iter().any(|c| c.stop) {
                     break 'run;
                 }
-                if wait_start.elapsed() > Duration::from_secs_f64(args.peer_timeout) {
+                if wait_start.elapsed() > Duration::from_secs_f64(args.peer_timeout()) {
                     eprintln!("controller: the HMI is silent; assistance stops");
                     hmi_done = true;
                 }
@@ -182,7 +199,11 @@ where
         let vel = lowl.velocity();
         // The high level assists (and learns) only while the low level runs.
         let running = matches!(lowl.state(), low::State::Running | low::State::Armed);
-        let h = if hmi_alive && running { Some(highl.step(&pose, &vel, dt)) } else { None };
+        let h = if hmi_alive && running {
+            Some(highl.step(&pose, &vel, dt))
+        } else {
+            None
+        };
         if let Some(h) = &h {
             high_cmd = h.command;
         }
@@ -209,8 +230,9 @@ where
             },
         )?;
         super::bus::wake(&command_wake);
-        let (desired, phase, learned, assistance) =
-            h.map_or((pose, 1.0, 0.0, 0.0), |h| (h.desired, h.phase, h.learned, h.assistance));
+        let (desired, phase, learned, assistance) = h.map_or((pose, 1.0, 0.0, 0.0), |h| {
+            (h.desired, h.phase, h.learned, h.assistance)
+        });
         send(
             &status_pub,
             StatusMsg {

@@ -36,7 +36,11 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     let d = &scenario.device;
     let dof = d.model.dof();
     let angular = !matches!(d.workspace, Workspace::Planar { .. });
-    let (tol, unit, show) = if angular { (1f64.to_radians(), "°", 180.0 / std::f64::consts::PI) } else { (0.005, "mm", 1e3) };
+    let (tol, unit, show) = if angular {
+        (1f64.to_radians(), "°", 180.0 / std::f64::consts::PI)
+    } else {
+        (0.005, "mm", 1e3)
+    };
     let dt = 1.0 / args.rate;
     let dt_ns = (1e9 / args.rate).round() as u64;
     let strength = scenario.patient.strength();
@@ -61,7 +65,11 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     let mut last_seen = Instant::now();
     let publish = |seq: &mut u64, for_step: u64, movement: usize, done: bool| -> Result<()> {
         *seq += 1;
-        let target = targets.get(movement).or(targets.last()).cloned().unwrap_or_else(|| scenario.start.clone());
+        let target = targets
+            .get(movement)
+            .or(targets.last())
+            .cloned()
+            .unwrap_or_else(|| scenario.start.clone());
         send(
             &out,
             TargetMsg {
@@ -100,8 +108,11 @@ pub fn run(args: &RoleArgs) -> Result<()> {
         if msgs.is_empty() {
             // Deliver the history (the first target) to subscribers that joined late.
             let _ = out_conn.update_connections();
-            if last_seen.elapsed() > Duration::from_secs_f64(args.peer_timeout.max(30.0)) {
-                eprintln!("hmi: no controller status for {:.0} s; stopping", args.peer_timeout.max(30.0));
+            if last_seen.elapsed() > Duration::from_secs_f64(args.peer_timeout().max(30.0)) {
+                eprintln!(
+                    "hmi: no controller status for {:.0} s; stopping",
+                    args.peer_timeout().max(30.0)
+                );
                 break;
             }
             std::thread::sleep(Duration::from_micros(200));
@@ -113,12 +124,18 @@ pub fn run(args: &RoleArgs) -> Result<()> {
                 continue;
             }
             last_status = Some(st.seq);
-            if st.seq % args.hmi_div != 0 {
+            if !st.seq.is_multiple_of(args.hmi_div) {
                 continue;
             }
             let t = st.seq as f64 * dt;
             let err = st.target_error;
-            let speed = st.velocity.iter().take(dof).map(|v| v * v).sum::<f64>().sqrt();
+            let speed = st
+                .velocity
+                .iter()
+                .take(dof)
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt();
             // Encoder-derived speed is noisy on the coarse wrist encoders: judge rest loosely there.
             let settled_speed = if angular { 0.2 } else { 0.01 };
             if st.movement as usize == movement && err < tol && speed < settled_speed {
@@ -126,7 +143,8 @@ pub fn run(args: &RoleArgs) -> Result<()> {
             } else {
                 at_rest_since = None;
             }
-            let reached = at_rest_since.is_some_and(|t0| t - t0 >= dwell_ok) && t - reach_start >= scenario.patient.reach_time;
+            let reached = at_rest_since.is_some_and(|t0| t - t0 >= dwell_ok)
+                && t - reach_start >= scenario.patient.reach_time;
             let timeout = t - reach_start > reach_limit;
             if reached || timeout {
                 let r = ReachResult {
@@ -150,7 +168,12 @@ pub fn run(args: &RoleArgs) -> Result<()> {
                 at_rest_since = None;
             }
             let over = movement >= targets.len() || t >= scenario.duration;
-            publish(&mut seq, st.seq + args.hmi_div, movement.min(targets.len() - 1), over)?;
+            publish(
+                &mut seq,
+                st.seq + args.hmi_div,
+                movement.min(targets.len() - 1),
+                over,
+            )?;
             if over {
                 done = true;
             }
@@ -167,24 +190,39 @@ pub fn run(args: &RoleArgs) -> Result<()> {
         results.len(),
         tol * show,
         worst * show,
-        if args.mode == Mode::Realtime { "" } else { " (lockstep)" }
+        if args.mode == Mode::Realtime {
+            ""
+        } else {
+            " (lockstep)"
+        }
     );
     std::io::stdout().flush().ok();
     Ok(())
 }
 
 /// A terminal view of the workspace: target `T`, end effector `o`, nominal point `+`.
-fn draw(st: &StatusMsg, s: &sim::scenario::Scenario, movement: usize, done: usize, t: f64, unit: &str, show: f64) {
+fn draw(
+    st: &StatusMsg,
+    s: &sim::scenario::Scenario,
+    movement: usize,
+    done: usize,
+    t: f64,
+    unit: &str,
+    show: f64,
+) {
     let (w, h) = (51usize, 21usize);
     let (x0, x1, y0, y1) = match &s.device.workspace {
         Workspace::Planar { x, y } => (x[0], x[1], y[0], y[1]),
-        Workspace::Spherical { horizontal, side } => (-0.5 * horizontal, 0.5 * horizontal, -0.5 * side, 0.5 * side),
+        Workspace::Spherical { horizontal, side } => {
+            (-0.5 * horizontal, 0.5 * horizontal, -0.5 * side, 0.5 * side)
+        }
         Workspace::Wrist { theta_x, theta_y } => (theta_x[0], theta_x[1], theta_y[0], theta_y[1]),
     };
     let cell = |x: f64, y: f64| -> Option<(usize, usize)> {
         let i = ((x - x0) / (x1 - x0) * (w - 1) as f64).round();
         let j = ((y1 - y) / (y1 - y0) * (h - 1) as f64).round();
-        (i >= 0.0 && j >= 0.0 && (i as usize) < w && (j as usize) < h).then_some((i as usize, j as usize))
+        (i >= 0.0 && j >= 0.0 && (i as usize) < w && (j as usize) < h)
+            .then_some((i as usize, j as usize))
     };
     let mut grid = vec![vec![' '; w]; h];
     for tg in &s.targets {
@@ -221,7 +259,9 @@ fn draw(st: &StatusMsg, s: &sim::scenario::Scenario, movement: usize, done: usiz
     }
     out.push('+');
     out.push_str(&"-".repeat(w));
-    out.push_str(&format!("+\n  o end effector   + nominal path   T target   . other targets   ({done} done)\n"));
+    out.push_str(&format!(
+        "+\n  o end effector   + nominal path   T target   . other targets   ({done} done)\n"
+    ));
     print!("{out}");
     std::io::stdout().flush().ok();
 }

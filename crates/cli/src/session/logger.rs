@@ -16,10 +16,19 @@ use anyhow::{Context, Result, anyhow};
 use serde_json::{Value, json};
 
 use super::bus::{Bus, TOPICS, drain, send};
-use super::msg::{CommandMsg, ControlMsg, Loggable, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+use super::msg::{
+    CommandMsg, ControlMsg, Loggable, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg,
+};
 
 /// Topics with their log names; index = order within one timestamp.
-const LOG_TOPICS: [&str; 6] = ["/plant/sensors", "/plant/truth", "/controller/command", "/controller/status", "/hmi/target", "/scene"];
+const LOG_TOPICS: [&str; 6] = [
+    "/plant/sensors",
+    "/plant/truth",
+    "/controller/command",
+    "/controller/status",
+    "/hmi/target",
+    "/scene",
+];
 
 /// How far behind the newest sensor time a record must be before it is written (ns).
 const LAG_NS: u64 = 500_000_000;
@@ -67,10 +76,13 @@ impl McapLog {
     /// Creates the file and its channels.
     pub fn create(path: &Path) -> Result<Self> {
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
         }
-        let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        let mut writer = mcap::Writer::new(BufWriter::new(file)).map_err(|e| anyhow!("mcap: {e}"))?;
+        let file =
+            File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut writer =
+            mcap::Writer::new(BufWriter::new(file)).map_err(|e| anyhow!("mcap: {e}"))?;
         let schemas: [(&str, Value); 6] = [
             ("cdpr.SensorMsg", SensorMsg::schema()),
             ("cdpr.TruthMsg", TruthMsg::schema()),
@@ -82,30 +94,47 @@ impl McapLog {
         let mut channels = Vec::new();
         for ((name, schema), topic) in schemas.iter().zip(LOG_TOPICS) {
             let data = serde_json::to_vec(schema)?;
-            let sid = writer.add_schema(name, "jsonschema", &data).map_err(|e| anyhow!("mcap schema: {e}"))?;
+            let sid = writer
+                .add_schema(name, "jsonschema", &data)
+                .map_err(|e| anyhow!("mcap schema: {e}"))?;
             let cid = writer
                 .add_channel(sid, topic, "json", &BTreeMap::new())
                 .map_err(|e| anyhow!("mcap channel: {e}"))?;
             channels.push(cid);
         }
-        Ok(Self { writer, channels, seqs: vec![0; LOG_TOPICS.len()], written: 0 })
+        Ok(Self {
+            writer,
+            channels,
+            seqs: vec![0; LOG_TOPICS.len()],
+            written: 0,
+        })
     }
 
     /// Writes one record on topic index `topic`.
     pub fn write(&mut self, topic: usize, t_ns: u64, body: &[u8]) -> Result<()> {
-        let (Some(&channel_id), Some(seq)) = (self.channels.get(topic), self.seqs.get_mut(topic)) else {
+        let (Some(&channel_id), Some(seq)) = (self.channels.get(topic), self.seqs.get_mut(topic))
+        else {
             return Err(anyhow!("no channel {topic}"));
         };
         *seq = seq.wrapping_add(1);
-        let header = mcap::records::MessageHeader { channel_id, sequence: *seq, log_time: t_ns, publish_time: t_ns };
-        self.writer.write_to_known_channel(&header, body).map_err(|e| anyhow!("mcap write: {e}"))?;
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: *seq,
+            log_time: t_ns,
+            publish_time: t_ns,
+        };
+        self.writer
+            .write_to_known_channel(&header, body)
+            .map_err(|e| anyhow!("mcap write: {e}"))?;
         self.written += 1;
         Ok(())
     }
 
     /// Writes the summary and closes the file.
     pub fn finish(mut self) -> Result<u64> {
-        self.writer.finish().map_err(|e| anyhow!("mcap finish: {e}"))?;
+        self.writer
+            .finish()
+            .map_err(|e| anyhow!("mcap finish: {e}"))?;
         Ok(self.written)
     }
 }
@@ -119,10 +148,16 @@ fn scene(t: &TruthMsg) -> Value {
     let mut spheres = Vec::new();
     for i in 0..n {
         let slack = t.slack.get(i).copied().unwrap_or(false);
-        let colour = if slack { json!({"r": 1.0, "g": 0.2, "b": 0.2, "a": 1.0}) } else { json!({"r": 0.9, "g": 0.9, "b": 0.2, "a": 1.0}) };
+        let colour = if slack {
+            json!({"r": 1.0, "g": 0.2, "b": 0.2, "a": 1.0})
+        } else {
+            json!({"r": 0.9, "g": 0.9, "b": 0.2, "a": 1.0})
+        };
         if let (Some(b), Some(q)) = (t.base_points.get(i), t.platform_points.get(i)) {
-            lines.push(json!({"type": 0, "pose": ident, "thickness": 0.004, "scale_invariant": false,
-                "points": [p(b), p(q)], "color": colour, "colors": [], "indices": []}));
+            lines.push(
+                json!({"type": 0, "pose": ident, "thickness": 0.004, "scale_invariant": false,
+                "points": [p(b), p(q)], "color": colour, "colors": [], "indices": []}),
+            );
             spheres.push(json!({"pose": {"position": p(b), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
                 "size": {"x": 0.03, "y": 0.03, "z": 0.03}, "color": {"r": 0.3, "g": 0.5, "b": 1.0, "a": 1.0}}));
         }
@@ -172,7 +207,12 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let mut stop = false;
     while !stop && bus.alive() {
         let mut got = 0usize;
-        let mut push = |topic: usize, t: u64, seq: u64, v: Value, pending: &mut BTreeMap<(u64, usize, u64), Vec<u8>>| -> Result<()> {
+        let mut push = |topic: usize,
+                        t: u64,
+                        seq: u64,
+                        v: Value,
+                        pending: &mut BTreeMap<(u64, usize, u64), Vec<u8>>|
+         -> Result<()> {
             if let Some(prev) = last_seq.insert(topic, seq)
                 && seq > prev + 1
                 && topic != 4
@@ -225,13 +265,22 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
         if got > 0 && last_progress.elapsed() > Duration::from_millis(2) {
             last_progress = Instant::now();
             progress_seq += 1;
-            send(&progress, ProgressMsg { seq: progress_seq, received })?;
+            send(
+                &progress,
+                ProgressMsg {
+                    seq: progress_seq,
+                    received,
+                },
+            )?;
         }
         if got > 0 {
             last_activity = Instant::now();
         } else {
             if last_activity.elapsed().as_secs_f64() > args.idle_timeout {
-                eprintln!("logger: nothing received for {:.0} s; closing the log", args.idle_timeout);
+                eprintln!(
+                    "logger: nothing received for {:.0} s; closing the log",
+                    args.idle_timeout
+                );
                 break;
             }
             std::thread::sleep(Duration::from_micros(500));
@@ -241,6 +290,9 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
         log.write(topic, t, &body)?;
     }
     let n = log.finish()?;
-    eprintln!("logger: wrote {n} messages to {} ({gaps} lost to buffer overflow)", args.out.display());
+    eprintln!(
+        "logger: wrote {n} messages to {} ({gaps} lost to buffer overflow)",
+        args.out.display()
+    );
     Ok(())
 }

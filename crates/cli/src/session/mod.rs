@@ -89,9 +89,21 @@ pub struct RoleArgs {
     /// Control periods per HMI period.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..=10_000))]
     pub hmi_div: u64,
-    /// How long a silent peer is tolerated before the safe state (s).
-    #[arg(long, default_value_t = 2.0)]
-    pub peer_timeout: f64,
+    /// How long a silent peer is tolerated before the safe state (s); default 2 s in
+    /// realtime, 30 s in lockstep (where a busy machine only slows a run down).
+    #[arg(long)]
+    pub peer_timeout: Option<f64>,
+}
+
+impl RoleArgs {
+    /// The peer time-out in force (s).
+    pub fn peer_timeout(&self) -> f64 {
+        match (self.peer_timeout, self.mode) {
+            (Some(t), _) => t,
+            (None, Mode::Lockstep) => 30.0,
+            (None, Mode::Realtime) => 2.0,
+        }
+    }
 }
 
 fn parse_rate(s: &str) -> Result<f64, String> {
@@ -99,7 +111,9 @@ fn parse_rate(s: &str) -> Result<f64, String> {
     if (100.0..=10_000.0).contains(&v) {
         Ok(v)
     } else {
-        Err(format!("rate {v} Hz is out of range; allowed: [100, 10000] Hz"))
+        Err(format!(
+            "rate {v} Hz is out of range; allowed: [100, 10000] Hz"
+        ))
     }
 }
 
@@ -109,7 +123,11 @@ pub fn resolve_scenario(name: &str) -> Result<PathBuf> {
     if direct.is_file() {
         return Ok(direct);
     }
-    let file = if name.ends_with(".toml") { name.to_string() } else { format!("{name}.toml") };
+    let file = if name.ends_with(".toml") {
+        name.to_string()
+    } else {
+        format!("{name}.toml")
+    };
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     for dir in [PathBuf::from("scenarios"), repo.join("scenarios")] {
         let p = dir.join(&file);
@@ -122,7 +140,11 @@ pub fn resolve_scenario(name: &str) -> Result<PathBuf> {
 
 fn scenario_dir() -> PathBuf {
     let local = PathBuf::from("scenarios");
-    if local.is_dir() { local } else { Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios") }
+    if local.is_dir() {
+        local
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+    }
 }
 
 /// The scenario the options select, with the device override and seed applied.
@@ -145,19 +167,26 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
             entries.sort();
             for p in entries {
                 if let Ok(s) = Scenario::load(&p)
-                    && std::fs::canonicalize(&s.device_path).unwrap_or(s.device_path.clone()) == want
+                    && std::fs::canonicalize(&s.device_path).unwrap_or(s.device_path.clone())
+                        == want
                 {
                     found = Some(p);
                     break;
                 }
             }
-            found.with_context(|| format!("no scenario in scenarios/ uses {}; give one with --scenario", dev.display()))?
+            found.with_context(|| {
+                format!(
+                    "no scenario in scenarios/ uses {}; give one with --scenario",
+                    dev.display()
+                )
+            })?
         }
     };
     let mut s = match &device {
         None => Scenario::load(&path)?,
         Some(dev) => {
-            let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
             Scenario::parse(&text, &path, Device::load(dev)?)?
         }
     };

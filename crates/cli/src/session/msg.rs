@@ -243,7 +243,11 @@ impl std::fmt::Display for Invalid {
 impl std::error::Error for Invalid {}
 
 fn finite(field: &'static str, v: &[f64]) -> Result<(), Invalid> {
-    if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(Invalid::NonFinite(field)) }
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(Invalid::NonFinite(field))
+    }
 }
 
 fn fresh(seq: u64, last: Option<u64>) -> Result<(), Invalid> {
@@ -255,12 +259,21 @@ fn fresh(seq: u64, last: Option<u64>) -> Result<(), Invalid> {
 
 impl SensorMsg {
     /// Checks the message for a device with `cables` cables; `last` is the last accepted seq.
-    pub fn validate(&self, cables: usize, last: Option<u64>, max_counts: i64) -> Result<(), Invalid> {
+    pub fn validate(
+        &self,
+        cables: usize,
+        last: Option<u64>,
+        max_counts: i64,
+    ) -> Result<(), Invalid> {
         fresh(self.seq, last)?;
         if self.cables as usize != cables {
             return Err(Invalid::Range("cables", self.cables.to_string()));
         }
-        if let Some(c) = self.encoder_counts.iter().find(|c| c.unsigned_abs() > max_counts.unsigned_abs()) {
+        if let Some(c) = self
+            .encoder_counts
+            .iter()
+            .find(|c| c.unsigned_abs() > max_counts.unsigned_abs())
+        {
             return Err(Invalid::Range("encoder_counts", c.to_string()));
         }
         if self.tension_valid {
@@ -279,7 +292,11 @@ impl CommandMsg {
         }
         finite("motor_torque", &self.motor_torque)?;
         finite("slider_position", &[self.slider_position])?;
-        if let Some(t) = self.motor_torque.iter().find(|t| t.abs() > rated * 1.000_001) {
+        if let Some(t) = self
+            .motor_torque
+            .iter()
+            .find(|t| t.abs() > rated * 1.000_001)
+        {
             return Err(Invalid::Range("motor_torque", t.to_string()));
         }
         Ok(())

@@ -14,7 +14,9 @@ use sim::{AnyPlant, Plant};
 use tension::device::Model;
 
 use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
-use super::msg::{CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad};
+use super::msg::{
+    CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad,
+};
 use super::{Mode, RoleArgs};
 
 /// Consecutive missed periods after which the plant declares the controller lost (realtime).
@@ -30,7 +32,11 @@ pub struct Histogram {
 impl Histogram {
     /// An empty histogram.
     pub fn new() -> Self {
-        Self { bins: vec![0; 20_000], count: 0, max_ns: 0 }
+        Self {
+            bins: vec![0; 20_000],
+            count: 0,
+            max_ns: 0,
+        }
     }
 
     /// Adds one sample (ns).
@@ -144,7 +150,7 @@ where
             }
         }
         let step_no = k + 1;
-        if args.mode == Mode::Lockstep && step_no % args.hmi_div == 0 && !hmi_done {
+        if args.mode == Mode::Lockstep && step_no.is_multiple_of(args.hmi_div) && !hmi_done {
             let wait = Instant::now();
             while !pending.iter().any(|t| t.for_step >= step_no) && !hmi_done {
                 for t in drain(&targets)? {
@@ -156,7 +162,7 @@ where
                 if drain(&control)?.iter().any(|c| c.stop) {
                     break 'run;
                 }
-                if wait.elapsed().as_secs_f64() > args.peer_timeout {
+                if wait.elapsed().as_secs_f64() > args.peer_timeout() {
                     eprintln!("plant: the HMI is silent; the patient keeps its last target");
                     hmi_done = true;
                 }
@@ -171,12 +177,15 @@ where
                 finish |= t.done;
                 if movement != Some(t.movement) {
                     movement = Some(t.movement);
-                    plant.set_patient_target(std::array::from_fn(|i| t.target.get(i).copied().unwrap_or(0.0)));
+                    plant.set_patient_target(std::array::from_fn(|i| {
+                        t.target.get(i).copied().unwrap_or(0.0)
+                    }));
                 }
                 if (t.strength - strength).abs() > 1e-12 {
                     strength = t.strength;
                     if let Some(p) = plant.patient_mut() {
-                        p.set_impairment(1.0 - strength).map_err(|e| anyhow!("patient: {e}"))?;
+                        p.set_impairment(1.0 - strength)
+                            .map_err(|e| anyhow!("patient: {e}"))?;
                     }
                 }
             } else {
@@ -187,7 +196,9 @@ where
 
         // Physics over one period with the command in force.
         let applied = if lost { safe } else { cmd };
-        let s = plant.step(&applied, dt).map_err(|e| anyhow!("plant step {step_no}: {e}"))?;
+        let s = plant
+            .step(&applied, dt)
+            .map_err(|e| anyhow!("plant step {step_no}: {e}"))?;
         let sent = Instant::now();
         send(
             &sensors_pub,
@@ -196,7 +207,9 @@ where
                 t_ns: step_no * dt_ns,
                 sent_ns: sent.duration_since(epoch).as_nanos() as u64,
                 cables: M as u32,
-                encoder_counts: std::array::from_fn(|i| s.encoder_counts.get(i).copied().unwrap_or(0)),
+                encoder_counts: std::array::from_fn(|i| {
+                    s.encoder_counts.get(i).copied().unwrap_or(0)
+                }),
                 tension: pad::<MAX_CABLES>(&s.tension),
                 tension_valid: s.tension_valid,
                 slider_counts: s.slider_counts,
@@ -218,7 +231,10 @@ where
                             for (d, v) in t.iter_mut().zip(c.motor_torque.iter()) {
                                 *d = *v;
                             }
-                            cmd = sim::Command { motor_torque: t, slider_position: c.slider_position };
+                            cmd = sim::Command {
+                                motor_torque: t,
+                                slider_position: c.slider_position,
+                            };
                             got = true;
                             round_trip = sent.elapsed().as_nanos() as u64;
                         }
@@ -236,7 +252,7 @@ where
             }
             match args.mode {
                 Mode::Realtime if Instant::now() >= deadline => break,
-                Mode::Lockstep if sent.elapsed().as_secs_f64() > args.peer_timeout => break,
+                Mode::Lockstep if sent.elapsed().as_secs_f64() > args.peer_timeout() => break,
                 _ => {}
             }
             if drain(&control)?.iter().any(|c| c.stop) {
@@ -252,7 +268,10 @@ where
             rtt.add(round_trip);
             consecutive_misses = 0;
             if lost {
-                eprintln!("plant: t = {:.3} s: the controller is back", step_no as f64 * dt);
+                eprintln!(
+                    "plant: t = {:.3} s: the controller is back",
+                    step_no as f64 * dt
+                );
                 lost = false;
             }
         } else {
@@ -278,8 +297,16 @@ where
         let q = nalgebra::SVector::<f64, N>::from_iterator(ts.pose.iter().copied());
         if let Ok(kin) = robot.kinematics(&q) {
             for i in 0..M.min(MAX_CABLES) {
-                base[i] = [kin.base_points[i].x, kin.base_points[i].y, kin.base_points[i].z];
-                plat[i] = [kin.platform_points[i].x, kin.platform_points[i].y, kin.platform_points[i].z];
+                base[i] = [
+                    kin.base_points[i].x,
+                    kin.base_points[i].y,
+                    kin.base_points[i].z,
+                ];
+                plat[i] = [
+                    kin.platform_points[i].x,
+                    kin.platform_points[i].y,
+                    kin.platform_points[i].z,
+                ];
             }
             if ts.slider_position.is_finite() && M == 3 && matches!(d.model, Model::Planar3(_)) {
                 base[2][0] = ts.slider_position;
@@ -298,21 +325,35 @@ where
                 slack: std::array::from_fn(|i| ts.slack.get(i).copied().unwrap_or(false)),
                 motor_torque: pad::<MAX_CABLES>(&ts.motor_torque),
                 patient_force: pad::<MAX_DOF>(&ts.patient_force),
-                slider_position: if ts.slider_position.is_finite() { ts.slider_position } else { 0.0 },
+                slider_position: if ts.slider_position.is_finite() {
+                    ts.slider_position
+                } else {
+                    0.0
+                },
                 base_points: base,
                 platform_points: plat,
                 deadline_misses: misses,
                 // Wall-clock figures only in realtime: a lockstep log must not depend on timing.
-                round_trip_ns: if args.mode == Mode::Realtime { round_trip } else { 0 },
+                round_trip_ns: if args.mode == Mode::Realtime {
+                    round_trip
+                } else {
+                    0
+                },
                 controller_lost: lost,
             },
         )?;
         k += 1;
         // Lockstep may outrun the logger; keep it within 2 s of simulated time (this changes
         // timing only, never content).
-        if args.mode == Mode::Lockstep && k % 500 == 0 {
+        if args.mode == Mode::Lockstep && k.is_multiple_of(500) {
             let behind = (2.0 / dt) as u64;
-            wait_for_logger(&progress, &mut logged, 1, k.saturating_sub(behind), Duration::from_secs(2))?;
+            wait_for_logger(
+                &progress,
+                &mut logged,
+                1,
+                k.saturating_sub(behind),
+                Duration::from_secs(2),
+            )?;
         }
         if args.mode == Mode::Realtime {
             let next = epoch + Duration::from_nanos(k * dt_ns);

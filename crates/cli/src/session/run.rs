@@ -35,7 +35,9 @@ pub struct SessionArgs {
 
 /// UTC `YYYYMMDD-HHMMSS` from the system clock (civil-from-days, no time-zone database).
 fn timestamp() -> String {
-    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
     let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
     let z = days + 719_468;
     let era = z.div_euclid(146_097);
@@ -46,7 +48,12 @@ fn timestamp() -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 fn role_args(r: &RoleArgs) -> Vec<String> {
@@ -54,16 +61,23 @@ fn role_args(r: &RoleArgs) -> Vec<String> {
         "--prefix".into(),
         r.prefix.clone(),
         "--controller".into(),
-        clap::ValueEnum::to_possible_value(&r.controller).map_or("adaptive".into(), |p| p.get_name().to_string()),
+        clap::ValueEnum::to_possible_value(&r.controller)
+            .map_or("adaptive".into(), |p| p.get_name().to_string()),
         "--rate".into(),
         r.rate.to_string(),
         "--mode".into(),
-        if r.mode == Mode::Lockstep { "lockstep".into() } else { "realtime".into() },
+        if r.mode == Mode::Lockstep {
+            "lockstep".into()
+        } else {
+            "realtime".into()
+        },
         "--hmi-div".into(),
         r.hmi_div.to_string(),
-        "--peer-timeout".into(),
-        r.peer_timeout.to_string(),
     ];
+    if let Some(t) = r.peer_timeout {
+        v.push("--peer-timeout".into());
+        v.push(t.to_string());
+    }
     for (flag, val) in [("--scenario", &r.scenario), ("--device", &r.device)] {
         if let Some(x) = val {
             v.push(flag.into());
@@ -94,8 +108,14 @@ fn spawn(name: &'static str, args: Vec<String>, quiet_stdout: bool) -> Result<Pr
     if quiet_stdout {
         c.stdout(Stdio::null());
     }
-    let child = c.spawn().with_context(|| format!("cannot start the {name} process"))?;
-    Ok(Proc { name, child, status: None })
+    let child = c
+        .spawn()
+        .with_context(|| format!("cannot start the {name} process"))?;
+    Ok(Proc {
+        name,
+        child,
+        status: None,
+    })
 }
 
 /// Runs a whole session; returns the path of the MCAP log.
@@ -109,10 +129,20 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     // Validate everything before starting a process.
     let scenario = super::load_scenario(&role)?;
     if role.prefix == "cdpr/default" {
-        role.prefix = format!("cdpr/s{}-{}", std::process::id(), SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_micros()));
+        role.prefix = format!(
+            "cdpr/s{}-{}",
+            std::process::id(),
+            SystemTime::now()
+                .duration_since(UNIX_EPOCH)
+                .map_or(0, |d| d.as_micros())
+        );
     }
-    let out = a.out.clone().unwrap_or_else(|| Path::new("runs").join(timestamp()));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("runs").join(timestamp()));
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let mcap = out.join("session.mcap");
 
     let cleaned = clean_dead_nodes();
@@ -122,11 +152,21 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let bus = Bus::new(&role.prefix, "session")?;
     let services = bus.create_all()?;
     let control = bus.publisher::<ControlMsg>(TOPICS[5])?;
-    let sensors_svc = bus.node.service_builder(&ServiceName::new(&format!("{}/{}", role.prefix, TOPICS[0])).map_err(|e| anyhow!("{e:?}"))?)
+    let sensors_svc = bus
+        .node
+        .service_builder(
+            &ServiceName::new(&format!("{}/{}", role.prefix, TOPICS[0]))
+                .map_err(|e| anyhow!("{e:?}"))?,
+        )
         .publish_subscribe::<SensorMsg>()
         .open()
         .map_err(|e| anyhow!("{e:?}"))?;
-    let status_svc = bus.node.service_builder(&ServiceName::new(&format!("{}/{}", role.prefix, TOPICS[3])).map_err(|e| anyhow!("{e:?}"))?)
+    let status_svc = bus
+        .node
+        .service_builder(
+            &ServiceName::new(&format!("{}/{}", role.prefix, TOPICS[3]))
+                .map_err(|e| anyhow!("{e:?}"))?,
+        )
         .publish_subscribe::<StatusMsg>()
         .open()
         .map_err(|e| anyhow!("{e:?}"))?;
@@ -135,7 +175,11 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         "session: {} on {} ({} mode, {} Hz, {:.0} s, controller {:?}); prefix {}; log {}",
         scenario.name,
         scenario.device.name,
-        if role.mode == Mode::Lockstep { "lockstep" } else { "realtime" },
+        if role.mode == Mode::Lockstep {
+            "lockstep"
+        } else {
+            "realtime"
+        },
         role.rate,
         scenario.duration,
         role.controller,
@@ -156,7 +200,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     procs.push(spawn("hmi", args.clone(), false)?);
     // The plant starts once the logger and the controller listen, so nothing is lost.
     let ready = Instant::now();
-    while sensors_svc.dynamic_config().number_of_subscribers() < 2 || status_svc.dynamic_config().number_of_subscribers() < 2 {
+    while sensors_svc.dynamic_config().number_of_subscribers() < 2
+        || status_svc.dynamic_config().number_of_subscribers() < 2
+    {
         if ready.elapsed() > Duration::from_secs(30) {
             for p in &mut procs {
                 let _ = p.child.kill();
@@ -179,7 +225,13 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut hmi_end: Option<Instant> = None;
     let stop_all = |seq: &mut u64| -> Result<()> {
         *seq += 1;
-        send(&control, ControlMsg { seq: *seq, stop: true })
+        send(
+            &control,
+            ControlMsg {
+                seq: *seq,
+                stop: true,
+            },
+        )
     };
     loop {
         for p in procs.iter_mut().filter(|p| p.status.is_none()) {
@@ -266,7 +318,9 @@ pub fn summarize(path: &Path) -> Result<Value> {
     let mut last_t = 0.0f64;
     let mut max_err_at_target: Vec<(u64, f64)> = Vec::new();
     let mut assistance = Vec::new();
-    for m in mcap::MessageStream::new(&data).map_err(|e| anyhow!("{}: not a readable MCAP: {e}", path.display()))? {
+    for m in mcap::MessageStream::new(&data)
+        .map_err(|e| anyhow!("{}: not a readable MCAP: {e}", path.display()))?
+    {
         let m = m.map_err(|e| anyhow!("{}: unreadable record: {e}", path.display()))?;
         *counts.entry(m.channel.topic.clone()).or_default() += 1;
         if m.channel.topic == "/controller/status" {
@@ -310,7 +364,11 @@ pub fn summarize(path: &Path) -> Result<Value> {
             json!(rtt[i])
         }
     };
-    let mean_assist = if assistance.is_empty() { 0.0 } else { assistance.iter().sum::<f64>() / assistance.len() as f64 };
+    let mean_assist = if assistance.is_empty() {
+        0.0
+    } else {
+        assistance.iter().sum::<f64>() / assistance.len() as f64
+    };
     Ok(json!({
         "log": path.display().to_string(),
         "messages": counts,
@@ -325,12 +383,18 @@ pub fn summarize(path: &Path) -> Result<Value> {
 
 fn print_summary(s: &Value, mcap: &Path, wall: f64) {
     println!("session summary ({wall:.1} s wall):");
-    println!("  log: {} (written by the logger process, read back here)", mcap.display());
+    println!(
+        "  log: {} (written by the logger process, read back here)",
+        mcap.display()
+    );
     if let Some(m) = s["messages"].as_object() {
         let parts: Vec<String> = m.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!("  messages: {}", parts.join(", "));
     }
-    println!("  simulated: {:.2} s", s["simulated_s"].as_f64().unwrap_or(0.0));
+    println!(
+        "  simulated: {:.2} s",
+        s["simulated_s"].as_f64().unwrap_or(0.0)
+    );
     let r = &s["round_trip_us"];
     println!(
         "  round trip (plant -> controller -> plant): p50 {} µs, p99 {} µs, p99.9 {} µs, max {} µs over {} periods; deadline misses {}",
@@ -339,9 +403,18 @@ fn print_summary(s: &Value, mcap: &Path, wall: f64) {
     if let Some(ch) = s["state_changes"].as_array() {
         let parts: Vec<String> = ch
             .iter()
-            .map(|c| format!("{:.3} s {}", c["t"].as_f64().unwrap_or(0.0), c["to"].as_str().unwrap_or("")))
+            .map(|c| {
+                format!(
+                    "{:.3} s {}",
+                    c["t"].as_f64().unwrap_or(0.0),
+                    c["to"].as_str().unwrap_or("")
+                )
+            })
             .collect();
         println!("  controller states: {}", parts.join(" -> "));
     }
-    println!("  mean assistance: {:.2}", s["mean_assistance"].as_f64().unwrap_or(0.0));
+    println!(
+        "  mean assistance: {:.2}",
+        s["mean_assistance"].as_f64().unwrap_or(0.0)
+    );
 }
