@@ -206,10 +206,13 @@ fn main() -> ExitCode {
         Command::Plant(a) => session::plant::run(&a),
         Command::Controller(a) => session::ctl::run(&a),
         Command::Hmi(a) => session::hmi::run(&a),
-        Command::Logger(a) => session::logger::run(&session::logger::LoggerArgs {
-            prefix: a.role.prefix.clone(),
-            out: a.out.clone(),
-            idle_timeout: a.idle_timeout,
+        Command::Logger(a) => session::logger::session_metadata(&a.role).and_then(|metadata| {
+            session::logger::run(&session::logger::LoggerArgs {
+                prefix: a.role.prefix.clone(),
+                metadata,
+                out: a.out.clone(),
+                idle_timeout: a.idle_timeout,
+            })
         }),
         Command::Workspace(a) => design::workspace(&a),
         Command::Index(c) => design::index(&c),

@@ -260,26 +260,26 @@ pub fn next<T: std::fmt::Debug + ZeroCopySend + Copy>(
 }
 
 /// Waits (at most `timeout`) until the logger reports having received `seq` on topic index
-/// `topic`. Returns at once when no logger has ever reported.
+/// `topic`. Returns at once when no logger has ever reported. Returns false on time-out.
 pub fn wait_for_logger(
     progress: &Subscriber<ipc::Service, ProgressMsg, ()>,
     latest: &mut Option<ProgressMsg>,
     topic: usize,
     seq: u64,
     timeout: Duration,
-) -> Result<()> {
+) -> Result<bool> {
     let start = std::time::Instant::now();
     loop {
         for p in drain(progress)? {
             *latest = Some(p);
         }
         match latest {
-            None => return Ok(()),
-            Some(p) if p.received.get(topic).copied().unwrap_or(u64::MAX) >= seq => return Ok(()),
+            None => return Ok(true),
+            Some(p) if p.received.get(topic).copied().unwrap_or(u64::MAX) >= seq => return Ok(true),
             _ => {}
         }
         if start.elapsed() > timeout {
-            return Ok(());
+            return Ok(false);
         }
         std::thread::sleep(Duration::from_micros(200));
     }

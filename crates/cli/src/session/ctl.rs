@@ -17,8 +17,9 @@ use super::msg::{
 };
 use super::{Mode, RoleArgs};
 
-/// HMI silence after which the high level stops assisting (s).
-const HMI_TIMEOUT: f64 = 0.5;
+/// HMI silence after which the high level stops assisting, so that the low level's watchdog
+/// takes it to SafeHold (s). The HMI speaks every 20 ms at the default rates.
+const HMI_TIMEOUT: f64 = 0.05;
 
 /// Fault code for [`StatusMsg::fault`].
 fn fault_code(f: Option<Fault>) -> u8 {
@@ -87,6 +88,7 @@ where
     let mut movement = 0u32;
     let mut armed = false;
     let mut rejected = 0u64;
+    let hmi_timeout = HMI_TIMEOUT.max(2.5 * args.hmi_div as f64 / args.rate);
     let started = Instant::now();
     let mut last_msg = Instant::now();
     let mut high_cmd = Command {
@@ -95,6 +97,8 @@ where
     };
     let mut request = Request::None;
 
+    // Set at the exercise's natural end; a stop or a signal skips the wait for the logger.
+    let mut finished = false;
     'run: while bus.alive() {
         if drain(&control)?.iter().any(|c| c.stop) {
             break;
@@ -193,7 +197,7 @@ where
         // The high level speaks while the HMI does; in realtime a silent HMI stops it.
         let hmi_alive = match args.mode {
             Mode::Lockstep => !hmi_done,
-            Mode::Realtime => !hmi_done && last_hmi.elapsed().as_secs_f64() < HMI_TIMEOUT,
+            Mode::Realtime => !hmi_done && last_hmi.elapsed().as_secs_f64() < hmi_timeout,
         };
         let pose = lowl.pose();
         let vel = lowl.velocity();
@@ -261,6 +265,7 @@ where
         )?;
         if finish {
             // The plant takes this as its last step too.
+            finished = true;
             break;
         }
         if let Some(t) = out.transition {
@@ -277,8 +282,8 @@ where
         eprintln!("controller: {rejected} messages rejected by validation");
     }
     // Our samples live in our shared memory: let the logger take them before we exit.
-    if let Some(last) = last_sensor {
-        wait_for_logger(&progress, &mut logged, 3, last, Duration::from_secs(5))?;
+    if let (Some(last), true) = (last_sensor, finished) {
+        let _ = wait_for_logger(&progress, &mut logged, 3, last, Duration::from_secs(5))?;
     }
     Ok(())
 }

@@ -130,6 +130,13 @@ impl McapLog {
         Ok(())
     }
 
+    /// Writes a metadata record (`name`, string map).
+    pub fn metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<()> {
+        self.writer
+            .write_metadata(&mcap::records::Metadata { name: name.to_string(), metadata: map })
+            .map_err(|e| anyhow!("mcap metadata: {e}"))
+    }
+
     /// Writes the summary and closes the file.
     pub fn finish(mut self) -> Result<u64> {
         self.writer
@@ -173,10 +180,39 @@ fn scene(t: &TruthMsg) -> Value {
         "triangles": [], "texts": [], "models": [], "spheres": spheres, "lines": lines}]})
 }
 
+/// Name of the MCAP metadata record that describes the session.
+pub const METADATA_NAME: &str = "cdpr.session";
+
+/// The session's description for the log: the device and scenario files as text, and the
+/// options, so that a log can be understood (and `cdpr report` drawn) on its own.
+pub fn session_metadata(role: &super::RoleArgs) -> Result<BTreeMap<String, String>> {
+    let s = super::load_scenario(role)?;
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_default();
+    let mut m = BTreeMap::new();
+    m.insert("version".into(), env!("CARGO_PKG_VERSION").into());
+    m.insert("device_path".into(), s.device_path.display().to_string());
+    m.insert("device_file".into(), read(&s.device_path));
+    m.insert("scenario_path".into(), s.source.display().to_string());
+    m.insert("scenario_file".into(), read(&s.source));
+    m.insert("device".into(), s.device.name.clone());
+    m.insert("scenario".into(), s.name.clone());
+    m.insert("rate_hz".into(), role.rate.to_string());
+    m.insert("mode".into(), format!("{:?}", role.mode).to_lowercase());
+    m.insert("controller".into(), format!("{:?}", role.controller));
+    m.insert("seed".into(), s.seed.to_string());
+    m.insert("duration_s".into(), s.duration.to_string());
+    m.insert("f_min_n".into(), s.device.tension.f_min.max(s.pretension).to_string());
+    m.insert("f_max_n".into(), s.device.tension.f_max.to_string());
+    m.insert("targets".into(), serde_json::to_string(&s.targets)?);
+    Ok(m)
+}
+
 /// Options of the logger process.
 pub struct LoggerArgs {
     /// Session prefix.
     pub prefix: String,
+    /// The session's metadata (written as one MCAP metadata record).
+    pub metadata: BTreeMap<String, String>,
     /// MCAP file.
     pub out: PathBuf,
     /// Give up when nothing arrives for this long (s).
@@ -197,6 +233,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let mut progress_seq = 0u64;
     let mut last_progress = Instant::now();
     let mut log = McapLog::create(&args.out)?;
+    log.metadata(METADATA_NAME, args.metadata.clone())?;
     let mut pending: BTreeMap<(u64, usize, u64), Vec<u8>> = BTreeMap::new();
     let mut newest: u64 = 0;
     let mut last_seq: HashMap<usize, u64> = HashMap::new();

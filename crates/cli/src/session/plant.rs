@@ -19,8 +19,9 @@ use super::msg::{
 };
 use super::{Mode, RoleArgs};
 
-/// Consecutive missed periods after which the plant declares the controller lost (realtime).
-const LOST_AFTER_MISSES: u64 = 100;
+/// Silence after which the plant declares the controller lost and its drives hold the safe
+/// state (realtime): 50 ms, i.e. 50 periods at 1 kHz.
+const LOST_AFTER_S: f64 = 0.05;
 
 /// Round-trip histogram: 1 µs bins up to 20 ms, fixed memory.
 pub struct Histogram {
@@ -116,6 +117,7 @@ where
     let sensors_wake = bus.notifier(TOPICS[0])?;
     let progress = bus.subscriber::<ProgressMsg>(TOPICS[6])?;
     let mut logged: Option<ProgressMsg> = None;
+    let mut logger_gone = false;
     let command_wake = bus.listener(TOPICS[2])?;
     let steps = (scenario.duration / dt).ceil() as u64 + (2.0 / dt) as u64;
 
@@ -135,6 +137,8 @@ where
     let mut k = 0u64;
     let mut late_steps = 0u64;
 
+    // Set at the exercise's natural end; a stop or a signal skips the wait for the logger.
+    let mut finished = false;
     'run: while k < steps && bus.alive() {
         if drain(&control)?.iter().any(|c| c.stop) {
             break;
@@ -278,7 +282,7 @@ where
             misses += 1;
             consecutive_misses += 1;
             let gone = match args.mode {
-                Mode::Realtime => consecutive_misses >= LOST_AFTER_MISSES,
+                Mode::Realtime => consecutive_misses as f64 * dt >= LOST_AFTER_S,
                 Mode::Lockstep => true,
             };
             if gone && !lost {
@@ -345,15 +349,15 @@ where
         k += 1;
         // Lockstep may outrun the logger; keep it within 2 s of simulated time (this changes
         // timing only, never content).
-        if args.mode == Mode::Lockstep && k.is_multiple_of(500) {
+        if args.mode == Mode::Lockstep && k.is_multiple_of(500) && !logger_gone {
             let behind = (2.0 / dt) as u64;
-            wait_for_logger(
-                &progress,
-                &mut logged,
-                1,
-                k.saturating_sub(behind),
-                Duration::from_secs(2),
-            )?;
+            // A logger that does not catch up within 2 s is taken as gone: control goes on.
+            let caught_up =
+                wait_for_logger(&progress, &mut logged, 1, k.saturating_sub(behind), Duration::from_secs(2))?;
+            if !caught_up {
+                logger_gone = true;
+                eprintln!("plant: t = {:.3} s: the logger stopped reporting; running on without it", k as f64 * dt);
+            }
         }
         if args.mode == Mode::Realtime {
             let next = epoch + Duration::from_nanos(k * dt_ns);
@@ -366,11 +370,14 @@ where
         }
         if finish {
             // The exercise is over: this was the last step (deterministic in lockstep).
+            finished = true;
             break;
         }
     }
     // Our samples live in our shared memory: let the logger take them before we exit.
-    wait_for_logger(&progress, &mut logged, 1, k, Duration::from_secs(5))?;
+    if finished && !logger_gone {
+        wait_for_logger(&progress, &mut logged, 1, k, Duration::from_secs(5))?;
+    }
     let wall = epoch.elapsed().as_secs_f64();
     let sim_t = k as f64 * dt;
     eprintln!(

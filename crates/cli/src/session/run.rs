@@ -14,7 +14,7 @@ use iceoryx2::prelude::*;
 use serde_json::{Value, json};
 
 use super::bus::{Bus, TOPICS, clean_dead_nodes, send};
-use super::msg::{ControlMsg, SensorMsg, StatusMsg};
+use super::msg::{ControlMsg, SensorMsg, StatusMsg, TruthMsg};
 use super::{Mode, RoleArgs};
 
 /// Options of `cdpr session`.
@@ -186,6 +186,11 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         role.prefix,
         mcap.display()
     );
+    // The session watches the plant's truth: it carries the plant's verdict on the
+    // controller (lost after 50 ms of silence) and is itself the plant's heartbeat.
+    let truth = bus.subscriber::<TruthMsg>(TOPICS[1])?;
+    let mut last_truth: Option<(Instant, TruthMsg)> = None;
+    let mut controller_lost_reported = false;
     let stop_flag = Arc::new(AtomicBool::new(false));
     {
         let f = stop_flag.clone();
@@ -223,6 +228,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut stopping: Option<Instant> = None;
     let mut failures: Vec<String> = Vec::new();
     let mut hmi_end: Option<Instant> = None;
+    let mut hung_since: Option<Instant> = None;
     let stop_all = |seq: &mut u64| -> Result<()> {
         *seq += 1;
         send(
@@ -238,8 +244,14 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             if let Some(st) = p.child.try_wait()? {
                 p.status = Some(st);
                 if !st.success() {
-                    failures.push(format!("the {} process ended unexpectedly ({st})", p.name));
-                    eprintln!("session: the {} process ended unexpectedly ({st})", p.name);
+                    let when = started.elapsed().as_secs_f64();
+                    let sim = last_truth.as_ref().map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9);
+                    let msg = format!(
+                        "the {} process ended unexpectedly ({st}) {when:.3} s after the start, at t = {sim:.3} s simulated",
+                        p.name
+                    );
+                    eprintln!("session: {msg}");
+                    failures.push(msg);
                     if stopping.is_none() {
                         // Give the others a moment to reach and log their safe state.
                         std::thread::sleep(Duration::from_millis(500));
@@ -255,6 +267,45 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         }
         if procs.iter().all(|p| p.status.is_some()) {
             break;
+        }
+        for t in super::bus::drain(&truth)? {
+            if t.controller_lost && !controller_lost_reported && stopping.is_none() {
+                controller_lost_reported = true;
+                let msg = format!(
+                    "the controller stopped answering (killed or hung): the plant holds its safe state since t = {:.3} s simulated, {:.3} s after the start",
+                    t.t_ns as f64 * 1e-9,
+                    started.elapsed().as_secs_f64()
+                );
+                eprintln!("session: {msg}");
+                failures.push(msg);
+                hung_since.get_or_insert_with(Instant::now);
+            }
+            last_truth = Some((Instant::now(), t));
+        }
+        // A hung plant: no truth for a second in realtime (lockstep waits for the others).
+        if let (Some((at, t)), Mode::Realtime) = (&last_truth, role.mode)
+            && stopping.is_none()
+            && hmi_end.is_none()
+            && at.elapsed() > Duration::from_secs(1)
+            && procs.iter().any(|p| p.name == "plant" && p.status.is_none())
+        {
+            let msg = format!("the plant stopped publishing (hung) after t = {:.3} s simulated", t.t_ns as f64 * 1e-9);
+            eprintln!("session: {msg}");
+            failures.push(msg);
+            stop_all(&mut seq)?;
+            stopping = Some(Instant::now());
+        }
+        // After a lost controller, let the safe state be logged for a moment, then stop.
+        if let Some(h) = hung_since
+            && stopping.is_none()
+            && h.elapsed() > Duration::from_millis(500)
+        {
+            for p in procs.iter_mut().filter(|p| p.name == "controller" && p.status.is_none()) {
+                eprintln!("session: killing the hung controller process");
+                let _ = p.child.kill();
+            }
+            stop_all(&mut seq)?;
+            stopping = Some(Instant::now());
         }
         // After the HMI has finished, the plant runs its last step and exits; if it does not
         // within a few seconds, stop everyone.
