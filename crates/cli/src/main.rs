@@ -12,6 +12,7 @@ use clap::{Args, Parser, Subcommand};
 mod commands;
 mod design;
 mod plot;
+mod report;
 mod session;
 mod wall;
 
@@ -59,6 +60,29 @@ enum Command {
     /// `--lockstep` runs deterministically as fast as possible: the same seed gives the
     /// same log, message for message.
     Session(session::run::SessionArgs),
+    /// The report of a recorded session, from its MCAP log alone (any device, mode or
+    /// controller): prints a summary table and writes `summary.json` and the plots
+    /// `path`, `tensions` and `assistance` (each `.png` and `.svg`) into `--out` (default:
+    /// the MCAP's folder). `cdpr session` draws the same report at its end.
+    ///
+    /// The table: targets reached and the time to reach each (within 5 mm on planar
+    /// devices, 1° on the shoulder and the wrist), the RMS tracking error of the pose
+    /// estimate against the nominal minimum-jerk path over the Running periods (mm or °),
+    /// the minimum and peak commanded tension of each cable (N) against [f_min, f_max],
+    /// the share of time in SafeHold and Fault, the round trip plant → controller → plant
+    /// (p50, p99, max in µs) and the deadline misses (realtime only; n/a in lockstep), and
+    /// the controller's state changes (s of simulated time). `summary.json` holds the same in
+    /// SI units (s, m or rad, N, N or N·m; round trips in µs). The plots: the path in the
+    /// plane of the first two pose coordinates (mm, or degrees for angular devices) with the
+    /// targets and their tolerance rings; the commanded tensions against time (s) with the
+    /// f_min and f_max lines; the assistance magnitude (N or N·m) against time.
+    ///
+    /// `--validate` instead reads back every message and checks the log: one message per
+    /// plant step on /plant/sensors, /plant/truth, /controller/command and
+    /// /controller/status, steps = rate × simulated time within one period, log times
+    /// monotonic per channel and overall, and every JSON body valid against its channel's
+    /// jsonschema. It exits non-zero on any violation; `--json` prints the result as JSON.
+    Report(report::ReportArgs),
     /// The Sophia paper's virtual-wall test (figs 6-8): the simulated Sophia-4 pushed into a
     /// 3 N/mm wall at y = 150 mm until its cables saturate, with force scaling and with each
     /// cable clamped at f_max. Prints the direction errors and writes PNG/SVG/CSV/JSON.
@@ -192,6 +216,7 @@ fn main() -> ExitCode {
         Command::Device(DeviceCommand::List { dir }) => commands::device_list(&dir),
         Command::Kinematics(a) => commands::kinematics(&a.at.device, &a.at.pose, a.json),
         Command::Session(a) => session::run::run(&a).map(|_| ()),
+        Command::Report(a) => report::run(&a),
         Command::Solve(a) => commands::solve(&commands::SolveOptions {
             device: &a.device,
             pose: a.pose.as_deref(),

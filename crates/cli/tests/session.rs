@@ -266,7 +266,12 @@ fn read_topic(mcap_path: &Path, topic: &str) -> Vec<(f64, Value)> {
         .unwrap()
         .map(|m| m.expect("unreadable MCAP record"))
         .filter(|m| m.channel.topic == topic)
-        .map(|m| (m.log_time as f64 * 1e-9, serde_json::from_slice(&m.data).unwrap()))
+        .map(|m| {
+            (
+                m.log_time as f64 * 1e-9,
+                serde_json::from_slice(&m.data).unwrap(),
+            )
+        })
         .collect()
 }
 
@@ -283,27 +288,59 @@ fn killing_the_controller_mid_run_leads_to_the_safe_state_and_a_readable_log() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(3500));
-    let killed = Command::new("pkill").args(["-9", "-f", &format!("cdpr controller --prefix {prefix}")]).status().unwrap();
+    let killed = Command::new("pkill")
+        .args(["-9", "-f", &format!("cdpr controller --prefix {prefix}")])
+        .status()
+        .unwrap();
     assert!(killed.success(), "no controller process to kill");
     let o = child.wait_with_output().unwrap();
     let all = text(&o);
-    assert!(!o.status.success(), "a killed controller must make the session fail:\n{all}");
-    assert!(all.contains("controller"), "the message must name the controller:\n{all}");
+    assert!(
+        !o.status.success(),
+        "a killed controller must make the session fail:\n{all}"
+    );
+    assert!(
+        all.contains("controller"),
+        "the message must name the controller:\n{all}"
+    );
     // The log reads to its end and holds the safe state after the kill.
     let log = d.join("session.mcap");
     let commands = read_topic(&log, "/controller/command");
     let truth = read_topic(&log, "/plant/truth");
-    assert!(commands.len() > 1000 && truth.len() > commands.len(), "{} commands, {} truth", commands.len(), truth.len());
+    assert!(
+        commands.len() > 1000 && truth.len() > commands.len(),
+        "{} commands, {} truth",
+        commands.len(),
+        truth.len()
+    );
     let last_command = commands.last().unwrap().0;
-    let lost = truth.iter().find(|(_, v)| v["controller_lost"] == true).expect("the plant never declared the controller lost");
+    let lost = truth
+        .iter()
+        .find(|(_, v)| v["controller_lost"] == true)
+        .expect("the plant never declared the controller lost");
     let detection = lost.0 - last_command;
-    println!("controller killed: last command at {last_command:.3} s, plant safe state at {:.3} s ({:.0} ms later)", lost.0, detection * 1e3);
-    assert!(detection > 0.0 && detection <= 0.06, "detection took {:.1} ms", detection * 1e3);
+    println!(
+        "controller killed: last command at {last_command:.3} s, plant safe state at {:.3} s ({:.0} ms later)",
+        lost.0,
+        detection * 1e3
+    );
+    assert!(
+        detection > 0.0 && detection <= 0.06,
+        "detection took {:.1} ms",
+        detection * 1e3
+    );
     // Safe state: every drive at f_min·r, cables taut.
     let f_min = 5.0;
     let r = 0.016;
-    let (_, later) = truth.iter().rev().find(|(t, _)| *t > lost.0 + 0.2).expect("no truth 200 ms after the safe state");
+    let (_, later) = truth
+        .iter()
+        .rev()
+        .find(|(t, _)| *t > lost.0 + 0.2)
+        .expect("no truth 200 ms after the safe state");
     for tau in later["motor_torque"].as_array().unwrap() {
-        assert!((tau.as_f64().unwrap() - f_min * r).abs() < 1e-3, "motor torque {tau} in the safe state");
+        assert!(
+            (tau.as_f64().unwrap() - f_min * r).abs() < 1e-3,
+            "motor torque {tau} in the safe state"
+        );
     }
 }

@@ -275,7 +275,9 @@ pub fn wait_for_logger(
         }
         match latest {
             None => return Ok(true),
-            Some(p) if p.received.get(topic).copied().unwrap_or(u64::MAX) >= seq => return Ok(true),
+            Some(p) if p.received.get(topic).copied().unwrap_or(u64::MAX) >= seq => {
+                return Ok(true);
+            }
             _ => {}
         }
         if start.elapsed() > timeout {

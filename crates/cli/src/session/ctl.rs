@@ -132,7 +132,14 @@ where
                     args.prefix
                 );
             }
-            super::bus::wait(&sensors_wake, Duration::from_millis(10));
+            // Realtime: the next sensor message is due within a period, so yield-poll for
+            // it (a motor board would sit in its interrupt loop); block on the wake-up event
+            // otherwise, and in lockstep.
+            if args.mode == Mode::Realtime && last_msg.elapsed().as_secs_f64() < 1.5 * dt {
+                std::thread::yield_now();
+            } else {
+                super::bus::wait(&sensors_wake, Duration::from_millis(10));
+            }
             continue;
         };
         last_msg = Instant::now();

@@ -133,7 +133,10 @@ impl McapLog {
     /// Writes a metadata record (`name`, string map).
     pub fn metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<()> {
         self.writer
-            .write_metadata(&mcap::records::Metadata { name: name.to_string(), metadata: map })
+            .write_metadata(&mcap::records::Metadata {
+                name: name.to_string(),
+                metadata: map,
+            })
             .map_err(|e| anyhow!("mcap metadata: {e}"))
     }
 
@@ -190,8 +193,14 @@ pub fn session_metadata(role: &super::RoleArgs) -> Result<BTreeMap<String, Strin
     let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_default();
     let mut m = BTreeMap::new();
     m.insert("version".into(), env!("CARGO_PKG_VERSION").into());
-    m.insert("device_path".into(), s.device_path.display().to_string());
-    m.insert("device_file".into(), read(&s.device_path));
+    // The device as loaded (the scenario's own path is relative to the scenario folder).
+    let device_path = s
+        .device
+        .source
+        .clone()
+        .unwrap_or_else(|| s.device_path.clone());
+    m.insert("device_path".into(), device_path.display().to_string());
+    m.insert("device_file".into(), read(&device_path));
     m.insert("scenario_path".into(), s.source.display().to_string());
     m.insert("scenario_file".into(), read(&s.source));
     m.insert("device".into(), s.device.name.clone());
@@ -201,7 +210,10 @@ pub fn session_metadata(role: &super::RoleArgs) -> Result<BTreeMap<String, Strin
     m.insert("controller".into(), format!("{:?}", role.controller));
     m.insert("seed".into(), s.seed.to_string());
     m.insert("duration_s".into(), s.duration.to_string());
-    m.insert("f_min_n".into(), s.device.tension.f_min.max(s.pretension).to_string());
+    m.insert(
+        "f_min_n".into(),
+        s.device.tension.f_min.max(s.pretension).to_string(),
+    );
     m.insert("f_max_n".into(), s.device.tension.f_max.to_string());
     m.insert("targets".into(), serde_json::to_string(&s.targets)?);
     Ok(m)

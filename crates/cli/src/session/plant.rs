@@ -23,6 +23,9 @@ use super::{Mode, RoleArgs};
 /// state (realtime): 50 ms, i.e. 50 periods at 1 kHz.
 const LOST_AFTER_S: f64 = 0.05;
 
+/// How much of each period's wait is spent yielding instead of sleeping (realtime).
+const SPIN_MARGIN: Duration = Duration::from_micros(150);
+
 /// Round-trip histogram: 1 µs bins up to 20 ms, fixed memory.
 pub struct Histogram {
     bins: Vec<u64>,
@@ -352,11 +355,19 @@ where
         if args.mode == Mode::Lockstep && k.is_multiple_of(500) && !logger_gone {
             let behind = (2.0 / dt) as u64;
             // A logger that does not catch up within 2 s is taken as gone: control goes on.
-            let caught_up =
-                wait_for_logger(&progress, &mut logged, 1, k.saturating_sub(behind), Duration::from_secs(2))?;
+            let caught_up = wait_for_logger(
+                &progress,
+                &mut logged,
+                1,
+                k.saturating_sub(behind),
+                Duration::from_secs(2),
+            )?;
             if !caught_up {
                 logger_gone = true;
-                eprintln!("plant: t = {:.3} s: the logger stopped reporting; running on without it", k as f64 * dt);
+                eprintln!(
+                    "plant: t = {:.3} s: the logger stopped reporting; running on without it",
+                    k as f64 * dt
+                );
             }
         }
         if args.mode == Mode::Realtime {
@@ -365,7 +376,15 @@ where
             if now > next {
                 late_steps += 1;
             } else {
-                std::thread::sleep(next - now);
+                // The kernel's sleep overshoots by tens of µs: sleep to just before the
+                // period and yield the rest, so the period starts on time.
+                let left = next - now;
+                if left > SPIN_MARGIN {
+                    std::thread::sleep(left - SPIN_MARGIN);
+                }
+                while Instant::now() < next {
+                    std::thread::yield_now();
+                }
             }
         }
         if finish {

@@ -1,7 +1,6 @@
 //! `cdpr session`: starts the four role processes under a fresh service prefix, watches
 //! them, stops them, and summarises the run from the MCAP it wrote.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
@@ -11,7 +10,6 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use iceoryx2::prelude::*;
-use serde_json::{Value, json};
 
 use super::bus::{Bus, TOPICS, clean_dead_nodes, send};
 use super::msg::{ControlMsg, SensorMsg, StatusMsg, TruthMsg};
@@ -245,7 +243,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 p.status = Some(st);
                 if !st.success() {
                     let when = started.elapsed().as_secs_f64();
-                    let sim = last_truth.as_ref().map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9);
+                    let sim = last_truth
+                        .as_ref()
+                        .map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9);
                     let msg = format!(
                         "the {} process ended unexpectedly ({st}) {when:.3} s after the start, at t = {sim:.3} s simulated",
                         p.name
@@ -287,9 +287,14 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             && stopping.is_none()
             && hmi_end.is_none()
             && at.elapsed() > Duration::from_secs(1)
-            && procs.iter().any(|p| p.name == "plant" && p.status.is_none())
+            && procs
+                .iter()
+                .any(|p| p.name == "plant" && p.status.is_none())
         {
-            let msg = format!("the plant stopped publishing (hung) after t = {:.3} s simulated", t.t_ns as f64 * 1e-9);
+            let msg = format!(
+                "the plant stopped publishing (hung) after t = {:.3} s simulated",
+                t.t_ns as f64 * 1e-9
+            );
             eprintln!("session: {msg}");
             failures.push(msg);
             stop_all(&mut seq)?;
@@ -300,7 +305,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             && stopping.is_none()
             && h.elapsed() > Duration::from_millis(500)
         {
-            for p in procs.iter_mut().filter(|p| p.name == "controller" && p.status.is_none()) {
+            for p in procs
+                .iter_mut()
+                .filter(|p| p.name == "controller" && p.status.is_none())
+            {
                 eprintln!("session: killing the hung controller process");
                 let _ = p.child.kill();
             }
@@ -347,125 +355,19 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         std::thread::sleep(Duration::from_millis(20));
     }
     drop(services);
-    let summary = summarize(&mcap)?;
-    let text = serde_json::to_string_pretty(&summary)?;
-    std::fs::write(out.join("summary.json"), &text)?;
-    print_summary(&summary, &mcap, started.elapsed().as_secs_f64());
+    let report = crate::report::analyze(&mcap)?;
+    println!(
+        "session finished in {:.1} s wall; log {} (written by the logger process, read back here)",
+        started.elapsed().as_secs_f64(),
+        mcap.display()
+    );
+    report.print_table();
+    crate::report::write_summary(&report, &out)?;
+    if let Err(e) = crate::report::write_plots(&report, &out) {
+        eprintln!("session: no plots: {e:#}");
+    }
     if !failures.is_empty() {
         bail!("session finished with errors: {}", failures.join("; "));
     }
     Ok(mcap)
-}
-
-/// Reads an MCAP log back and computes the session's figures.
-pub fn summarize(path: &Path) -> Result<Value> {
-    let data = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
-    let mut states: Vec<(f64, String, String)> = Vec::new();
-    let mut last_state = String::new();
-    let mut max_tension_violation = 0.0f64;
-    let mut misses = 0u64;
-    let mut rtt: Vec<f64> = Vec::new();
-    let mut last_t = 0.0f64;
-    let mut max_err_at_target: Vec<(u64, f64)> = Vec::new();
-    let mut assistance = Vec::new();
-    for m in mcap::MessageStream::new(&data)
-        .map_err(|e| anyhow!("{}: not a readable MCAP: {e}", path.display()))?
-    {
-        let m = m.map_err(|e| anyhow!("{}: unreadable record: {e}", path.display()))?;
-        *counts.entry(m.channel.topic.clone()).or_default() += 1;
-        if m.channel.topic == "/controller/status" {
-            let v: Value = serde_json::from_slice(&m.data)?;
-            let st = v["state"].as_str().unwrap_or("").to_string();
-            let t = v["t"].as_f64().unwrap_or(0.0);
-            last_t = last_t.max(t);
-            if st != last_state {
-                states.push((t, last_state.clone(), st.clone()));
-                last_state = st;
-            }
-            if let Some(a) = v["assistance"].as_f64() {
-                assistance.push(a);
-            }
-            let mv = v["movement"].as_u64().unwrap_or(0);
-            let e = v["target_error"].as_f64().unwrap_or(f64::NAN);
-            match max_err_at_target.last_mut() {
-                Some((m0, e0)) if *m0 == mv => *e0 = e,
-                _ => max_err_at_target.push((mv, e)),
-            }
-        }
-        if m.channel.topic == "/plant/truth" {
-            let v: Value = serde_json::from_slice(&m.data)?;
-            misses = misses.max(v["deadline_misses"].as_u64().unwrap_or(0));
-            if let Some(r) = v["round_trip_us"].as_f64()
-                && r > 0.0
-            {
-                rtt.push(r);
-            }
-        }
-        if m.channel.topic == "/controller/command" {
-            let _ = &mut max_tension_violation;
-        }
-    }
-    rtt.sort_by(f64::total_cmp);
-    let q = |p: f64| -> Value {
-        if rtt.is_empty() {
-            Value::Null
-        } else {
-            let i = ((p * rtt.len() as f64).ceil() as usize).clamp(1, rtt.len()) - 1;
-            json!(rtt[i])
-        }
-    };
-    let mean_assist = if assistance.is_empty() {
-        0.0
-    } else {
-        assistance.iter().sum::<f64>() / assistance.len() as f64
-    };
-    Ok(json!({
-        "log": path.display().to_string(),
-        "messages": counts,
-        "simulated_s": last_t,
-        "state_changes": states.iter().map(|(t, a, b)| json!({"t": t, "from": a, "to": b})).collect::<Vec<_>>(),
-        "deadline_misses": misses,
-        "round_trip_us": {"samples": rtt.len(), "p50": q(0.5), "p90": q(0.9), "p99": q(0.99), "p999": q(0.999), "max": rtt.last()},
-        "final_error_per_movement": max_err_at_target.iter().map(|(m, e)| json!({"movement": m, "final_error": e})).collect::<Vec<_>>(),
-        "mean_assistance": mean_assist,
-    }))
-}
-
-fn print_summary(s: &Value, mcap: &Path, wall: f64) {
-    println!("session summary ({wall:.1} s wall):");
-    println!(
-        "  log: {} (written by the logger process, read back here)",
-        mcap.display()
-    );
-    if let Some(m) = s["messages"].as_object() {
-        let parts: Vec<String> = m.iter().map(|(k, v)| format!("{k} {v}")).collect();
-        println!("  messages: {}", parts.join(", "));
-    }
-    println!(
-        "  simulated: {:.2} s",
-        s["simulated_s"].as_f64().unwrap_or(0.0)
-    );
-    let r = &s["round_trip_us"];
-    println!(
-        "  round trip (plant -> controller -> plant): p50 {} µs, p99 {} µs, p99.9 {} µs, max {} µs over {} periods; deadline misses {}",
-        r["p50"], r["p99"], r["p999"], r["max"], r["samples"], s["deadline_misses"]
-    );
-    if let Some(ch) = s["state_changes"].as_array() {
-        let parts: Vec<String> = ch
-            .iter()
-            .map(|c| {
-                format!(
-                    "{:.3} s {}",
-                    c["t"].as_f64().unwrap_or(0.0),
-                    c["to"].as_str().unwrap_or("")
-                )
-            })
-            .collect();
-        println!("  controller states: {}", parts.join(" -> "));
-    }
-    println!(
-        "  mean assistance: {:.2}",
-        s["mean_assistance"].as_f64().unwrap_or(0.0)
-    );
 }

@@ -1,0 +1,199 @@
+//! End-to-end tests of `cdpr report`: a real short lockstep session, its MCAP read back and
+//! checked message by message (`--validate`), and the report drawn from it.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const PER_PERIOD: [&str; 4] = [
+    "/plant/sensors",
+    "/plant/truth",
+    "/controller/command",
+    "/controller/status",
+];
+const TOPICS: [&str; 6] = [
+    "/plant/sensors",
+    "/plant/truth",
+    "/controller/command",
+    "/controller/status",
+    "/hmi/target",
+    "/scene",
+];
+const PLOTS: [&str; 3] = ["path", "tensions", "assistance"];
+
+fn root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+fn cdpr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("cannot run cdpr")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn json_file(p: &Path) -> Value {
+    let t = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&t).unwrap()
+}
+
+fn assert_plots(dir: &Path) {
+    for name in PLOTS {
+        let png = std::fs::read(dir.join(format!("{name}.png"))).unwrap();
+        assert!(
+            png.starts_with(b"\x89PNG") && png.len() > 10_000,
+            "{name}.png"
+        );
+        let svg = std::fs::read_to_string(dir.join(format!("{name}.svg"))).unwrap();
+        assert!(
+            svg.contains("<svg") && svg.len() > 10_000,
+            "{name}.svg is not a drawing"
+        );
+    }
+}
+
+#[test]
+fn a_short_lockstep_session_validates_and_reports() {
+    let dir = root().join("target/session-tests/report");
+    let _ = std::fs::remove_dir_all(&dir);
+    let duration = 3.0;
+    let o = cdpr(&[
+        "session",
+        "--lockstep",
+        "--duration",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let mcap = dir.join("session.mcap");
+    let file = mcap.to_str().unwrap();
+    // The session drew its own report beside the log.
+    assert!(String::from_utf8_lossy(&o.stdout).contains("targets reached"));
+    assert_plots(&dir);
+
+    // Every message read back and checked.
+    let o = cdpr(&["report", "--validate", file, "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["ok"], Value::Bool(true), "{v:#}");
+    assert_eq!(v["violation_count"].as_u64(), Some(0), "{v:#}");
+    let mut total = 0;
+    for topic in TOPICS {
+        let t = &v["topics"][topic];
+        let n = t["messages"].as_u64().unwrap();
+        assert!(n > 0, "nothing checked on {topic}: {v:#}");
+        assert_eq!(t["schema_checked"].as_u64(), Some(n), "{topic}: {v:#}");
+        total += n;
+    }
+    assert_eq!(v["checked"].as_u64(), Some(total));
+    // One message per control period on the per-period topics: rate × simulated time,
+    // within one period, and the session ran (just) its whole duration.
+    let rate = v["rate_hz"].as_f64().unwrap();
+    let simulated = v["simulated_s"].as_f64().unwrap();
+    let steps = v["steps"].as_u64().unwrap();
+    assert!(
+        (steps as f64 - rate * simulated).abs() <= 1.0,
+        "{steps} steps in {simulated} s at {rate} Hz"
+    );
+    assert!(
+        (duration..duration + 0.1).contains(&simulated),
+        "simulated {simulated} s of a {duration} s session"
+    );
+    for topic in PER_PERIOD {
+        assert_eq!(
+            v["topics"][topic]["messages"].as_u64(),
+            Some(steps),
+            "{topic}"
+        );
+    }
+
+    // The report from the log alone, into another folder.
+    let out = dir.join("again");
+    let o = cdpr(&["report", file, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    for row in [
+        "targets reached",
+        "RMS tracking error",
+        "commanded tension",
+        "time in state",
+        "round trip",
+        "deadline misses",
+        "state changes",
+    ] {
+        assert!(table.contains(row), "no `{row}` in the table:\n{table}");
+    }
+    assert_plots(&out);
+    let s = json_file(&out.join("summary.json"));
+    // The same figures as the session's own summary.
+    assert_eq!(s, json_file(&dir.join("summary.json")));
+    for topic in TOPICS {
+        assert_eq!(
+            s["messages"][topic], v["topics"][topic]["messages"],
+            "{topic}"
+        );
+    }
+    // Sane numbers.
+    let (lo, hi) = (
+        s["session"]["f_min_n"].as_f64().unwrap(),
+        s["session"]["f_max_n"].as_f64().unwrap(),
+    );
+    assert!(0.0 < lo && lo < hi, "bounds [{lo}, {hi}]");
+    assert_eq!(s["tensions_within_bounds"], Value::Bool(true), "{s:#}");
+    let cables = s["tensions"].as_array().unwrap();
+    assert_eq!(cables.len(), 4, "Sophia-4 has four cables");
+    for c in cables {
+        let (min, max) = (c["min_n"].as_f64().unwrap(), c["max_n"].as_f64().unwrap());
+        assert!(
+            lo - 1e-6 <= min && min <= max && max <= hi + 1e-6,
+            "{c} outside [{lo}, {hi}]"
+        );
+    }
+    assert!(s["targets_reached"].as_u64().unwrap() >= 1, "{s:#}");
+    let first = &s["targets"][0];
+    assert_eq!(first["reached"], Value::Bool(true), "{first}");
+    assert!(first["time_to_reach_s"].as_f64().unwrap() > 0.1, "{first}");
+    let rms = s["rms_tracking_error"].as_f64().unwrap();
+    assert!(rms > 0.0 && rms < 0.01, "RMS tracking error {rms} m");
+    assert_eq!(s["safe_hold_share"].as_f64(), Some(0.0));
+    assert_eq!(s["fault_share"].as_f64(), Some(0.0));
+    assert_eq!(s["session"]["mode"], "lockstep");
+    assert!(s["deadline_misses"].is_null(), "lockstep has no deadlines");
+    let states: Vec<&str> = s["state_changes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["to"].as_str().unwrap())
+        .collect();
+    assert_eq!(states.last(), Some(&"running"), "{states:?}");
+
+    // A cut log does not pass.
+    let bytes = std::fs::read(&mcap).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let o = cdpr(&["report", "--validate", cut.to_str().unwrap(), "--json"]);
+    assert!(!o.status.success(), "a cut log validated: {}", text(&o));
+}
+
+#[test]
+fn report_help_explains_the_outputs_and_units() {
+    let o = cdpr(&["report", "--help"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let h = String::from_utf8_lossy(&o.stdout);
+    for word in ["summary.json", "µs", "--validate", "--out", "svg", "mm"] {
+        assert!(h.contains(word), "no `{word}` in:\n{h}");
+    }
+}
