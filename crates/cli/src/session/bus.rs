@@ -269,9 +269,11 @@ pub fn wait_for_logger(
     timeout: Duration,
 ) -> Result<bool> {
     let start = std::time::Instant::now();
+    let mut heard = start;
     loop {
         for p in drain(progress)? {
             *latest = Some(p);
+            heard = std::time::Instant::now();
         }
         match latest {
             None => return Ok(true),
@@ -280,7 +282,9 @@ pub fn wait_for_logger(
             }
             _ => {}
         }
-        if start.elapsed() > timeout {
+        // A live logger that is behind reports every few ms; a second of silence means it
+        // is gone.
+        if start.elapsed() > timeout || heard.elapsed() > Duration::from_secs(1) {
             return Ok(false);
         }
         std::thread::sleep(Duration::from_micros(200));

@@ -242,6 +242,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
     let progress = bus.publisher::<ProgressMsg>(TOPICS[6])?;
     let mut received = [0u64; 5];
+    let mut published = [0u64; 5];
     let mut progress_seq = 0u64;
     let mut last_progress = Instant::now();
     let mut log = McapLog::create(&args.out)?;
@@ -311,9 +312,13 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             let ((t, topic, _), body) = entry.remove_entry();
             log.write(topic, t, &body)?;
         }
-        if got > 0 && last_progress.elapsed() > Duration::from_millis(2) {
+        // Report progress when it changed (at most every 2 ms while busy), so writers that
+        // wait for the logger before exiting see their last message acknowledged.
+        if received != published && (got == 0 || last_progress.elapsed() > Duration::from_millis(2))
+        {
             last_progress = Instant::now();
             progress_seq += 1;
+            published = received;
             send(
                 &progress,
                 ProgressMsg {

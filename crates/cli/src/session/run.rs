@@ -99,9 +99,19 @@ struct Proc {
     status: Option<std::process::ExitStatus>,
 }
 
-fn spawn(name: &'static str, args: Vec<String>, quiet_stdout: bool) -> Result<Proc> {
+/// Starts a role process. `niceness` < 0 raises its scheduling priority (the real-time
+/// pair, plant and controller), > 0 lowers it (logger, HMI), through `nice(1)`; where
+/// raising is not permitted, `nice` still runs the process at normal priority.
+fn spawn(name: &'static str, args: Vec<String>, quiet_stdout: bool, niceness: i32) -> Result<Proc> {
     let exe = std::env::current_exe().context("cannot find the cdpr executable")?;
-    let mut c = Command::new(exe);
+    let has_nice = niceness != 0 && Path::new("/usr/bin/nice").exists();
+    let mut c = if has_nice {
+        let mut c = Command::new("/usr/bin/nice");
+        c.arg("-n").arg(niceness.to_string()).arg(exe);
+        c
+    } else {
+        Command::new(exe)
+    };
     c.arg(name).args(args).stdin(Stdio::null());
     if quiet_stdout {
         c.stdout(Stdio::null());
@@ -198,9 +208,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut procs = Vec::new();
     let mut logger_args = args.clone();
     logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
-    procs.push(spawn("logger", logger_args, false)?);
-    procs.push(spawn("controller", args.clone(), false)?);
-    procs.push(spawn("hmi", args.clone(), false)?);
+    procs.push(spawn("logger", logger_args, false, 10)?);
+    procs.push(spawn("controller", args.clone(), false, -10)?);
+    procs.push(spawn("hmi", args.clone(), false, 5)?);
     // The plant starts once the logger and the controller listen, so nothing is lost.
     let ready = Instant::now();
     while sensors_svc.dynamic_config().number_of_subscribers() < 2
@@ -219,7 +229,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    procs.push(spawn("plant", args, false)?);
+    procs.push(spawn("plant", args, false, -10)?);
 
     let started = Instant::now();
     let mut seq = 0u64;
@@ -227,6 +237,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut failures: Vec<String> = Vec::new();
     let mut hmi_end: Option<Instant> = None;
     let mut hung_since: Option<Instant> = None;
+    let mut lost_since: Option<(Instant, u64)> = None;
     let stop_all = |seq: &mut u64| -> Result<()> {
         *seq += 1;
         send(
@@ -252,7 +263,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                     );
                     eprintln!("session: {msg}");
                     failures.push(msg);
-                    if stopping.is_none() {
+                    // Nobody waits for the logger: without it control goes on to the end.
+                    if stopping.is_none() && p.name != "logger" {
                         // Give the others a moment to reach and log their safe state.
                         std::thread::sleep(Duration::from_millis(500));
                         stop_all(&mut seq)?;
@@ -269,16 +281,27 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             break;
         }
         for t in super::bus::drain(&truth)? {
-            if t.controller_lost && !controller_lost_reported && stopping.is_none() {
-                controller_lost_reported = true;
-                let msg = format!(
-                    "the controller stopped answering (killed or hung): the plant holds its safe state since t = {:.3} s simulated, {:.3} s after the start",
-                    t.t_ns as f64 * 1e-9,
-                    started.elapsed().as_secs_f64()
+            // The plant holds its safe state after 50 ms of silence; a controller that is
+            // still silent a second later is hung (or dead) and ends the session.
+            if t.controller_lost && stopping.is_none() {
+                let since = *lost_since.get_or_insert((Instant::now(), t.t_ns));
+                if !controller_lost_reported && since.0.elapsed() > Duration::from_secs(1) {
+                    controller_lost_reported = true;
+                    let msg = format!(
+                        "the controller stopped answering (killed or hung): the plant holds its safe state since t = {:.3} s simulated, {:.3} s after the start",
+                        since.1 as f64 * 1e-9,
+                        started.elapsed().as_secs_f64() - 1.0
+                    );
+                    eprintln!("session: {msg}");
+                    failures.push(msg);
+                    hung_since.get_or_insert_with(Instant::now);
+                }
+            } else if let Some((at, t0)) = lost_since.take() {
+                eprintln!(
+                    "session: the controller stalled for {:.0} ms at t = {:.3} s (the plant held its safe state meanwhile)",
+                    at.elapsed().as_secs_f64() * 1e3,
+                    t0 as f64 * 1e-9
                 );
-                eprintln!("session: {msg}");
-                failures.push(msg);
-                hung_since.get_or_insert_with(Instant::now);
             }
             last_truth = Some((Instant::now(), t));
         }
@@ -303,7 +326,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         // After a lost controller, let the safe state be logged for a moment, then stop.
         if let Some(h) = hung_since
             && stopping.is_none()
-            && h.elapsed() > Duration::from_millis(500)
+            && h.elapsed() > Duration::from_millis(100)
         {
             for p in procs
                 .iter_mut()
