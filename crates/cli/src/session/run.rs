@@ -12,7 +12,7 @@ use clap::Args;
 use iceoryx2::prelude::*;
 
 use super::bus::{Bus, TOPICS, clean_dead_nodes, send};
-use super::msg::{ControlMsg, SensorMsg, StatusMsg, TruthMsg};
+use super::msg::{ControlMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
 use super::{Mode, RoleArgs};
 
 /// Options of `cdpr session`.
@@ -199,6 +199,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let truth = bus.subscriber::<TruthMsg>(TOPICS[1])?;
     let mut last_truth: Option<(Instant, TruthMsg)> = None;
     let mut controller_lost_reported = false;
+    // And the HMI's targets: its heartbeat (every HMI period).
+    let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
+    let mut last_target: Option<Instant> = None;
+    let mut hmi_done = false;
     let stop_flag = Arc::new(AtomicBool::new(false));
     {
         let f = stop_flag.clone();
@@ -304,6 +308,27 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 );
             }
             last_truth = Some((Instant::now(), t));
+        }
+        for t in super::bus::drain(&targets)? {
+            hmi_done |= t.done;
+            last_target = Some(Instant::now());
+        }
+        // A hung HMI: silent for 0.5 s in realtime before saying the exercise is over. (The
+        // controller has stopped assisting after 50 ms already, so the patient is safe.)
+        if let (Some(at), Mode::Realtime) = (last_target, role.mode)
+            && stopping.is_none()
+            && !hmi_done
+            && at.elapsed() > Duration::from_millis(500)
+            && procs.iter().any(|p| p.name == "hmi" && p.status.is_none())
+        {
+            let sim = last_truth
+                .as_ref()
+                .map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9);
+            let msg = format!("the hmi stopped publishing (hung) around t = {sim:.3} s simulated");
+            eprintln!("session: {msg}");
+            failures.push(msg);
+            stop_all(&mut seq)?;
+            stopping = Some(Instant::now());
         }
         // A hung plant: no truth for a second in realtime (lockstep waits for the others).
         if let (Some((at, t)), Mode::Realtime) = (&last_truth, role.mode)
