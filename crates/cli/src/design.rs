@@ -14,7 +14,10 @@ use clap::{Args, Subcommand, ValueEnum};
 use serde_json::json;
 use tension::atlas::{self, Axis, RunOptions, Status};
 use tension::device::{Device, Model, Workspace};
-use tension::indices::{self, LafiSign, ShaoEvaluator, WristAxes, WristLever, WristReading};
+use tension::indices::{
+    self, LafiSign, PlanarDesign, PlanarEvaluator, ShaoEvaluator, WristAxes, WristLever,
+    WristReading,
+};
 use tension::optimize::{self, GaSettings};
 use tension::workspace::{SampleGrid, ShaoReading};
 
@@ -691,21 +694,66 @@ where
 enum Design {
     Shao(ShaoParams),
     Wrist(WristParams),
+    Planar(PlanarDesign),
 }
 
-const SHAO_PARAMS: &str = "e1, e2, e3, e4 (°), R, r, h (m), theta, phi (°)";
-const WRIST_PARAMS: &str = "ra, rb, h, hb (m)";
+const SHAO_PARAMS: &str =
+    "e1, e2, e3, e4 [0, 180] °, R, r, h [1e-6, 10] m, theta, phi [-180, 180] °";
+const WRIST_PARAMS: &str = "ra, rb, h [1e-6, 1] m, hb [0, 1] m";
+
+/// The range (and unit) of a shoulder or wrist parameter; the planar layouts carry their
+/// own (`PlanarDesign::param`).
+fn param_range(d: &Design, name: &str) -> Option<(f64, f64, &'static str)> {
+    match (d, name) {
+        (Design::Shao(_), "e1" | "e2" | "e3" | "e4") => Some((0.0, 180.0, "°")),
+        (Design::Shao(_), "theta" | "phi") => Some((-180.0, 180.0, "°")),
+        (Design::Shao(_), "R" | "r" | "h") => Some((1e-6, 10.0, "m")),
+        (Design::Wrist(_), "ra" | "rb" | "h") => Some((1e-6, 1.0, "m")),
+        (Design::Wrist(_), "hb") => Some((0.0, 1.0, "m")),
+        (Design::Planar(p), n) => p.param(n).ok().map(|q| (q.lo, q.hi, q.unit)),
+        _ => None,
+    }
+}
 
 impl Design {
     fn of(d: &Device) -> Result<Self> {
         match &d.model {
             Model::Shao(e) => Ok(Design::Shao(*e.params())),
             Model::Wrist(w) => Ok(Design::Wrist(*w.params())),
-            _ => bail!(
-                "atlases and optimisation vary shoulder ({SHAO_PARAMS}) or wrist ({WRIST_PARAMS}) parameters; {} is a {} device",
-                d.name,
-                d.model.family()
-            ),
+            Model::Planar3(_) | Model::Planar4(_) => Ok(Design::Planar(
+                PlanarDesign::from_model(&d.model).with_context(|| d.name.clone())?,
+            )),
+        }
+    }
+
+    /// Checks that `r`'s name exists and that LO and HI lie in the parameter's range.
+    fn check_range(&self, flag: &str, r: &Range) -> Result<()> {
+        self.get(&r.name)
+            .with_context(|| format!("{flag} {}", r.name))?;
+        if let Some((lo, hi, unit)) = param_range(self, &r.name)
+            && (r.lo < lo || r.hi > hi)
+        {
+            bail!(
+                "{flag} {}:{}:{}: {} is out of range; allowed: [{lo}, {hi}] {unit}",
+                r.name,
+                r.lo,
+                r.hi,
+                r.name
+            );
+        }
+        Ok(())
+    }
+
+    fn label(&self) -> String {
+        match self {
+            Design::Shao(p) => shao_params_label(p),
+            Design::Wrist(p) => wrist_params_label(p),
+            Design::Planar(p) => p
+                .params()
+                .iter()
+                .map(|q| format!("{}={:.3}", q.name, p.get(q.name).unwrap_or(f64::NAN)))
+                .collect::<Vec<_>>()
+                .join(" "),
         }
     }
 
@@ -730,6 +778,7 @@ impl Design {
                 "hb" => p.hb = v,
                 _ => bail!("unknown wrist parameter `{name}`; allowed: {WRIST_PARAMS}"),
             },
+            Design::Planar(p) => p.set(name, v)?,
         }
         Ok(())
     }
@@ -755,12 +804,14 @@ impl Design {
                 "hb" => p.hb,
                 _ => bail!("unknown wrist parameter `{name}`; allowed: {WRIST_PARAMS}"),
             },
+            Design::Planar(p) => p.get(name)?,
         })
     }
 
     fn unit(name: &str) -> &'static str {
         match name {
             "e1" | "e2" | "e3" | "e4" | "theta" | "phi" => "°",
+            n if n.ends_with("_deg") => "°",
             _ => "m",
         }
     }
@@ -816,7 +867,8 @@ fn parse_assign(s: &str) -> Result<(String, String), String> {
 #[derive(Args, Debug, Clone)]
 pub struct DesignOpts {
     /// Fix a parameter: `NAME=VALUE` (shoulder: e1..e4, theta, phi in °; R, r, h in m;
-    /// wrist: ra, rb, h, hb in m). Repeatable. Applied before the grid values.
+    /// wrist: ra, rb, h, hb in m; planar: the `_m` lengths in m, tilt_deg in °). Repeatable.
+    /// Applied before the grid values.
     #[arg(long, value_parser = parse_assign)]
     set: Vec<(String, String)>,
     /// Tie a parameter to another after each change: `e3=e4` (configuration I). Repeatable.
@@ -830,7 +882,12 @@ impl DesignOpts {
             let v: f64 = v
                 .parse()
                 .with_context(|| format!("--set {k}={v}: not a number"))?;
-            base.set(k, v)?;
+            if let Some((lo, hi, unit)) = param_range(base, k)
+                && !(v >= lo && v <= hi)
+            {
+                bail!("--set {k}={v}: {k} is out of range; allowed: [{lo}, {hi}] {unit}");
+            }
+            base.set(k, v).with_context(|| format!("--set {k}={v}"))?;
         }
         Ok(())
     }
@@ -861,6 +918,15 @@ pub enum Quantity {
     MeanAfi,
     /// Wrist: GAPTI (eq 21), dimensionless.
     Gapti,
+    /// Planar: area share (0..1) of the workspace with i_F ≥ `--threshold` N.
+    IfShare,
+    /// Planar: area-weighted mean i_F over the workspace (N).
+    IfMean,
+    /// Planar: smallest i_F over the workspace (N).
+    IfMin,
+    /// Planar: area share (0..1) of the workspace that is wrench-feasible for the load plus
+    /// every `--wrench` (f_min ≤ f ≤ f_max).
+    WrenchCoverage,
 }
 
 impl Quantity {
@@ -872,14 +938,47 @@ impl Quantity {
             Quantity::MinMfi => "minimum MFI (N per N of gravity)",
             Quantity::MeanAfi => "average AFI (N per N of gravity)",
             Quantity::Gapti => "GAPTI (dimensionless)",
+            Quantity::IfShare => "share of the workspace with i_F ≥ threshold (0..1)",
+            Quantity::IfMean => "mean isotropic force i_F (N)",
+            Quantity::IfMin => "minimum isotropic force i_F (N)",
+            Quantity::WrenchCoverage => "wrench-feasible workspace ratio (0..1)",
         }
     }
+
+    fn planar(self) -> bool {
+        matches!(
+            self,
+            Quantity::IfShare | Quantity::IfMean | Quantity::IfMin | Quantity::WrenchCoverage
+        )
+    }
+
+    /// Whether optimisation maximises it (otherwise it is minimised).
+    fn maximised(self) -> bool {
+        !matches!(
+            self,
+            Quantity::Mfi | Quantity::Afi | Quantity::MinMfi | Quantity::MeanAfi
+        )
+    }
+}
+
+/// Options of the planar quantities.
+#[derive(Args, Debug, Clone)]
+pub struct PlanarOpts {
+    /// if-share: the i_F threshold (N).
+    #[arg(long)]
+    threshold: Option<f64>,
+    /// wrench-coverage: an extra wrench `fx,fy` (N) the cables must exert on top of holding
+    /// the load; repeat for the vertices of a required wrench set. Without it, the load alone.
+    #[arg(long, short = 'w', allow_hyphen_values = true)]
+    wrench: Vec<String>,
 }
 
 /// Everything needed to evaluate a quantity for a design (shared across threads).
 struct Evaluator {
     shao: Option<ShaoEvaluator>,
     wrist_grid: Option<SampleGrid>,
+    planar: Option<PlanarEvaluator>,
+    threshold: f64,
     wrist_reading: WristReading,
     quantity: Quantity,
     inner: Vec<Range>,
@@ -894,8 +993,51 @@ impl Evaluator {
         inner: Vec<Range>,
         opts: DesignOpts,
         wr: WristReading,
+        po: &PlanarOpts,
     ) -> Result<Self> {
         let grid = grid_of(d, c)?;
+        if quantity.planar() {
+            if !matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) {
+                bail!(
+                    "quantity {quantity:?} needs a planar device; {} is {}",
+                    d.name,
+                    d.model.family()
+                );
+            }
+            let threshold = match (quantity, po.threshold) {
+                (Quantity::IfShare, None) => bail!("-q if-share needs --threshold N (in N)"),
+                (_, Some(t)) if !(t.is_finite() && t >= 0.0) => {
+                    bail!("--threshold {t} is out of range; allowed: a force ≥ 0 N")
+                }
+                (_, t) => t.unwrap_or(0.0),
+            };
+            let wrenches: Vec<[f64; 2]> = po
+                .wrench
+                .iter()
+                .map(|w| {
+                    let v = d.model.parse_wrench(w)?;
+                    Ok([v[0], v[1]])
+                })
+                .collect::<Result<_>>()?;
+            return Ok(Self {
+                shao: None,
+                wrist_grid: None,
+                planar: Some(PlanarEvaluator::new(
+                    &grid,
+                    d.tension.f_min,
+                    d.tension.f_max,
+                    &wrenches,
+                )?),
+                threshold,
+                wrist_reading: wr,
+                quantity,
+                inner,
+                opts,
+            });
+        }
+        if !po.wrench.is_empty() || po.threshold.is_some() {
+            bail!("--threshold and --wrench apply to the planar quantities only");
+        }
         let shao_q = matches!(
             quantity,
             Quantity::Coverage
@@ -908,6 +1050,8 @@ impl Evaluator {
             (Model::Shao(_), true) => Ok(Self {
                 shao: Some(ShaoEvaluator::new(&grid, LafiSign::Compressive)),
                 wrist_grid: None,
+                planar: None,
+                threshold: 0.0,
                 wrist_reading: wr,
                 quantity,
                 inner,
@@ -916,16 +1060,28 @@ impl Evaluator {
             (Model::Wrist(_), false) => Ok(Self {
                 shao: None,
                 wrist_grid: Some(grid),
+                planar: None,
+                threshold: 0.0,
                 wrist_reading: wr,
                 quantity,
                 inner,
                 opts,
             }),
             _ => bail!(
-                "quantity {quantity:?} does not apply to {} ({}): shoulder devices take coverage, mfi, afi, min-mfi, mean-afi; wrist devices take gapti",
+                "quantity {quantity:?} does not apply to {} ({}): shoulder devices take coverage, mfi, afi, min-mfi, mean-afi; wrist devices take gapti; planar devices take if-share, if-mean, if-min, wrench-coverage",
                 d.name,
                 d.model.family()
             ),
+        }
+    }
+
+    fn label(&self) -> String {
+        match self.quantity {
+            Quantity::IfShare => format!(
+                "share of the workspace with i_F ≥ {} N (0..1)",
+                self.threshold
+            ),
+            q => q.label().to_string(),
         }
     }
 
@@ -967,8 +1123,21 @@ impl Evaluator {
                         _ => sum / k as f64,
                     })
                 }
-                Quantity::Gapti => bail!("gapti is a wrist quantity"),
+                _ => bail!("{:?} is not a shoulder quantity", self.quantity),
             },
+            (Design::Planar(p), _, _) if self.planar.is_some() => {
+                let Some(ev) = &self.planar else {
+                    bail!("no planar evaluator")
+                };
+                let s = ev.stats(p, &[self.threshold])?;
+                Ok(match self.quantity {
+                    Quantity::IfShare => s.shares[0],
+                    Quantity::IfMean => s.mean_if,
+                    Quantity::IfMin => s.min_if,
+                    Quantity::WrenchCoverage => s.coverage,
+                    q => bail!("{q:?} is not a planar quantity"),
+                })
+            }
             (Design::Wrist(p), _, Some(g)) => {
                 let w = Wrist::new(*p)?;
                 Ok(indices::gapti(&w, g, self.wrist_reading)?.gapti)
@@ -1029,7 +1198,8 @@ pub struct AtlasArgs {
     #[arg(long, short = 'q', value_enum)]
     quantity: Quantity,
     /// First design parameter: `NAME:LO:HI:STEP` (angles in °, lengths in m), e.g.
-    /// `e1:0:120:1`.
+    /// `e1:0:120:1`. Planar: Sophia-4 lower_m, upper_m, height_m, tilt_deg; Sophia-3
+    /// upper_m, upper_y_m, guide_y_m, travel_m, tilt_deg (docs/DESIGNER.md).
     #[arg(long, short = 'x', value_parser = parse_range)]
     x: Range,
     /// Second design parameter (omit for a 1-D atlas), e.g. `e4:0:180:1`.
@@ -1044,6 +1214,8 @@ pub struct AtlasArgs {
     /// Contour levels drawn on the map (e.g. `--contour 0.999` for full coverage).
     #[arg(long)]
     contour: Vec<f64>,
+    #[command(flatten)]
+    planar: PlanarOpts,
 }
 
 fn cancel_flag() -> Arc<AtomicBool> {
@@ -1071,7 +1243,13 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         a.inner.clone(),
         a.design.clone(),
         WristReading::default(),
+        &a.planar,
     )?;
+    let qlabel = ev.label();
+    base.check_range("--x", &a.x)?;
+    if let Some(y) = &a.y {
+        base.check_range("--y", y)?;
+    }
     let need_step = |r: &Range| {
         r.step
             .ok_or_else(|| anyhow::anyhow!("--x/--y {}: give a STEP (NAME:LO:HI:STEP)", r.name))
@@ -1082,17 +1260,13 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         a.x.hi,
         need_step(&a.x)?,
     );
-    base.get(&a.x.name)?;
     let ys = match &a.y {
-        Some(y) => {
-            base.get(&y.name)?;
-            Axis::stepped(
-                format!("{} ({})", y.name, Design::unit(&y.name)),
-                y.lo,
-                y.hi,
-                need_step(y)?,
-            )
-        }
+        Some(y) => Axis::stepped(
+            format!("{} ({})", y.name, Design::unit(&y.name)),
+            y.lo,
+            y.hi,
+            need_step(y)?,
+        ),
         None => Axis::single("(none)", 0.0),
     };
     let cells = xs.values.len() * ys.values.len();
@@ -1109,7 +1283,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
     let yname = a.y.as_ref().map(|y| y.name.clone());
     let started = std::time::Instant::now();
     let result = atlas::run(
-        a.quantity.label(),
+        qlabel.clone(),
         xs,
         ys,
         |x, y| {
@@ -1155,7 +1329,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         fin.iter().copied().reduce(f64::min),
         fin.iter().copied().reduce(f64::max),
     ) {
-        println!("{}: min {lo:.4}, max {hi:.4}", a.quantity.label());
+        println!("{qlabel}: min {lo:.4}, max {hi:.4}");
     }
     if a.quantity == Quantity::Coverage {
         let full = result
@@ -1166,10 +1340,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
             .count();
         println!("designs with full coverage: {full}");
     }
-    let label = match base {
-        Design::Shao(p) => shao_params_label(&p),
-        Design::Wrist(p) => wrist_params_label(&p),
-    };
+    let label = base.label();
     let fixed: String = a
         .design
         .set
@@ -1178,7 +1349,6 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         .chain(a.design.tie.iter().map(|(k, v)| format!("{k}={v}")))
         .collect::<Vec<_>>()
         .join(" ");
-    let _ = &label;
     let (na, nb) = (result.x.values.len(), result.y.values.len());
     let mut points = Vec::with_capacity(cells);
     for x in &result.x.values {
@@ -1190,7 +1360,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         title: format!(
             "{}: {}{}",
             d.name,
-            a.quantity.label(),
+            qlabel,
             if fixed.is_empty() {
                 String::new()
             } else {
@@ -1199,7 +1369,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         ),
         x_label: result.x.name.clone(),
         y_label: result.y.name.clone(),
-        value_label: a.quantity.label().to_string(),
+        value_label: qlabel.clone(),
         na,
         nb: nb.max(1),
         periodic_b: false,
@@ -1208,8 +1378,8 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         contours: a.contour.clone(),
         range: None,
     };
-    let summary = json!({"device": d.name, "quantity": a.quantity.label(), "status": result.status,
-        "seconds": secs, "samples_per_design": a.common.samples * a.common.samples, "atlas": result});
+    let summary = json!({"device": d.name, "quantity": qlabel, "status": result.status,
+        "base_design": label, "seconds": secs, "samples_per_design": a.common.samples * a.common.samples, "atlas": result});
     if nb < 2 {
         // 1-D atlas: a line chart.
         if let Some(dir) = &a.common.out {
@@ -1290,6 +1460,8 @@ pub struct OptimizeArgs {
     json: bool,
     #[command(flatten)]
     design: DesignOpts,
+    #[command(flatten)]
+    planar: PlanarOpts,
 }
 
 /// `cdpr optimize`.
@@ -1308,13 +1480,19 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
             .iter()
             .map(|s| parse_range(s).map_err(anyhow::Error::msg))
             .collect::<Result<_>>()?,
-            Design::Shao(_) => bail!("give the free parameters with --param NAME:LO:HI"),
+            Design::Shao(_) => {
+                bail!("give the free parameters with --param NAME:LO:HI; allowed: {SHAO_PARAMS}")
+            }
+            Design::Planar(p) => bail!(
+                "give the free parameters with --param NAME:LO:HI; allowed: {}",
+                p.allowed()
+            ),
         }
     } else {
         a.param.clone()
     };
     for p in &params {
-        base.get(&p.name)?;
+        base.check_range("--param", p)?;
     }
     let ev = Evaluator::new(
         &d,
@@ -1323,11 +1501,10 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         vec![],
         a.design.clone(),
         WristReading::default(),
+        &a.planar,
     )?;
-    let sign = match a.quantity {
-        Quantity::Gapti | Quantity::Coverage => 1.0,
-        Quantity::Mfi | Quantity::Afi | Quantity::MinMfi | Quantity::MeanAfi => -1.0,
-    };
+    let qlabel = ev.label();
+    let sign = if a.quantity.maximised() { 1.0 } else { -1.0 };
     let objective = |x: &[f64]| -> f64 {
         let mut dsg = base;
         for (p, v) in params.iter().zip(x) {
@@ -1383,7 +1560,7 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         .zip(best.x.iter())
         .map(|(p, v)| (p.name.clone(), json!(v)))
         .collect();
-    let summary = json!({"device": d.name, "quantity": a.quantity.label(), "method": format!("{:?}", a.method),
+    let summary = json!({"device": d.name, "quantity": qlabel, "method": format!("{:?}", a.method),
         "seed": a.seed, "value": num(value), "parameters": named, "evaluations": best.evaluations,
         "seconds": secs, "history": best.history.iter().map(|v| num(sign * v)).collect::<Vec<_>>()});
     if a.json {
@@ -1396,7 +1573,7 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
             params.len(),
             best.evaluations
         );
-        println!("best {} = {value:.6}", a.quantity.label());
+        println!("best {qlabel} = {value:.6}");
         for (p, v) in params.iter().zip(best.x.iter()) {
             println!("  {} = {v:.6} {}", p.name, Design::unit(&p.name));
         }
@@ -1410,13 +1587,10 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
             let lc = LineChart {
                 title: format!(
                     "{}: GA best {} per generation (seed {}, population {})",
-                    d.name,
-                    a.quantity.label(),
-                    a.seed,
-                    a.population
+                    d.name, qlabel, a.seed, a.population
                 ),
                 x_label: "generation".into(),
-                y_label: a.quantity.label().into(),
+                y_label: qlabel.clone(),
                 points: best
                     .history
                     .iter()

@@ -8,6 +8,9 @@
 //! * Shao's LAFI (eq 12), MFI and AFI (eq 13): [`ShaoEvaluator`] (fast path used by the
 //!   atlases) and [`shao_lafi`] (generic path through `CableRobot`).
 //! * Sanjuan's APLTI (eqs 8–20) and GAPTI (eq 21): [`aplti`], [`wrist_aplti`], [`gapti`].
+//! * Planar designs: [`PlanarDesign`] names the Sophia layouts' dimensions (trapezoid
+//!   bases and height; upper spread, guide y and travel) for atlases and optimisation, and
+//!   [`PlanarEvaluator`] gives the i_F statistics and wrench-feasible coverage of a design.
 
 use cdpr_core::nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use cdpr_core::shao::{ShaoExo, ShaoParams, base_rotation, ee_rotation};
@@ -727,6 +730,568 @@ pub fn gapti(
         max,
         min,
     })
+}
+
+// ---------------------------------------------------------------------------------------
+// Planar designs: the Sophia layouts as named design parameters, and their i_F statistics.
+// ---------------------------------------------------------------------------------------
+
+/// A named design parameter that is unknown, out of range, or a layout that the planar
+/// design parameters do not describe.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignParamError {
+    /// No parameter of that name.
+    #[error("unknown {layout} parameter `{name}`; allowed: {allowed}")]
+    Unknown {
+        /// The layout's name.
+        layout: &'static str,
+        /// The name given.
+        name: String,
+        /// The allowed names with their ranges.
+        allowed: String,
+    },
+    /// A value outside the parameter's range.
+    #[error("{name} = {value} is out of range; allowed: [{lo}, {hi}] {unit}")]
+    OutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// Smallest allowed value.
+        lo: f64,
+        /// Largest allowed value.
+        hi: f64,
+        /// Unit of the value and the range.
+        unit: &'static str,
+    },
+    /// The device's exits are not a layout the parameters describe.
+    #[error("{0}")]
+    Layout(String),
+}
+
+/// One named parameter of a planar layout, in the unit of its name's suffix (`_m`: m,
+/// `_deg`: degrees).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PlanarParam {
+    /// Name, e.g. `"lower_m"`.
+    pub name: &'static str,
+    /// Unit (`"m"` or `"°"`).
+    pub unit: &'static str,
+    /// Smallest allowed value.
+    pub lo: f64,
+    /// Largest allowed value.
+    pub hi: f64,
+    /// What it is.
+    pub doc: &'static str,
+}
+
+const MAX_SPAN: f64 = 10.0;
+
+/// The parameters of the Sophia-4 trapezoid ([`PlanarDesign::Trapezoid`]).
+pub const TRAPEZOID_PARAMS: [PlanarParam; 4] = [
+    PlanarParam {
+        name: "lower_m",
+        unit: "m",
+        lo: 0.0,
+        hi: MAX_SPAN,
+        doc: "width of the lower base (distance M1-M2)",
+    },
+    PlanarParam {
+        name: "upper_m",
+        unit: "m",
+        lo: 0.0,
+        hi: MAX_SPAN,
+        doc: "width of the upper base (distance M4-M3)",
+    },
+    PlanarParam {
+        name: "height_m",
+        unit: "m",
+        lo: 0.01,
+        hi: MAX_SPAN,
+        doc: "height of the trapezoid (distance between the two bases)",
+    },
+    PlanarParam {
+        name: "tilt_deg",
+        unit: "°",
+        lo: 0.0,
+        hi: 60.0,
+        doc: "table tilt",
+    },
+];
+
+/// The parameters of the Sophia-3 layout ([`PlanarDesign::Guided`]).
+pub const GUIDED_PARAMS: [PlanarParam; 5] = [
+    PlanarParam {
+        name: "upper_m",
+        unit: "m",
+        lo: 0.01,
+        hi: MAX_SPAN,
+        doc: "spread of the two fixed upper exits",
+    },
+    PlanarParam {
+        name: "upper_y_m",
+        unit: "m",
+        lo: -MAX_SPAN,
+        hi: MAX_SPAN,
+        doc: "y of the upper exits",
+    },
+    PlanarParam {
+        name: "guide_y_m",
+        unit: "m",
+        lo: -MAX_SPAN,
+        hi: MAX_SPAN,
+        doc: "y of the linear guide of the moving block",
+    },
+    PlanarParam {
+        name: "travel_m",
+        unit: "m",
+        lo: 0.0,
+        hi: MAX_SPAN,
+        doc: "travel of the moving block, centred where the device file centres it",
+    },
+    PlanarParam {
+        name: "tilt_deg",
+        unit: "°",
+        lo: 0.0,
+        hi: 60.0,
+        doc: "table tilt",
+    },
+];
+
+/// A planar layout described by design parameters. The centres of the device file are
+/// kept: changing a width moves both exits of that base symmetrically about the base's
+/// midpoint, changing the height moves both bases symmetrically about their mid-line, and
+/// changing the travel moves both ends of the guide about its midpoint.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "layout", rename_all = "kebab-case")]
+pub enum PlanarDesign {
+    /// Sophia-4: exits M1 `(lower_cx − lower/2, cy − height/2)`, M2 `(lower_cx + lower/2,
+    /// cy − height/2)`, M3 `(upper_cx + upper/2, cy + height/2)`, M4 `(upper_cx − upper/2,
+    /// cy + height/2)` (counter-clockwise from lower left, as in devices/sophia4.toml).
+    Trapezoid {
+        /// Lower base width (m).
+        lower: f64,
+        /// Upper base width (m).
+        upper: f64,
+        /// Height (m).
+        height: f64,
+        /// x of the lower base's midpoint (m).
+        lower_cx: f64,
+        /// x of the upper base's midpoint (m).
+        upper_cx: f64,
+        /// y of the mid-line between the bases (m).
+        cy: f64,
+        /// Moving mass (kg).
+        mass: f64,
+        /// Table tilt (rad).
+        tilt: f64,
+    },
+    /// Sophia-3: fixed exits `(upper_cx ∓ upper/2, upper_y)` (left, right) and a block on the
+    /// guide `y = guide_y` over `[guide_cx − travel/2, guide_cx + travel/2]`.
+    Guided {
+        /// Spread of the upper exits (m).
+        upper: f64,
+        /// y of the upper exits (m).
+        upper_y: f64,
+        /// x of the upper exits' midpoint (m).
+        upper_cx: f64,
+        /// y of the guide (m).
+        guide_y: f64,
+        /// Travel of the block (m).
+        travel: f64,
+        /// x of the middle of the travel (m).
+        guide_cx: f64,
+        /// Moving mass (kg).
+        mass: f64,
+        /// Table tilt (rad).
+        tilt: f64,
+    },
+}
+
+fn fixed_xy(e: &cdpr_core::planar::Exit) -> Option<(f64, f64)> {
+    match *e {
+        cdpr_core::planar::Exit::Fixed { x, y } => Some((x, y)),
+        cdpr_core::planar::Exit::Slider { .. } => None,
+    }
+}
+
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+}
+
+impl PlanarDesign {
+    /// The design parameters of a planar device model (`Model::Planar3` or `Planar4`).
+    pub fn from_model(model: &crate::device::Model) -> Result<Self, DesignParamError> {
+        use crate::device::Model;
+        match model {
+            Model::Planar4(r) => {
+                let e = r.exits();
+                let pts: Option<Vec<(f64, f64)>> = e.iter().map(fixed_xy).collect();
+                let p = pts.unwrap_or_default();
+                let ok = p.len() == 4
+                    && same(p[0].1, p[1].1)
+                    && same(p[2].1, p[3].1)
+                    && p[2].1 > p[0].1
+                    && p[1].0 >= p[0].0
+                    && p[2].0 >= p[3].0;
+                if !ok {
+                    return Err(DesignParamError::Layout(
+                        "the Sophia-4 design parameters need four fixed exits M1..M4 counter-clockwise from lower left: M1, M2 on one horizontal line, M3, M4 on another above it".into(),
+                    ));
+                }
+                Ok(PlanarDesign::Trapezoid {
+                    lower: p[1].0 - p[0].0,
+                    upper: p[2].0 - p[3].0,
+                    height: p[2].1 - p[0].1,
+                    lower_cx: 0.5 * (p[0].0 + p[1].0),
+                    upper_cx: 0.5 * (p[2].0 + p[3].0),
+                    cy: 0.5 * (p[0].1 + p[2].1),
+                    mass: r.mass(),
+                    tilt: r.tilt(),
+                })
+            }
+            Model::Planar3(r) => {
+                let e = r.exits();
+                let layout = match (fixed_xy(&e[0]), fixed_xy(&e[1]), e[2]) {
+                    (Some(a), Some(b), cdpr_core::planar::Exit::Slider { y, x_min, x_max })
+                        if same(a.1, b.1) && b.0 > a.0 =>
+                    {
+                        Some(PlanarDesign::Guided {
+                            upper: b.0 - a.0,
+                            upper_y: a.1,
+                            upper_cx: 0.5 * (a.0 + b.0),
+                            guide_y: y,
+                            travel: x_max - x_min,
+                            guide_cx: 0.5 * (x_min + x_max),
+                            mass: r.mass(),
+                            tilt: r.tilt(),
+                        })
+                    }
+                    _ => None,
+                };
+                layout.ok_or_else(|| {
+                    DesignParamError::Layout(
+                        "the Sophia-3 design parameters need exits [upper left, upper right, moving block]: two fixed exits on one horizontal line, left first, then an exit on a linear guide".into(),
+                    )
+                })
+            }
+            _ => Err(DesignParamError::Layout(format!(
+                "planar design parameters need a planar device, not a {} device",
+                model.family()
+            ))),
+        }
+    }
+
+    /// The layout's name (`"Sophia-4 trapezoid"`, `"Sophia-3 guided"`).
+    pub fn layout(&self) -> &'static str {
+        match self {
+            PlanarDesign::Trapezoid { .. } => "Sophia-4 trapezoid",
+            PlanarDesign::Guided { .. } => "Sophia-3 guided",
+        }
+    }
+
+    /// The parameters of this layout.
+    pub fn params(&self) -> &'static [PlanarParam] {
+        match self {
+            PlanarDesign::Trapezoid { .. } => &TRAPEZOID_PARAMS,
+            PlanarDesign::Guided { .. } => &GUIDED_PARAMS,
+        }
+    }
+
+    /// The parameters as `name [lo, hi] unit`, comma-separated (for messages).
+    pub fn allowed(&self) -> String {
+        self.params()
+            .iter()
+            .map(|p| format!("{} [{}, {}] {}", p.name, p.lo, p.hi, p.unit))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// The parameter `name`, with its range.
+    pub fn param(&self, name: &str) -> Result<PlanarParam, DesignParamError> {
+        self.params()
+            .iter()
+            .find(|p| p.name == name)
+            .copied()
+            .ok_or_else(|| DesignParamError::Unknown {
+                layout: self.layout(),
+                name: name.to_string(),
+                allowed: self.allowed(),
+            })
+    }
+
+    /// The value of parameter `name` (in its unit: m or °).
+    pub fn get(&self, name: &str) -> Result<f64, DesignParamError> {
+        let p = self.param(name)?;
+        Ok(match (*self, p.name) {
+            (PlanarDesign::Trapezoid { lower, .. }, "lower_m") => lower,
+            (PlanarDesign::Trapezoid { upper, .. }, "upper_m") => upper,
+            (PlanarDesign::Trapezoid { height, .. }, "height_m") => height,
+            (PlanarDesign::Guided { upper, .. }, "upper_m") => upper,
+            (PlanarDesign::Guided { upper_y, .. }, "upper_y_m") => upper_y,
+            (PlanarDesign::Guided { guide_y, .. }, "guide_y_m") => guide_y,
+            (PlanarDesign::Guided { travel, .. }, "travel_m") => travel,
+            (PlanarDesign::Trapezoid { tilt, .. } | PlanarDesign::Guided { tilt, .. }, _) => {
+                tilt.to_degrees()
+            }
+        })
+    }
+
+    /// Sets parameter `name` to `v` (in its unit: m or °), checking its range.
+    pub fn set(&mut self, name: &str, v: f64) -> Result<(), DesignParamError> {
+        let p = self.param(name)?;
+        if !(v.is_finite() && v >= p.lo && v <= p.hi) {
+            return Err(DesignParamError::OutOfRange {
+                name: p.name,
+                value: v,
+                lo: p.lo,
+                hi: p.hi,
+                unit: p.unit,
+            });
+        }
+        match (self, p.name) {
+            (PlanarDesign::Trapezoid { lower, .. }, "lower_m") => *lower = v,
+            (PlanarDesign::Trapezoid { upper, .. }, "upper_m") => *upper = v,
+            (PlanarDesign::Trapezoid { height, .. }, "height_m") => *height = v,
+            (PlanarDesign::Guided { upper, .. }, "upper_m") => *upper = v,
+            (PlanarDesign::Guided { upper_y, .. }, "upper_y_m") => *upper_y = v,
+            (PlanarDesign::Guided { guide_y, .. }, "guide_y_m") => *guide_y = v,
+            (PlanarDesign::Guided { travel, .. }, "travel_m") => *travel = v,
+            (PlanarDesign::Trapezoid { tilt, .. } | PlanarDesign::Guided { tilt, .. }, _) => {
+                *tilt = v.to_radians().min(cdpr_core::planar::MAX_TILT);
+            }
+        }
+        Ok(())
+    }
+
+    /// The exits of this design.
+    pub fn exits(&self) -> Vec<cdpr_core::planar::Exit> {
+        use cdpr_core::planar::Exit;
+        match *self {
+            PlanarDesign::Trapezoid {
+                lower,
+                upper,
+                height,
+                lower_cx,
+                upper_cx,
+                cy,
+                ..
+            } => {
+                let (yl, yu) = (cy - 0.5 * height, cy + 0.5 * height);
+                vec![
+                    Exit::Fixed {
+                        x: lower_cx - 0.5 * lower,
+                        y: yl,
+                    },
+                    Exit::Fixed {
+                        x: lower_cx + 0.5 * lower,
+                        y: yl,
+                    },
+                    Exit::Fixed {
+                        x: upper_cx + 0.5 * upper,
+                        y: yu,
+                    },
+                    Exit::Fixed {
+                        x: upper_cx - 0.5 * upper,
+                        y: yu,
+                    },
+                ]
+            }
+            PlanarDesign::Guided {
+                upper,
+                upper_y,
+                upper_cx,
+                guide_y,
+                travel,
+                guide_cx,
+                ..
+            } => vec![
+                Exit::Fixed {
+                    x: upper_cx - 0.5 * upper,
+                    y: upper_y,
+                },
+                Exit::Fixed {
+                    x: upper_cx + 0.5 * upper,
+                    y: upper_y,
+                },
+                Exit::Slider {
+                    y: guide_y,
+                    x_min: guide_cx - 0.5 * travel,
+                    x_max: guide_cx + 0.5 * travel,
+                },
+            ],
+        }
+    }
+
+    /// The device model of this design (`Err` for a degenerate layout, e.g. all exits on
+    /// one line).
+    pub fn model(&self) -> Result<crate::device::Model, ModelError> {
+        use crate::device::Model;
+        use cdpr_core::planar::PlanarRobot;
+        let e = self.exits();
+        Ok(match *self {
+            PlanarDesign::Trapezoid { mass, tilt, .. } => {
+                Model::Planar4(PlanarRobot::new([e[0], e[1], e[2], e[3]], mass, tilt)?)
+            }
+            PlanarDesign::Guided { mass, tilt, .. } => {
+                Model::Planar3(PlanarRobot::new([e[0], e[1], e[2]], mass, tilt)?)
+            }
+        })
+    }
+}
+
+/// Statistics of a planar design over a workspace sampling.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PlanarStats {
+    /// Number of nodes.
+    pub samples: usize,
+    /// Area-weighted share (0..1) of the workspace with `i_F ≥ t`, one per threshold `t`.
+    pub shares: Vec<f64>,
+    /// Area-weighted mean i_F (N).
+    pub mean_if: f64,
+    /// Smallest i_F over the nodes (N).
+    pub min_if: f64,
+    /// Largest i_F over the nodes (N).
+    pub max_if: f64,
+    /// Area-weighted share (0..1) of the wrench-feasible nodes (the load plus every
+    /// required wrench, with `f_min ≤ f ≤ f_max`).
+    pub coverage: f64,
+    /// Nodes where the model failed (a cable of zero length: the hand on an exit); they
+    /// count as i_F = 0 and not wrench-feasible.
+    pub failures: usize,
+}
+
+/// The planar design indices over a fixed workspace sampling: i_F (exact, zonotope facets)
+/// and wrench-feasible coverage at every node.
+#[derive(Clone, Debug)]
+pub struct PlanarEvaluator {
+    poses: Vec<SVector<f64, 2>>,
+    weights: Vec<f64>,
+    f_min: f64,
+    f_max: f64,
+    wrenches: Vec<SVector<f64, 2>>,
+}
+
+impl PlanarEvaluator {
+    /// An evaluator over `grid` (planar poses), with tension bounds `[f_min, f_max]` and the
+    /// extra wrenches (N) that wrench-feasible coverage requires on top of the load (empty:
+    /// the load alone).
+    pub fn new(
+        grid: &SampleGrid,
+        f_min: f64,
+        f_max: f64,
+        wrenches: &[[f64; 2]],
+    ) -> Result<Self, IndexError> {
+        if grid.is_empty() {
+            return Err(IndexError::EmptyGrid);
+        }
+        if let Some(s) = grid.samples.iter().find(|s| s.pose.len() != 2) {
+            return Err(IndexError::Dimension(s.pose.len()));
+        }
+        Bounds::<3>::uniform(f_min, f_max)?;
+        Ok(Self {
+            poses: grid
+                .samples
+                .iter()
+                .map(|s| SVector::<f64, 2>::new(s.pose[0], s.pose[1]))
+                .collect(),
+            weights: grid.samples.iter().map(|s| s.weight).collect(),
+            f_min,
+            f_max,
+            wrenches: if wrenches.is_empty() {
+                vec![SVector::zeros()]
+            } else {
+                wrenches.iter().map(|w| SVector::from(*w)).collect()
+            },
+        })
+    }
+
+    /// i_F (N) and wrench feasibility at every node for a device model; `None` where the
+    /// model fails.
+    pub fn nodes(
+        &self,
+        model: &crate::device::Model,
+    ) -> Result<Vec<Option<(f64, bool)>>, IndexError> {
+        use crate::device::Model;
+        match model {
+            Model::Planar3(r) => self.nodes_of(r),
+            Model::Planar4(r) => self.nodes_of(r),
+            other => Err(IndexError::Dimension(other.dof())),
+        }
+    }
+
+    fn nodes_of<R: CableRobot<2, M>, const M: usize>(
+        &self,
+        r: &R,
+    ) -> Result<Vec<Option<(f64, bool)>>, IndexError> {
+        self.poses
+            .iter()
+            .map(|q| match isotropic_force(r, q, self.f_min, self.f_max) {
+                Ok(v) => {
+                    let fe = crate::workspace::wrench_feasible(
+                        r,
+                        q,
+                        &self.wrenches,
+                        self.f_min,
+                        self.f_max,
+                    )?;
+                    Ok(Some((v, fe)))
+                }
+                Err(IndexError::Model(_)) => Ok(None),
+                Err(e) => Err(e),
+            })
+            .collect()
+    }
+
+    /// Statistics of a device model.
+    pub fn stats_of_model(
+        &self,
+        model: &crate::device::Model,
+        thresholds: &[f64],
+    ) -> Result<PlanarStats, IndexError> {
+        let nodes = self.nodes(model)?;
+        let total: f64 = self.weights.iter().sum();
+        let total = if total > 0.0 { total } else { 1.0 };
+        let mut shares = vec![0.0; thresholds.len()];
+        let (mut mean, mut cov) = (0.0, 0.0);
+        let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut failures = 0;
+        for (n, w) in nodes.iter().zip(self.weights.iter()) {
+            let (v, fe) = n.unwrap_or_else(|| {
+                failures += 1;
+                (0.0, false)
+            });
+            for (s, t) in shares.iter_mut().zip(thresholds) {
+                if v >= *t {
+                    *s += w;
+                }
+            }
+            mean += w * v;
+            if fe {
+                cov += w;
+            }
+            min = min.min(v);
+            max = max.max(v);
+        }
+        Ok(PlanarStats {
+            samples: nodes.len(),
+            shares: shares.into_iter().map(|s| s / total).collect(),
+            mean_if: mean / total,
+            min_if: min,
+            max_if: max,
+            coverage: cov / total,
+            failures,
+        })
+    }
+
+    /// Statistics of a design.
+    pub fn stats(
+        &self,
+        design: &PlanarDesign,
+        thresholds: &[f64],
+    ) -> Result<PlanarStats, IndexError> {
+        self.stats_of_model(&design.model()?, thresholds)
+    }
 }
 
 #[cfg(test)]

@@ -132,14 +132,10 @@ where
                     args.prefix
                 );
             }
-            // Realtime: the next sensor message is due within a period, so yield-poll for
-            // it (a motor board would sit in its interrupt loop); block on the wake-up event
-            // otherwise, and in lockstep.
-            if args.mode == Mode::Realtime && last_msg.elapsed().as_secs_f64() < 1.5 * dt {
-                std::thread::yield_now();
-            } else {
-                super::bus::wait(&sensors_wake, Duration::from_millis(10));
-            }
+            // Block on the wake-up event: a woken high-priority process preempts at once,
+            // while yield-polling hands a whole time slice to any busy neighbour, and spinning
+            // starves the plant on two cores (both measured; docs/PERFORMANCE.md).
+            super::bus::wait(&sensors_wake, Duration::from_millis(10));
             continue;
         };
         last_msg = Instant::now();

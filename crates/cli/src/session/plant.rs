@@ -23,9 +23,6 @@ use super::{Mode, RoleArgs};
 /// state (realtime): 50 ms, i.e. 50 periods at 1 kHz.
 const LOST_AFTER_S: f64 = 0.05;
 
-/// How much of each period's wait is spent yielding instead of sleeping (realtime).
-const SPIN_MARGIN: Duration = Duration::from_micros(150);
-
 /// Round-trip histogram: 1 µs bins up to 20 ms, fixed memory.
 pub struct Histogram {
     bins: Vec<u64>,
@@ -376,15 +373,9 @@ where
             if now > next {
                 late_steps += 1;
             } else {
-                // The kernel's sleep overshoots by tens of µs: sleep to just before the
-                // period and yield the rest, so the period starts on time.
-                let left = next - now;
-                if left > SPIN_MARGIN {
-                    std::thread::sleep(left - SPIN_MARGIN);
-                }
-                while Instant::now() < next {
-                    std::thread::yield_now();
-                }
+                // Sleep to the period boundary; the kernel overshoots by tens of µs, which
+                // a yield loop would not fix on a loaded machine (it hands the core away).
+                std::thread::sleep(next - now);
             }
         }
         if finish {
