@@ -344,3 +344,48 @@ fn killing_the_controller_mid_run_leads_to_the_safe_state_and_a_readable_log() {
         );
     }
 }
+
+#[test]
+fn ctrl_c_ends_the_session_cleanly_with_a_complete_log_and_summary() {
+    use std::os::unix::process::CommandExt;
+    let d = out("ctrl-c");
+    let child = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(["session", "--duration", "30", "--out"])
+        .arg(&d)
+        .current_dir(root())
+        .process_group(0) // its own group, like a shell job, so Ctrl-C reaches every process
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(3000));
+    let pgid = child.id();
+    let sent = Command::new("kill")
+        .args(["-INT", "--", &format!("-{pgid}")])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let t = Instant::now();
+    let o = child.wait_with_output().unwrap();
+    assert!(
+        t.elapsed() < Duration::from_secs(10),
+        "Ctrl-C took {:?} to end the session",
+        t.elapsed()
+    );
+    let s = summary(&d);
+    let n = s["messages"]["/plant/sensors"].as_u64().unwrap();
+    assert!(n > 1500, "the log holds {n} periods: {}", text(&o));
+    // The file was finished: it has its summary section and every record reads.
+    let r = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .arg("report")
+        .arg(d.join("session.mcap"))
+        .arg("--out")
+        .arg(d.join("report"))
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", text(&r));
+    assert_eq!(
+        read_topic(&d.join("session.mcap"), "/plant/sensors").len() as u64,
+        n
+    );
+}
