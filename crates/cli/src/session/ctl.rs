@@ -97,8 +97,6 @@ where
     };
     let mut request = Request::None;
 
-    // Set at the exercise's natural end; a stop or a signal skips the wait for the logger.
-    let mut finished = false;
     'run: while bus.alive() {
         if drain(&control)?.iter().any(|c| c.stop) {
             break;
@@ -268,7 +266,6 @@ where
         )?;
         if finish {
             // The plant takes this as its last step too.
-            finished = true;
             break;
         }
         if let Some(t) = out.transition {
@@ -285,7 +282,8 @@ where
         eprintln!("controller: {rejected} messages rejected by validation");
     }
     // Our samples live in our shared memory: let the logger take them before we exit.
-    if let (Some(last), true) = (last_sensor, finished) {
+    // Also after a stop: the log must hold everything up to it.
+    if let Some(last) = last_sensor {
         let _ = wait_for_logger(&progress, &mut logged, 3, last, Duration::from_secs(5))?;
     }
     Ok(())

@@ -137,8 +137,6 @@ where
     let mut k = 0u64;
     let mut late_steps = 0u64;
 
-    // Set at the exercise's natural end; a stop or a signal skips the wait for the logger.
-    let mut finished = false;
     'run: while k < steps && bus.alive() {
         if drain(&control)?.iter().any(|c| c.stop) {
             break;
@@ -380,12 +378,13 @@ where
         }
         if finish {
             // The exercise is over: this was the last step (deterministic in lockstep).
-            finished = true;
             break;
         }
     }
     // Our samples live in our shared memory: let the logger take them before we exit.
-    if finished && !logger_gone {
+    // Also after a stop: the log must hold everything up to it. A dead logger is noticed
+    // after a second of silence.
+    if !logger_gone {
         wait_for_logger(&progress, &mut logged, 1, k, Duration::from_secs(5))?;
     }
     let wall = epoch.elapsed().as_secs_f64();
