@@ -233,7 +233,6 @@ pub struct Rig<Pl, R, const N: usize, const M: usize> {
     sensors: sim::Sensors<M>,
     step: u64,
     command: Command<N>,
-    high_running: bool,
     /// Extra wrench added to the high level's command (tests: push the request past f_max).
     pub extra: SVector<f64, N>,
     /// Whether the high level sends fresh commands (tests: stop it for the watchdog).
@@ -290,7 +289,6 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
                 seq: 0,
                 wrench: SVector::zeros(),
             },
-            high_running: true,
             extra: SVector::zeros(),
             high_alive: true,
         };
@@ -329,7 +327,7 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
     pub fn step(&mut self) -> Result<Record<N, M>, String> {
         self.step += 1;
         let running = matches!(self.low.state(), low::State::Running | low::State::Armed);
-        let high = if self.high_alive && running && self.high_running {
+        let high = if self.high_alive && running {
             let h = self
                 .high
                 .step(&self.low.pose(), &self.low.velocity(), self.dt);

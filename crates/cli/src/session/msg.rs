@@ -202,7 +202,6 @@ pub fn fault_name(code: u8) -> &'static str {
         8 => "distribution",
         9 => "tension-bounds",
         10 => "watchdog",
-        11 => "hmi-lost",
         _ => "unknown",
     }
 }
