@@ -63,6 +63,9 @@ impl<const N: usize, const M: usize> Factor<N, M> {
         }
         let mut reflectors = [[0.0; M]; N];
         let mut betas = [0.0; N];
+        // Rank is judged against the largest row too: a row that is tiny beside the others
+        // (1e-125 next to 1e2, found by tests/robustness.rs) is numerically zero.
+        let largest2 = r.iter().map(|row| dot(row, row)).fold(0.0, f64::max);
         for k in 0..N {
             let Some((row, later)) = r.get_mut(k..).and_then(|rest| rest.split_first_mut()) else {
                 return Err(SolveError::Shape { dof: N, cables: M });
@@ -80,7 +83,7 @@ impl<const N: usize, const M: usize> Factor<N, M> {
                 }
             }
             let xnorm2 = dot(&v, &v);
-            if !(xnorm2 > RANK_TOL * RANK_TOL * row_norm2) || !(row_norm2 > 0.0) {
+            if !(xnorm2 > RANK_TOL * RANK_TOL * row_norm2.max(largest2)) || !(row_norm2 > 0.0) {
                 return Err(SolveError::RankDeficient);
             }
             let xnorm = sqrt(xnorm2);

@@ -62,6 +62,9 @@ pub const FEAS_TOL: f64 = 1e-11;
 /// with a residual they cannot vouch for).
 pub const RANK_TOL: f64 = 1e-9;
 
+/// Largest magnitude of a tension bound (N); `f_max = +∞` means "no upper bound".
+pub const MAX_BOUND: f64 = 1e9;
+
 /// Per-cable tension bounds `min ≤ f ≤ max` (N).
 ///
 /// `min` must be finite; `max` may be `+∞` (no upper bound, eq 2 without its upper
@@ -102,14 +105,17 @@ impl<const M: usize> Bounds<M> {
     pub fn validate(&self) -> Result<(), SolveError> {
         // Fast path, branch-free: every f_min finite (x · 0 is NaN otherwise) and
         // f_min ≤ f_max (false for a NaN or −∞ f_max).
-        let finite = self.min.iter().map(|v| v * 0.0).sum::<f64>() == 0.0;
-        if finite
-            && self
-                .min
-                .iter()
-                .zip(self.max.iter())
-                .fold(true, |ok, (lo, hi)| ok & (lo <= hi))
-        {
+        // Fast path: every bound in range (NaN fails every comparison) and ordered.
+        let ok = self
+            .min
+            .iter()
+            .zip(self.max.iter())
+            .fold(true, |ok, (lo, hi)| {
+                ok & (lo.abs() <= MAX_BOUND)
+                    & (lo <= hi)
+                    & ((*hi <= MAX_BOUND) | (*hi == f64::INFINITY))
+            });
+        if ok {
             return Ok(());
         }
         for (index, (lo, hi)) in self.min.iter().zip(self.max.iter()).enumerate() {
@@ -121,6 +127,18 @@ impl<const M: usize> Bounds<M> {
             }
             if hi.is_nan() || *hi == f64::NEG_INFINITY {
                 return Err(SolveError::NonFinite {
+                    input: Input::UpperBound,
+                    index,
+                });
+            }
+            if lo.abs() > MAX_BOUND {
+                return Err(SolveError::OutOfRange {
+                    input: Input::LowerBound,
+                    index,
+                });
+            }
+            if *hi > MAX_BOUND && *hi != f64::INFINITY {
+                return Err(SolveError::OutOfRange {
                     input: Input::UpperBound,
                     index,
                 });
@@ -335,6 +353,15 @@ pub enum SolveError {
         /// Index inside it.
         index: usize,
     },
+    /// A bound is beyond ±[`MAX_BOUND`] N (the solvers' tolerances are relative to the
+    /// bounds, so absurd magnitudes would make every problem look feasible). `f_max = +∞`
+    /// is allowed.
+    OutOfRange {
+        /// Which bound.
+        input: Input,
+        /// The cable (0-based).
+        index: usize,
+    },
     /// `f_min > f_max` for this cable (0-based).
     InvalidBounds {
         /// The cable.
@@ -378,6 +405,18 @@ impl fmt::Display for SolveError {
                     Input::UpperBound => "upper bound of cable",
                 };
                 write!(f, "{what} {index} is not a finite number")
+            }
+            SolveError::OutOfRange { input, index } => {
+                let what = if input == Input::LowerBound {
+                    "f_min"
+                } else {
+                    "f_max"
+                };
+                write!(
+                    f,
+                    "{what} of cable {} is outside the allowed range [-1e9, 1e9] N (f_max may be +inf)",
+                    index + 1
+                )
             }
             SolveError::InvalidBounds { cable } => {
                 write!(f, "cable {} has f_min > f_max", cable + 1)
@@ -444,7 +483,31 @@ impl<const M: usize> Solution<M> {
     }
 }
 
-/// Checks that W and w are finite and the bounds valid.
+/// Rejects a W whose rows are numerically dependent: the pivots of `W Wᵀ`'s elimination
+/// must exceed `RANK_TOL²` times its largest diagonal (singular values within 1e-9 of the
+/// largest). Without it, a row that is tiny beside the others (found by
+/// tests/robustness.rs) passes the solvers' per-row checks and yields a wrong answer.
+fn well_conditioned<const N: usize, const M: usize>(
+    structure: &SMatrix<f64, N, M>,
+) -> Result<(), SolveError> {
+    let mut g = structure * structure.transpose();
+    let scale = (0..N).map(|i| g[(i, i)]).fold(0.0, f64::max);
+    for k in 0..N {
+        let pivot = g[(k, k)];
+        if !(pivot > RANK_TOL * RANK_TOL * scale) {
+            return Err(SolveError::RankDeficient);
+        }
+        for i in (k + 1)..N {
+            let factor = g[(i, k)] / pivot;
+            for j in (k + 1)..N {
+                g[(i, j)] -= factor * g[(k, j)];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks that W and w are finite, W is well conditioned and the bounds valid.
 pub fn validate<const N: usize, const M: usize>(
     structure: &SMatrix<f64, N, M>,
     wrench: &SVector<f64, N>,
@@ -454,7 +517,8 @@ pub fn validate<const N: usize, const M: usize>(
     let sum = structure.as_slice().iter().map(|v| v * 0.0).sum::<f64>()
         + wrench.as_slice().iter().map(|v| v * 0.0).sum::<f64>();
     if sum == 0.0 {
-        return bounds.validate();
+        bounds.validate()?;
+        return well_conditioned(structure);
     }
     if let Some(index) = structure.as_slice().iter().position(|v| !v.is_finite()) {
         return Err(SolveError::NonFinite {
@@ -542,6 +606,7 @@ pub(crate) fn tolerance(scale: f64) -> f64 {
 /// Magnitude used for the tolerance: the largest |f_min|, finite |f_max| and |f_p|.
 pub(crate) fn magnitude<const M: usize>(bounds: &Bounds<M>, particular: &[f64; M]) -> f64 {
     let mut s = 0.0_f64;
+    let mut upper = 0.0_f64;
     for ((lo, hi), p) in bounds
         .min
         .iter()
@@ -550,10 +615,13 @@ pub(crate) fn magnitude<const M: usize>(bounds: &Bounds<M>, particular: &[f64; M
     {
         s = s.max(lo.abs()).max(p.abs());
         if hi.is_finite() {
-            s = s.max(hi.abs());
+            upper = upper.max(hi.abs());
         }
     }
-    s
+    // An upper bound far beyond every other number (f_max = 1e308, say) must not inflate the
+    // tolerance until everything looks feasible (found by tests/robustness.rs): it counts up
+    // to 1e6 times the rest.
+    s.max(upper.min(1e6 * s.max(1.0)))
 }
 
 /// Builds the solution: snaps cables within `tol` of a bound exactly onto it, records

@@ -1,0 +1,112 @@
+//! Robustness of every input boundary against arbitrary input (a property-based stand-in for
+//! the fuzzing of issue 9, which is still to come): the device and scenario parsers, the CLI
+//! pose/wrench syntax and the core solvers never panic — they return an error, or a result
+//! that keeps its promises.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+
+use std::path::Path;
+
+use cdpr_core::nalgebra::{SMatrix, SVector};
+use cdpr_core::solve::{Bounds, Objective, solve, solve_scaled};
+use proptest::prelude::*;
+use tension::device::Device;
+
+fn device_text(name: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("devices")
+            .join(name),
+    )
+    .unwrap()
+}
+
+/// Any f64, NaN, infinities and subnormals included, often.
+fn any_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -1e3..1e3f64,
+        1 => prop::num::f64::ANY,
+        1 => prop::sample::select(vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, f64::MIN_POSITIVE, 5e-324, f64::MAX, f64::MIN]),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    #[test]
+    fn device_parser_never_panics_on_arbitrary_text(text in ".{0,400}") {
+        let _ = Device::parse(&text, Path::new("fuzz.toml"));
+    }
+
+    /// Mutations of real device files: one byte range replaced by arbitrary text.
+    #[test]
+    fn device_parser_never_panics_on_mutated_files(
+        which in prop::sample::select(vec!["sophia4.toml", "sophia3.toml", "shao-config1.toml", "wrist-cdwp.toml"]),
+        at in 0.0..1.0f64, len in 0usize..12, with in ".{0,12}",
+    ) {
+        let text = device_text(which);
+        let mut start = ((text.len() as f64) * at) as usize;
+        while !text.is_char_boundary(start) { start -= 1; }
+        let mut end = (start + len).min(text.len());
+        while !text.is_char_boundary(end) { end -= 1; }
+        let mutated = format!("{}{}{}", &text[..start], with, &text[end..]);
+        if let Ok(d) = Device::parse(&mutated, Path::new("fuzz.toml")) {
+            // Whatever parses must give finite kinematics at its workspace centre or a clean error.
+            let _ = d.model.kinematics(&d.workspace.centre());
+        }
+    }
+
+    #[test]
+    fn scenario_parser_never_panics(text in ".{0,300}", numbers in prop::collection::vec(any_f64(), 3)) {
+        let device = Device::parse(&device_text("sophia4.toml"), Path::new("sophia4.toml")).unwrap();
+        let _ = sim::Scenario::parse(&text, Path::new("fuzz.toml"), device.clone());
+        let structured = format!(
+            "name = \"f\"\ndevice = \"x\"\nseed = 1\nduration_s = {}\n[patient]\nimpairment = {}\nstiffness = {}\n[exercise]\nkind = \"centre_out\"\n",
+            numbers[0], numbers[1], numbers[2]
+        );
+        let _ = sim::Scenario::parse(&structured, Path::new("fuzz.toml"), device);
+    }
+
+    #[test]
+    fn pose_and_wrench_syntax_never_panics(text in ".{0,60}") {
+        let d = Device::parse(&device_text("shao-config1.toml"), Path::new("shao.toml")).unwrap();
+        if let Ok(q) = d.model.parse_pose(&text) {
+            prop_assert!(q.iter().all(|v| v.is_finite()), "a parsed pose is finite: {q:?}");
+            let _ = d.model.kinematics(&q);
+        }
+        let _ = d.model.parse_wrench(&text);
+    }
+
+    /// The core solvers on arbitrary numbers: an error, or tensions that keep every promise.
+    #[test]
+    fn core_solvers_never_panic_and_keep_their_promises(
+        w in prop::collection::vec(any_f64(), 8), f in prop::collection::vec(any_f64(), 2),
+        lo in any_f64(), hi in any_f64(), scaled: bool, min_sum: bool,
+    ) {
+        let wm = SMatrix::<f64, 2, 4>::from_column_slice(&w);
+        let fv = SVector::<f64, 2>::from_column_slice(&f);
+        let obj = if min_sum { Objective::MinSum } else { Objective::MinNorm };
+        let Ok(b) = Bounds::<4>::uniform(lo, hi) else { return Ok(()) };
+        let r = if scaled { solve_scaled(&wm, &fv, &b, obj) } else { solve(&wm, &fv, &b, obj) };
+        if let Ok(s) = r {
+            for t in s.tensions.iter() {
+                prop_assert!(t.is_finite() && *t >= lo - 1e-9 * lo.abs().max(1.0) && *t <= hi + 1e-9 * hi.abs().max(1.0), "tension {t} outside [{lo}, {hi}]");
+            }
+            prop_assert!((0.0..=1.0).contains(&s.scale));
+            // The solvers' tolerances are relative to the largest bound and tension.
+            let big = s.tensions.abs().max().max(lo.abs()).max(if hi.is_finite() { hi.abs() } else { 0.0 });
+            let scale = wm.abs().max() * big + fv.abs().max();
+            // ∞-norm: no squares, so no overflow at 1e177.
+            let residual = (wm * s.tensions - fv * s.scale).abs().max();
+            prop_assert!(residual <= 1e-6 * scale.max(1.0), "residual {residual} (scale {scale})");
+        }
+        // And the 3 × 4 and 2 × 3 shapes.
+        let w34 = SMatrix::<f64, 3, 4>::from_iterator(w.iter().cycle().take(12).copied());
+        let f3 = SVector::<f64, 3>::from_iterator(f.iter().cycle().take(3).copied());
+        let _ = solve(&w34, &f3, &b, obj);
+        let w23 = SMatrix::<f64, 2, 3>::from_iterator(w.iter().take(6).copied());
+        if let Ok(b3) = Bounds::<3>::uniform(lo, hi) {
+            let _ = solve_scaled(&w23, &fv, &b3, obj);
+        }
+    }
+}
