@@ -361,4 +361,16 @@ impl<const M: usize> Actuation<M> {
     pub fn zero_lengths(&self) -> [f64; M] {
         self.u0
     }
+
+    /// The plant information these winches define; `slider_length_per_count` is NaN for a
+    /// plant without Sophia-3's moving block.
+    pub fn plant_info(&self, slider_length_per_count: f64) -> crate::plant::PlantInfo<M> {
+        crate::plant::PlantInfo {
+            encoder_zero_lengths: self.zero_lengths(),
+            length_per_count: self.w.length_per_count(),
+            slider_length_per_count,
+            rated_torque: self.w.rated_torque,
+            drum_radius: self.w.radius,
+        }
+    }
 }

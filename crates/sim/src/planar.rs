@@ -436,13 +436,8 @@ impl<const M: usize> Plant<2, M> for PlanarPlant<M> {
     }
 
     fn info(&self) -> PlantInfo<M> {
-        PlantInfo {
-            encoder_zero_lengths: self.act.zero_lengths(),
-            length_per_count: self.act.w.length_per_count(),
-            slider_length_per_count: self.slider.map_or(f64::NAN, |s| s.length_per_count),
-            rated_torque: self.act.w.rated_torque,
-            drum_radius: self.act.w.radius,
-        }
+        self.act
+            .plant_info(self.slider.map_or(f64::NAN, |s| s.length_per_count))
     }
 
     fn time(&self) -> f64 {

@@ -519,13 +519,7 @@ impl Plant<3, 4> for ShaoPlant {
     }
 
     fn info(&self) -> PlantInfo<4> {
-        PlantInfo {
-            encoder_zero_lengths: self.act.zero_lengths(),
-            length_per_count: self.act.w.length_per_count(),
-            slider_length_per_count: f64::NAN,
-            rated_torque: self.act.w.rated_torque,
-            drum_radius: self.act.w.radius,
-        }
+        self.act.plant_info(f64::NAN)
     }
 
     fn time(&self) -> f64 {
