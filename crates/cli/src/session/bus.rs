@@ -260,13 +260,15 @@ pub fn next<T: std::fmt::Debug + ZeroCopySend + Copy>(
 }
 
 /// Waits (at most `timeout`) until the logger reports having received `seq` on topic index
-/// `topic`. Returns at once when no logger has ever reported. Returns false on time-out.
+/// `topic`. Returns at once when no logger has ever reported. Returns false on time-out, or
+/// when the logger has said nothing for `silence` (it is gone).
 pub fn wait_for_logger(
     progress: &Subscriber<ipc::Service, ProgressMsg, ()>,
     latest: &mut Option<ProgressMsg>,
     topic: usize,
     seq: u64,
     timeout: Duration,
+    silence: Duration,
 ) -> Result<bool> {
     let start = std::time::Instant::now();
     let mut heard = start;
@@ -282,9 +284,8 @@ pub fn wait_for_logger(
             }
             _ => {}
         }
-        // A live logger that is behind reports every few ms; a second of silence means it
-        // is gone.
-        if start.elapsed() > timeout || heard.elapsed() > Duration::from_secs(1) {
+        // A live logger that is behind reports every few ms; long silence means it is gone.
+        if start.elapsed() > timeout || heard.elapsed() > silence {
             return Ok(false);
         }
         std::thread::sleep(Duration::from_micros(200));

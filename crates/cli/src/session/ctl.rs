@@ -284,7 +284,14 @@ where
     // Our samples live in our shared memory: let the logger take them before we exit.
     // Also after a stop: the log must hold everything up to it.
     if let Some(last) = last_sensor {
-        let _ = wait_for_logger(&progress, &mut logged, 3, last, Duration::from_secs(5))?;
+        let _ = wait_for_logger(
+            &progress,
+            &mut logged,
+            3,
+            last,
+            args.logger_silence().max(Duration::from_secs(5)),
+            args.logger_silence(),
+        )?;
     }
     Ok(())
 }

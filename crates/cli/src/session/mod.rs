@@ -96,6 +96,16 @@ pub struct RoleArgs {
 }
 
 impl RoleArgs {
+    /// How long the logger may be silent before writers stop waiting for it: 1 s in
+    /// realtime; in lockstep, where a loaded machine only slows the logger down and a
+    /// deterministic log needs every message, the peer time-out.
+    pub fn logger_silence(&self) -> std::time::Duration {
+        std::time::Duration::from_secs_f64(match self.mode {
+            Mode::Realtime => 1.0,
+            Mode::Lockstep => self.peer_timeout(),
+        })
+    }
+
     /// The peer time-out in force (s).
     pub fn peer_timeout(&self) -> f64 {
         match (self.peer_timeout, self.mode) {

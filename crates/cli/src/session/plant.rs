@@ -349,13 +349,14 @@ where
         // timing only, never content).
         if args.mode == Mode::Lockstep && k.is_multiple_of(500) && !logger_gone {
             let behind = (2.0 / dt) as u64;
-            // A logger that does not catch up within 2 s is taken as gone: control goes on.
+            // A logger that falls silent (`logger_silence`) is taken as gone: control goes on.
             let caught_up = wait_for_logger(
                 &progress,
                 &mut logged,
                 1,
                 k.saturating_sub(behind),
-                Duration::from_secs(2),
+                args.logger_silence().max(Duration::from_secs(2)),
+                args.logger_silence(),
             )?;
             if !caught_up {
                 logger_gone = true;
@@ -385,7 +386,14 @@ where
     // Also after a stop: the log must hold everything up to it. A dead logger is noticed
     // after a second of silence.
     if !logger_gone {
-        wait_for_logger(&progress, &mut logged, 1, k, Duration::from_secs(5))?;
+        wait_for_logger(
+            &progress,
+            &mut logged,
+            1,
+            k,
+            args.logger_silence().max(Duration::from_secs(5)),
+            args.logger_silence(),
+        )?;
     }
     let wall = epoch.elapsed().as_secs_f64();
     let sim_t = k as f64 * dt;
