@@ -9,6 +9,7 @@ use std::time::Duration;
 use anyhow::{Context, Result, anyhow, bail};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 
 use super::msg::{CommandMsg, ControlMsg, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
@@ -36,10 +37,31 @@ pub struct Bus {
 
 /// Removes the resources of nodes whose processes died (a killed earlier run).
 /// Returns how many dead nodes were cleaned.
+///
+/// A node that another session is creating at this very moment can look dead for an
+/// instant (its monitor exists but is not locked yet); cleaning it would tear down that
+/// session's live connections (seen with two sessions started together). So a node is
+/// cleaned only if it is still dead, under the same id, after a settle time.
 pub fn clean_dead_nodes() -> usize {
+    let dead_ids = || {
+        let mut ids = Vec::new();
+        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+            if let NodeState::Dead(view) = &state {
+                ids.push(*view.id());
+            }
+            CallbackProgression::Continue
+        });
+        ids
+    };
+    let first = dead_ids();
+    if first.is_empty() {
+        return 0;
+    }
+    std::thread::sleep(Duration::from_millis(250));
     let mut cleaned = 0;
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
         if let NodeState::Dead(view) = state
+            && first.contains(view.id())
             && view.try_remove_stale_resources().is_ok()
         {
             cleaned += 1;

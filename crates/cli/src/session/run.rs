@@ -403,6 +403,23 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         std::thread::sleep(Duration::from_millis(20));
     }
     drop(services);
+    // The log must hold every period (lockstep: by construction; realtime: the plant
+    // publishes every step and the controller answers each). A gap is a failure, never a
+    // silent hole in the record.
+    match crate::report::validate(&mcap) {
+        Ok(v) if !v.ok => {
+            for b in v.violations.iter().take(5) {
+                eprintln!("session: log check: {b}");
+            }
+            failures.push(format!(
+                "the log failed its check ({} problem(s); `cdpr report {} --validate` lists them)",
+                v.violation_count,
+                mcap.display()
+            ));
+        }
+        Ok(_) => {}
+        Err(e) => failures.push(format!("the log cannot be checked: {e:#}")),
+    }
     let report = crate::report::analyze(&mcap)?;
     println!(
         "session finished in {:.1} s wall; log {} (written by the logger process, read back here)",
