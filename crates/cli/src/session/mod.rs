@@ -9,7 +9,7 @@ pub mod bus;
 pub mod ctl;
 pub mod hmi;
 pub mod logger;
-pub mod msg;
+pub use cli::msg;
 pub mod plant;
 pub mod run;
 
