@@ -40,6 +40,7 @@ fn fault_code(f: Option<Fault>) -> u8 {
 
 /// Runs the controller role until told to stop.
 pub fn run(args: &RoleArgs) -> Result<()> {
+    super::tight_timer_slack();
     let scenario = super::load_scenario(args)?;
     let d = scenario.device.clone();
     match d.model {

@@ -212,3 +212,11 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
     }
     Ok(s)
 }
+
+/// Asks the kernel for 1 µs timer slack on the main thread (the default is 50 µs for normal
+/// threads): a period-boundary sleep or a time-out then wakes when asked, not up to 50 µs
+/// later. Best effort: where `/proc/self/timerslack_ns` is missing or not writable,
+/// the default slack stays.
+pub fn tight_timer_slack() {
+    let _ = std::fs::write("/proc/self/timerslack_ns", "1000");
+}

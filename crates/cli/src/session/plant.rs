@@ -80,6 +80,7 @@ impl Default for Histogram {
 
 /// Runs the plant role.
 pub fn run(args: &RoleArgs) -> Result<()> {
+    super::tight_timer_slack();
     let scenario = super::load_scenario(args)?;
     let plant = AnyPlant::from_scenario(&scenario)?;
     let m = scenario.device.model;
