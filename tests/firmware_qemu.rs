@@ -1,23 +1,29 @@
 //! The motor-board guard: builds `firmware/` for thumbv7em-none-eabihf (`cargo build
 //! --release`), boots it in QEMU's mps2-an386 (Cortex-M4F), and checks that the low level
-//! running on the target gives the host build's outputs over the same recorded inputs. It
-//! prints the image's flash and RAM figures and the instructions per low-level period, the
-//! numbers recorded in docs/MOTOR_BOARD.md.
+//! running on the target (in f32, the M4F's hardware precision) gives the host's f32 build
+//! of the same code over the same recorded inputs. It also replays the inputs through the
+//! host's f64 build and reports how far f32 is from f64. It prints the image's flash and RAM
+//! figures and the instructions per low-level period and per stage, the numbers recorded in
+//! docs/MOTOR_BOARD.md.
 //!
 //! QEMU is required: without `qemu-system-arm` this test FAILS (it never skips). CI
 //! installs the Debian package `qemu-system-arm`.
 //!
-//! Tolerance: both builds do IEEE-754 binary64 arithmetic with correctly rounded `+ − × ÷`
-//! (SSE2 on the host, compiler-builtins soft-float on the M4F, whose FPU is single
-//! precision only) and take `sin`, `cos` and `sqrt` from the same `libm` crate code (nalgebra
-//! norms use `f64::sqrt` on the host, libm's on the target; both are correctly rounded), and
-//! Rust never contracts `a·b + c` into an FMA. The outputs are therefore expected to be bit
-//! for bit identical. The check allows a relative difference of 1e-9 (1e-7 N on a tension,
-//! 1e-10 m on the pose, four orders below the 25 µm encoder resolution) so that a future
-//! libm whose transcendental functions differ by a few ulp between targets, amplified by the
-//! conditioning of the Gauss–Newton fit and the force-scaling bisection, does not fail the
-//! guard, while any real divergence (a different state, a wrong tension) does. Discrete
-//! outputs (state, fault, transitions) must match exactly.
+//! Tolerance, target against host f32: both do IEEE-754 binary32 with correctly rounded
+//! `+ − × ÷` (SSE on the host, the M4F's FPU), correctly rounded square roots (libm's
+//! `sqrtf` on the target, `sqrtss` on the host) and integer conversions, take `sin` from the
+//! same libm code (only when the robot is built), and Rust never contracts `a·b + c` into an
+//! FMA; the solvers' `max`/`min` are plain comparisons in f32 (`Real::fmax`). The outputs are
+//! therefore expected to be bit for bit identical. The check allows a relative difference of
+//! 1e-6 (8 ulp of f32: 87 µN on a tension, 0.3 µm on the pose, 1/80 of the 25 µm encoder
+//! count) so that a toolchain whose square root or conversion rounded differently by an ulp,
+//! amplified by the Gauss–Newton fit, would not fail the guard, while any real divergence (a
+//! different state, a wrong tension) does. Discrete outputs (state, fault, transitions) must
+//! match exactly.
+//!
+//! f32 against f64 (host): the discrete outputs must be the same; the pose may differ by at
+//! most a tenth of an encoder count (below what the controller can observe), the tensions by
+//! at most 0.1 % of f_max.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -27,13 +33,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use controller::low::LowLevel;
+use controller::low::{LowLevel, Stage};
 
 #[path = "../firmware/src/scenario.rs"]
 mod scenario;
 
-/// Relative tolerance on f64 outputs (see the crate docs).
-const TOL: f64 = 1e-9;
+/// Relative tolerance of the target's f32 outputs against the host's f32 build (see the
+/// crate docs).
+const TOL: f64 = 1e-6;
+/// Largest accepted f32-vs-f64 pose difference: a tenth of an encoder count (m).
+const POSE_F32_F64: f64 = 0.1 * scenario::LENGTH_PER_COUNT;
+/// Largest accepted f32-vs-f64 tension difference: 0.1 % of f_max (N).
+const TENSION_F32_F64: f64 = 1e-3 * 87.0;
 /// The issue's targets.
 const FLASH_TARGET: usize = 64 * 1024;
 const RAM_TARGET: usize = 16 * 1024;
@@ -42,8 +53,8 @@ const STEP_TARGET: f64 = 20_000.0;
 /// instruction counts under `-icount` are deterministic, so growth beyond these is a real
 /// change of the code, not noise.
 const FLASH_CEILING: usize = 64 * 1024;
-const STEP_CEILING_FLAT: f64 = 750_000.0;
-const STEP_CEILING_TILTED: f64 = 8_800_000.0;
+const STEP_CEILING_FLAT: f64 = 13_000.0;
+const STEP_CEILING_TILTED: f64 = 14_000.0;
 
 fn firmware_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware")
@@ -162,6 +173,8 @@ fn line<'a>(out: &'a str, tag: &str) -> &'a str {
 struct Period {
     ticks: u64,
     fields: [u64; scenario::FIELDS],
+    /// SysTick ticks of each `controller::low::Stage` (the timed replay).
+    stages: Vec<u64>,
 }
 
 fn category(f: &[u64; scenario::FIELDS]) -> &'static str {
@@ -207,7 +220,7 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
     );
 
     // Identical inputs: the host regenerates the table and compares the hash.
-    let robot = scenario::robot(0).unwrap();
+    let robot = scenario::robot::<f64>(0).unwrap();
     let mut h = scenario::FNV_OFFSET;
     let records: Vec<scenario::Record> = (0..scenario::RECORDS)
         .map(|k| {
@@ -238,22 +251,58 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
             Period {
                 ticks: w[3].parse().unwrap(),
                 fields,
+                stages: Vec::new(),
             },
         );
     }
     assert_eq!(target.len(), scenario::VARIANTS * scenario::RECORDS);
+    for l in out.lines().filter(|l| l.starts_with("S ")) {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        assert_eq!(w.len(), 3 + Stage::ALL.len(), "malformed line {l}");
+        let key: (usize, usize) = (w[1].parse().unwrap(), w[2].parse().unwrap());
+        target.get_mut(&key).unwrap().stages = w[3..].iter().map(|v| v.parse().unwrap()).collect();
+    }
+    assert!(
+        target.values().all(|p| p.stages.len() == Stage::ALL.len()),
+        "the image did not time every period's stages"
+    );
 
-    // The host build of the same code over the same inputs.
-    let cfg = scenario::config().unwrap();
+    // The host's f32 build of the same code over the same inputs (bit for bit), and its f64
+    // build (how far single precision is from double).
+    let cfg32 = scenario::config::<f32>().unwrap();
+    let cfg64 = scenario::config::<f64>().unwrap();
     let (mut max_abs, mut max_rel, mut max_ulp, mut identical, mut compared) =
         (0.0f64, 0.0f64, 0u64, 0usize, 0usize);
+    // Largest |f32 − f64| per output group, and where.
+    let mut vs64: BTreeMap<&str, (f64, usize, usize)> = BTreeMap::new();
     for variant in 0..scenario::VARIANTS {
-        let mut low = LowLevel::new(scenario::robot(variant).unwrap(), cfg);
+        let mut low32 = LowLevel::new(scenario::robot::<f32>(variant).unwrap(), cfg32);
+        let mut low64 = LowLevel::new(scenario::robot::<f64>(variant).unwrap(), cfg64);
         for (k, rec) in records.iter().enumerate() {
-            let host = scenario::fields(&low.step(&rec.input()));
+            let host = scenario::fields(&low32.step(&rec.input::<f32>()));
+            let double = scenario::fields(&low64.step(&rec.input::<f64>()));
             let dev = &target[&(variant, k)].fields;
-            for (i, (a, b)) in host.iter().zip(dev.iter()).enumerate() {
+            for (i, ((a, b), d)) in host.iter().zip(dev.iter()).zip(double.iter()).enumerate() {
                 let name = scenario::FIELD_NAMES[i];
+                if i < scenario::FIRST_FLOAT {
+                    assert_eq!(
+                        a, d,
+                        "variant {variant}, period {k}: {name} differs between f32 and f64"
+                    );
+                } else {
+                    let (x, y) = (f64::from_bits(*a), f64::from_bits(*d));
+                    if !(x.is_nan() && y.is_nan()) {
+                        let group = name.trim_end_matches(|c: char| c.is_ascii_digit());
+                        let group = group.trim_end_matches("_x").trim_end_matches("_y");
+                        let e = vs64.entry(group).or_insert((0.0, 0, 0));
+                        let diff = (x - y).abs();
+                        // NaN in one precision only counts as infinitely far.
+                        let diff = if diff.is_nan() { f64::INFINITY } else { diff };
+                        if diff > e.0 {
+                            *e = (diff, variant, k);
+                        }
+                    }
+                }
                 compared += 1;
                 if a == b {
                     identical += 1;
@@ -272,7 +321,7 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
                 let rel = abs / x.abs().max(y.abs()).max(1.0);
                 max_abs = max_abs.max(abs);
                 max_rel = max_rel.max(rel);
-                max_ulp = max_ulp.max(a.abs_diff(*b));
+                max_ulp = max_ulp.max((x as f32).to_bits().abs_diff((y as f32).to_bits()).into());
                 assert!(
                     rel <= TOL,
                     "variant {variant}, period {k}: {name} host {x:e} target {y:e} (rel {rel:e})"
@@ -299,7 +348,7 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
     let stack = mem["stack_hw"] as usize;
     let ram = ram_static + stack;
 
-    println!("== motor board image (thumbv7em-none-eabihf, opt-level s, fat LTO)");
+    println!("== motor board image (thumbv7em-none-eabihf, f32 controller, opt-level 3, fat LTO)");
     println!("{}", line(&out, "FW "));
     println!(
         "flash .text + .rodata = {} + {} = {flash} B ({:.1} KiB; target 64 KiB: {}); \
@@ -338,9 +387,9 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
     );
     let reps = micro["reps"] as f64;
     let ops: Vec<String> = [
-        "dadd",
-        "dmul",
-        "ddiv",
+        "add",
+        "mul",
+        "div",
         "sqrt",
         "sin",
         "kinematics",
@@ -350,7 +399,7 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
     .map(|n| format!("{n} {:.0}", micro[*n] as f64 * per_tick / reps))
     .collect();
     println!(
-        "instructions per operation (incl. loop overhead): {}",
+        "instructions per f32 operation (incl. loop overhead): {}",
         ops.join(", ")
     );
     let mut worst = [0.0f64; scenario::VARIANTS];
@@ -358,25 +407,45 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
         let label = if variant == 0 {
             "devices/sophia4.toml (flat table)"
         } else {
-            "same robot tilted 20° (gravity compensation, bisecting force scaling)"
+            "same robot tilted 20° (gravity compensation: force scaling on top of a base load)"
         };
         println!("instructions per low-level period, variant {variant}: {label}");
         let mut by: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+        let mut stages: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
         let mut all = Vec::new();
         for k in 0..scenario::RECORDS {
             let p = &target[&(variant, k)];
             let n = p.ticks as f64 * per_tick;
-            by.entry(category(&p.fields)).or_default().push(n);
+            let cat = category(&p.fields);
+            by.entry(cat).or_default().push(n);
+            let st = stages
+                .entry(cat)
+                .or_insert_with(|| vec![0.0; Stage::ALL.len()]);
+            for (a, t) in st.iter_mut().zip(&p.stages) {
+                *a += *t as f64 * per_tick;
+            }
             all.push(n);
         }
         by.insert("all periods", all);
+        let names: Vec<String> = Stage::ALL
+            .iter()
+            .map(|s| format!("{:>13}", s.name()))
+            .collect();
+        println!(
+            "  {:<22} {:>7} {:>9} {:>9}  | mean per stage (timed replay):",
+            "", "periods", "mean", "max"
+        );
+        println!("  {:<52}|{}", "", names.join(""));
         for (cat, v) in &by {
             let mean = v.iter().sum::<f64>() / v.len() as f64;
             let max = v.iter().copied().fold(0.0, f64::max);
-            println!(
-                "  {cat:<22} periods {:>3}  mean {mean:>9.0}  max {max:>9.0}",
-                v.len()
-            );
+            let st = stages.get(cat).map_or(String::new(), |st| {
+                st.iter()
+                    .map(|t| format!("{:>13.0}", t / v.len() as f64))
+                    .collect::<Vec<_>>()
+                    .join("")
+            });
+            println!("  {cat:<22} {:>7} {mean:>9.0} {max:>9.0}  |{st}", v.len());
         }
         worst[variant] = by["all periods"].iter().copied().fold(0.0, f64::max);
         println!(
@@ -390,11 +459,46 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
         );
     }
     println!(
-        "host vs target: {compared} values, {identical} bit-identical; max |diff| {max_abs:e}, \
-         max relative {max_rel:e}, max {max_ulp} ulp (tolerance relative {TOL:e})"
+        "host f32 vs target f32: {compared} values, {identical} bit-identical; max |diff| \
+         {max_abs:e}, max relative {max_rel:e}, max {max_ulp} ulp (tolerance relative {TOL:e})"
+    );
+    let far = |g: &str| vs64.get(g).copied().unwrap_or((0.0, 0, 0));
+    println!(
+        "f32 vs f64 (host, same inputs; discrete outputs identical), largest |difference| \
+         (variant, period):"
+    );
+    for (g, unit) in [
+        ("tension", "N"),
+        ("torque", "N·m"),
+        ("pose", "m"),
+        ("velocity", "m/s"),
+        ("scale", ""),
+        ("exerted", "N"),
+        ("requested", "N"),
+        ("fk_residual", "m"),
+    ] {
+        let (d, v, k) = far(g);
+        println!("  {g:<12} {d:.3e} {unit} ({v}, {k})");
+    }
+    let (dt, _, _) = far("tension");
+    let (dp, _, _) = far("pose");
+    println!(
+        "  pose: {:.2e} of the {:.1} µm encoder count; tensions: {:.2e} of f_max = 87 N \
+         (bounds 5–87 N)",
+        dp / scenario::LENGTH_PER_COUNT,
+        scenario::LENGTH_PER_COUNT * 1e6,
+        dt / 87.0
     );
 
-    // Guards that hold today; the targets that do not yet are reported above.
+    // Guards.
+    assert!(
+        dp <= POSE_F32_F64,
+        "f32 pose {dp:e} m from f64 (limit {POSE_F32_F64:e} m)"
+    );
+    assert!(
+        dt <= TENSION_F32_F64,
+        "f32 tensions {dt:e} N from f64 (limit {TENSION_F32_F64:e} N)"
+    );
     assert!(stack < mem["stack_size"] as usize, "stack overflow");
     assert!(ram <= RAM_TARGET, "RAM {ram} B > 16 KiB");
     assert!(

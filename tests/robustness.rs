@@ -1,14 +1,17 @@
-//! Robustness of every input boundary against arbitrary input (a property-based stand-in for
-//! the fuzzing of issue 9, which is still to come): the device and scenario parsers, the CLI
-//! pose/wrench syntax and the core solvers never panic — they return an error, or a result
-//! that keeps its promises.
+//! Robustness of every input boundary against arbitrary input: the device and scenario
+//! parsers, the CLI pose/wrench syntax and the core solvers never panic — they return an
+//! error, or a result that keeps its promises. The property tests here run with every
+//! `cargo test`; the libFuzzer targets of `fuzz/` (docs/FUZZING.md) search the same
+//! boundaries far longer, and every bug they found has a regression test at the end of this
+//! file.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use std::path::Path;
 
 use cdpr_core::nalgebra::{SMatrix, SVector};
-use cdpr_core::solve::{Bounds, Objective, solve, solve_scaled};
+use cdpr_core::solve::kernel::{self, Kernel};
+use cdpr_core::solve::{Bounds, Objective, line, solve, solve_scaled, sophia3_explicit};
 use proptest::prelude::*;
 use tension::device::Device;
 
@@ -109,4 +112,140 @@ proptest! {
             let _ = solve_scaled(&w23, &fv, &b3, obj);
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// Regressions found by the fuzz targets (fuzz/fuzz_targets/core_solvers.rs; the inputs are
+// the minimised crash files, W given column by column).
+
+/// `max_i |(W f − s·w)_i| / (Σ_j |W_ij f_j| + |s w_i|)`: the componentwise relative residual.
+fn relative_residual<const N: usize, const M: usize>(
+    w: &SMatrix<f64, N, M>,
+    f: &SVector<f64, N>,
+    t: &SVector<f64, M>,
+    s: f64,
+) -> f64 {
+    (0..N)
+        .map(|i| {
+            let size: f64 =
+                (0..M).map(|j| (w[(i, j)] * t[j]).abs()).sum::<f64>() + (s * f[i]).abs();
+            ((w.row(i) * t)[0] - s * f[i]).abs() / size.max(f64::MIN_POSITIVE)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Eq 3 sized its snapping tolerance by the largest tension (1.9e18 N on a column of
+/// 0.02), which swallowed cable 2's 1.5e7 N distance to its bound: cable 2 was snapped onto
+/// f_min and W f was off by 2.6e15. Sized by f̃_i and f_min (as the kernel line) it agrees
+/// with the kernel-line solver, as the module documents.
+#[test]
+fn explicit_formula_tolerance_is_sized_by_the_bounds_not_the_tensions() {
+    let w = SMatrix::<f64, 2, 3>::from_column_slice(&[
+        0.019321624289291007,
+        -5.872761767629815e-21,
+        -174770000.0,
+        -174770000.0,
+        -174770000.0,
+        201060000.0,
+    ]);
+    let f = SVector::<f64, 2>::new(-9.267003526449027e-47, -14.068);
+    let f_min = SVector::<f64, 3>::repeat(99830000.0);
+    let e = sophia3_explicit(&w, &f, &f_min).unwrap();
+    let l = line::solve(
+        &w,
+        &f,
+        &Bounds::lower(99830000.0).unwrap(),
+        Objective::MinNorm,
+    )
+    .unwrap();
+    assert!(relative_residual(&w, &f, &e.tensions, 1.0) < 1e-9, "{e:?}");
+    assert!(
+        (e.tensions - l.tensions).abs().max() <= 1e-6 * l.tensions.abs().max(),
+        "eq 3 {:?}, kernel line {:?}",
+        e.tensions,
+        l.tensions
+    );
+    assert!(
+        e.tensions[1] > 1.1e8,
+        "cable 2 is free, not at f_min: {e:?}"
+    );
+}
+
+/// A row near 1e154: ‖x‖² is finite but the reflector's ‖v‖² ≤ 4‖x‖² overflowed, β became
+/// 0, H = I, and the "kernel" e₂ was not in ker W — the solver returned f = [7.07, 0] for
+/// W = [a, a], w = 10a (the answer is [5, 5]). Now such rows are refused.
+#[test]
+fn kernel_refuses_a_reflector_that_overflows() {
+    let a = -6.677614145500822e153;
+    let w = SMatrix::<f64, 1, 2>::from_column_slice(&[a, a]);
+    let f = SVector::<f64, 1>::new(10.0 * a);
+    let k: Result<Kernel<2, 1>, _> = kernel::decompose(&w, &f);
+    if let Ok(k) = k {
+        let wn = (w * SVector::<f64, 2>::from_column_slice(&k.basis[0]))[0] / a.abs();
+        assert!(wn.abs() < 1e-9, "kernel vector not in ker W: {k:?}");
+    }
+    let b = Bounds::uniform(0.0, 10.0).unwrap();
+    for obj in [Objective::MinNorm, Objective::MinSum] {
+        if let Ok(s) = solve(&w, &f, &b, obj) {
+            assert!(relative_residual(&w, &f, &s.tensions, 1.0) < 1e-9, "{s:?}");
+        }
+    }
+}
+
+/// A subnormal row (‖W‖² = 9e-311): β = 2/‖v‖² was infinite and the kernel basis NaN/∞.
+#[test]
+fn kernel_refuses_a_subnormal_reflector() {
+    let w = SMatrix::<f64, 1, 3>::from_column_slice(&[1e-310, -9.324401825809941e-156, 5e-324]);
+    let k: Result<Kernel<3, 2>, _> = kernel::decompose(&w, &SVector::<f64, 1>::new(1e-300));
+    if let Ok(k) = k {
+        assert!(
+            k.basis.iter().flatten().all(|v| v.is_finite()),
+            "non-finite kernel basis {k:?}"
+        );
+    }
+}
+
+/// Open (docs/FUZZING.md, finding 4): with force scaling the snapping tolerance is sized by
+/// the particular solution of the *full* wrench, |f_p| = 1e13 here (a nearly singular W at
+/// 86 000 km and a 9e4 N wrench), i.e. 130 N — so s = 0 with every cable at f_min = 5 N is
+/// accepted although it exerts 20 N, not 0. Reached through `cdpr solve -d sophia4 --pose
+/// 85888880.1,5 --wrench 1,88888.08 --method min-sum --scale`; no pose inside a workspace
+/// comes near.
+#[test]
+#[ignore = "open: force scaling's tolerance is not rescaled with s (docs/FUZZING.md, finding 4)"]
+fn scaled_solutions_exert_the_scaled_wrench() {
+    let w = SMatrix::<f64, 2, 4>::from_row_slice(&[
+        -0.9999999999999981,
+        -0.9999999999999981,
+        -0.9999999999999984,
+        -0.9999999999999984,
+        -6.17076387710225e-8,
+        -6.17076390584061e-8,
+        -5.4721868758244925e-8,
+        -5.4721868184833306e-8,
+    ]);
+    let f = SVector::<f64, 2>::new(1.0, 88888.08);
+    let b = Bounds::uniform(5.0, 87.0).unwrap();
+    for obj in [Objective::MinNorm, Objective::MinSum] {
+        if let Ok(s) = solve_scaled(&w, &f, &b, obj) {
+            let exerted = w * s.tensions - f * s.scale;
+            assert!(
+                exerted.abs().max() < 1e-6,
+                "{obj:?}: {s:?} exerts {exerted:?} beyond s·w"
+            );
+        }
+    }
+}
+
+/// Open (docs/FUZZING.md, finding 5): two nearly parallel edges of the kernel polygon meet
+/// at z ≈ 1e19, where rounding (ε·|z| ≈ 3000 N) exceeds every bound; the vertex passes the
+/// bound tests and an infeasible problem is answered with W f = −4.4e11 for w = −2.6e4.
+#[test]
+#[ignore = "open: far polygon vertices are not refused (docs/FUZZING.md, finding 5)"]
+fn an_infeasible_problem_is_not_answered_from_a_vertex_at_infinity() {
+    let w = SMatrix::<f64, 1, 3>::from_column_slice(&[0.0, -164490000.0, -127220.0]);
+    let f = SVector::<f64, 1>::new(-26310.0);
+    let b = Bounds::lower(2647.1000000000004).unwrap();
+    // −1.6e8 f₂ − 1.3e5 f₃ ≤ −4.4e11 for f ≥ 2647: no tensions give −26310.
+    assert!(solve(&w, &f, &b, Objective::MinNorm).is_err());
 }

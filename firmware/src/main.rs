@@ -4,14 +4,19 @@
 //! per-period SysTick counts and the memory figures through semihosting. The semihosting
 //! exit code carries the image's own verdict (pass = every self-check held).
 //!
+//! The controller runs in f32 ([`Scalar`]): the M4F's FPU does single precision in
+//! hardware and f64 in software, about 100× slower.
+//!
 //! Report lines (all numbers hex unless the key says otherwise):
 //! * `CAL iters=<dec> ticks=<dec> empty=<dec> dwt=<dec>`: SysTick ticks over a loop of
 //!   `2 · iters` instructions (subs + bne), over an empty measurement, and the DWT cycle
 //!   counter's change over the same loop;
 //! * `MICRO reps=<dec> <op>=<dec>…`: SysTick ticks of `reps` runs of single operations;
+//! * `S <variant> <period> <ticks dec>…`: SysTick ticks of each `controller::low::Stage` of
+//!   one period (a second replay, through `step_timed`);
 //! * `IN records=<dec> bytes=<dec> fnv=<hex>`: the input table and its FNV-1a hash;
 //! * `O <variant> <period> <ticks dec> <field>…`: one period's output fields, as
-//!   `scenario::fields` (integers, then f64 bit patterns);
+//!   `scenario::fields` (integers, then the f64 bit patterns of the f32 values);
 //! * `MEM text=… rodata=… data=… bss=… stack_hw=… stack_size=… vector_table=…` (dec bytes);
 //! * `RESULT pass` or `RESULT fail <reason>`.
 #![no_std]
@@ -21,13 +26,16 @@ mod scenario;
 
 use cdpr_core::CableRobot;
 use cdpr_core::solve::{Objective, solve};
-use controller::low::{LowLevel, State};
+use controller::low::{LowLevel, Stage, StageClock, State};
 use core::cell::RefCell;
 use core::hint::black_box;
 use cortex_m::interrupt::Mutex;
 use cortex_m::peripheral::{DWT, Peripherals, SYST, syst::SystClkSource};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::{debug, hio};
+
+/// The scalar of the controller on this board.
+type Scalar = f32;
 
 /// The recorded input vector, generated on the host by build.rs; kept out of .rodata (see
 /// memory.x) so that the flash figures are the controller's.
@@ -148,6 +156,22 @@ fn fail(reason: &str) -> ! {
     loop {}
 }
 
+/// Per-stage SysTick ticks of one period (a mark's own reading counts in the next stage).
+struct Stamps {
+    last: u32,
+    ticks: [u32; Stage::ALL.len()],
+}
+
+impl StageClock for Stamps {
+    fn mark(&mut self, stage: Stage) {
+        let now = SYST::get_current();
+        if let Some(t) = self.ticks.get_mut(stage as usize) {
+            *t += elapsed(self.last, now);
+        }
+        self.last = SYST::get_current();
+    }
+}
+
 /// SysTick ticks elapsed between two readings of the (down-counting, 24-bit) counter.
 fn elapsed(before: u32, after: u32) -> u32 {
     before.wrapping_sub(after) & 0x00ff_ffff
@@ -215,12 +239,12 @@ fn main() -> ! {
         .send();
 
     // Micro-benchmarks: what one operation costs on this core (mean over MICRO_REPS).
-    let Some(robot) = scenario::robot(0) else {
+    let Some(robot) = scenario::robot::<Scalar>(0) else {
         fail("robot")
     };
-    let home = cdpr_core::nalgebra::SVector::<f64, 2>::new(0.05, 0.02);
-    let x = black_box(1.234_567_f64);
-    let y = black_box(0.987_654_f64);
+    let home = cdpr_core::nalgebra::SVector::<Scalar, 2>::new(0.05, 0.02);
+    let x = black_box(1.234_567 as Scalar);
+    let y = black_box(0.987_654 as Scalar);
     let ops = [
         measure(|| {
             black_box(black_box(x) + black_box(y));
@@ -241,8 +265,8 @@ fn main() -> ! {
             let _ = black_box(robot.kinematics(black_box(&home)));
         }),
         measure(|| {
-            if let (Ok(k), Some(c)) = (robot.kinematics(&home), scenario::config()) {
-                let w = cdpr_core::nalgebra::SVector::<f64, 2>::new(3.0, 1.0);
+            if let (Ok(k), Some(c)) = (robot.kinematics(&home), scenario::config::<Scalar>()) {
+                let w = cdpr_core::nalgebra::SVector::<Scalar, 2>::new(3.0, 1.0);
                 let _ = black_box(solve(
                     &k.structure,
                     black_box(&w),
@@ -253,9 +277,9 @@ fn main() -> ! {
         }),
     ];
     let names = [
-        "dadd",
-        "dmul",
-        "ddiv",
+        "add",
+        "mul",
+        "div",
         "sqrt",
         "sin",
         "kinematics",
@@ -268,12 +292,12 @@ fn main() -> ! {
     }
     line.send();
 
-    let Some(cfg) = scenario::config() else {
+    let Some(cfg) = scenario::config::<Scalar>() else {
         fail("config")
     };
     let mut ok = true;
     for variant in 0..scenario::VARIANTS {
-        let Some(robot) = scenario::robot(variant) else {
+        let Some(robot) = scenario::robot::<Scalar>(variant) else {
             fail("robot")
         };
         let mut low = LowLevel::new(robot, cfg);
@@ -283,7 +307,7 @@ fn main() -> ! {
         for (k, chunk) in INPUTS.chunks_exact(scenario::RECORD_BYTES).enumerate() {
             let mut rec = [0u8; scenario::RECORD_BYTES];
             rec.copy_from_slice(chunk);
-            let input = scenario::Record::from_bytes(&rec).input();
+            let input = scenario::Record::from_bytes(&rec).input::<Scalar>();
             let before = SYST::get_current();
             let out = low.step(&input);
             let after = SYST::get_current();
@@ -329,6 +353,31 @@ fn main() -> ! {
             .str(" final_state=")
             .str(low.state().name())
             .send();
+    }
+
+    // Per-stage times: a second replay through `step_timed` (the plain replay above stays
+    // free of the marks' own cost).
+    for variant in 0..scenario::VARIANTS {
+        let Some(robot) = scenario::robot::<Scalar>(variant) else {
+            fail("robot")
+        };
+        let mut low = LowLevel::new(robot, cfg);
+        let mut line = Line::new();
+        for (k, chunk) in INPUTS.chunks_exact(scenario::RECORD_BYTES).enumerate() {
+            let mut rec = [0u8; scenario::RECORD_BYTES];
+            rec.copy_from_slice(chunk);
+            let input = scenario::Record::from_bytes(&rec).input::<Scalar>();
+            let mut clock = Stamps {
+                last: SYST::get_current(),
+                ticks: [0; Stage::ALL.len()],
+            };
+            let _ = low.step_timed(&input, &mut clock);
+            line.str("S ").dec(variant as u64).str(" ").dec(k as u64);
+            for t in clock.ticks {
+                line.str(" ").dec(u64::from(t));
+            }
+            line.send();
+        }
     }
 
     // Memory: sections from the linker's symbols, stack high-water from the paint.

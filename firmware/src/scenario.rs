@@ -11,8 +11,9 @@
 #![allow(dead_code)]
 
 use cdpr_core::CableRobot;
+use cdpr_core::math::Real;
 use cdpr_core::nalgebra::SVector;
-use cdpr_core::planar::{Exit, Sophia4};
+use cdpr_core::planar::{Exit, PlanarRobot, Sophia4};
 use cdpr_core::solve::{Bounds, Objective};
 use controller::low::{Command, Config, Fault, Input, Output, Request, State};
 
@@ -31,42 +32,48 @@ pub const VARIANTS: usize = 2;
 /// 20° in rad.
 pub const TILT_RAD: f64 = 0.349_065_850_398_865_9;
 
-/// The Sophia-4 of devices/sophia4.toml, flat (`variant` 0) or tilted by 20° (`variant` 1).
-pub fn robot(variant: usize) -> Option<Sophia4> {
+/// The Sophia-4 of devices/sophia4.toml, flat (`variant` 0) or tilted by 20° (`variant` 1),
+/// computing in `T` (the plant and the host reference in f64, the motor board in f32; the
+/// parameters are the same decimal numbers, rounded to `T`).
+pub fn robot<T: Real>(variant: usize) -> Option<PlanarRobot<4, T>> {
     let tilt = if variant == 0 { 0.0 } else { TILT_RAD };
-    Sophia4::new(
+    let fixed = |x: f64, y: f64| Exit::Fixed {
+        x: T::of(x),
+        y: T::of(y),
+    };
+    PlanarRobot::new(
         [
-            Exit::Fixed { x: -0.20, y: -0.30 },
-            Exit::Fixed { x: 0.20, y: -0.30 },
-            Exit::Fixed { x: 0.45, y: 0.30 },
-            Exit::Fixed { x: -0.45, y: 0.30 },
+            fixed(-0.20, -0.30),
+            fixed(0.20, -0.30),
+            fixed(0.45, 0.30),
+            fixed(-0.45, 0.30),
         ],
-        0.8,
-        tilt,
+        T::of(0.8),
+        T::of(tilt),
     )
     .ok()
 }
 
 /// The low level's configuration (devices/sophia4.toml; rigid cables, since the ideal plant
-/// reports unstretched = geometric lengths).
-pub fn config() -> Option<Config<2, 4>> {
+/// reports unstretched = geometric lengths), in `T`.
+pub fn config<T: Real>() -> Option<Config<2, 4, T>> {
     Some(Config {
-        dt: DT,
-        bounds: Bounds::uniform(5.0, 87.0).ok()?,
-        drum_radius: 0.016,
-        length_per_count: LENGTH_PER_COUNT,
-        cable_compliance: 0.0,
-        home: SVector::<f64, 2>::zeros(),
+        dt: T::of(DT),
+        bounds: Bounds::uniform(T::of(5.0), T::of(87.0)).ok()?,
+        drum_radius: T::of(0.016),
+        length_per_count: T::of(LENGTH_PER_COUNT),
+        cable_compliance: T::zero(),
+        home: SVector::<T, 2>::zeros(),
         watchdog_periods: 3,
         stale_encoder_periods: 5,
         max_encoder_step: 400,
-        workspace_min: SVector::<f64, 2>::new(-0.25, -0.2),
-        workspace_max: SVector::<f64, 2>::new(0.25, 0.2),
-        workspace_margin: 0.03,
-        max_speed: 2.0,
-        velocity_cutoff_hz: 30.0,
+        workspace_min: SVector::<T, 2>::new(T::of(-0.25), T::of(-0.2)),
+        workspace_max: SVector::<T, 2>::new(T::of(0.25), T::of(0.2)),
+        workspace_margin: T::of(0.03),
+        max_speed: T::of(2.0),
+        velocity_cutoff_hz: T::of(30.0),
         fk_iterations: 4,
-        fk_tolerance: 1e-4,
+        fk_tolerance: T::of(1e-4),
         gravity_compensation: true,
         force_scaling: true,
         objective: Objective::MinNorm,
@@ -82,8 +89,8 @@ pub struct Record {
     pub encoder_seq: u32,
     /// High-level command sequence number (unchanged = the high level is silent).
     pub command_seq: u32,
-    /// Requested assistance wrench (N), stored as f32 so that the f64 the controller sees is
-    /// exact on both sides.
+    /// Requested assistance wrench (N), stored as f32 so that the value the controller sees
+    /// is exact on both sides and in either precision.
     pub wrench: [f32; 2],
     /// Emergency stop.
     pub estop: bool,
@@ -128,8 +135,8 @@ impl Record {
         }
     }
 
-    /// The controller input of this period.
-    pub fn input(&self) -> Input<2, 4> {
+    /// The controller input of this period, in `T`.
+    pub fn input<T: Real>(&self) -> Input<2, 4, T> {
         Input {
             encoder_counts: [
                 i64::from(self.counts[0]),
@@ -140,9 +147,9 @@ impl Record {
             encoder_seq: self.encoder_seq,
             command: Command {
                 seq: self.command_seq,
-                wrench: SVector::<f64, 2>::new(
-                    f64::from(self.wrench[0]),
-                    f64::from(self.wrench[1]),
+                wrench: SVector::<T, 2>::new(
+                    T::of(f64::from(self.wrench[0])),
+                    T::of(f64::from(self.wrench[1])),
                 ),
             },
             estop: self.estop,
@@ -243,7 +250,7 @@ fn round(x: f64) -> i32 {
     }
 }
 
-/// Period `k` of the recording, from the ideal plant `robot` (use `robot(0)`).
+/// Period `k` of the recording, from the ideal plant `robot` (use `robot::<f64>(0)`).
 pub fn generate(robot: &Sophia4, k: usize) -> Record {
     let lengths = |q: &SVector<f64, 2>| {
         robot
@@ -332,8 +339,9 @@ fn state_code(s: State) -> u64 {
     u64::from(s.code())
 }
 
-/// The reported values of one period: integers first, then f64 bit patterns.
-pub fn fields(o: &Output<2, 4>) -> [u64; FIELDS] {
+/// The reported values of one period: integers first, then the f64 bit patterns of the
+/// values (an f32 value widened to f64, exactly).
+pub fn fields<T: Real>(o: &Output<2, 4, T>) -> [u64; FIELDS] {
     let (fault, fault_index, fault_value) = fault_parts(o.fault);
     let (from, to, reason) = match o.transition {
         Some(t) => (
@@ -343,7 +351,7 @@ pub fn fields(o: &Output<2, 4>) -> [u64; FIELDS] {
         ),
         None => (0xff, 0xff, 0xff),
     };
-    let b = |x: f64| x.to_bits();
+    let b = |x: T| x.to_f64().to_bits();
     [
         state_code(o.state),
         fault,
@@ -353,7 +361,7 @@ pub fn fields(o: &Output<2, 4>) -> [u64; FIELDS] {
         from,
         to,
         reason,
-        b(fault_value),
+        fault_value.to_bits(),
         b(o.scale),
         b(o.tensions[0]),
         b(o.tensions[1]),

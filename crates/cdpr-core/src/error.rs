@@ -2,6 +2,8 @@
 
 use core::fmt;
 
+use crate::math::Real;
+
 /// Why a model or a pose was rejected. Small and `Copy` so that it can cross any loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ModelError {
@@ -59,19 +61,19 @@ impl fmt::Display for ModelError {
 #[cfg(feature = "std")]
 impl std::error::Error for ModelError {}
 
-/// Checks that `value` is finite and within `[min, max]`.
-pub(crate) fn check_param(
+/// Checks that `value` is finite and within `[min, max]` (compared in `T`, reported in f64).
+pub(crate) fn check_param<T: Real>(
     name: &'static str,
-    value: f64,
+    value: T,
     min: f64,
     max: f64,
-) -> Result<f64, ModelError> {
-    if value.is_finite() && value >= min && value <= max {
+) -> Result<T, ModelError> {
+    if value.is_finite() && value >= T::of(min) && value <= T::of(max) {
         Ok(value)
     } else {
         Err(ModelError::Parameter {
             name,
-            value,
+            value: value.to_f64(),
             min,
             max,
         })
@@ -79,7 +81,9 @@ pub(crate) fn check_param(
 }
 
 /// Checks that every pose coordinate is finite.
-pub(crate) fn check_pose<const N: usize>(q: &nalgebra::SVector<f64, N>) -> Result<(), ModelError> {
+pub(crate) fn check_pose<T: Real, const N: usize>(
+    q: &nalgebra::SVector<T, N>,
+) -> Result<(), ModelError> {
     match q.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(ModelError::NonFinitePose { index }),
         None => Ok(()),

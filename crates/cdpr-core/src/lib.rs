@@ -8,6 +8,9 @@
 //!   generics), and nothing on a hot path can panic.
 //! * Errors are small `Copy` enums ([`ModelError`]).
 //! * Units are SI throughout (m, N, N·m, rad, s); degrees never appear in this crate.
+//! * The models and solvers are generic over the scalar ([`math::Real`]: `f64` by default,
+//!   `f32` on a motor board whose FPU is single precision), in nalgebra's style;
+//!   `CableRobot<N, M>`, `Bounds<M>` and the rest mean the `f64` versions.
 //!
 //! May depend on: `nalgebra` (without default features, with `libm`) and `libm`. Nothing else.
 //!

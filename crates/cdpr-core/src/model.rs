@@ -3,30 +3,32 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use crate::error::ModelError;
+use crate::math::Real;
 
 /// Shortest cable that still has a well-defined direction (m).
 pub const MIN_CABLE_LENGTH: f64 = 1e-9;
 
 /// Everything the kinematics gives at one pose. All points are in the world (base) frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Kinematics<const N: usize, const M: usize> {
+pub struct Kinematics<const N: usize, const M: usize, T: Real = f64> {
     /// Cable exits on the frame (pulley exits, anchor points), world frame (m).
     /// For Sophia-3 the lower exit is where the moving block is at this pose.
-    pub base_points: [Vector3<f64>; M],
+    pub base_points: [Vector3<T>; M],
     /// Cable attachment points on the end effector, world frame (m).
-    pub platform_points: [Vector3<f64>; M],
+    pub platform_points: [Vector3<T>; M],
     /// Cable lengths between the two points (m): the inverse kinematics.
-    pub lengths: SVector<f64, M>,
+    pub lengths: SVector<T, M>,
     /// Unit cable directions, from the end effector toward the frame: the direction in
     /// which a positive tension pulls the end effector.
-    pub directions: [Vector3<f64>; M],
+    pub directions: [Vector3<T>; M],
     /// Structure matrix W (N × M): `W · f` is the wrench (planar: force in N; spherical: torque
     /// in N·m about the joint centre; wrist: torques about the two joint axes) that the
     /// tensions `f` (N) exert on the end effector.
-    pub structure: SMatrix<f64, N, M>,
+    pub structure: SMatrix<T, N, M>,
 }
 
-/// A cable-driven device with `N` degrees of freedom and `M` cables.
+/// A cable-driven device with `N` degrees of freedom and `M` cables, computing in `T`
+/// (`f64` unless said otherwise).
 ///
 /// The pose `q` is the vector of generalized coordinates (planar: x, y in m; spherical:
 /// α, β, γ in rad; wrist: θx, θy in rad). The static equilibrium is
@@ -35,32 +37,32 @@ pub struct Kinematics<const N: usize, const M: usize> {
 /// The virtual-work identity links W to the cable lengths: `∂L/∂q = −Wᵀ · E(q)`, where
 /// `E` is [`CableRobot::rate_map`] (identity unless W is expressed in a frame other than
 /// the pose rates).
-pub trait CableRobot<const N: usize, const M: usize> {
+pub trait CableRobot<const N: usize, const M: usize, T: Real = f64> {
     /// Degrees of freedom: the length of the pose vector and the rows of W.
     const DOF: usize = N;
     /// Number of cables: the columns of W.
     const CABLES: usize = M;
 
     /// Inverse kinematics, directions and structure matrix at pose `q`.
-    fn kinematics(&self, q: &SVector<f64, N>) -> Result<Kinematics<N, M>, ModelError>;
+    fn kinematics(&self, q: &SVector<T, N>) -> Result<Kinematics<N, M, T>, ModelError>;
 
     /// The generalized force that gravity (or the device's nominal external load) exerts on
     /// the end effector at `q`, in the same units and frame as the rows of W.
-    fn gravity_wrench(&self, q: &SVector<f64, N>) -> Result<SVector<f64, N>, ModelError>;
+    fn gravity_wrench(&self, q: &SVector<T, N>) -> Result<SVector<T, N>, ModelError>;
 
     /// `E(q)`: maps pose rates `q̇` to the twist that W is dual to (`ω = E q̇`).
-    fn rate_map(&self, q: &SVector<f64, N>) -> Result<SMatrix<f64, N, N>, ModelError> {
+    fn rate_map(&self, q: &SVector<T, N>) -> Result<SMatrix<T, N, N>, ModelError> {
         crate::error::check_pose(q)?;
         Ok(SMatrix::identity())
     }
 
     /// The wrench the cables must produce to hold the device's own load: `−g(q)`.
-    fn holding_wrench(&self, q: &SVector<f64, N>) -> Result<SVector<f64, N>, ModelError> {
+    fn holding_wrench(&self, q: &SVector<T, N>) -> Result<SVector<T, N>, ModelError> {
         self.gravity_wrench(q).map(|g| -g)
     }
 
     /// Analytic `∂L/∂q` (M × N) from the virtual-work identity.
-    fn length_jacobian(&self, q: &SVector<f64, N>) -> Result<SMatrix<f64, M, N>, ModelError> {
+    fn length_jacobian(&self, q: &SVector<T, N>) -> Result<SMatrix<T, M, N>, ModelError> {
         let k = self.kinematics(q)?;
         let e = self.rate_map(q)?;
         Ok(-(k.structure.transpose() * e))
@@ -68,11 +70,11 @@ pub trait CableRobot<const N: usize, const M: usize> {
 }
 
 /// Builds the per-cable part of [`Kinematics`] from the two point sets.
-pub(crate) fn cables<const M: usize>(
-    base_points: [Vector3<f64>; M],
-    platform_points: [Vector3<f64>; M],
-) -> Result<(SVector<f64, M>, [Vector3<f64>; M]), ModelError> {
-    let mut lengths = SVector::<f64, M>::zeros();
+pub(crate) fn cables<T: Real, const M: usize>(
+    base_points: [Vector3<T>; M],
+    platform_points: [Vector3<T>; M],
+) -> Result<(SVector<T, M>, [Vector3<T>; M]), ModelError> {
+    let mut lengths = SVector::<T, M>::zeros();
     let mut directions = [Vector3::zeros(); M];
     for (i, ((b, p), (l, d))) in base_points
         .iter()
@@ -80,7 +82,7 @@ pub(crate) fn cables<const M: usize>(
         .zip(lengths.iter_mut().zip(directions.iter_mut()))
         .enumerate()
     {
-        let (u, n) = crate::math::unit_and_norm(&(b - p), MIN_CABLE_LENGTH)
+        let (u, n) = crate::math::unit_and_norm(&(b - p), T::of(MIN_CABLE_LENGTH))
             .ok_or(ModelError::ZeroLengthCable { cable: i })?;
         *l = n;
         *d = u;

@@ -8,6 +8,7 @@
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 
 use crate::error::{ModelError, check_param, check_pose};
+use crate::math::Real;
 use crate::model::{CableRobot, Kinematics, cables};
 
 /// Standard gravity (m/s²).
@@ -19,34 +20,47 @@ pub const MAX_COORD: f64 = 100.0;
 
 /// Where a cable leaves the frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Exit {
+pub enum Exit<T: Real = f64> {
     /// A pulley exit fixed to the frame at `(x, y)` (m).
     Fixed {
         /// x (m).
-        x: f64,
+        x: T,
         /// y (m).
-        y: f64,
+        y: T,
     },
     /// A pulley on a block that runs along the line `y` between `x_min` and `x_max` (m) and
     /// tracks the end effector's x, stopping at the ends of its travel (Sophia-3).
     Slider {
         /// y of the guide (m).
-        y: f64,
+        y: T,
         /// Start of travel (m).
-        x_min: f64,
+        x_min: T,
         /// End of travel (m).
-        x_max: f64,
+        x_max: T,
     },
 }
 
-impl Exit {
+impl<T: Real> Exit<T> {
+    /// The same exit in another precision (`f32` for a motor board).
+    pub fn cast<U: Real>(&self) -> Exit<U> {
+        let c = |v: T| U::of(v.to_f64());
+        match *self {
+            Exit::Fixed { x, y } => Exit::Fixed { x: c(x), y: c(y) },
+            Exit::Slider { y, x_min, x_max } => Exit::Slider {
+                y: c(y),
+                x_min: c(x_min),
+                x_max: c(x_max),
+            },
+        }
+    }
+
     /// Position of this exit when the end effector is at `p`.
     #[inline]
-    pub fn position(&self, p: &Vector2<f64>) -> Vector2<f64> {
+    pub fn position(&self, p: &Vector2<T>) -> Vector2<T> {
         match *self {
             Exit::Fixed { x, y } => Vector2::new(x, y),
             // max/min, not clamp: clamp carries a panic path.
-            Exit::Slider { y, x_min, x_max } => Vector2::new(p.x.max(x_min).min(x_max), y),
+            Exit::Slider { y, x_min, x_max } => Vector2::new(p.x.fmax(x_min).fmin(x_max), y),
         }
     }
 
@@ -59,19 +73,22 @@ impl Exit {
             Exit::Slider { y, x_min, x_max } => {
                 check_param("exit.y", y, -MAX_COORD, MAX_COORD)?;
                 check_param("exit.x_min", x_min, -MAX_COORD, MAX_COORD)?;
-                check_param("exit.x_max", x_max, x_min, MAX_COORD)?;
+                check_param("exit.x_max", x_max, x_min.to_f64(), MAX_COORD)?;
             }
         }
         Ok(())
     }
 }
 
-/// A planar point-mass robot with `M` cables, all tied to one point of the end effector.
+/// A planar point-mass robot with `M` cables, all tied to one point of the end effector,
+/// computing in `T` (`f64` unless said otherwise).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlanarRobot<const M: usize> {
-    exits: [Exit; M],
-    mass: f64,
-    tilt: f64,
+pub struct PlanarRobot<const M: usize, T: Real = f64> {
+    exits: [Exit<T>; M],
+    mass: T,
+    tilt: T,
+    /// The in-plane gravity force along y (N), `−m g sin(tilt)`: constant, so computed once.
+    weight_y: T,
 }
 
 /// Sophia-4: four fixed exits at the corners of a trapezoid.
@@ -79,7 +96,7 @@ pub type Sophia4 = PlanarRobot<4>;
 /// Sophia-3: two fixed upper exits and a lower exit on a linear guide.
 pub type Sophia3 = PlanarRobot<3>;
 
-impl<const M: usize> PlanarRobot<M> {
+impl<const M: usize, T: Real> PlanarRobot<M, T> {
     /// Builds a planar robot.
     ///
     /// * `mass`: moving mass (handle plus the patient's hand), kg, in (0, 100];
@@ -87,7 +104,7 @@ impl<const M: usize> PlanarRobot<M> {
     ///
     /// Errors when a value is out of range, when fewer than 3 cables are given, or when
     /// all exits lie on one line (the robot could never be force-closed).
-    pub fn new(exits: [Exit; M], mass: f64, tilt: f64) -> Result<Self, ModelError> {
+    pub fn new(exits: [Exit<T>; M], mass: T, tilt: T) -> Result<Self, ModelError> {
         if M < 3 {
             return Err(ModelError::Degenerate {
                 what: "a planar point mass needs at least 3 cables",
@@ -98,7 +115,14 @@ impl<const M: usize> PlanarRobot<M> {
         }
         check_param("mass", mass, 1e-6, 100.0)?;
         check_param("tilt", tilt, 0.0, MAX_TILT)?;
-        let r = Self { exits, mass, tilt };
+        // `+ 0.0` turns the −0.0 of a flat table into +0.0 for tidy output.
+        let weight_y = -mass * T::of(G0) * crate::math::sin(tilt) + T::zero();
+        let r = Self {
+            exits,
+            mass,
+            tilt,
+            weight_y,
+        };
         if r.exits_collinear() {
             return Err(ModelError::Degenerate {
                 what: "all cable exits lie on one line",
@@ -107,18 +131,27 @@ impl<const M: usize> PlanarRobot<M> {
         Ok(r)
     }
 
+    /// The same robot in another precision (`f32` for a motor board), validated again.
+    pub fn cast<U: Real>(&self) -> Result<PlanarRobot<M, U>, ModelError> {
+        PlanarRobot::new(
+            self.exits.map(|e| e.cast()),
+            U::of(self.mass.to_f64()),
+            U::of(self.tilt.to_f64()),
+        )
+    }
+
     /// The cable exits.
-    pub fn exits(&self) -> &[Exit; M] {
+    pub fn exits(&self) -> &[Exit<T>; M] {
         &self.exits
     }
 
     /// Moving mass (kg).
-    pub fn mass(&self) -> f64 {
+    pub fn mass(&self) -> T {
         self.mass
     }
 
     /// Table tilt (rad).
-    pub fn tilt(&self) -> f64 {
+    pub fn tilt(&self) -> T {
         self.tilt
     }
 
@@ -141,35 +174,41 @@ impl<const M: usize> PlanarRobot<M> {
             }
         }
         let pts = &pts[..n];
-        let scale = pts.iter().map(|p| p.norm()).fold(1e-3, f64::max);
-        let Some(a) = pts.first() else { return true };
-        let Some(b) = pts
+        let scale = pts
             .iter()
-            .max_by(|p, q| (*p - a).norm().total_cmp(&(*q - a).norm()))
-        else {
+            .map(|p| p.norm())
+            .fold(T::of(1e-3), |a, b| a.fmax(b));
+        let Some(a) = pts.first() else { return true };
+        let Some(b) = pts.iter().max_by(|p, q| {
+            let (dp, dq) = ((*p - a).norm(), (*q - a).norm());
+            // Finite (validated) coordinates: the order is total.
+            dp.partial_cmp(&dq).unwrap_or(core::cmp::Ordering::Equal)
+        }) else {
             return true;
         };
         let ab = b - a;
-        if ab.norm() < 1e-9 * scale {
+        // Relative 1e-9 in f64; in f32 the cross products themselves carry ≈ 1e-7.
+        let eps = T::of(1e-9).fmax(T::default_epsilon() * T::of(8.0));
+        if ab.norm() < eps * scale {
             return true;
         }
         pts.iter()
-            .all(|p| (ab.x * (p.y - a.y) - ab.y * (p.x - a.x)).abs() < 1e-9 * scale * scale)
+            .all(|p| (ab.x * (p.y - a.y) - ab.y * (p.x - a.x)).abs() < eps * scale * scale)
     }
 }
 
-impl<const M: usize> CableRobot<2, M> for PlanarRobot<M> {
-    fn kinematics(&self, q: &SVector<f64, 2>) -> Result<Kinematics<2, M>, ModelError> {
+impl<const M: usize, T: Real> CableRobot<2, M, T> for PlanarRobot<M, T> {
+    fn kinematics(&self, q: &SVector<T, 2>) -> Result<Kinematics<2, M, T>, ModelError> {
         check_pose(q)?;
         let p = Vector2::new(q.x, q.y);
         let mut base_points = [Vector3::zeros(); M];
         for (b, e) in base_points.iter_mut().zip(self.exits.iter()) {
             let v = e.position(&p);
-            *b = Vector3::new(v.x, v.y, 0.0);
+            *b = Vector3::new(v.x, v.y, T::zero());
         }
-        let platform_points = [Vector3::new(p.x, p.y, 0.0); M];
+        let platform_points = [Vector3::new(p.x, p.y, T::zero()); M];
         let (lengths, directions) = cables(base_points, platform_points)?;
-        let mut structure = SMatrix::<f64, 2, M>::zeros();
+        let mut structure = SMatrix::<T, 2, M>::zeros();
         for (mut col, d) in structure.column_iter_mut().zip(directions.iter()) {
             col[0] = d.x;
             col[1] = d.y;
@@ -183,12 +222,8 @@ impl<const M: usize> CableRobot<2, M> for PlanarRobot<M> {
         })
     }
 
-    fn gravity_wrench(&self, q: &SVector<f64, 2>) -> Result<SVector<f64, 2>, ModelError> {
+    fn gravity_wrench(&self, q: &SVector<T, 2>) -> Result<SVector<T, 2>, ModelError> {
         check_pose(q)?;
-        // `+ 0.0` turns the −0.0 of a flat table into +0.0 for tidy output.
-        Ok(SVector::<f64, 2>::new(
-            0.0,
-            -self.mass * G0 * crate::math::sin(self.tilt) + 0.0,
-        ))
+        Ok(SVector::<T, 2>::new(T::zero(), self.weight_y))
     }
 }

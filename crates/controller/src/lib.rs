@@ -10,7 +10,8 @@
 //!
 //! Each loop is a plain struct with a `step`, so the simulator, the tests, the session and
 //! the firmware all run the same code. `no_std` unless the `std` feature is on; no
-//! allocation; all state is fixed-size.
+//! allocation; all state is fixed-size. The low level is generic over the scalar
+//! (`cdpr_core::math::Real`, `f64` unless said otherwise; the motor board runs it in `f32`).
 //!
 //! May depend on: `cdpr-core`, `nalgebra` (no default features) and `libm`. Nothing with `std`.
 #![cfg_attr(not(feature = "std"), no_std)]

@@ -7,7 +7,8 @@
 //! assistance force); in Fault and Idle every cable holds `f_min`.
 
 use cdpr_core::CableRobot;
-use cdpr_core::solve::{Bounds, Objective, SolveError, solve, solve_scaled};
+use cdpr_core::math::{Real, sqrt};
+use cdpr_core::solve::{Bounds, Objective, SolveError, solve, solve_scaled, solve_scaled_on};
 use nalgebra::{SMatrix, SVector};
 
 /// The controller's states.
@@ -113,22 +114,22 @@ pub enum Request {
 
 /// What the high level sends each of its periods.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Command<const N: usize> {
+pub struct Command<const N: usize, T: Real = f64> {
     /// Sequence number; a command counts as fresh when it differs from the last one seen.
     pub seq: u32,
     /// The requested assistance wrench (W's units: N, or N·m).
-    pub wrench: SVector<f64, N>,
+    pub wrench: SVector<T, N>,
 }
 
 /// One period's inputs.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Input<const N: usize, const M: usize> {
+pub struct Input<const N: usize, const M: usize, T: Real = f64> {
     /// Encoder counts of each winch (positive = cable paid out).
     pub encoder_counts: [i64; M],
     /// Sequence number of the encoder reading; unchanged means stale.
     pub encoder_seq: u32,
     /// The latest command from the high level.
-    pub command: Command<N>,
+    pub command: Command<N, T>,
     /// The emergency-stop input.
     pub estop: bool,
     /// An operator request.
@@ -137,20 +138,20 @@ pub struct Input<const N: usize, const M: usize> {
 
 /// Configuration of the low level, all SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Config<const N: usize, const M: usize> {
+pub struct Config<const N: usize, const M: usize, T: Real = f64> {
     /// Control period (s): 1e-3 for 1 kHz.
-    pub dt: f64,
+    pub dt: T,
     /// Tension bounds.
-    pub bounds: Bounds<M>,
+    pub bounds: Bounds<M, T>,
     /// Drum radius of each winch (m): torque = tension · radius.
-    pub drum_radius: f64,
+    pub drum_radius: T,
     /// Cable length per encoder count (m).
-    pub length_per_count: f64,
+    pub length_per_count: T,
     /// Cable compliance `1 / (E·A)` (1/N): the encoders measure the unstretched length paid
     /// out, and a cable under tension `f` is `(1 + f / E·A)` times longer. 0 for rigid cables.
-    pub cable_compliance: f64,
+    pub cable_compliance: T,
     /// Pose at which the device is when it is armed (encoder calibration).
-    pub home: SVector<f64, N>,
+    pub home: SVector<T, N>,
     /// Periods without a fresh command before SafeHold.
     pub watchdog_periods: u32,
     /// Periods without a fresh encoder reading before a StaleEncoders fault.
@@ -158,19 +159,19 @@ pub struct Config<const N: usize, const M: usize> {
     /// Largest plausible change of one encoder in one period (counts).
     pub max_encoder_step: i64,
     /// Lower corner of the workspace box (pose units).
-    pub workspace_min: SVector<f64, N>,
+    pub workspace_min: SVector<T, N>,
     /// Upper corner of the workspace box (pose units).
-    pub workspace_max: SVector<f64, N>,
+    pub workspace_max: SVector<T, N>,
     /// Tolerance beyond the box before a Workspace fault (pose units).
-    pub workspace_margin: f64,
+    pub workspace_margin: T,
     /// Largest allowed norm of the velocity estimate (pose units per second).
-    pub max_speed: f64,
+    pub max_speed: T,
     /// Cut-off of the first-order velocity filter (Hz).
-    pub velocity_cutoff_hz: f64,
+    pub velocity_cutoff_hz: T,
     /// Gauss–Newton iterations per period (bounded).
     pub fk_iterations: u32,
     /// Largest acceptable RMS length residual of the forward kinematics (m).
-    pub fk_tolerance: f64,
+    pub fk_tolerance: T,
     /// Add the device's holding wrench (gravity compensation) to every request.
     pub gravity_compensation: bool,
     /// When `f_max` is not enough: scale the assistance down, keeping its direction (true),
@@ -182,25 +183,25 @@ pub struct Config<const N: usize, const M: usize> {
 
 /// One period's outputs: commands and status.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Output<const N: usize, const M: usize> {
+pub struct Output<const N: usize, const M: usize, T: Real = f64> {
     /// Motor torque commands at the drums (N·m).
-    pub motor_torques: SVector<f64, M>,
+    pub motor_torques: SVector<T, M>,
     /// The commanded tensions (N), always within the bounds.
-    pub tensions: SVector<f64, M>,
+    pub tensions: SVector<T, M>,
     /// Whether the motors are enabled (false in Idle).
     pub motors_enabled: bool,
     /// The wrench the commanded tensions exert at the estimated pose.
-    pub exerted: SVector<f64, N>,
+    pub exerted: SVector<T, N>,
     /// The wrench that was requested (assistance plus gravity compensation).
-    pub requested: SVector<f64, N>,
+    pub requested: SVector<T, N>,
     /// Force-scaling factor of this period (1 when nothing was scaled).
-    pub scale: f64,
+    pub scale: T,
     /// Pose estimate.
-    pub pose: SVector<f64, N>,
+    pub pose: SVector<T, N>,
     /// Filtered velocity estimate.
-    pub velocity: SVector<f64, N>,
+    pub velocity: SVector<T, N>,
     /// RMS cable-length residual of the forward kinematics (m).
-    pub fk_residual: f64,
+    pub fk_residual: T,
     /// State after this period.
     pub state: State,
     /// The latched fault, if any (or the watchdog cause while in SafeHold).
@@ -211,31 +212,90 @@ pub struct Output<const N: usize, const M: usize> {
     pub transitions: u32,
 }
 
-/// The low-level loop for device `R`.
+/// The stages of one period, in the order [`LowLevel::step_timed`] completes them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// Operator requests, encoder freshness and plausibility, arming.
+    Inputs,
+    /// The Gauss–Newton iterations of the forward kinematics.
+    GaussNewton,
+    /// The kinematics at the final estimate: residual and structure matrix W.
+    Structure,
+    /// Velocity filter, workspace and speed limits, heartbeat and watchdog.
+    Surveillance,
+    /// Force distribution (gravity compensation, force scaling) or pretension.
+    Distribution,
+    /// The last line of defence on the tensions, exerted wrench, torques.
+    Output,
+}
+
+impl Stage {
+    /// Every stage, in order.
+    pub const ALL: [Stage; 6] = [
+        Stage::Inputs,
+        Stage::GaussNewton,
+        Stage::Structure,
+        Stage::Surveillance,
+        Stage::Distribution,
+        Stage::Output,
+    ];
+
+    /// A short name for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Inputs => "inputs",
+            Stage::GaussNewton => "gauss-newton",
+            Stage::Structure => "structure",
+            Stage::Surveillance => "surveillance",
+            Stage::Distribution => "distribution",
+            Stage::Output => "output",
+        }
+    }
+}
+
+/// Told when each [`Stage`] of a period ends (a cycle counter on a motor board); `()` does
+/// nothing and compiles away.
+pub trait StageClock {
+    /// `stage` has just ended.
+    fn mark(&mut self, stage: Stage);
+}
+
+impl StageClock for () {
+    #[inline(always)]
+    fn mark(&mut self, _: Stage) {}
+}
+
+/// A forward-kinematics result: pose, RMS residual, and the lengths and W at the pose.
+type Fit<T, const N: usize, const M: usize> = (SVector<T, N>, T, SVector<T, M>, SMatrix<T, N, M>);
+
+/// The low-level loop for device `R`, computing in `T` (`f64` unless said otherwise; `f32`
+/// on a motor board with a single-precision FPU).
 #[derive(Clone, Debug)]
-pub struct LowLevel<R, const N: usize, const M: usize> {
+pub struct LowLevel<R, const N: usize, const M: usize, T: Real = f64> {
     robot: R,
-    cfg: Config<N, M>,
+    cfg: Config<N, M, T>,
     state: State,
     fault: Option<Fault>,
     transitions: u32,
-    length_offset: SVector<f64, M>,
+    length_offset: SVector<T, M>,
     calibrated: bool,
-    pose: SVector<f64, N>,
-    velocity: SVector<f64, N>,
+    pose: SVector<T, N>,
+    velocity: SVector<T, N>,
     last_counts: Option<[i64; M]>,
     last_encoder_seq: Option<u32>,
     encoder_silent: u32,
     last_command_seq: Option<u32>,
     command_silent: u32,
-    last_tensions: SVector<f64, M>,
-    /// W at the pose estimate of this period (computed once, used by every stage).
-    structure: Option<SMatrix<f64, N, M>>,
+    last_tensions: SVector<T, M>,
+    /// The cable lengths and W at the pose estimate (computed once per period, used by
+    /// every stage, and by the next period's first Gauss–Newton iteration, which starts
+    /// from this pose).
+    at_pose: Option<(SVector<T, M>, SMatrix<T, N, M>)>,
 }
 
-impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
+impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R, N, M, T> {
     /// A controller in Idle.
-    pub fn new(robot: R, cfg: Config<N, M>) -> Self {
+    pub fn new(robot: R, cfg: Config<N, M, T>) -> Self {
         Self {
             robot,
             cfg,
@@ -252,7 +312,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             last_command_seq: None,
             command_silent: 0,
             last_tensions: cfg.bounds.min,
-            structure: None,
+            at_pose: None,
         }
     }
 
@@ -262,7 +322,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
     }
 
     /// The configuration.
-    pub fn config(&self) -> &Config<N, M> {
+    pub fn config(&self) -> &Config<N, M, T> {
         &self.cfg
     }
 
@@ -272,13 +332,18 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
     }
 
     /// The latest pose estimate (the home pose before arming).
-    pub fn pose(&self) -> SVector<f64, N> {
+    pub fn pose(&self) -> SVector<T, N> {
         self.pose
     }
 
     /// The latest filtered velocity estimate.
-    pub fn velocity(&self) -> SVector<f64, N> {
+    pub fn velocity(&self) -> SVector<T, N> {
         self.velocity
+    }
+
+    /// W at the pose estimate of this period.
+    fn structure(&self) -> Option<&SMatrix<T, N, M>> {
+        self.at_pose.as_ref().map(|(_, w)| w)
     }
 
     fn go(&mut self, to: State, reason: Option<Fault>) -> Option<Transition> {
@@ -302,68 +367,75 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
 
     /// Geometric cable lengths from encoder counts: paid-out length stretched by the
     /// tension commanded in the last period.
-    fn lengths(&self, counts: &[i64; M]) -> SVector<f64, M> {
+    fn lengths(&self, counts: &[i64; M]) -> SVector<T, M> {
         (self.length_offset + counts_to_lengths(counts, self.cfg.length_per_count))
             .component_mul(&self.stretch())
     }
 
     /// `1 + f·c` per cable, with the last commanded tensions.
-    fn stretch(&self) -> SVector<f64, M> {
+    fn stretch(&self) -> SVector<T, M> {
         self.last_tensions
-            .map(|f| 1.0 + f * self.cfg.cable_compliance)
+            .map(|f| T::one() + f * self.cfg.cable_compliance)
     }
 
     /// Bounded Gauss–Newton fit of the pose to the measured lengths, from the last estimate.
+    /// Returns the pose, the RMS residual, and the lengths and W there.
     fn forward_kinematics(
         &self,
-        measured: &SVector<f64, M>,
-    ) -> Result<(SVector<f64, N>, f64, SMatrix<f64, N, M>), Fault> {
+        measured: &SVector<T, M>,
+        clock: &mut impl StageClock,
+    ) -> Result<Fit<T, N, M>, Fault> {
+        let fault = |rms: T| Fault::Kinematics {
+            residual: rms.to_f64(),
+        };
+        let m = T::of(M as f64);
         let mut q = self.pose;
-        let mut rms = f64::INFINITY;
+        let mut rms = T::INFINITY;
+        // The kinematics at the starting pose is the last period's final one.
+        let mut at_q = self.at_pose;
         for _ in 0..self.cfg.fk_iterations.max(1) {
-            let k = self
-                .robot
-                .kinematics(&q)
-                .map_err(|_| Fault::Kinematics { residual: rms })?;
-            let e = self
-                .robot
-                .rate_map(&q)
-                .map_err(|_| Fault::Kinematics { residual: rms })?;
-            let r = k.lengths - measured;
-            rms = libm::sqrt(r.norm_squared() / M as f64);
-            let j: SMatrix<f64, M, N> = -(k.structure.transpose() * e);
+            let (lengths, structure) = match at_q.take() {
+                Some(k) => k,
+                None => {
+                    let k = self.robot.kinematics(&q).map_err(|_| fault(rms))?;
+                    (k.lengths, k.structure)
+                }
+            };
+            let e = self.robot.rate_map(&q).map_err(|_| fault(rms))?;
+            let r = lengths - measured;
+            rms = sqrt(r.norm_squared() / m);
+            let j: SMatrix<T, M, N> = -(structure.transpose() * e);
             // Levenberg–Marquardt damping: keeps the step bounded where a pose coordinate is
-            // ill-determined (Shao's β at α = 0) at a negligible cost elsewhere.
+            // ill-determined (Shao's β at α = 0) at a negligible cost elsewhere (at least
+            // one ulp of the trace, so that it acts in f32 too).
             let mut jtj = j.transpose() * j;
-            let damping = 1e-10 * (jtj.trace() + 1e-12);
+            let damping = T::of(1e-10).fmax(T::default_epsilon()) * (jtj.trace() + T::of(1e-12));
             for i in 0..N {
                 jtj[(i, i)] += damping;
             }
             let Some(ch) = jtj.cholesky() else {
-                return Err(Fault::Kinematics { residual: rms });
+                return Err(fault(rms));
             };
             let delta = ch.solve(&(-(j.transpose() * r)));
             q += delta;
-            // 1e-9 (m or rad) is far below any encoder's resolution.
-            if delta.norm() < 1e-9 {
+            // Far below any encoder's resolution (1e-9 m or rad in f64, 1e-6 in f32).
+            if delta.norm() < T::STEP_TOL {
                 break;
             }
         }
+        clock.mark(Stage::GaussNewton);
         // Residual at the final estimate.
-        let k = self
-            .robot
-            .kinematics(&q)
-            .map_err(|_| Fault::Kinematics { residual: rms })?;
-        rms = libm::sqrt((k.lengths - measured).norm_squared() / M as f64);
+        let k = self.robot.kinematics(&q).map_err(|_| fault(rms))?;
+        rms = sqrt((k.lengths - measured).norm_squared() / m);
         if !rms.is_finite() || rms > self.cfg.fk_tolerance || q.iter().any(|v| !v.is_finite()) {
-            return Err(Fault::Kinematics { residual: rms });
+            return Err(fault(rms));
         }
-        Ok((q, rms, k.structure))
+        Ok((q, rms, k.lengths, k.structure))
     }
 
     /// The wrench the cables hold without any assistance: the device's own load when
     /// gravity compensation is on, else zero.
-    fn base_wrench(&self) -> SVector<f64, N> {
+    fn base_wrench(&self) -> SVector<T, N> {
         if self.cfg.gravity_compensation {
             self.robot
                 .holding_wrench(&self.pose)
@@ -377,9 +449,9 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
     /// the twist `E q̇`, so the wrench is `w = E⁻ᵀ Q`. `E` is the identity for the planar
     /// robots and the wrist; where it is singular (Shao at α = 0) the assistance is dropped
     /// for that period rather than guessed.
-    fn to_structure_frame(&self, q_force: &SVector<f64, N>) -> SVector<f64, N> {
+    fn to_structure_frame(&self, q_force: &SVector<T, N>) -> SVector<T, N> {
         match self.robot.rate_map(&self.pose) {
-            Ok(e) if e == SMatrix::<f64, N, N>::identity() => *q_force,
+            Ok(e) if e == SMatrix::<T, N, N>::identity() => *q_force,
             Ok(e) => {
                 // Eᵀ w = Q  ⇔  (E Eᵀ) w = E Q, solved by Cholesky (fixed size, no allocation).
                 let Some(ch) = (e * e.transpose()).cholesky() else {
@@ -387,7 +459,8 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
                 };
                 let w = ch.solve(&(e * q_force));
                 let ok = w.iter().all(|v| v.is_finite())
-                    && (e.transpose() * w - q_force).norm() <= 1e-6 * (1.0 + q_force.norm());
+                    && (e.transpose() * w - q_force).norm()
+                        <= T::of(1e-6) * (T::one() + q_force.norm());
                 if ok { w } else { SVector::zeros() }
             }
             Err(_) => SVector::zeros(),
@@ -396,8 +469,8 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
 
     /// The holding distribution (Armed, SafeHold): the base wrench and no assistance; the
     /// zero wrench if the base cannot be held; `f_min` everywhere if neither can.
-    fn pretension(&self) -> SVector<f64, M> {
-        let Some(w) = self.structure.as_ref() else {
+    fn pretension(&self) -> SVector<T, M> {
+        let Some(w) = self.structure() else {
             return self.cfg.bounds.min;
         };
         solve(w, &self.base_wrench(), &self.cfg.bounds, Objective::MinNorm)
@@ -407,54 +480,57 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
 
     /// Tensions for `base + s·assist` with the largest `s ∈ [0, 1]` that the bounds allow
     /// (force scaling acts on the assistance only, so the load stays held and the
-    /// assistance keeps its direction). Without force scaling, `s` is 1 or 0.
+    /// assistance keeps its direction), exact in both cases (no bisection). Without force
+    /// scaling, `s` is 1 or 0.
     fn distribute(
         &self,
-        base: &SVector<f64, N>,
-        assist: &SVector<f64, N>,
-    ) -> Result<(SVector<f64, M>, f64), SolveError> {
-        let Some(w) = self.structure.as_ref() else {
+        base: &SVector<T, N>,
+        assist: &SVector<T, N>,
+    ) -> Result<(SVector<T, M>, T), SolveError> {
+        let Some(w) = self.structure() else {
             return Err(SolveError::RankDeficient);
         };
         let obj = self.cfg.objective;
         let b = &self.cfg.bounds;
-        if let Ok(s) = solve(w, &(base + assist), b, obj) {
-            return Ok((s.tensions, 1.0));
-        }
+        let zero = T::zero();
         if !self.cfg.force_scaling {
+            if let Ok(s) = solve(w, &(base + assist), b, obj) {
+                return Ok((s.tensions, T::one()));
+            }
             // The naive alternative the Sophia paper shows in its fig. 7: drop the upper bound,
             // then saturate each cable at f_max on its own. The exerted wrench then changes
             // direction; kept for comparison.
             let open = Bounds {
                 min: b.min,
-                max: SVector::repeat(f64::INFINITY),
+                max: SVector::repeat(T::INFINITY),
             };
             let s = solve(w, &(base + assist), &open, obj)?;
-            return Ok((s.tensions.zip_map(&b.max, f64::min), 1.0));
+            return Ok((s.tensions.zip_map(&b.max, |t, m| t.fmin(m)), T::one()));
         }
-        if base.iter().all(|v| *v == 0.0) {
-            // Exact: the largest feasible multiple of the request.
-            return solve_scaled(w, assist, b, obj).map(|s| (s.tensions, s.scale));
-        }
-        // Feasible set of s is an interval containing 0 (if the base is holdable): bisect
-        // it, 30 halvings = s to 1e-9.
-        let mut lo = solve(w, base, b, obj)?;
-        let (mut s_lo, mut s_hi) = (0.0, 1.0);
-        for _ in 0..30 {
-            let mid = 0.5 * (s_lo + s_hi);
-            match solve(w, &(base + assist * mid), b, obj) {
-                Ok(sol) => {
-                    lo = sol;
-                    s_lo = mid;
-                }
-                Err(_) => s_hi = mid,
-            }
-        }
-        Ok((lo.tensions, s_lo))
+        // Each tries the full request first, as `solve` does.
+        let scaled = if base.iter().all(|v| *v == zero) {
+            // The largest feasible multiple of the request.
+            solve_scaled(w, &(base + assist), b, obj)
+        } else {
+            // The base held in full, the largest feasible part of the request on top (an
+            // error if the base alone cannot be held).
+            solve_scaled_on(w, base, assist, b, obj)
+        };
+        scaled.map(|s| (s.tensions, s.scale))
     }
 
     /// One period.
-    pub fn step(&mut self, input: &Input<N, M>) -> Output<N, M> {
+    pub fn step(&mut self, input: &Input<N, M, T>) -> Output<N, M, T> {
+        self.step_timed(input, &mut ())
+    }
+
+    /// One period, telling `clock` when each [`Stage`] ends. A stage cut short by a fault
+    /// may go unmarked; its time then counts in the next stage marked.
+    pub fn step_timed(
+        &mut self,
+        input: &Input<N, M, T>,
+        clock: &mut impl StageClock,
+    ) -> Output<N, M, T> {
         let mut transition = None;
 
         // Operator requests.
@@ -509,7 +585,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
                     // is stretched by the tension the cables hold now.
                     self.length_offset = k.lengths.component_div(&self.stretch())
                         - counts_to_lengths(&input.encoder_counts, self.cfg.length_per_count);
-                    self.structure = Some(k.structure);
+                    self.at_pose = Some((k.lengths, k.structure));
                     self.calibrated = true;
                     self.pose = self.cfg.home;
                     self.velocity = SVector::zeros();
@@ -524,28 +600,33 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             }
         }
 
+        clock.mark(Stage::Inputs);
+
         // Pose and velocity.
-        let mut fk_residual = 0.0;
+        let mut fk_residual = T::zero();
         if self.calibrated && self.state != State::Idle {
             let measured = self.lengths(&input.encoder_counts);
-            match self.forward_kinematics(&measured) {
-                Ok((q, res, w)) => {
-                    self.structure = Some(w);
+            match self.forward_kinematics(&measured, clock) {
+                Ok((q, res, lengths, w)) => {
+                    self.at_pose = Some((lengths, w));
                     let raw = (q - self.pose) / self.cfg.dt;
-                    let tc = 1.0 / (2.0 * core::f64::consts::PI * self.cfg.velocity_cutoff_hz);
+                    // 2π is exact in either precision (π doubled).
+                    let tc =
+                        T::one() / (T::of(core::f64::consts::TAU) * self.cfg.velocity_cutoff_hz);
                     let a = self.cfg.dt / (self.cfg.dt + tc);
                     self.velocity += (raw - self.velocity) * a;
                     self.pose = q;
                     fk_residual = res;
                 }
                 Err(f) => {
-                    self.structure = None;
+                    self.at_pose = None;
                     if self.state != State::Fault {
                         note(self.latch(f), &mut transition);
                     }
-                    fk_residual = f64::NAN;
+                    fk_residual = T::NAN;
                 }
             }
+            clock.mark(Stage::Structure);
             if self.state != State::Fault {
                 let lo = self
                     .cfg
@@ -561,6 +642,9 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
                     note(self.latch(Fault::Overspeed), &mut transition);
                 }
             }
+        } else {
+            clock.mark(Stage::GaussNewton);
+            clock.mark(Stage::Structure);
         }
 
         // Heartbeat of the high level.
@@ -585,9 +669,11 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             _ => {}
         }
 
+        clock.mark(Stage::Surveillance);
+
         // Distribution.
         let mut requested = SVector::zeros();
-        let mut scale = 1.0;
+        let mut scale = T::one();
         let mut tensions = self.cfg.bounds.min;
         match self.state {
             State::Idle | State::Fault => {}
@@ -611,9 +697,11 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         if self.state == State::Fault || self.state == State::Idle {
             tensions = self.cfg.bounds.min;
         }
+        clock.mark(Stage::Distribution);
 
         // Last line of defence: every output inside the bounds.
-        let tol = 1e-9;
+        let tol = T::DEFENCE_TOL;
+        let one = T::one();
         let mut bad = None;
         for (i, ((t, lo), hi)) in tensions
             .iter_mut()
@@ -622,8 +710,8 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
             .enumerate()
         {
             if !(t.is_finite()
-                && *t >= lo - tol * lo.abs().max(1.0)
-                && *t <= hi + tol * hi.abs().max(1.0))
+                && *t >= *lo - tol * lo.abs().fmax(one)
+                && *t <= *hi + tol * hi.abs().fmax(one))
             {
                 if self.state != State::Fault {
                     bad = Some(i);
@@ -631,7 +719,7 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
                 *t = *lo;
             }
             // max/min, not clamp: clamp carries a panic path (and its formatting code).
-            *t = t.max(*lo).min(*hi);
+            *t = t.fmax(*lo).fmin(*hi);
         }
         if let Some(cable) = bad {
             note(self.latch(Fault::TensionBounds { cable }), &mut transition);
@@ -641,12 +729,13 @@ impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowLevel<R, N, M> {
         }
 
         self.last_tensions = tensions;
-        let exerted = self.structure.map_or(SVector::zeros(), |w| w * tensions);
+        let exerted = self.structure().map_or(SVector::zeros(), |w| w * tensions);
         let fault = match self.state {
             State::Fault => self.fault,
             State::SafeHold => Some(Fault::Watchdog),
             _ => None,
         };
+        clock.mark(Stage::Output);
         Output {
             motor_torques: tensions * self.cfg.drum_radius,
             tensions,
@@ -673,10 +762,10 @@ fn note(t: Option<Transition>, slot: &mut Option<Transition>) {
 }
 
 /// Paid-out length of each cable for its encoder count (m).
-fn counts_to_lengths<const M: usize>(counts: &[i64; M], per_count: f64) -> SVector<f64, M> {
-    let mut l = SVector::<f64, M>::zeros();
+fn counts_to_lengths<T: Real, const M: usize>(counts: &[i64; M], per_count: T) -> SVector<T, M> {
+    let mut l = SVector::<T, M>::zeros();
     for (li, c) in l.iter_mut().zip(counts.iter()) {
-        *li = (*c as f64) * per_count;
+        *li = T::of_int(*c) * per_count;
     }
     l
 }

@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use cdpr_core::CableRobot;
@@ -19,9 +20,18 @@ use nalgebra::{SVector, Vector2};
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Allocations are counted on the thread that runs the loop only: the test harness's
+    /// own threads may allocate meanwhile (seen once under a loaded machine: 4 allocations
+    /// that no `no_std`, alloc-free crate of the loop can make).
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNTED.with(Cell::get) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -107,6 +117,14 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
     low.step(&input);
     input.request = Request::None;
 
+    COUNTED.with(|c| c.set(true));
+    // The counter sees this thread's allocations.
+    let probe = ALLOCS.load(Ordering::SeqCst);
+    drop(std::hint::black_box(vec![0u8; 16]));
+    assert!(
+        ALLOCS.load(Ordering::SeqCst) > probe,
+        "the counter counts nothing"
+    );
     let before = ALLOCS.load(Ordering::SeqCst);
     let mut running = 0u32;
     for k in 0..100_000u32 {
@@ -131,6 +149,7 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
         running += u32::from(out.state == State::Running);
     }
     let after = ALLOCS.load(Ordering::SeqCst);
+    COUNTED.with(|c| c.set(false));
     assert!(
         running > 99_000,
         "the loop must really run: {running} running periods"

@@ -93,7 +93,10 @@ pub fn sophia3_explicit(
     let mut scale = 0.0_f64;
     for ((fi, t), hv) in f.iter_mut().zip(ft.iter()).zip(h.iter()) {
         *fi = t + beta * hv;
-        scale = scale.max(fi.abs());
+        // Sized by f̃_i and f_min, as the kernel-line solver's tolerance, not by f: a cable
+        // far above its bound (1e18 N beside 1e8 N) made it swallow another cable's 1.5e7 N
+        // distance to its bound (found by fuzz/fuzz_targets/core_solvers.rs).
+        scale = scale.max(t.abs());
     }
     for m in f_min.iter() {
         scale = scale.max(m.abs());

@@ -10,70 +10,75 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::{RANK_TOL, SolveError};
-use crate::math::sqrt;
+use super::SolveError;
+use crate::math::{Real, fsum, sqrt};
 
 /// `f_p` and an orthonormal basis of ker W, for `W` of size N × M with `M = N + K`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Kernel<const M: usize, const K: usize> {
+pub struct Kernel<const M: usize, const K: usize, T: Real = f64> {
     /// The minimum-norm particular solution `W⁺ w`.
-    pub particular: [f64; M],
+    pub particular: [T; M],
     /// `K` orthonormal vectors spanning ker W.
-    pub basis: [[f64; M]; K],
+    pub basis: [[T; M]; K],
 }
 
 /// The Householder factorisation of Wᵀ (its reflectors and R).
 #[derive(Clone, Copy, Debug)]
-pub struct Factor<const N: usize, const M: usize> {
+pub struct Factor<const N: usize, const M: usize, T: Real = f64> {
     /// Reflector vectors `v_k` (zero in entries `< k`); `H_k = I − β_k v_k v_kᵀ`.
-    reflectors: [[f64; M]; N],
+    reflectors: [[T; M]; N],
     /// `β_k = 2 / ‖v_k‖²` (0 for `H_k = I`).
-    betas: [f64; N],
+    betas: [T; N],
     /// `r[j][k] = R_kj` for `k ≤ j` (row j of W after the reflections).
-    r: [[f64; M]; N],
+    r: [[T; M]; N],
 }
 
+/// `Σ a_i b_i`.
 #[inline]
-fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
-    a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+pub(crate) fn dot<T: Real, const M: usize>(a: &[T; M], b: &[T; M]) -> T {
+    fsum(a.iter().zip(b.iter()).map(|(x, y)| *x * *y))
 }
 
 /// `u ← (I − β v vᵀ) u`.
 #[inline]
-fn reflect<const M: usize>(v: &[f64; M], beta: f64, u: &mut [f64; M]) {
+fn reflect<T: Real, const M: usize>(v: &[T; M], beta: T, u: &mut [T; M]) {
     let d = beta * dot(v, u);
     for (ui, vi) in u.iter_mut().zip(v.iter()) {
-        *ui -= d * vi;
+        *ui -= d * *vi;
     }
 }
 
-impl<const N: usize, const M: usize> Factor<N, M> {
+impl<T: Real, const N: usize, const M: usize> Factor<N, M, T> {
     /// Factorises Wᵀ. Errors with [`SolveError::RankDeficient`] when a row of W is (within
-    /// [`RANK_TOL`]) in the span of the previous ones, and with [`SolveError::Shape`] when
+    /// [`super::RANK_TOL`]) in the span of the previous ones, and with [`SolveError::Shape`] when
     /// `N ≥ M`.
-    pub fn new(structure: &SMatrix<f64, N, M>) -> Result<Self, SolveError> {
+    pub fn new(structure: &SMatrix<T, N, M>) -> Result<Self, SolveError> {
         if N >= M {
             return Err(SolveError::Shape { dof: N, cables: M });
         }
-        let mut r = [[0.0; M]; N];
+        let zero = T::zero();
+        let mut r = [[zero; M]; N];
         for (dst, src) in r.iter_mut().zip(structure.row_iter()) {
             for (d, s) in dst.iter_mut().zip(src.iter()) {
                 *d = *s;
             }
         }
-        let mut reflectors = [[0.0; M]; N];
-        let mut betas = [0.0; N];
+        let mut reflectors = [[zero; M]; N];
+        let mut betas = [zero; N];
         // Rank is judged against the largest row too: a row that is tiny beside the others
         // (1e-125 next to 1e2, found by tests/robustness.rs) is numerically zero.
-        let largest2 = r.iter().map(|row| dot(row, row)).fold(0.0, f64::max);
+        let largest2 = r
+            .iter()
+            .map(|row| dot(row, row))
+            .fold(zero, |a, b| a.fmax(b));
         for k in 0..N {
             let Some((row, later)) = r.get_mut(k..).and_then(|rest| rest.split_first_mut()) else {
                 return Err(SolveError::Shape { dof: N, cables: M });
             };
             let row_norm2 = dot(row, row);
             // x = row[k..], alpha = −sign(x_k)‖x‖ (the only square root of the step).
-            let mut v = [0.0; M];
-            let mut xk = 0.0;
+            let mut v = [zero; M];
+            let mut xk = zero;
             for (i, (vi, xi)) in v.iter_mut().zip(row.iter()).enumerate() {
                 if i >= k {
                     *vi = *xi;
@@ -83,22 +88,30 @@ impl<const N: usize, const M: usize> Factor<N, M> {
                 }
             }
             let xnorm2 = dot(&v, &v);
-            if !(xnorm2 > RANK_TOL * RANK_TOL * row_norm2.max(largest2)) || !(row_norm2 > 0.0) {
+            if !(xnorm2 > T::RANK_TOL * T::RANK_TOL * row_norm2.fmax(largest2))
+                || !(row_norm2 > zero)
+            {
                 return Err(SolveError::RankDeficient);
             }
             let xnorm = sqrt(xnorm2);
-            let alpha = if xk >= 0.0 { -xnorm } else { xnorm };
+            let alpha = if xk >= zero { -xnorm } else { xnorm };
             if let Some(vk) = v.get_mut(k) {
                 *vk -= alpha;
             }
             let vv = dot(&v, &v);
-            let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
+            // ‖v‖² ≤ 4‖x‖² overflows for rows near 1e154 although ‖x‖² does not (β = 0 made
+            // H_k = I and a wrong kernel), and a subnormal ‖v‖² makes β = 2/‖v‖² infinite
+            // (found by fuzz/fuzz_targets/core_solvers.rs).
+            if !vv.is_finite() || vv < T::MIN_POSITIVE {
+                return Err(SolveError::RankDeficient);
+            }
+            let beta = if vv > zero { T::of(2.0) / vv } else { zero };
             // The row itself becomes alpha·e_k (plus its untouched leading entries).
             for (i, ri) in row.iter_mut().enumerate() {
                 if i == k {
                     *ri = alpha;
                 } else if i > k {
-                    *ri = 0.0;
+                    *ri = zero;
                 }
             }
             for other in later.iter_mut() {
@@ -118,22 +131,22 @@ impl<const N: usize, const M: usize> Factor<N, M> {
 
     /// `u ← Q u = H₀ H₁ … H_{N−1} u`.
     #[inline]
-    fn apply_q(&self, u: &mut [f64; M]) {
+    fn apply_q(&self, u: &mut [T; M]) {
         for (v, beta) in self.reflectors.iter().zip(self.betas.iter()).rev() {
             reflect(v, *beta, u);
         }
     }
 
     /// The minimum-norm solution of `W f = w`.
-    pub fn particular(&self, wrench: &SVector<f64, N>) -> [f64; M] {
+    pub fn particular(&self, wrench: &SVector<T, N>) -> [T; M] {
         // Rᵀ y = w by forward substitution: y_i = (w_i − Σ_{k<i} R_ki y_k) / R_ii.
-        let mut y = [0.0; M];
+        let mut y = [T::zero(); M];
         for (i, (row, wi)) in self.r.iter().zip(wrench.iter()).enumerate() {
             let mut acc = *wi;
-            let mut diag = 1.0;
+            let mut diag = T::one();
             for (k, (rki, yk)) in row.iter().zip(y.iter()).enumerate() {
                 if k < i {
-                    acc -= rki * yk;
+                    acc -= *rki * *yk;
                 } else if k == i {
                     diag = *rki;
                 }
@@ -147,31 +160,42 @@ impl<const N: usize, const M: usize> Factor<N, M> {
     }
 
     /// Column `N + t` of Q: the `t`-th orthonormal kernel vector (`t < M − N`).
-    pub fn kernel_vector(&self, t: usize) -> [f64; M] {
-        let mut u = [0.0; M];
+    pub fn kernel_vector(&self, t: usize) -> [T; M] {
+        let mut u = [T::zero(); M];
         if let Some(e) = u.get_mut(N + t) {
-            *e = 1.0;
+            *e = T::one();
         }
         self.apply_q(&mut u);
         u
     }
 }
 
-/// `f_p = W⁺ w` and an orthonormal basis of ker W (dimension `K = M − N`).
+/// `f_p = W⁺ w` and an orthonormal basis of ker W (dimension `K = M − N`), in f64; see
+/// [`Kernel::decompose`] for any precision.
 pub fn decompose<const N: usize, const M: usize, const K: usize>(
     structure: &SMatrix<f64, N, M>,
     wrench: &SVector<f64, N>,
 ) -> Result<Kernel<M, K>, SolveError> {
-    if N + K != M {
-        return Err(SolveError::Shape { dof: N, cables: M });
+    Kernel::decompose(structure, wrench)
+}
+
+impl<T: Real, const M: usize, const K: usize> Kernel<M, K, T> {
+    /// `f_p = W⁺ w` and an orthonormal basis of ker W (dimension `K = M − N`).
+    pub fn decompose<const N: usize>(
+        structure: &SMatrix<T, N, M>,
+        wrench: &SVector<T, N>,
+    ) -> Result<Self, SolveError> {
+        if N + K != M {
+            return Err(SolveError::Shape { dof: N, cables: M });
+        }
+        let qr = Factor::new(structure)?;
+        let mut basis = [[T::zero(); M]; K];
+        for (t, b) in basis.iter_mut().enumerate() {
+            *b = qr.kernel_vector(t);
+        }
+        Ok(Kernel {
+            particular: qr.particular(wrench),
+            basis,
+        })
     }
-    let qr = Factor::new(structure)?;
-    let mut basis = [[0.0; M]; K];
-    for (t, b) in basis.iter_mut().enumerate() {
-        *b = qr.kernel_vector(t);
-    }
-    Ok(Kernel {
-        particular: qr.particular(wrench),
-        basis,
-    })
 }

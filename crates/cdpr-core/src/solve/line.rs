@@ -14,29 +14,31 @@
 //!
 //! An empty interval is reported with the two bounds that contradict each other. For force
 //! scaling the largest feasible `s` is exact: the interval is non-empty iff every
-//! "lower end ≤ upper end" pair holds, and each pair is a linear inequality in `s`.
+//! "lower end ≤ upper end" pair holds, and each pair is a linear inequality in `s`. With a
+//! base load (`f = f_b + s·f_p + λ h`, [`super::solve_scaled_on`]) the pairs stay linear.
 
 use nalgebra::{SMatrix, SVector};
 
-use super::kernel::{Kernel, decompose};
+use super::kernel::Factor;
 use super::{
-    Bounds, CableSet, Infeasibility, Method, Objective, RANK_TOL, Solution, SolveError, finish,
-    magnitude, tolerance, validate,
+    Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, finish, magnitude,
+    tolerance, validate,
 };
+use crate::math::{Real, fsum};
 
 /// Kernel components below this (the kernel vector has unit norm) are treated as zero: the
-/// cable's tension is then fixed by the equilibrium.
+/// cable's tension is then fixed by the equilibrium (f64; `Real::ZERO_KERNEL` per precision).
 pub const ZERO_KERNEL: f64 = 1e-14;
 
 /// `Σ h` below this is treated as zero (the minimum-sum problem is then degenerate: every
-/// point of the interval has the same sum).
+/// point of the interval has the same sum; f64, `Real::ZERO_SUM` per precision).
 pub const ZERO_SUM: f64 = 1e-12;
 
 /// One end of the λ interval and the bound that sets it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct End {
+pub struct End<T: Real = f64> {
     /// The value of λ.
-    pub value: f64,
+    pub value: T,
     /// The cable whose bound sets it (`None` when the interval is unbounded on this side).
     pub cable: Option<usize>,
     /// Whether it is that cable's upper bound (otherwise its lower bound).
@@ -45,51 +47,56 @@ pub struct End {
 
 /// The feasible interval of λ at a given scale.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Interval {
+pub struct Interval<T: Real = f64> {
     /// Lower end.
-    pub lo: End,
+    pub lo: End<T>,
     /// Upper end.
-    pub hi: End,
+    pub hi: End<T>,
 }
 
-/// The solution set `f = s·f_p + λ h` of one m = n + 1 problem.
+/// The solution set `f = f_b + s·f_p + λ h` of one m = n + 1 problem (`f_b = 0` without a
+/// base load).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct KernelLine<const M: usize> {
+pub struct KernelLine<const M: usize, T: Real = f64> {
     /// A particular solution of `W f = w` (for 2 × 3 and 3 × 4, the one with a zero at the
     /// largest kernel component, from Cramer's rule; otherwise `W⁺ w`).
-    pub particular: [f64; M],
+    pub particular: [T; M],
     /// The kernel vector, scaled so that `max |h_i| = 1` and `Σ h ≥ 0`.
-    pub h: [f64; M],
+    pub h: [T; M],
     /// `hᵀ h`.
-    pub hh: f64,
+    pub hh: T,
     /// Feasibility tolerance (N).
-    pub tol: f64,
+    pub tol: T,
+    /// The particular solution `f_b` of the base load, if there is one.
+    pub base: Option<[T; M]>,
 }
 
 #[inline]
-fn at<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>, r: usize, c: usize) -> f64 {
-    w.get((r, c)).copied().unwrap_or(0.0)
+fn at<T: Real, const N: usize, const M: usize>(w: &SMatrix<T, N, M>, r: usize, c: usize) -> T {
+    w.get((r, c)).copied().unwrap_or_else(T::zero)
 }
 
 #[inline]
-fn det2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+fn det2<T: Real>(a: &[T; 2], b: &[T; 2]) -> T {
     a[0] * b[1] - a[1] * b[0]
 }
 
 #[inline]
-fn det3(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> f64 {
+fn det3<T: Real>(a: &[T; 3], b: &[T; 3], c: &[T; 3]) -> T {
     a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
         + a[2] * (b[0] * c[1] - b[1] * c[0])
 }
 
 /// Product of the squared row norms of W (Hadamard's bound on det(W Wᵀ) = ‖h‖²).
-fn row_product<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>) -> f64 {
-    w.row_iter().map(|r| r.norm_squared()).product()
+fn row_product<T: Real, const N: usize, const M: usize>(w: &SMatrix<T, N, M>) -> T {
+    w.row_iter()
+        .map(|r| r.norm_squared())
+        .fold(T::one(), |a, b| a * b)
 }
 
-fn argmax_abs(h: &[f64]) -> usize {
+fn argmax_abs<T: Real>(h: &[T]) -> usize {
     let mut j = 0;
-    let mut best = -1.0;
+    let mut best = -T::one();
     for (i, v) in h.iter().enumerate() {
         if v.abs() > best {
             best = v.abs();
@@ -99,30 +106,31 @@ fn argmax_abs(h: &[f64]) -> usize {
     j
 }
 
-fn widen<const K: usize, const M: usize>(v: &[f64; K]) -> [f64; M] {
-    let mut out = [0.0; M];
+fn widen<T: Real, const K: usize, const M: usize>(v: &[T; K]) -> [T; M] {
+    let mut out = [T::zero(); M];
     for (o, x) in out.iter_mut().zip(v.iter()) {
         *o = *x;
     }
     out
 }
 
+/// The particular solutions of `W f = w` and of `W f = base` (if given) and the kernel
+/// vector.
+type Parts<T, const M: usize> = ([T; M], Option<[T; M]>, [T; M]);
+
 /// 2 × 3: `h` by 2 × 2 cofactors, a particular solution by Cramer's rule (no square root).
-fn closed_form_2x3<const N: usize, const M: usize>(
-    w: &SMatrix<f64, N, M>,
-    f: &SVector<f64, N>,
-) -> Result<([f64; M], [f64; M]), SolveError> {
+fn closed_form_2x3<T: Real, const N: usize, const M: usize>(
+    w: &SMatrix<T, N, M>,
+    f: &SVector<T, N>,
+    base: Option<&SVector<T, N>>,
+) -> Result<Parts<T, M>, SolveError> {
     let c = [0, 1, 2].map(|j| [at(w, 0, j), at(w, 1, j)]);
     let [c0, c1, c2] = &c;
     let h = [det2(c1, c2), det2(c2, c0), det2(c0, c1)];
-    let hn2: f64 = h.iter().map(|v| v * v).sum();
-    if !(hn2 > RANK_TOL * RANK_TOL * row_product(w)) {
+    let hn2 = fsum(h.iter().map(|v| *v * *v));
+    if !(hn2 > T::RANK_TOL * T::RANK_TOL * row_product(w)) {
         return Err(SolveError::RankDeficient);
     }
-    let wv = [
-        f.get(0).copied().unwrap_or(0.0),
-        f.get(1).copied().unwrap_or(0.0),
-    ];
     // The other two columns in cyclic order after j, so det(c_a, c_b) = h_j.
     let (j, a, b) = match argmax_abs(&h) {
         0 => (0, c1, c2),
@@ -130,20 +138,29 @@ fn closed_form_2x3<const N: usize, const M: usize>(
         _ => (2, c0, c1),
     };
     let d = det2(a, b);
-    let (xa, xb) = (det2(&wv, b) / d, det2(a, &wv) / d);
-    let p = match j {
-        0 => [0.0, xa, xb],
-        1 => [xb, 0.0, xa],
-        _ => [xa, xb, 0.0],
+    let zero = T::zero();
+    let solve = |f: &SVector<T, N>| {
+        let wv = [
+            f.get(0).copied().unwrap_or(zero),
+            f.get(1).copied().unwrap_or(zero),
+        ];
+        let (xa, xb) = (det2(&wv, b) / d, det2(a, &wv) / d);
+        let p = match j {
+            0 => [zero, xa, xb],
+            1 => [xb, zero, xa],
+            _ => [xa, xb, zero],
+        };
+        widen(&p)
     };
-    Ok((widen(&p), widen(&h)))
+    Ok((solve(f), base.map(solve), widen(&h)))
 }
 
 /// 3 × 4: `h` by 3 × 3 cofactors, a particular solution by Cramer's rule (no square root).
-fn closed_form_3x4<const N: usize, const M: usize>(
-    w: &SMatrix<f64, N, M>,
-    f: &SVector<f64, N>,
-) -> Result<([f64; M], [f64; M]), SolveError> {
+fn closed_form_3x4<T: Real, const N: usize, const M: usize>(
+    w: &SMatrix<T, N, M>,
+    f: &SVector<T, N>,
+    base: Option<&SVector<T, N>>,
+) -> Result<Parts<T, M>, SolveError> {
     let c = [0, 1, 2, 3].map(|j| [at(w, 0, j), at(w, 1, j), at(w, 2, j)]);
     let [c0, c1, c2, c3] = &c;
     let h = [
@@ -152,11 +169,10 @@ fn closed_form_3x4<const N: usize, const M: usize>(
         det3(c0, c1, c3),
         -det3(c0, c1, c2),
     ];
-    let hn2: f64 = h.iter().map(|v| v * v).sum();
-    if !(hn2 > RANK_TOL * RANK_TOL * row_product(w)) {
+    let hn2 = fsum(h.iter().map(|v| *v * *v));
+    if !(hn2 > T::RANK_TOL * T::RANK_TOL * row_product(w)) {
         return Err(SolveError::RankDeficient);
     }
-    let wv = [0, 1, 2].map(|i| f.get(i).copied().unwrap_or(0.0));
     let (j, a, b, cc) = match argmax_abs(&h) {
         0 => (0, c1, c2, c3),
         1 => (1, c0, c2, c3),
@@ -164,78 +180,111 @@ fn closed_form_3x4<const N: usize, const M: usize>(
         _ => (3, c0, c1, c2),
     };
     let d = det3(a, b, cc);
-    let xa = det3(&wv, b, cc) / d;
-    let xb = det3(a, &wv, cc) / d;
-    let xc = det3(a, b, &wv) / d;
-    let p = match j {
-        0 => [0.0, xa, xb, xc],
-        1 => [xa, 0.0, xb, xc],
-        2 => [xa, xb, 0.0, xc],
-        _ => [xa, xb, xc, 0.0],
+    let zero = T::zero();
+    let solve = |f: &SVector<T, N>| {
+        let wv = [0, 1, 2].map(|i| f.get(i).copied().unwrap_or(zero));
+        let xa = det3(&wv, b, cc) / d;
+        let xb = det3(a, &wv, cc) / d;
+        let xc = det3(a, b, &wv) / d;
+        let p = match j {
+            0 => [zero, xa, xb, xc],
+            1 => [xa, zero, xb, xc],
+            2 => [xa, xb, zero, xc],
+            _ => [xa, xb, xc, zero],
+        };
+        widen(&p)
     };
-    Ok((widen(&p), widen(&h)))
+    Ok((solve(f), base.map(solve), widen(&h)))
 }
 
-impl<const M: usize> KernelLine<M> {
+impl<const M: usize, T: Real> KernelLine<M, T> {
     /// Decomposes W and w (validating them and the bounds).
     pub fn new<const N: usize>(
-        structure: &SMatrix<f64, N, M>,
-        wrench: &SVector<f64, N>,
-        bounds: &Bounds<M>,
+        structure: &SMatrix<T, N, M>,
+        wrench: &SVector<T, N>,
+        bounds: &Bounds<M, T>,
+    ) -> Result<Self, SolveError> {
+        Self::new_on(structure, wrench, bounds, None)
+    }
+
+    /// Like [`KernelLine::new`], for the wrench `base + s·w`.
+    pub fn new_on<const N: usize>(
+        structure: &SMatrix<T, N, M>,
+        wrench: &SVector<T, N>,
+        bounds: &Bounds<M, T>,
+        base: Option<&SVector<T, N>>,
     ) -> Result<Self, SolveError> {
         validate(structure, wrench, bounds)?;
-        let (particular, mut h) = if N == 2 && M == 3 {
-            closed_form_2x3(structure, wrench)?
+        if let Some(b) = base {
+            validate(structure, b, bounds)?;
+        }
+        let (particular, base, mut h) = if N == 2 && M == 3 {
+            closed_form_2x3(structure, wrench, base)?
         } else if N == 3 && M == 4 {
-            closed_form_3x4(structure, wrench)?
+            closed_form_3x4(structure, wrench, base)?
         } else {
-            let k: Kernel<M, 1> = decompose(structure, wrench)?;
-            let [h] = k.basis;
-            (k.particular, h)
+            let qr = Factor::new(structure)?;
+            (
+                qr.particular(wrench),
+                base.map(|b| qr.particular(b)),
+                qr.kernel_vector(0),
+            )
         };
-        let hmax = h.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        if !(hmax > 0.0) {
+        let zero = T::zero();
+        let hmax = h.iter().fold(zero, |m, v| m.fmax(v.abs()));
+        if !(hmax > zero) {
             return Err(SolveError::RankDeficient);
         }
-        let scale = if h.iter().sum::<f64>() < 0.0 {
-            -1.0 / hmax
+        let scale = if fsum(h.iter().copied()) < zero {
+            -T::one() / hmax
         } else {
-            1.0 / hmax
+            T::one() / hmax
         };
         for v in h.iter_mut() {
             *v *= scale;
         }
-        let tol = tolerance(magnitude(bounds, &particular));
+        let tol = tolerance(magnitude(bounds, &particular, base.as_ref()));
         Ok(Self {
             particular,
             h,
             hh: dot(&h, &h),
             tol,
+            base,
         })
     }
 
-    /// The interval of λ allowed by the bounds for the wrench `s·w`.
-    pub fn interval(&self, bounds: &Bounds<M>, s: f64) -> Result<Interval, SolveError> {
+    /// `f_b,i + s·f_p,i`: cable i's tension at λ = 0.
+    #[inline]
+    fn offset(&self, i: usize, s: T) -> T {
+        let p = self.particular.get(i).copied().unwrap_or_else(T::zero);
+        match &self.base {
+            None => s * p,
+            Some(b) => b.get(i).copied().unwrap_or_else(T::zero) + s * p,
+        }
+    }
+
+    /// The interval of λ allowed by the bounds for the wrench `s·w` (`base + s·w`).
+    pub fn interval(&self, bounds: &Bounds<M, T>, s: T) -> Result<Interval<T>, SolveError> {
         let mut lo = End {
-            value: f64::NEG_INFINITY,
+            value: T::NEG_INFINITY,
             cable: None,
             upper: false,
         };
         let mut hi = End {
-            value: f64::INFINITY,
+            value: T::INFINITY,
             cable: None,
             upper: true,
         };
-        for (i, (((p, h), fmin), fmax)) in self
-            .particular
+        for (i, ((h, fmin), fmax)) in self
+            .h
             .iter()
-            .zip(self.h.iter())
             .zip(bounds.min.iter())
             .zip(bounds.max.iter())
             .enumerate()
         {
-            let f0 = s * p;
-            if h.abs() <= ZERO_KERNEL {
+            let (h, fmin, fmax) = (*h, *fmin, *fmax);
+            let f0 = self.offset(i, s);
+            if h.abs() <= T::ZERO_KERNEL {
                 if f0 < fmin - self.tol || f0 > fmax + self.tol {
                     return Err(Infeasibility::FixedCable { cable: i }.into());
                 }
@@ -243,7 +292,7 @@ impl<const M: usize> KernelLine<M> {
             }
             let from_min = (fmin - f0) / h;
             let from_max = (fmax - f0) / h;
-            let (l, l_upper, u, u_upper) = if *h > 0.0 {
+            let (l, l_upper, u, u_upper) = if h > T::zero() {
                 (from_min, false, from_max, true)
             } else {
                 (from_max, true, from_min, false)
@@ -281,34 +330,44 @@ impl<const M: usize> KernelLine<M> {
         Ok(Interval { lo, hi })
     }
 
-    /// The optimal λ on a non-empty interval.
-    pub fn pick(&self, iv: &Interval, objective: Objective) -> f64 {
+    /// The optimal λ on a non-empty interval (of the wrench at scale `s`).
+    pub fn pick(&self, iv: &Interval<T>, objective: Objective, s: T) -> T {
         let (l, u) = if iv.lo.value <= iv.hi.value {
             (iv.lo.value, iv.hi.value)
         } else {
             // Overlap within tolerance: the interval is a point.
-            let m = 0.5 * (iv.lo.value + iv.hi.value);
+            let m = T::of(0.5) * (iv.lo.value + iv.hi.value);
             (m, m)
         };
-        let lambda0 = -dot(&self.h, &self.particular) / self.hh;
+        let lambda0 = match &self.base {
+            // Without a base, the scale only matters where the interval is a point.
+            None => -dot(&self.h, &self.particular) / self.hh,
+            Some(b) => {
+                let mut f0 = *b;
+                for (f, p) in f0.iter_mut().zip(self.particular.iter()) {
+                    *f += s * *p;
+                }
+                -dot(&self.h, &f0) / self.hh
+            }
+        };
         match objective {
             Objective::MinSum => {
-                let c: f64 = self.h.iter().sum();
-                if c > ZERO_SUM && l.is_finite() {
+                let c = fsum(self.h.iter().copied());
+                if c > T::ZERO_SUM && l.is_finite() {
                     l
                 } else {
-                    lambda0.max(l).min(u)
+                    lambda0.fmax(l).fmin(u)
                 }
             }
-            Objective::MinNorm => lambda0.max(l).min(u),
+            Objective::MinNorm => lambda0.fmax(l).fmin(u),
         }
     }
 
-    /// `s·f_p + λ h`.
-    pub fn point(&self, s: f64, lambda: f64) -> [f64; M] {
-        let mut f = [0.0; M];
-        for ((fi, p), h) in f.iter_mut().zip(self.particular.iter()).zip(self.h.iter()) {
-            *fi = s * p + lambda * h;
+    /// `s·f_p + λ h` (`f_b + s·f_p + λ h`).
+    pub fn point(&self, s: T, lambda: T) -> [T; M] {
+        let mut f = [T::zero(); M];
+        for (i, (fi, h)) in f.iter_mut().zip(self.h.iter()).enumerate() {
+            *fi = self.offset(i, s) + lambda * *h;
         }
         f
     }
@@ -316,21 +375,27 @@ impl<const M: usize> KernelLine<M> {
     /// The largest `s ∈ [0, 1]` for which the interval is non-empty (exact: each pair of a
     /// "λ ≥" and a "λ ≤" bound, and each bound on a cable the kernel does not reach, is a
     /// linear inequality `α + s β ≥ 0`).
-    pub fn max_scale(&self, bounds: &Bounds<M>) -> Result<f64, SolveError> {
+    pub fn max_scale(&self, bounds: &Bounds<M, T>) -> Result<T, SolveError> {
+        self.scale_range(bounds)?.largest()
+    }
+
+    /// The certificates of the feasible range of s.
+    fn scale_range(&self, bounds: &Bounds<M, T>) -> Result<ScaleRange<T>, SolveError> {
         // Constraint k: a_k λ ≤ b_k + s g_k, from cable `cable`, bound `upper`.
         #[derive(Clone, Copy)]
-        struct Row {
-            a: f64,
-            b: f64,
-            g: f64,
+        struct Row<T> {
+            a: T,
+            b: T,
+            g: T,
             cable: usize,
             upper: bool,
             live: bool,
         }
+        let zero = T::zero();
         let dead = Row {
-            a: 0.0,
-            b: 0.0,
-            g: 0.0,
+            a: zero,
+            b: zero,
+            g: zero,
             cable: 0,
             upper: false,
             live: false,
@@ -343,18 +408,26 @@ impl<const M: usize> KernelLine<M> {
             .zip(bounds.min.iter().zip(bounds.max.iter()))
             .enumerate()
         {
-            let h = if h.abs() <= ZERO_KERNEL { 0.0 } else { *h };
+            let (p, fmin, fmax) = (*p, *fmin, *fmax);
+            let h = if h.abs() <= T::ZERO_KERNEL { zero } else { *h };
+            let (b_lo, b_hi) = match &self.base {
+                None => (-fmin, fmax),
+                Some(b) => {
+                    let fb = b.get(i).copied().unwrap_or(zero);
+                    (fb - fmin, fmax - fb)
+                }
+            };
             r[0] = Row {
                 a: -h,
-                b: -fmin,
-                g: *p,
+                b: b_lo,
+                g: p,
                 cable: i,
                 upper: false,
                 live: true,
             };
             r[1] = Row {
                 a: h,
-                b: *fmax,
+                b: b_hi,
                 g: -p,
                 cable: i,
                 upper: true,
@@ -367,22 +440,22 @@ impl<const M: usize> KernelLine<M> {
             if !rk.live {
                 continue;
             }
-            let set = |r: &Row, lo: CableSet, up: CableSet| {
+            let set = |r: &Row<T>, lo: CableSet, up: CableSet| {
                 if r.upper {
                     (lo, up.with(r.cable))
                 } else {
                     (lo.with(r.cable), up)
                 }
             };
-            if rk.a == 0.0 {
+            if rk.a == zero {
                 let (lo, up) = set(rk, CableSet::EMPTY, CableSet::EMPTY);
                 range.add(rk.b, rk.g, lo, up);
                 continue;
             }
-            if rk.a < 0.0 {
+            if rk.a < zero {
                 continue;
             }
-            for rl in rows.iter().filter(|r| r.live && r.a < 0.0) {
+            for rl in rows.iter().filter(|r| r.live && r.a < zero) {
                 // y = (−a_l, a_k) ≥ 0 cancels λ; normalise so y sums to 1.
                 let wk = -rl.a;
                 let wl = rk.a;
@@ -394,46 +467,47 @@ impl<const M: usize> KernelLine<M> {
                 range.add(alpha, beta, lo, up);
             }
         }
-        range.largest()
+        Ok(range)
     }
 }
 
 #[inline]
-fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
-    a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+fn dot<T: Real, const M: usize>(a: &[T; M], b: &[T; M]) -> T {
+    super::kernel::dot(a, b)
 }
 
 /// Accumulates linear certificates `α + s β ≥ 0` into the feasible range of `s` in [0, 1].
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct ScaleRange {
-    tol: f64,
+pub(crate) struct ScaleRange<T: Real> {
+    tol: T,
     /// Largest lower bound on s: (s, β, why).
-    lo: (f64, f64, (CableSet, CableSet)),
+    lo: (T, T, (CableSet, CableSet)),
     /// Smallest upper bound on s: (s, α, why).
-    hi: (f64, f64, (CableSet, CableSet)),
+    hi: (T, T, (CableSet, CableSet)),
     /// A certificate with β = 0 that fails for every s.
     never: Option<(CableSet, CableSet)>,
 }
 
-impl ScaleRange {
-    pub(crate) fn new(tol: f64) -> Self {
+impl<T: Real> ScaleRange<T> {
+    pub(crate) fn new(tol: T) -> Self {
         let none = (CableSet::EMPTY, CableSet::EMPTY);
         Self {
             tol,
-            lo: (f64::NEG_INFINITY, 0.0, none),
-            hi: (f64::INFINITY, 0.0, none),
+            lo: (T::NEG_INFINITY, T::zero(), none),
+            hi: (T::INFINITY, T::zero(), none),
             never: None,
         }
     }
 
     /// Adds the certificate `α + s β ≥ 0` (in tension units).
-    pub(crate) fn add(&mut self, alpha: f64, beta: f64, lower: CableSet, upper: CableSet) {
-        if beta > 0.0 {
+    pub(crate) fn add(&mut self, alpha: T, beta: T, lower: CableSet, upper: CableSet) {
+        let zero = T::zero();
+        if beta > zero {
             let s = -alpha / beta;
             if s > self.lo.0 {
                 self.lo = (s, beta, (lower, upper));
             }
-        } else if beta < 0.0 {
+        } else if beta < zero {
             let s = alpha / -beta;
             if s < self.hi.0 {
                 self.hi = (s, alpha, (lower, upper));
@@ -445,28 +519,29 @@ impl ScaleRange {
 
     /// The largest feasible s in [0, 1] (certificates may fail by at most `tol`), or the
     /// certificate that excludes every s in [0, 1].
-    pub(crate) fn largest(&self) -> Result<f64, SolveError> {
+    pub(crate) fn largest(&self) -> Result<T, SolveError> {
         let conflict = |(l, u): (CableSet, CableSet)| -> SolveError {
             Infeasibility::BoundsConflict { lower: l, upper: u }.into()
         };
         if let Some(why) = self.never {
             return Err(conflict(why));
         }
+        let zero = T::zero();
         let (hi, hi_alpha, hi_why) = self.hi;
         let (lo, lo_beta, lo_why) = self.lo;
-        if hi.is_nan() || lo.is_nan() {
+        if hi.is_nan_value() || lo.is_nan_value() {
             return Err(Infeasibility::Borderline.into());
         }
-        let mut s = hi.min(1.0);
-        if s < 0.0 {
+        let mut s = hi.fmin(T::one());
+        if s < zero {
             // The binding certificate at s = 0 is just α ≥ 0.
             if hi_alpha < -self.tol {
                 return Err(conflict(hi_why));
             }
-            s = 0.0;
+            s = zero;
         }
         if lo > s && lo_beta * (lo - s) > self.tol {
-            let why = if hi >= 1.0 {
+            let why = if hi >= T::one() {
                 lo_why
             } else {
                 (
@@ -478,49 +553,112 @@ impl ScaleRange {
         }
         Ok(s)
     }
+
+    /// The certificate that excludes s = 0 (the base load alone cannot be held), if any.
+    pub(crate) fn excludes_zero(&self) -> Option<SolveError> {
+        let conflict = |(l, u): (CableSet, CableSet)| -> SolveError {
+            Infeasibility::BoundsConflict { lower: l, upper: u }.into()
+        };
+        let zero = T::zero();
+        let (hi, hi_alpha, hi_why) = self.hi;
+        let (lo, lo_beta, lo_why) = self.lo;
+        if hi < zero && hi_alpha < -self.tol {
+            return Some(conflict(hi_why));
+        }
+        if lo > zero && lo_beta * lo > self.tol {
+            return Some(conflict(lo_why));
+        }
+        None
+    }
 }
 
 /// Solves an m = n + 1 problem for the full wrench.
-pub fn solve<const N: usize, const M: usize>(
-    structure: &SMatrix<f64, N, M>,
-    wrench: &SVector<f64, N>,
-    bounds: &Bounds<M>,
+pub fn solve<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
     objective: Objective,
-) -> Result<Solution<M>, SolveError> {
+) -> Result<Solution<M, T>, SolveError> {
     let line = KernelLine::new(structure, wrench, bounds)?;
-    let iv = line.interval(bounds, 1.0)?;
-    let lambda = line.pick(&iv, objective);
+    let one = T::one();
+    let iv = line.interval(bounds, one)?;
+    let lambda = line.pick(&iv, objective, one);
     finish(
-        line.point(1.0, lambda),
+        line.point(one, lambda),
         bounds,
         line.tol,
         method(objective),
-        1.0,
+        one,
     )
 }
 
 /// Solves an m = n + 1 problem with force scaling: the largest feasible `s·w`, `s ∈ [0, 1]`.
-pub fn solve_scaled<const N: usize, const M: usize>(
-    structure: &SMatrix<f64, N, M>,
-    wrench: &SVector<f64, N>,
-    bounds: &Bounds<M>,
+pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
     objective: Objective,
-) -> Result<Solution<M>, SolveError> {
+) -> Result<Solution<M, T>, SolveError> {
     let line = KernelLine::new(structure, wrench, bounds)?;
-    // Fast path: the full wrench is feasible.
-    if let Ok(iv) = line.interval(bounds, 1.0) {
-        let lambda = line.pick(&iv, objective);
-        return finish(
-            line.point(1.0, lambda),
-            bounds,
-            line.tol,
-            method(objective),
-            1.0,
-        );
+    if let Some(sol) = full(&line, bounds, objective) {
+        return sol;
     }
-    let s = line.max_scale(bounds)?;
+    scale_down(&line, bounds, objective)
+}
+
+/// Like [`solve_scaled`], for `base + s·w` ([`super::solve_scaled_on`]).
+pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    base: &SVector<T, N>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
+    objective: Objective,
+) -> Result<Solution<M, T>, SolveError> {
+    // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding).
+    if let Some(sol) = full(
+        &KernelLine::new(structure, &(base + wrench), bounds)?,
+        bounds,
+        objective,
+    ) {
+        return sol;
+    }
+    let line = KernelLine::new_on(structure, wrench, bounds, Some(base))?;
+    scale_down(&line, bounds, objective)
+}
+
+/// The solution at s = 1, if the interval is non-empty (`finish` may still reject it).
+fn full<T: Real, const M: usize>(
+    line: &KernelLine<M, T>,
+    bounds: &Bounds<M, T>,
+    objective: Objective,
+) -> Option<Result<Solution<M, T>, SolveError>> {
+    let one = T::one();
+    let iv = line.interval(bounds, one).ok()?;
+    let lambda = line.pick(&iv, objective, one);
+    Some(finish(
+        line.point(one, lambda),
+        bounds,
+        line.tol,
+        method(objective),
+        one,
+    ))
+}
+
+/// The largest feasible s (the full wrench being out of reach) and the tensions there.
+fn scale_down<T: Real, const M: usize>(
+    line: &KernelLine<M, T>,
+    bounds: &Bounds<M, T>,
+    objective: Objective,
+) -> Result<Solution<M, T>, SolveError> {
+    let range = line.scale_range(bounds)?;
+    let s = range.largest()?;
+    if line.base.is_some()
+        && let Some(e) = range.excludes_zero()
+    {
+        return Err(e);
+    }
     let iv = line.interval(bounds, s)?;
-    let lambda = line.pick(&iv, objective);
+    let lambda = line.pick(&iv, objective, s);
     finish(
         line.point(s, lambda),
         bounds,

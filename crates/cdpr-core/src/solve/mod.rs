@@ -12,9 +12,9 @@
 //! particular solution and `N` an orthonormal basis of ker W (see [`kernel`]). Because
 //! `f_p ⟂ ker W`, `‖f‖² = ‖f_p‖² + ‖z‖²`, and the bounds become half-spaces in `z`:
 //!
-//! * **m = n + 1** ([`line`]): the bounds cut the kernel line into an interval for `z = λ`;
-//!   the minimum-norm solution is the unconstrained optimum `λ = 0` clamped into it, the
-//!   minimum-sum solution the end of the interval where `Σ f` is smallest.
+//! * **m = n + 1** ([`line`](mod@line)): the bounds cut the kernel line into an interval
+//!   for `z = λ`; the minimum-norm solution is the unconstrained optimum `λ = 0` clamped
+//!   into it, the minimum-sum solution the end of the interval where `Σ f` is smallest.
 //! * **m = n + 2** ([`polygon`]): the bounds cut the kernel plane into a convex polygon
 //!   (the intersection of up to 2m half-planes); the minimum-norm solution is the point of
 //!   the polygon nearest the origin, found by checking the origin, then the projections on
@@ -29,6 +29,12 @@
 //! exactly (no bisection): the set of feasible `s` is an interval whose ends are given by
 //! Farkas certificates — pairs of bounds on the kernel line (m = n + 1) or pairs and triples
 //! of half-planes in the kernel plane (m = n + 2) — each of which is linear in `s`.
+//! [`solve_scaled_on`] does the same for `base + s·w` (a load held in full, the request on
+//! top scaled), whose certificates are linear in `s` too.
+//!
+//! Every solver is generic over the scalar ([`Real`]: `f64` by default, `f32` for a motor
+//! board); the tolerances ([`FEAS_TOL`] and the others) are `f64`'s, and `Real` carries the
+//! ones of each precision.
 //!
 //! Infeasible problems are errors ([`SolveError::Infeasible`]) carrying the reason (which
 //! cables' bounds contradict each other); no made-up tension is ever returned. Nothing here
@@ -42,6 +48,7 @@ use core::fmt;
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::ModelError;
+use crate::math::Real;
 use crate::model::CableRobot;
 
 pub mod kernel;
@@ -54,12 +61,13 @@ pub use explicit::sophia3_explicit;
 
 /// Relative tolerance used to accept a bound as satisfied (scaled by the largest tension,
 /// bound or particular-solution magnitude of the problem). Cables within this distance of
-/// a bound are reported as active and set exactly onto it.
+/// a bound are reported as active and set exactly onto it (f64; `Real::FEAS_TOL` per
+/// precision).
 pub const FEAS_TOL: f64 = 1e-11;
 
 /// A row of W whose distance to the span of the previous rows is below this fraction of
 /// its own norm makes W rank deficient (the solvers refuse it rather than return tensions
-/// with a residual they cannot vouch for).
+/// with a residual they cannot vouch for; f64, `Real::RANK_TOL` per precision).
 pub const RANK_TOL: f64 = 1e-9;
 
 /// Largest magnitude of a tension bound (N); `f_max = +∞` means "no upper bound".
@@ -70,29 +78,37 @@ pub const MAX_BOUND: f64 = 1e9;
 /// `min` must be finite; `max` may be `+∞` (no upper bound, eq 2 without its upper
 /// constraint). Any NaN, `−∞` or `min > max` is rejected by every solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bounds<const M: usize> {
+pub struct Bounds<const M: usize, T: Real = f64> {
     /// Lower bounds `f_min` (N).
-    pub min: SVector<f64, M>,
+    pub min: SVector<T, M>,
     /// Upper bounds `f_max` (N); `f64::INFINITY` for "no upper bound".
-    pub max: SVector<f64, M>,
+    pub max: SVector<T, M>,
 }
 
-impl<const M: usize> Bounds<M> {
+impl<const M: usize, T: Real> Bounds<M, T> {
     /// Bounds from two vectors, validated.
-    pub fn new(min: SVector<f64, M>, max: SVector<f64, M>) -> Result<Self, SolveError> {
+    pub fn new(min: SVector<T, M>, max: SVector<T, M>) -> Result<Self, SolveError> {
         let b = Self { min, max };
         b.validate()?;
         Ok(b)
     }
 
     /// The same `[min, max]` for every cable, validated.
-    pub fn uniform(min: f64, max: f64) -> Result<Self, SolveError> {
+    pub fn uniform(min: T, max: T) -> Result<Self, SolveError> {
         Self::new(SVector::repeat(min), SVector::repeat(max))
     }
 
     /// Lower bounds only (`max = +∞`), validated.
-    pub fn lower(min: f64) -> Result<Self, SolveError> {
-        Self::uniform(min, f64::INFINITY)
+    pub fn lower(min: T) -> Result<Self, SolveError> {
+        Self::uniform(min, T::INFINITY)
+    }
+
+    /// The same bounds in another precision (`f32` for a motor board), validated.
+    pub fn cast<U: Real>(&self) -> Result<Bounds<M, U>, SolveError> {
+        Bounds::new(
+            self.min.map(|v| U::of(v.to_f64())),
+            self.max.map(|v| U::of(v.to_f64())),
+        )
     }
 
     /// Whether any cable has a finite upper bound.
@@ -103,17 +119,17 @@ impl<const M: usize> Bounds<M> {
     /// Checks finiteness and ordering.
     #[inline]
     pub fn validate(&self) -> Result<(), SolveError> {
-        // Fast path, branch-free: every f_min finite (x · 0 is NaN otherwise) and
-        // f_min ≤ f_max (false for a NaN or −∞ f_max).
-        // Fast path: every bound in range (NaN fails every comparison) and ordered.
+        // Fast path, branch-free: every bound in range (NaN fails every comparison) and
+        // ordered.
+        let max_bound = T::of(MAX_BOUND);
         let ok = self
             .min
             .iter()
             .zip(self.max.iter())
             .fold(true, |ok, (lo, hi)| {
-                ok & (lo.abs() <= MAX_BOUND)
+                ok & (lo.abs() <= max_bound)
                     & (lo <= hi)
-                    & ((*hi <= MAX_BOUND) | (*hi == f64::INFINITY))
+                    & ((*hi <= max_bound) | (*hi == T::INFINITY))
             });
         if ok {
             return Ok(());
@@ -125,19 +141,19 @@ impl<const M: usize> Bounds<M> {
                     index,
                 });
             }
-            if hi.is_nan() || *hi == f64::NEG_INFINITY {
+            if hi.is_nan_value() || *hi == T::NEG_INFINITY {
                 return Err(SolveError::NonFinite {
                     input: Input::UpperBound,
                     index,
                 });
             }
-            if lo.abs() > MAX_BOUND {
+            if lo.abs() > max_bound {
                 return Err(SolveError::OutOfRange {
                     input: Input::LowerBound,
                     index,
                 });
             }
-            if *hi > MAX_BOUND && *hi != f64::INFINITY {
+            if *hi > max_bound && *hi != T::INFINITY {
                 return Err(SolveError::OutOfRange {
                     input: Input::UpperBound,
                     index,
@@ -437,19 +453,19 @@ impl std::error::Error for SolveError {}
 
 /// A tension distribution.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Solution<const M: usize> {
+pub struct Solution<const M: usize, T: Real = f64> {
     /// Cable tensions f (N). `W f = scale · w` and `f_min ≤ f ≤ f_max` hold.
-    pub tensions: SVector<f64, M>,
+    pub tensions: SVector<T, M>,
     /// Which bound each cable sits on (cables on a bound are set exactly onto it).
     pub active: [Active; M],
     /// The algorithm used.
     pub method: Method,
     /// The force-scaling factor `s ∈ [0, 1]`: the tensions produce `s·w`. Always 1 unless
     /// [`Scaling::Largest`] was asked for and the full wrench is out of reach.
-    pub scale: f64,
+    pub scale: T,
 }
 
-impl<const M: usize> Solution<M> {
+impl<const M: usize, T: Real> Solution<M, T> {
     /// Cables at their lower bound.
     pub fn at_lower(&self) -> CableSet {
         self.set_of(Active::Lower)
@@ -469,16 +485,16 @@ impl<const M: usize> Solution<M> {
     }
 
     /// `Σ f`.
-    pub fn sum(&self) -> f64 {
+    pub fn sum(&self) -> T {
         self.tensions.sum()
     }
 
     /// `‖W f − s·w‖₂`: how far the tensions are from exerting the (scaled) wrench.
     pub fn residual<const N: usize>(
         &self,
-        structure: &SMatrix<f64, N, M>,
-        wrench: &SVector<f64, N>,
-    ) -> f64 {
+        structure: &SMatrix<T, N, M>,
+        wrench: &SVector<T, N>,
+    ) -> T {
         crate::math::sqrt((structure * self.tensions - wrench * self.scale).norm_squared())
     }
 }
@@ -487,20 +503,21 @@ impl<const M: usize> Solution<M> {
 /// must exceed `RANK_TOL²` times its largest diagonal (singular values within 1e-9 of the
 /// largest). Without it, a row that is tiny beside the others (found by
 /// tests/robustness.rs) passes the solvers' per-row checks and yields a wrong answer.
-fn well_conditioned<const N: usize, const M: usize>(
-    structure: &SMatrix<f64, N, M>,
+fn well_conditioned<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
 ) -> Result<(), SolveError> {
     let mut g = structure * structure.transpose();
-    let scale = (0..N).map(|i| g[(i, i)]).fold(0.0, f64::max);
+    let scale = (0..N).map(|i| g[(i, i)]).fold(T::zero(), |a, b| a.fmax(b));
     for k in 0..N {
         let pivot = g[(k, k)];
-        if !(pivot > RANK_TOL * RANK_TOL * scale) {
+        if !(pivot > T::RANK_TOL * T::RANK_TOL * scale) {
             return Err(SolveError::RankDeficient);
         }
         for i in (k + 1)..N {
             let factor = g[(i, k)] / pivot;
             for j in (k + 1)..N {
-                g[(i, j)] -= factor * g[(k, j)];
+                let gkj = g[(k, j)];
+                g[(i, j)] -= factor * gkj;
             }
         }
     }
@@ -508,17 +525,28 @@ fn well_conditioned<const N: usize, const M: usize>(
 }
 
 /// Checks that W and w are finite, W is well conditioned and the bounds valid.
-pub fn validate<const N: usize, const M: usize>(
-    structure: &SMatrix<f64, N, M>,
-    wrench: &SVector<f64, N>,
-    bounds: &Bounds<M>,
+pub fn validate<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
+) -> Result<(), SolveError> {
+    check_inputs(structure, wrench, bounds)?;
+    well_conditioned(structure)
+}
+
+/// [`validate`] without the conditioning test, for the solvers whose closed forms make the
+/// same test on their own Gram matrix (it would be computed twice).
+pub(crate) fn check_inputs<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
 ) -> Result<(), SolveError> {
     // Fast path, branch-free: x · 0 is 0 for every finite x and NaN otherwise.
-    let sum = structure.as_slice().iter().map(|v| v * 0.0).sum::<f64>()
-        + wrench.as_slice().iter().map(|v| v * 0.0).sum::<f64>();
-    if sum == 0.0 {
-        bounds.validate()?;
-        return well_conditioned(structure);
+    let zero = T::zero();
+    let sum = structure.iter().fold(zero, |a, v| a + *v * zero)
+        + wrench.iter().fold(zero, |a, v| a + *v * zero);
+    if sum == zero {
+        return bounds.validate();
     }
     if let Some(index) = structure.as_slice().iter().position(|v| !v.is_finite()) {
         return Err(SolveError::NonFinite {
@@ -537,12 +565,12 @@ pub fn validate<const N: usize, const M: usize>(
 
 /// Solves the tension problem for the full wrench (`s = 1`), dispatching on the shape:
 /// m = n + 1 to [`line::solve`], m = n + 2 to [`polygon::solve`].
-pub fn solve<const N: usize, const M: usize>(
-    structure: &SMatrix<f64, N, M>,
-    wrench: &SVector<f64, N>,
-    bounds: &Bounds<M>,
+pub fn solve<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
     objective: Objective,
-) -> Result<Solution<M>, SolveError> {
+) -> Result<Solution<M, T>, SolveError> {
     if M == N + 1 {
         line::solve(structure, wrench, bounds, objective)
     } else if M == N + 2 {
@@ -554,16 +582,36 @@ pub fn solve<const N: usize, const M: usize>(
 
 /// Like [`solve`], with force scaling: the tensions for the largest feasible `s·w`,
 /// `0 ≤ s ≤ 1` (returned in [`Solution::scale`]).
-pub fn solve_scaled<const N: usize, const M: usize>(
-    structure: &SMatrix<f64, N, M>,
-    wrench: &SVector<f64, N>,
-    bounds: &Bounds<M>,
+pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
     objective: Objective,
-) -> Result<Solution<M>, SolveError> {
+) -> Result<Solution<M, T>, SolveError> {
     if M == N + 1 {
         line::solve_scaled(structure, wrench, bounds, objective)
     } else if M == N + 2 {
         polygon::solve_scaled(structure, wrench, bounds, objective)
+    } else {
+        Err(SolveError::Shape { dof: N, cables: M })
+    }
+}
+
+/// Force scaling on top of a base load: the tensions for `base + s·w` with the largest
+/// `s ∈ [0, 1]` (in [`Solution::scale`]), exact like [`solve_scaled`] (each Farkas
+/// certificate is linear in `s`). The base itself (gravity, say) is never scaled: when it
+/// cannot be held on its own (`s = 0` infeasible) this is an error, the base problem's.
+pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    base: &SVector<T, N>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
+    objective: Objective,
+) -> Result<Solution<M, T>, SolveError> {
+    if M == N + 1 {
+        line::solve_scaled_on(structure, base, wrench, bounds, objective)
+    } else if M == N + 2 {
+        polygon::solve_scaled_on(structure, base, wrench, bounds, objective)
     } else {
         Err(SolveError::Shape { dof: N, cables: M })
     }
@@ -574,16 +622,16 @@ pub fn solve_scaled<const N: usize, const M: usize>(
 /// `wrench` is the wrench the cables must exert; `None` takes the device's own load
 /// ([`CableRobot::holding_wrench`]: gravity for the planar robots and the wrist, unit
 /// gravity at the cuff centre for Shao's exoskeleton).
-pub fn solve_robot<R, const N: usize, const M: usize>(
+pub fn solve_robot<R, T: Real, const N: usize, const M: usize>(
     robot: &R,
-    q: &SVector<f64, N>,
-    wrench: Option<&SVector<f64, N>>,
-    bounds: &Bounds<M>,
+    q: &SVector<T, N>,
+    wrench: Option<&SVector<T, N>>,
+    bounds: &Bounds<M, T>,
     objective: Objective,
     scaling: Scaling,
-) -> Result<Solution<M>, SolveError>
+) -> Result<Solution<M, T>, SolveError>
 where
-    R: CableRobot<N, M> + ?Sized,
+    R: CableRobot<N, M, T> + ?Sized,
 {
     let k = robot.kinematics(q)?;
     let w = match wrench {
@@ -599,41 +647,54 @@ where
 /// Feasibility tolerance for a problem whose tensions, bounds and particular solution are
 /// at most `scale` in magnitude.
 #[inline]
-pub(crate) fn tolerance(scale: f64) -> f64 {
-    FEAS_TOL * scale.max(f64::MIN_POSITIVE)
+pub(crate) fn tolerance<T: Real>(scale: T) -> T {
+    T::FEAS_TOL * scale.fmax(T::MIN_POSITIVE)
 }
 
-/// Magnitude used for the tolerance: the largest |f_min|, finite |f_max| and |f_p|.
-pub(crate) fn magnitude<const M: usize>(bounds: &Bounds<M>, particular: &[f64; M]) -> f64 {
-    let mut s = 0.0_f64;
-    let mut upper = 0.0_f64;
+/// Magnitude used for the tolerance: the largest |f_min|, finite |f_max|, |f_p| and (with a
+/// base load) |f_b| and |f_b + f_p|.
+pub(crate) fn magnitude<T: Real, const M: usize>(
+    bounds: &Bounds<M, T>,
+    particular: &[T; M],
+    base: Option<&[T; M]>,
+) -> T {
+    // Plain comparisons instead of max (no NaN can reach here: the inputs are validated),
+    // which the optimiser turns into single max instructions.
+    let big = |a: T, b: T| if b > a { b } else { a };
+    let mut s = T::zero();
+    let mut upper = T::zero();
     for ((lo, hi), p) in bounds
         .min
         .iter()
         .zip(bounds.max.iter())
         .zip(particular.iter())
     {
-        s = s.max(lo.abs()).max(p.abs());
+        s = big(big(s, lo.abs()), p.abs());
         if hi.is_finite() {
-            upper = upper.max(hi.abs());
+            upper = big(upper, hi.abs());
+        }
+    }
+    if let Some(base) = base {
+        for (b, p) in base.iter().zip(particular.iter()) {
+            s = big(big(s, b.abs()), (*b + *p).abs());
         }
     }
     // An upper bound far beyond every other number (f_max = 1e308, say) must not inflate the
     // tolerance until everything looks feasible (found by tests/robustness.rs): it counts up
     // to 1e6 times the rest.
-    s.max(upper.min(1e6 * s.max(1.0)))
+    s.fmax(upper.fmin(T::of(1e6) * s.fmax(T::one())))
 }
 
 /// Builds the solution: snaps cables within `tol` of a bound exactly onto it, records
 /// which bound is active, and returns an error if a cable is farther than `tol` outside.
-pub(crate) fn finish<const M: usize>(
-    f: [f64; M],
-    bounds: &Bounds<M>,
-    tol: f64,
+pub(crate) fn finish<T: Real, const M: usize>(
+    f: [T; M],
+    bounds: &Bounds<M, T>,
+    tol: T,
     method: Method,
-    scale: f64,
-) -> Result<Solution<M>, SolveError> {
-    let mut tensions = SVector::<f64, M>::zeros();
+    scale: T,
+) -> Result<Solution<M, T>, SolveError> {
+    let mut tensions = SVector::<T, M>::zeros();
     let mut active = [Active::Free; M];
     for ((((t, a), v), lo), hi) in tensions
         .iter_mut()
@@ -643,13 +704,13 @@ pub(crate) fn finish<const M: usize>(
         .zip(bounds.max.iter())
     {
         let v = *v;
-        if !v.is_finite() || v < lo - tol || v > hi + tol {
+        if !v.is_finite() || v < *lo - tol || v > *hi + tol {
             return Err(SolveError::Infeasible(Infeasibility::Borderline));
         }
-        if v <= lo + tol {
+        if v <= *lo + tol {
             *t = *lo;
             *a = Active::Lower;
-        } else if v >= hi - tol {
+        } else if v >= *hi - tol {
             *t = *hi;
             *a = Active::Upper;
         } else {

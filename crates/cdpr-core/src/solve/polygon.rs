@@ -24,33 +24,36 @@
 //!   `y ≥ 0` with `yᵀA = 0` has `yᵀb < 0`; in the plane the extreme such `y` have at most
 //!   three non-zeros (the 2 × 2 cofactors of a triple of normals, or an antiparallel pair),
 //!   so checking every triple is exact. The same certificates, linear in `s`, give the
-//!   exact largest feasible force-scaling factor.
+//!   exact largest feasible force-scaling factor, with or without a base load
+//!   (`f = f_b + s·f_p + N z`, [`super::solve_scaled_on`]).
 
 use nalgebra::{SMatrix, SVector};
 
-use super::kernel::{Kernel, decompose};
-use super::line::{ScaleRange, ZERO_KERNEL, ZERO_SUM};
+use super::kernel::{Factor, Kernel};
+use super::line::ScaleRange;
 use super::{
-    Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, finish, magnitude,
-    tolerance, validate,
+    Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, check_inputs, finish,
+    magnitude, tolerance, validate,
 };
+use crate::math::{Real, fsum};
 
-/// Two edge lines whose unit normals have a cross product below this are parallel.
+/// Two edge lines whose unit normals have a cross product below this are parallel (f64;
+/// `Real::PARALLEL` per precision).
 pub const PARALLEL: f64 = 1e-13;
 
 /// One bound as a half-plane `aᵀ z ≤ b0 + s g` in kernel coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Plane {
+pub struct Plane<T: Real = f64> {
     /// Outward normal (`±n_i`).
-    pub a: [f64; 2],
+    pub a: [T; 2],
     /// `‖a‖²`.
-    pub nn: f64,
+    pub nn: T,
     /// Offset at s = 0.
-    pub b0: f64,
+    pub b0: T,
     /// Offset per unit of s.
-    pub g: f64,
+    pub g: T,
     /// Offset at the current s.
-    pub b: f64,
+    pub b: T,
     /// The cable (0-based).
     pub cable: usize,
     /// Whether this is the cable's upper bound.
@@ -61,64 +64,80 @@ pub struct Plane {
     pub constant: bool,
 }
 
-const DEAD: Plane = Plane {
-    a: [0.0; 2],
-    nn: 0.0,
-    b0: 0.0,
-    g: 0.0,
-    b: 0.0,
-    cable: 0,
-    upper: false,
-    live: false,
-    constant: false,
-};
+impl<T: Real> Plane<T> {
+    fn dead() -> Self {
+        let zero = T::zero();
+        Plane {
+            a: [zero; 2],
+            nn: zero,
+            b0: zero,
+            g: zero,
+            b: zero,
+            cable: 0,
+            upper: false,
+            live: false,
+            constant: false,
+        }
+    }
+}
 
 #[inline]
-fn cross(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+fn cross<T: Real>(a: &[T; 2], b: &[T; 2]) -> T {
     a[0] * b[1] - a[1] * b[0]
 }
 
 #[inline]
-fn dot2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+fn dot2<T: Real>(a: &[T; 2], b: &[T; 2]) -> T {
     a[0] * b[0] + a[1] * b[1]
 }
 
 #[inline]
-fn at<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>, r: usize, c: usize) -> f64 {
-    w.get((r, c)).copied().unwrap_or(0.0)
+fn at<T: Real, const N: usize, const M: usize>(w: &SMatrix<T, N, M>, r: usize, c: usize) -> T {
+    w.get((r, c)).copied().unwrap_or_else(T::zero)
 }
 
 /// 2 × 4 in closed form (two square roots, no loops): with (i, j) the pair of columns of
 /// largest |det|, each other column k gives the kernel vector
 /// `d e_k − det(c_k, c_j) e_i − det(c_i, c_k) e_j` (`d = det(c_i, c_j)`); the two are
-/// orthonormalised (Gram–Schmidt). `f_p = Wᵀ (W Wᵀ)⁻¹ w` with the explicit 2 × 2 inverse.
-fn closed_form_2x4<const N: usize, const M: usize>(
-    w: &SMatrix<f64, N, M>,
-    f: &SVector<f64, N>,
-) -> Result<Kernel<M, 2>, SolveError> {
+/// orthonormalised (Gram–Schmidt). `f_p = Wᵀ (W Wᵀ)⁻¹ w` with the explicit 2 × 2 inverse
+/// (and `f_b` of the base load with the same inverse).
+fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
+    w: &SMatrix<T, N, M>,
+    f: &SVector<T, N>,
+    base: Option<&SVector<T, N>>,
+) -> Result<(Kernel<M, 2, T>, Option<[T; M]>), SolveError> {
+    let zero = T::zero();
     let c = [0, 1, 2, 3].map(|j| [at(w, 0, j), at(w, 1, j)]);
-    let (f0, f1) = (
-        f.get(0).copied().unwrap_or(0.0),
-        f.get(1).copied().unwrap_or(0.0),
-    );
     // Gram matrix G = W Wᵀ and its determinant (= Σ over column pairs of det², Cauchy–Binet).
-    let (mut g00, mut g01, mut g11) = (0.0, 0.0, 0.0);
+    let (mut g00, mut g01, mut g11) = (zero, zero, zero);
     for col in &c {
         g00 += col[0] * col[0];
         g01 += col[0] * col[1];
         g11 += col[1] * col[1];
     }
-    let gdet = g00 * g11 - g01 * g01;
-    if !(gdet > super::RANK_TOL * super::RANK_TOL * g00 * g11) {
+    // The conditioning test of `super::validate` (pivots of G's elimination against its
+    // largest diagonal), made here on this G instead of a second one.
+    let rank_tol = T::RANK_TOL * T::RANK_TOL * g00.fmax(g11);
+    if !(g00 > rank_tol) || !(g11 - g01 / g00 * g01 > rank_tol) {
         return Err(SolveError::RankDeficient);
     }
+    let gdet = g00 * g11 - g01 * g01;
     // f_p = Wᵀ y, G y = w.
-    let y0 = (g11 * f0 - g01 * f1) / gdet;
-    let y1 = (g00 * f1 - g01 * f0) / gdet;
-    let mut particular = [0.0; M];
-    for (p, col) in particular.iter_mut().zip(c.iter()) {
-        *p = col[0] * y0 + col[1] * y1;
-    }
+    let particular_of = |f: &SVector<T, N>| {
+        let (f0, f1) = (
+            f.get(0).copied().unwrap_or(zero),
+            f.get(1).copied().unwrap_or(zero),
+        );
+        let y0 = (g11 * f0 - g01 * f1) / gdet;
+        let y1 = (g00 * f1 - g01 * f0) / gdet;
+        let mut particular = [zero; M];
+        for (p, col) in particular.iter_mut().zip(c.iter()) {
+            *p = col[0] * y0 + col[1] * y1;
+        }
+        particular
+    };
+    let particular = particular_of(f);
+    let base = base.map(particular_of);
     // The best-conditioned column pair.
     const PAIRS: [(usize, usize, usize, usize); 6] = [
         (0, 1, 2, 3),
@@ -128,11 +147,11 @@ fn closed_form_2x4<const N: usize, const M: usize>(
         (1, 3, 0, 2),
         (2, 3, 0, 1),
     ];
-    let col = |k: usize| c.get(k).copied().unwrap_or([0.0; 2]);
-    let mut best = (0.0_f64, PAIRS[0]);
+    let col = |k: usize| c.get(k).copied().unwrap_or([zero; 2]);
+    let mut best = (zero, PAIRS[0]);
     for pr in PAIRS {
         let d = cross(&col(pr.0), &col(pr.1));
-        if d.abs() > best.0.abs() || best.0 == 0.0 {
+        if d.abs() > best.0.abs() || best.0 == zero {
             best = (d, pr);
         }
     }
@@ -140,7 +159,9 @@ fn closed_form_2x4<const N: usize, const M: usize>(
     let (ci, cj) = (col(i), col(j));
     let kernel_of = |k: usize| {
         let ck = col(k);
-        let mut u = [0.0; M];
+        // Selects, not stores at computed indices (those stall store forwarding: twice the
+        // time of the whole closed form, for fewer instructions).
+        let mut u = [zero; M];
         for (t, v) in u.iter_mut().enumerate() {
             *v = if t == k {
                 d
@@ -149,7 +170,7 @@ fn closed_form_2x4<const N: usize, const M: usize>(
             } else if t == j {
                 -cross(&ci, &ck)
             } else {
-                0.0
+                zero
             };
         }
         u
@@ -157,14 +178,14 @@ fn closed_form_2x4<const N: usize, const M: usize>(
     let mut n0 = kernel_of(k);
     let mut n1 = kernel_of(l);
     // Gram–Schmidt with both normalisations at the end (independent, so they overlap).
-    let d0: f64 = n0.iter().map(|v| v * v).sum();
-    let proj = n0.iter().zip(n1.iter()).map(|(a, b)| a * b).sum::<f64>() / d0;
+    let d0 = fsum(n0.iter().map(|v| *v * *v));
+    let proj = fsum(n0.iter().zip(n1.iter()).map(|(a, b)| *a * *b)) / d0;
     for (v, a) in n1.iter_mut().zip(n0.iter()) {
-        *v -= proj * a;
+        *v -= proj * *a;
     }
-    let d1: f64 = n1.iter().map(|v| v * v).sum();
-    let inv0 = 1.0 / crate::math::sqrt(d0);
-    let inv1 = 1.0 / crate::math::sqrt(d1);
+    let d1 = fsum(n1.iter().map(|v| *v * *v));
+    let inv0 = T::one() / crate::math::sqrt(d0);
+    let inv1 = T::one() / crate::math::sqrt(d1);
     if !(inv0.is_finite() && inv1.is_finite()) {
         return Err(SolveError::RankDeficient);
     }
@@ -172,47 +193,96 @@ fn closed_form_2x4<const N: usize, const M: usize>(
         *a *= inv0;
         *b *= inv1;
     }
-    Ok(Kernel {
-        particular,
-        basis: [n0, n1],
-    })
+    Ok((
+        Kernel {
+            particular,
+            basis: [n0, n1],
+        },
+        base,
+    ))
 }
 
-/// The solution set `f = s·f_p + N z` of one m = n + 2 problem.
+/// The solution set `f = s·f_p + N z` (`f_b + s·f_p + N z` with a base load) of one
+/// m = n + 2 problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct KernelPlane<const M: usize> {
+pub struct KernelPlane<const M: usize, T: Real = f64> {
     /// `f_p = W⁺ w`.
-    pub particular: [f64; M],
+    pub particular: [T; M],
     /// The two orthonormal kernel vectors (columns of N).
-    pub basis: [[f64; M]; 2],
+    pub basis: [[T; M]; 2],
     /// Feasibility tolerance (N).
-    pub tol: f64,
+    pub tol: T,
+    /// `f_b = W⁺ base` of the base load, if there is one.
+    pub base: Option<[T; M]>,
 }
 
-impl<const M: usize> KernelPlane<M> {
+impl<const M: usize, T: Real> KernelPlane<M, T> {
     /// Decomposes W and w (validating them and the bounds).
     pub fn new<const N: usize>(
-        structure: &SMatrix<f64, N, M>,
-        wrench: &SVector<f64, N>,
-        bounds: &Bounds<M>,
+        structure: &SMatrix<T, N, M>,
+        wrench: &SVector<T, N>,
+        bounds: &Bounds<M, T>,
     ) -> Result<Self, SolveError> {
-        validate(structure, wrench, bounds)?;
-        let k: Kernel<M, 2> = if N == 2 && M == 4 {
-            closed_form_2x4(structure, wrench)?
+        Self::new_on(structure, wrench, bounds, None)
+    }
+
+    /// Like [`KernelPlane::new`], for the wrench `base + s·w`.
+    #[inline]
+    pub fn new_on<const N: usize>(
+        structure: &SMatrix<T, N, M>,
+        wrench: &SVector<T, N>,
+        bounds: &Bounds<M, T>,
+        base: Option<&SVector<T, N>>,
+    ) -> Result<Self, SolveError> {
+        let (k, base) = if N == 2 && M == 4 {
+            check_inputs(structure, wrench, bounds)?;
+            if let Some(b) = base {
+                check_inputs(structure, b, bounds)?;
+            }
+            closed_form_2x4(structure, wrench, base)?
         } else {
-            decompose(structure, wrench)?
+            validate(structure, wrench, bounds)?;
+            if let Some(b) = base {
+                check_inputs(structure, b, bounds)?;
+            }
+            let qr = Factor::new(structure)?;
+            let k = Kernel {
+                particular: qr.particular(wrench),
+                basis: [qr.kernel_vector(0), qr.kernel_vector(1)],
+            };
+            (k, base.map(|b| qr.particular(b)))
         };
-        let tol = tolerance(magnitude(bounds, &k.particular));
+        let tol = tolerance(magnitude(bounds, &k.particular, base.as_ref()));
         Ok(Self {
             particular: k.particular,
             basis: k.basis,
             tol,
+            base,
         })
+    }
+
+    /// `f_b,i + s·f_p,i` for each cable (`s·f_p,i` without a base).
+    #[inline]
+    fn offsets(&self, s: T) -> [T; M] {
+        let mut o = [T::zero(); M];
+        match &self.base {
+            None => {
+                for (o, p) in o.iter_mut().zip(self.particular.iter()) {
+                    *o = s * *p;
+                }
+            }
+            Some(b) => {
+                for ((o, p), b) in o.iter_mut().zip(self.particular.iter()).zip(b.iter()) {
+                    *o = *b + s * *p;
+                }
+            }
+        }
+        o
     }
 
     /// The half-planes of the bounds for the wrench `s·w`. Errors when a cable the kernel
     /// does not reach has its (fixed) tension outside its bounds.
-    pub fn planes(&self, bounds: &Bounds<M>, s: f64) -> Result<[[Plane; 2]; M], SolveError> {
+    pub fn planes(&self, bounds: &Bounds<M, T>, s: T) -> Result<[[Plane<T>; 2]; M], SolveError> {
         let planes = self.planes_unchecked(bounds, s);
         for p in planes.as_flattened() {
             if p.constant && p.b < -self.tol {
@@ -223,29 +293,40 @@ impl<const M: usize> KernelPlane<M> {
     }
 
     /// The half-planes, without the fixed-cable test.
-    pub fn planes_unchecked(&self, bounds: &Bounds<M>, s: f64) -> [[Plane; 2]; M] {
-        let mut planes = [[DEAD; 2]; M];
+    pub fn planes_unchecked(&self, bounds: &Bounds<M, T>, s: T) -> [[Plane<T>; 2]; M] {
+        let zero = T::zero();
+        let mut planes = [[Plane::dead(); 2]; M];
         let [n0, n1] = &self.basis;
-        for (i, (((pl, p), (x, y)), (fmin, fmax))) in planes
+        let offsets = self.offsets(s);
+        for (i, ((((pl, p), (x, y)), (fmin, fmax)), off)) in planes
             .iter_mut()
             .zip(self.particular.iter())
             .zip(n0.iter().zip(n1.iter()))
             .zip(bounds.min.iter().zip(bounds.max.iter()))
+            .zip(offsets.iter())
             .enumerate()
         {
+            let (p, x, y, fmin, fmax, off) = (*p, *x, *y, *fmin, *fmax, *off);
+            let (b0_lo, b0_hi) = match &self.base {
+                None => (-fmin, fmax),
+                Some(b) => {
+                    let fb = b.get(i).copied().unwrap_or(zero);
+                    (fb - fmin, fmax - fb)
+                }
+            };
             let nn = x * x + y * y;
-            let constant = nn <= ZERO_KERNEL * ZERO_KERNEL;
+            let constant = nn <= T::ZERO_KERNEL * T::ZERO_KERNEL;
             let (a, nn) = if constant {
-                ([0.0; 2], 0.0)
+                ([zero; 2], zero)
             } else {
-                ([*x, *y], nn)
+                ([x, y], nn)
             };
             pl[0] = Plane {
                 a: [-a[0], -a[1]],
                 nn,
-                b0: -fmin,
-                g: *p,
-                b: s * p - fmin,
+                b0: b0_lo,
+                g: p,
+                b: off - fmin,
                 cable: i,
                 upper: false,
                 live: !constant,
@@ -254,9 +335,9 @@ impl<const M: usize> KernelPlane<M> {
             pl[1] = Plane {
                 a,
                 nn,
-                b0: *fmax,
+                b0: b0_hi,
                 g: -p,
-                b: fmax - s * p,
+                b: fmax - off,
                 cable: i,
                 upper: true,
                 live: !constant && fmax.is_finite(),
@@ -266,42 +347,37 @@ impl<const M: usize> KernelPlane<M> {
         planes
     }
 
-    /// `s·f_p + N z`.
-    pub fn point(&self, s: f64, z: [f64; 2]) -> [f64; M] {
-        let mut f = [0.0; M];
+    /// `s·f_p + N z` (`f_b + s·f_p + N z`).
+    pub fn point(&self, s: T, z: [T; 2]) -> [T; M] {
+        let mut f = self.offsets(s);
         let [n0, n1] = &self.basis;
-        for (((fi, p), x), y) in f
-            .iter_mut()
-            .zip(self.particular.iter())
-            .zip(n0.iter())
-            .zip(n1.iter())
-        {
-            *fi = s * p + z[0] * x + z[1] * y;
+        for ((fi, x), y) in f.iter_mut().zip(n0.iter()).zip(n1.iter()) {
+            *fi = *fi + z[0] * *x + z[1] * *y;
         }
         f
     }
 
     /// `c = Nᵀ 1`: the gradient of `Σ f` in kernel coordinates.
-    pub fn sum_gradient(&self) -> [f64; 2] {
+    pub fn sum_gradient(&self) -> [T; 2] {
         let [n0, n1] = &self.basis;
-        [n0.iter().sum(), n1.iter().sum()]
+        [fsum(n0.iter().copied()), fsum(n1.iter().copied())]
     }
 
     /// The optimal z on the polygon of the wrench `s·w`: `Ok(None)` if no candidate point is
     /// inside (within `tol`), an error if a cable the kernel does not reach is out of bounds.
     pub fn optimize(
         &self,
-        bounds: &Bounds<M>,
-        s: f64,
+        bounds: &Bounds<M, T>,
+        s: T,
         objective: Objective,
-        tol: f64,
-    ) -> Result<Option<[f64; 2]>, SolveError> {
+        tol: T,
+    ) -> Result<Option<[T; 2]>, SolveError> {
         let poly = Poly::new(self, bounds, s, tol)?;
         Ok(match objective {
             Objective::MinNorm => poly.nearest(),
             Objective::MinSum => {
                 let c = self.sum_gradient();
-                if dot2(&c, &c) <= ZERO_SUM * ZERO_SUM {
+                if dot2(&c, &c) <= T::ZERO_SUM * T::ZERO_SUM {
                     poly.nearest()
                 } else {
                     poly.lowest(&c)
@@ -312,19 +388,24 @@ impl<const M: usize> KernelPlane<M> {
 
     /// The largest `s ∈ [0, 1]` for which the polygon is non-empty (exact, from the Farkas
     /// certificates, each linear in s).
-    pub fn max_scale(&self, bounds: &Bounds<M>) -> Result<f64, SolveError> {
+    pub fn max_scale(&self, bounds: &Bounds<M, T>) -> Result<T, SolveError> {
+        self.scale_range(bounds).largest()
+    }
+
+    /// The certificates of the feasible range of s.
+    fn scale_range(&self, bounds: &Bounds<M, T>) -> ScaleRange<T> {
         // A cable the kernel does not reach is handled by its own certificate.
-        let planes = self.planes_unchecked(bounds, 0.0);
+        let planes = self.planes_unchecked(bounds, T::zero());
         let mut range = ScaleRange::new(self.tol);
         certificates(&planes, |alpha, beta, lower, upper| {
             range.add(alpha, beta, lower, upper)
         });
-        range.largest()
+        range
     }
 
     /// Why the polygon of `planes` (built at scale `s`) is empty: the most violated
     /// certificate, or [`Infeasibility::Borderline`] if none is violated beyond `tol`.
-    pub fn conflict(&self, planes: &[[Plane; 2]; M], s: f64) -> Infeasibility {
+    pub fn conflict(&self, planes: &[[Plane<T>; 2]; M], s: T) -> Infeasibility {
         let mut worst = -self.tol;
         let mut why = Infeasibility::Borderline;
         certificates(planes, |alpha, beta, lower, upper| {
@@ -340,90 +421,89 @@ impl<const M: usize> KernelPlane<M> {
 
 /// One edge line `aᵀ z = b` of the polygon (the bound of `cable`, `aᵀ z ≤ b` inside).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Edge {
-    a: [f64; 2],
-    nn: f64,
-    b: f64,
+struct Edge<T> {
+    a: [T; 2],
+    nn: T,
+    b: T,
     cable: usize,
 }
 
 /// The kernel polygon at one scale, as the optimisers see it: per cable,
 /// `f_min − tol ≤ s p_i + n_iᵀ z ≤ f_max + tol`. Edges are computed on the fly.
-struct Poly<'a, const M: usize> {
-    kp: &'a KernelPlane<M>,
-    lo: &'a [f64],
-    hi: &'a [f64],
-    s: f64,
-    tol: f64,
-    /// The bounds the origin violates (at most one per cable).
-    violated: [Option<Edge>; M],
+struct Poly<'a, const M: usize, T: Real> {
+    kp: &'a KernelPlane<M, T>,
+    lo: &'a [T; M],
+    hi: &'a [T; M],
+    tol: T,
+    /// Per cable `(s p_i, n_i, ‖n_i‖²)` (`f_b,i + s p_i` with a base), with `n_i = 0` where
+    /// the kernel misses the cable (computed once: every optimiser reads them many times).
+    cables: [(T, [T; 2], T); M],
 }
 
-impl<'a, const M: usize> Poly<'a, M> {
+impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     fn new(
-        kp: &'a KernelPlane<M>,
-        bounds: &'a Bounds<M>,
-        s: f64,
-        tol: f64,
+        kp: &'a KernelPlane<M, T>,
+        bounds: &'a Bounds<M, T>,
+        s: T,
+        tol: T,
     ) -> Result<Self, SolveError> {
-        let mut poly = Self {
-            kp,
-            lo: bounds.min.as_slice(),
-            hi: bounds.max.as_slice(),
-            s,
-            tol,
-            violated: [None; M],
-        };
-        let mut violated = [None; M];
-        for (i, v) in violated.iter_mut().enumerate() {
-            let (p, _, nn) = poly.cable(i);
-            let (lo, hi) = poly.bounds(i);
-            if nn == 0.0 {
-                // The equilibrium fixes this tension.
-                if p < lo - tol || p > hi + tol {
-                    return Err(Infeasibility::FixedCable { cable: i }.into());
-                }
-            } else if p < lo - tol {
-                *v = poly.edge(i, false);
-            } else if p > hi + tol {
-                *v = poly.edge(i, true);
+        let zero = T::zero();
+        // Fixed-size views (slices would hide M from the optimiser).
+        let [lo] = &bounds.min.data.0;
+        let [hi] = &bounds.max.data.0;
+        let [b0, b1] = &kp.basis;
+        let mut cables = [(zero, [zero; 2], zero); M];
+        for (c, ((p, x), y)) in cables
+            .iter_mut()
+            .zip(kp.offsets(s).iter().zip(b0.iter()).zip(b1.iter()))
+        {
+            let (p, x, y) = (*p, *x, *y);
+            let nn = x * x + y * y;
+            *c = if nn <= T::ZERO_KERNEL * T::ZERO_KERNEL {
+                (p, [zero; 2], zero)
+            } else {
+                (p, [x, y], nn)
+            };
+        }
+        for (i, ((p, _, nn), (lo, hi))) in cables.iter().zip(lo.iter().zip(hi.iter())).enumerate() {
+            // The equilibrium fixes the tension of a cable the kernel does not reach.
+            if *nn == zero && (*p < *lo - tol || *p > *hi + tol) {
+                return Err(Infeasibility::FixedCable { cable: i }.into());
             }
         }
-        poly.violated = violated;
-        Ok(poly)
+        Ok(Self {
+            kp,
+            lo,
+            hi,
+            tol,
+            cables,
+        })
     }
 
     /// `(s p_i, n_i, ‖n_i‖²)`, with `n_i = 0` for a cable the kernel does not reach.
     #[inline]
-    fn cable(&self, i: usize) -> (f64, [f64; 2], f64) {
-        let [b0, b1] = &self.kp.basis;
-        let p = self.s * self.kp.particular.get(i).copied().unwrap_or(0.0);
-        let n = [
-            b0.get(i).copied().unwrap_or(0.0),
-            b1.get(i).copied().unwrap_or(0.0),
-        ];
-        let nn = n[0] * n[0] + n[1] * n[1];
-        if nn <= ZERO_KERNEL * ZERO_KERNEL {
-            (p, [0.0; 2], 0.0)
-        } else {
-            (p, n, nn)
-        }
+    fn cable(&self, i: usize) -> (T, [T; 2], T) {
+        let zero = T::zero();
+        self.cables
+            .get(i)
+            .copied()
+            .unwrap_or((zero, [zero; 2], zero))
     }
 
     #[inline]
-    fn bounds(&self, i: usize) -> (f64, f64) {
+    fn bounds(&self, i: usize) -> (T, T) {
         (
-            self.lo.get(i).copied().unwrap_or(f64::NEG_INFINITY),
-            self.hi.get(i).copied().unwrap_or(f64::INFINITY),
+            self.lo.get(i).copied().unwrap_or(T::NEG_INFINITY),
+            self.hi.get(i).copied().unwrap_or(T::INFINITY),
         )
     }
 
     /// The edge line of cable i's lower or upper bound (`None`: no such line).
     #[inline]
-    fn edge(&self, i: usize, upper: bool) -> Option<Edge> {
+    fn edge(&self, i: usize, upper: bool) -> Option<Edge<T>> {
         let (p, n, nn) = self.cable(i);
         let (lo, hi) = self.bounds(i);
-        if nn == 0.0 {
+        if nn == T::zero() {
             None
         } else if upper {
             hi.is_finite().then_some(Edge {
@@ -444,23 +524,22 @@ impl<'a, const M: usize> Poly<'a, M> {
 
     /// Whether `s p + N z` is within the bounds (± tol).
     #[inline]
-    fn inside(&self, z: &[f64; 2]) -> bool {
+    fn inside(&self, z: &[T; 2]) -> bool {
         let tol = self.tol;
         let [b0, b1] = &self.kp.basis;
-        self.kp
-            .particular
+        self.cables
             .iter()
             .zip(b0.iter().zip(b1.iter()))
             .zip(self.lo.iter().zip(self.hi.iter()))
-            .all(|((p, (x, y)), (lo, hi))| {
-                let f = self.s * p + x * z[0] + y * z[1];
-                f >= lo - tol && f <= hi + tol
+            .all(|(((p, _, _), (x, y)), (lo, hi))| {
+                let f = *p + *x * z[0] + *y * z[1];
+                f >= *lo - tol && f <= *hi + tol
             })
     }
 
     /// Visits every edge line (cable by cable, lower then upper bound).
     #[inline]
-    fn for_each_edge(&self, mut visit: impl FnMut(Edge) -> bool) -> bool {
+    fn for_each_edge(&self, mut visit: impl FnMut(Edge<T>) -> bool) -> bool {
         for i in 0..M {
             for upper in [false, true] {
                 if let Some(e) = self.edge(i, upper)
@@ -474,15 +553,33 @@ impl<'a, const M: usize> Poly<'a, M> {
     }
 
     /// The point of the polygon nearest the origin.
-    fn nearest(&self) -> Option<[f64; 2]> {
+    fn nearest(&self) -> Option<[T; 2]> {
         let tol = self.tol;
-        // (1) The origin.
-        if self.violated.iter().all(|v| v.is_none()) {
-            return Some([0.0; 2]);
+        let zero = T::zero();
+        // (1) The origin (no bound violated).
+        if self
+            .cables
+            .iter()
+            .zip(self.lo.iter().zip(self.hi.iter()))
+            .all(|((p, _, nn), (lo, hi))| *nn == zero || !(*p < *lo - tol || *p > *hi + tol))
+        {
+            return Some([zero; 2]);
+        }
+        // The bounds the origin violates (at most one per cable).
+        let mut violated = [None; M];
+        for (i, (v, (p, _, nn))) in violated.iter_mut().zip(self.cables.iter()).enumerate() {
+            let (lo, hi) = self.bounds(i);
+            if *nn == zero {
+                continue;
+            } else if *p < lo - tol {
+                *v = self.edge(i, false);
+            } else if *p > hi + tol {
+                *v = self.edge(i, true);
+            }
         }
         // (2) Projections on the violated edge lines: z = a b / ‖a‖² (KKT with one active
         // bound, multiplier −b/‖a‖² > 0).
-        for e in self.violated.iter().flatten() {
+        for e in violated.iter().flatten() {
             let t = e.b / e.nn;
             let z = [e.a[0] * t, e.a[1] * t];
             if self.inside(&z) {
@@ -494,7 +591,7 @@ impl<'a, const M: usize> Poly<'a, M> {
         // ‖z‖² ≤ 0), so p runs over the violated ones only; the cheap multiplier test comes
         // before the inside test.
         let mut found = None;
-        for p in self.violated.iter().flatten() {
+        for p in violated.iter().flatten() {
             let hit = self.for_each_edge(|q| {
                 // Pairs of two violated bounds are visited once.
                 if q.cable == p.cable || (q.b < -tol && q.cable < p.cable) {
@@ -521,16 +618,13 @@ impl<'a, const M: usize> Poly<'a, M> {
     /// The vertex inside the polygon with the smallest `key` (optionally only those whose
     /// multipliers for `-g` are non-negative, within `mu_tol`; one with both strictly
     /// positive is the unique optimum and returned at once), over every pair of edges.
-    fn best_vertex(
-        &self,
-        key: impl Fn(&[f64; 2]) -> f64,
-        kkt: Option<(&[f64; 2], f64)>,
-    ) -> Option<[f64; 2]> {
+    fn best_vertex(&self, key: impl Fn(&[T; 2]) -> T, kkt: Option<(&[T; 2], T)>) -> Option<[T; 2]> {
+        let zero = T::zero();
         let mut edges = [[None; 2]; M];
         for (i, e) in edges.iter_mut().enumerate() {
             *e = [self.edge(i, false), self.edge(i, true)];
         }
-        let mut best: Option<([f64; 2], f64)> = None;
+        let mut best: Option<([T; 2], T)> = None;
         for (i, ei) in edges.iter().enumerate() {
             for p in ei.iter().flatten() {
                 for ej in edges.iter().skip(i + 1) {
@@ -541,7 +635,7 @@ impl<'a, const M: usize> Poly<'a, M> {
                             let det = cross(&p.a, &q.a);
                             let np = q.a[0] * g[1] - g[0] * q.a[1];
                             let nq = g[0] * p.a[1] - p.a[0] * g[1];
-                            let (np, nq, d) = if det < 0.0 {
+                            let (np, nq, d) = if det < zero {
                                 (-np, -nq, -det)
                             } else {
                                 (np, nq, det)
@@ -575,26 +669,97 @@ impl<'a, const M: usize> Poly<'a, M> {
 
     /// The vertex of the polygon minimising `cᵀ z` (ties: the one nearest the origin).
     ///
-    /// An optimal vertex has multipliers `μ ≥ 0` with `c + μ_p a_p + μ_q a_q = 0`; those
-    /// are tested first (cheap), and only such vertices are tested for being inside. Among
-    /// them (several only when c is normal to an edge: a tie) the nearest the origin wins.
-    fn lowest(&self, c: &[f64; 2]) -> Option<[f64; 2]> {
+    /// An optimal vertex has multipliers `μ ≥ 0` with `c + μ_p a_p + μ_q a_q = 0`. By LP
+    /// duality ([`Poly::dual_best`]) the optimum is usually found without visiting vertices;
+    /// otherwise those multipliers are tested first (cheap), and only such vertices are
+    /// tested for being inside. Among them (several only when c is normal to an edge: a
+    /// tie) the nearest the origin wins.
+    fn lowest(&self, c: &[T; 2]) -> Option<[T; 2]> {
         // Relative multiplier tolerance: |c| ≤ √M and the normals have |a| ≤ 1.
-        let mu_tol = 1e-12 * (c[0].abs() + c[1].abs());
+        let mu_tol = T::MULTIPLIER_TOL * (c[0].abs() + c[1].abs());
+        if let Some(z) = self.dual_best(c, mu_tol) {
+            return Some(z);
+        }
         self.best_vertex(|z| dot2(z, z), Some((c, mu_tol)))
             // Rounding only: the lowest vertex that is inside.
             .or_else(|| self.best_vertex(|z| dot2(c, z), None))
+    }
+
+    /// The minimum-sum vertex by LP duality, without a search over vertices: every vertex
+    /// whose multipliers are non-negative (`c + μ_p a_p + μ_q a_q = 0`, a basic solution of
+    /// the dual) bounds the optimum from below by its own `cᵀz = −(μ_p b_p + μ_q b_q)`, and
+    /// the largest such bound is the optimum. For a pair of cables (i, j) only one choice of
+    /// their lower/upper bounds has non-negative multipliers (fixed by the signs of
+    /// `n_j × c`, `n_i × c` and `n_i × n_j`), so the M(M−1)/2 cable pairs are the candidates.
+    /// Returns the best one if both its multipliers are strictly positive (it is then the
+    /// unique optimum) and it is inside; `None` (ties, degeneracy, an empty polygon) leaves
+    /// the case to the vertex search.
+    fn dual_best(&self, c: &[T; 2], mu_tol: T) -> Option<[T; 2]> {
+        let zero = T::zero();
+        // Per cable: n_i × c, and the offsets b of its lower and upper edge lines (NaN where
+        // there is no such line, so that it never wins below).
+        let mut sc = [zero; M];
+        let mut b_lo = [T::NAN; M];
+        let mut b_hi = [T::NAN; M];
+        for ((((s, bl), bh), (p, n, nn)), (lo, hi)) in sc
+            .iter_mut()
+            .zip(b_lo.iter_mut())
+            .zip(b_hi.iter_mut())
+            .zip(self.cables.iter())
+            .zip(self.lo.iter().zip(self.hi.iter()))
+        {
+            *s = cross(n, c);
+            if *nn != zero {
+                *bl = *p - *lo;
+                if hi.is_finite() {
+                    *bh = *hi - *p;
+                }
+            }
+        }
+        // The pair with the largest cᵀz = −(|n_j × c| b_p + |n_i × c| b_q) / |n_i × n_j|,
+        // compared without dividing.
+        let (mut best, mut bn, mut bd) = (None, T::INFINITY, T::one());
+        for i in 0..M {
+            for j in (i + 1)..M {
+                let (Some(ci), Some(cj)) = (self.cables.get(i), self.cables.get(j)) else {
+                    continue;
+                };
+                let x = cross(&ci.1, &cj.1);
+                let (si, sj) = (sc.get(i).copied()?, sc.get(j).copied()?);
+                // μ_p = (n_j × c) / (σ_i x) ≥ 0 and μ_q = −(n_i × c) / (σ_j x) ≥ 0, with
+                // σ = +1 for the upper bound (a = n) and −1 for the lower (a = −n).
+                let up_i = (sj > zero) == (x > zero);
+                let up_j = (si < zero) == (x > zero);
+                let bp = if up_i { b_hi.get(i) } else { b_lo.get(i) };
+                let bq = if up_j { b_hi.get(j) } else { b_lo.get(j) };
+                let (Some(bp), Some(bq)) = (bp, bq) else {
+                    continue;
+                };
+                let (ax, num) = (x.abs(), sj.abs() * *bp + si.abs() * *bq);
+                if num * bd < bn * ax {
+                    (best, bn, bd) = (Some((i, up_i, j, up_j)), num, ax);
+                }
+            }
+        }
+        let (i, up_i, j, up_j) = best?;
+        let (si, sj) = (sc.get(i).copied()?, sc.get(j).copied()?);
+        // Both multipliers strictly positive: the unique optimum.
+        if !(bn.is_finite() && sj.abs() > mu_tol * bd && si.abs() > mu_tol * bd) {
+            return None;
+        }
+        let (z, _) = vertex(&self.edge(i, up_i)?, &self.edge(j, up_j)?)?;
+        self.inside(&z).then_some(z)
     }
 }
 
 /// Intersection of two edge lines, if they are not parallel, with `1 / (a_p × a_q)`.
 #[inline]
-fn vertex(p: &Edge, q: &Edge) -> Option<([f64; 2], f64)> {
+fn vertex<T: Real>(p: &Edge<T>, q: &Edge<T>) -> Option<([T; 2], T)> {
     let det = cross(&p.a, &q.a);
-    if !(det * det > PARALLEL * PARALLEL * p.nn * q.nn) {
+    if !(det * det > T::PARALLEL * T::PARALLEL * p.nn * q.nn) {
         return None;
     }
-    let inv = 1.0 / det;
+    let inv = T::one() / det;
     let z = [
         (p.b * q.a[1] - p.a[1] * q.b) * inv,
         (p.a[0] * q.b - p.b * q.a[0]) * inv,
@@ -604,7 +769,7 @@ fn vertex(p: &Edge, q: &Edge) -> Option<([f64; 2], f64)> {
 
 /// Multipliers `(μ_p, μ_q)` with `μ_p a_p + μ_q a_q = −g` (Cramer, `inv = 1 / (a_p × a_q)`).
 #[inline]
-fn multipliers(p: &Edge, q: &Edge, g: &[f64; 2], inv: f64) -> (f64, f64) {
+fn multipliers<T: Real>(p: &Edge<T>, q: &Edge<T>, g: &[T; 2], inv: T) -> (T, T) {
     (
         (q.a[0] * g[1] - g[0] * q.a[1]) * inv,
         (g[0] * p.a[1] - p.a[0] * g[1]) * inv,
@@ -614,12 +779,13 @@ fn multipliers(p: &Edge, q: &Edge, g: &[f64; 2], inv: f64) -> (f64, f64) {
 /// Visits every Farkas certificate `α + s β ≥ 0` of the polygon (normalised so that its
 /// multipliers sum to 1, hence in tension units), with the cables whose lower and upper
 /// bounds it combines.
-fn certificates<const M: usize>(
-    planes: &[[Plane; 2]; M],
-    mut visit: impl FnMut(f64, f64, CableSet, CableSet),
+fn certificates<T: Real, const M: usize>(
+    planes: &[[Plane<T>; 2]; M],
+    mut visit: impl FnMut(T, T, CableSet, CableSet),
 ) {
+    let zero = T::zero();
     let flat = planes.as_flattened();
-    let add = |p: &Plane, (lo, up): (CableSet, CableSet)| {
+    let add = |p: &Plane<T>, (lo, up): (CableSet, CableSet)| {
         if p.upper {
             (lo, up.with(p.cable))
         } else {
@@ -632,45 +798,74 @@ fn certificates<const M: usize>(
         let (lo, up) = add(p, none);
         visit(p.b0, p.g, lo, up);
     }
-    // Triples (which include antiparallel pairs as a zero cofactor).
-    for (i, p) in flat.iter().enumerate() {
-        if !p.live {
-            continue;
-        }
-        for (j, q) in flat.iter().enumerate().skip(i + 1) {
-            if !q.live || q.cable == p.cable {
-                continue;
+    // Triples (which include antiparallel pairs as a zero cofactor), in the order of the
+    // flat plane list, of three different cables. The normals are ±n_i, so every cofactor
+    // is ± a cross product n_i × n_j of two cables: those are computed once (negation and
+    // the antisymmetry of × are exact, so the values are those of the triple's own crosses).
+    let normal = |i: usize| planes.get(i).map_or([zero; 2], |pl| pl[1].a);
+    let mut xt = [[zero; M]; M];
+    for i in 0..M {
+        for j in (i + 1)..M {
+            let x = cross(&normal(i), &normal(j));
+            if let Some(v) = xt.get_mut(i).and_then(|row| row.get_mut(j)) {
+                *v = x;
             }
-            for r in flat.iter().skip(j + 1) {
-                if !r.live || r.cable == p.cable || r.cable == q.cable {
-                    continue;
-                }
-                let mut y = [cross(&q.a, &r.a), cross(&r.a, &p.a), cross(&p.a, &q.a)];
-                let big = y.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-                if !(big > 0.0) {
-                    continue;
-                }
-                let eps = PARALLEL * big;
-                let sign = if y.iter().all(|v| *v >= -eps) {
-                    1.0
-                } else if y.iter().all(|v| *v <= eps) {
-                    -1.0
-                } else {
-                    continue;
-                };
-                for v in y.iter_mut() {
-                    *v = (sign * *v).max(0.0);
-                }
-                let n = y[0] + y[1] + y[2];
-                let alpha = (y[0] * p.b0 + y[1] * q.b0 + y[2] * r.b0) / n;
-                let beta = (y[0] * p.g + y[1] * q.g + y[2] * r.g) / n;
-                let mut why = none;
-                for (yk, pk) in y.iter().zip([p, q, r]) {
-                    if *yk > 0.0 {
-                        why = add(pk, why);
+            if let Some(v) = xt.get_mut(j).and_then(|row| row.get_mut(i)) {
+                *v = -x;
+            }
+        }
+    }
+    // `a_p × a_q` for the planes (cable i, upper ui) and (cable j, upper uj): a lower bound's
+    // normal is −n.
+    let x = |i: usize, ui: bool, j: usize, uj: bool| {
+        let v = xt
+            .get(i)
+            .and_then(|row| row.get(j))
+            .copied()
+            .unwrap_or(zero);
+        if ui == uj { v } else { -v }
+    };
+    let plane = |c: usize, u: usize| planes.get(c).and_then(|pl| pl.get(u)).filter(|p| p.live);
+    for ci in 0..M {
+        for ui in 0..2 {
+            let Some(p) = plane(ci, ui) else { continue };
+            for cj in (ci + 1)..M {
+                for uj in 0..2 {
+                    let Some(q) = plane(cj, uj) else { continue };
+                    let y2 = x(ci, p.upper, cj, q.upper);
+                    for ck in (cj + 1)..M {
+                        for uk in 0..2 {
+                            let Some(r) = plane(ck, uk) else { continue };
+                            let mut y =
+                                [x(cj, q.upper, ck, r.upper), x(ck, r.upper, ci, p.upper), y2];
+                            let big = y.iter().fold(zero, |m, v| m.fmax(v.abs()));
+                            if !(big > zero) {
+                                continue;
+                            }
+                            let eps = T::PARALLEL * big;
+                            let sign = if y.iter().all(|v| *v >= -eps) {
+                                T::one()
+                            } else if y.iter().all(|v| *v <= eps) {
+                                -T::one()
+                            } else {
+                                continue;
+                            };
+                            for v in y.iter_mut() {
+                                *v = (sign * *v).fmax(zero);
+                            }
+                            let n = y[0] + y[1] + y[2];
+                            let alpha = (y[0] * p.b0 + y[1] * q.b0 + y[2] * r.b0) / n;
+                            let beta = (y[0] * p.g + y[1] * q.g + y[2] * r.g) / n;
+                            let mut why = none;
+                            for (yk, pk) in y.iter().zip([p, q, r]) {
+                                if *yk > zero {
+                                    why = add(pk, why);
+                                }
+                            }
+                            visit(alpha, beta, why.0, why.1);
+                        }
                     }
                 }
-                visit(alpha, beta, why.0, why.1);
             }
         }
     }
@@ -684,12 +879,12 @@ fn method(objective: Objective) -> Method {
 }
 
 /// Solves at scale `s` on a polygon known (or expected) to be non-empty.
-fn solve_at<const M: usize>(
-    kp: &KernelPlane<M>,
-    bounds: &Bounds<M>,
-    s: f64,
+fn solve_at<T: Real, const M: usize>(
+    kp: &KernelPlane<M, T>,
+    bounds: &Bounds<M, T>,
+    s: T,
     objective: Objective,
-) -> Result<Solution<M>, SolveError> {
+) -> Result<Solution<M, T>, SolveError> {
     match kp.optimize(bounds, s, objective, kp.tol)? {
         Some(z) => finish(kp.point(s, z), bounds, kp.tol, method(objective), s),
         None => Err(kp.conflict(&kp.planes(bounds, s)?, s).into()),
@@ -697,32 +892,85 @@ fn solve_at<const M: usize>(
 }
 
 /// Solves an m = n + 2 problem for the full wrench.
-pub fn solve<const N: usize, const M: usize>(
-    structure: &SMatrix<f64, N, M>,
-    wrench: &SVector<f64, N>,
-    bounds: &Bounds<M>,
+pub fn solve<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
     objective: Objective,
-) -> Result<Solution<M>, SolveError> {
+) -> Result<Solution<M, T>, SolveError> {
     let kp = KernelPlane::new(structure, wrench, bounds)?;
-    solve_at(&kp, bounds, 1.0, objective)
+    solve_at(&kp, bounds, T::one(), objective)
 }
 
 /// Solves an m = n + 2 problem with force scaling: the largest feasible `s·w`, `s ∈ [0, 1]`.
-pub fn solve_scaled<const N: usize, const M: usize>(
-    structure: &SMatrix<f64, N, M>,
-    wrench: &SVector<f64, N>,
-    bounds: &Bounds<M>,
+pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
     objective: Objective,
-) -> Result<Solution<M>, SolveError> {
+) -> Result<Solution<M, T>, SolveError> {
     let kp = KernelPlane::new(structure, wrench, bounds)?;
-    // Fast path: the full wrench is feasible.
-    if let Ok(Some(z)) = kp.optimize(bounds, 1.0, objective, kp.tol) {
-        return finish(kp.point(1.0, z), bounds, kp.tol, method(objective), 1.0);
+    if let Some(sol) = full(&kp, bounds, objective) {
+        return sol;
     }
-    let s = kp.max_scale(bounds)?;
+    scale_down(&kp, bounds, objective)
+}
+
+/// Like [`solve_scaled`], for `base + s·w` ([`super::solve_scaled_on`]).
+pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    base: &SVector<T, N>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
+    objective: Objective,
+) -> Result<Solution<M, T>, SolveError> {
+    // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding).
+    if let Some(sol) = full(
+        &KernelPlane::new(structure, &(base + wrench), bounds)?,
+        bounds,
+        objective,
+    ) {
+        return sol;
+    }
+    let kp = KernelPlane::new_on(structure, wrench, bounds, Some(base))?;
+    scale_down(&kp, bounds, objective)
+}
+
+/// The solution at s = 1, if the optimiser finds a point (`finish` may still reject it).
+fn full<T: Real, const M: usize>(
+    kp: &KernelPlane<M, T>,
+    bounds: &Bounds<M, T>,
+    objective: Objective,
+) -> Option<Result<Solution<M, T>, SolveError>> {
+    let one = T::one();
+    match kp.optimize(bounds, one, objective, kp.tol) {
+        Ok(Some(z)) => Some(finish(
+            kp.point(one, z),
+            bounds,
+            kp.tol,
+            method(objective),
+            one,
+        )),
+        _ => None,
+    }
+}
+
+/// The largest feasible s (the full wrench being out of reach) and the tensions there.
+fn scale_down<T: Real, const M: usize>(
+    kp: &KernelPlane<M, T>,
+    bounds: &Bounds<M, T>,
+    objective: Objective,
+) -> Result<Solution<M, T>, SolveError> {
+    let range = kp.scale_range(bounds);
+    let s = range.largest()?;
+    if kp.base.is_some()
+        && let Some(e) = range.excludes_zero()
+    {
+        return Err(e);
+    }
     // At the largest s the polygon has shrunk to a point or a segment; allow a little more
     // slack than usual for the rounding in s before declaring it borderline.
-    for tol in [kp.tol, 1e2 * kp.tol] {
+    for tol in [kp.tol, T::of(1e2) * kp.tol] {
         if let Some(z) = kp.optimize(bounds, s, objective, tol)? {
             return finish(kp.point(s, z), bounds, tol, method(objective), s);
         }

@@ -177,3 +177,161 @@ fn line_infeasible_reports_reason() -> Result<(), SolveError> {
     ));
     Ok(())
 }
+
+/// A deterministic stream of numbers in [0, 1) (xorshift), for sweeps without a dependency.
+struct Stream(u64);
+
+impl Stream {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The base-load force scaling against its definition: `base + s·w` is held with the largest
+/// s (a little more is infeasible, a little less feasible), the base itself is not scaled,
+/// and an unholdable base is an error.
+#[test]
+fn scaling_on_a_base_load_is_exact() -> Result<(), SolveError> {
+    let b4 = Bounds::<4>::uniform(5.0, 87.0)?;
+    let b3 = Bounds::<3>::uniform(2.0, 60.0)?;
+    let mut r = Stream(0x2545_f491_4f6c_dd1d);
+    let (mut scaled, mut checked) = (0, 0);
+    for _ in 0..400 {
+        let (x, y) = (0.4 * r.next() - 0.2, 0.3 * r.next() - 0.15);
+        let base = Vector2::new(0.0, 40.0 * r.next() - 20.0);
+        let a = core::f64::consts::TAU * r.next();
+        let push = Vector2::new(a.cos(), a.sin()) * (600.0 * r.next());
+        let w4 = sophia4_w(x, y);
+        let w3 = sophia3_w(x, y);
+        for obj in [Objective::MinNorm, Objective::MinSum] {
+            let cases = [
+                (
+                    check_on(&w4, &base, &push, &b4, obj),
+                    solve(&w4, &base, &b4, obj).is_ok(),
+                ),
+                (
+                    check_on(&w3, &base, &push, &b3, obj),
+                    solve(&w3, &base, &b3, obj).is_ok(),
+                ),
+            ];
+            for (res, base_holds) in cases {
+                match res {
+                    Ok(s) => {
+                        assert!(base_holds, "a result although the base cannot be held");
+                        checked += 1;
+                        if s < 1.0 {
+                            scaled += 1;
+                        }
+                    }
+                    Err(e) => assert!(!base_holds, "base holdable, yet {e}"),
+                }
+            }
+        }
+    }
+    assert!(
+        checked > 1000 && scaled > 300,
+        "{checked} checked, {scaled} scaled"
+    );
+    Ok(())
+}
+
+/// `solve_scaled_on` for one case: the residual and bounds of its result, and that s is the
+/// largest by probing 1e-6 above and below; returns s.
+fn check_on<const M: usize>(
+    w: &SMatrix<f64, 2, M>,
+    base: &Vector2<f64>,
+    push: &Vector2<f64>,
+    b: &Bounds<M>,
+    obj: Objective,
+) -> Result<f64, SolveError> {
+    let sol = solve_scaled_on(w, base, push, b, obj)?;
+    let s = sol.scale;
+    assert!((0.0..=1.0).contains(&s));
+    let target = base + push * s;
+    let res = (w * sol.tensions - target).norm();
+    assert!(res <= 1e-9 * (1.0 + target.norm()), "residual {res}");
+    for ((t, lo), hi) in sol.tensions.iter().zip(b.min.iter()).zip(b.max.iter()) {
+        assert!(t >= lo && t <= hi);
+    }
+    if s == 1.0 {
+        assert_eq!(
+            Ok(sol.tensions),
+            solve(w, &(base + push), b, obj).map(|x| x.tensions),
+            "the full request is solved as `solve` does"
+        );
+    } else {
+        let d = 1e-6 * (1.0 + s);
+        assert!(
+            solve(w, &(base + push * (s + d)), b, obj).is_err(),
+            "s = {s} is not the largest"
+        );
+        if s > d {
+            assert!(
+                solve(w, &(base + push * (s - d)), b, obj).is_ok(),
+                "s = {s}: a little less is not feasible"
+            );
+        }
+    }
+    Ok(s)
+}
+
+/// The f32 solvers against the f64 ones over the Sophia-4 and Sophia-3 workspaces: the same
+/// verdict wherever the f64 problem is clear of the feasibility boundary by more than the
+/// f32 tolerance, tensions within twice the f32 solver's feasibility tolerance (`FEAS_TOL`
+/// = 1e-4 relative: 17 mN at f_max = 87 N), and the same force-scaling factor within 1e-4.
+#[test]
+fn f32_solvers_agree_with_f64() -> Result<(), SolveError> {
+    fn to32<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> SMatrix<f32, R, C> {
+        m.map(|v| v as f32)
+    }
+    let mut r = Stream(0x9e37_79b9_7f4a_7c15);
+    let (mut compared, mut scaled) = (0, 0);
+    for _ in 0..2000 {
+        let (x, y) = (0.5 * r.next() - 0.25, 0.4 * r.next() - 0.2);
+        let a = core::f64::consts::TAU * r.next();
+        let f = Vector2::new(a.cos(), a.sin()) * (150.0 * r.next());
+        let b = Bounds::<4>::uniform(5.0, 87.0)?;
+        let b32 = b.cast::<f32>()?;
+        let w = sophia4_w(x, y);
+        for obj in [Objective::MinNorm, Objective::MinSum] {
+            let (w32, f32) = (to32(&w), to32(&f));
+            let r64 = solve_scaled(&w, &f, &b, obj);
+            let r32 = solve_scaled(&w32, &f32, &b32, obj);
+            match (r64, r32) {
+                (Ok(s64), Ok(s32)) => {
+                    compared += 1;
+                    if s64.scale < 1.0 {
+                        scaled += 1;
+                    }
+                    let dt = s64
+                        .tensions
+                        .iter()
+                        .zip(s32.tensions.iter())
+                        .fold(0.0_f64, |m, (a, b)| m.max((a - f64::from(*b)).abs()));
+                    // A cable within the f32 solver's tolerance of a bound is set onto it in
+                    // f32 and may not be in f64 (f64's tolerance is 1e7 times finer); the
+                    // rounding of W and w to f32 moves the tensions by ≈ 1e-4 N more.
+                    let tol = 2.0 * f64::from(polygon::KernelPlane::new(&w32, &f32, &b32)?.tol);
+                    assert!(dt <= tol, "({x}, {y}) {f:?} {obj:?}: tensions {dt} N apart");
+                    assert!((s64.scale - f64::from(s32.scale)).abs() <= 1e-4);
+                }
+                (Err(_), Err(_)) => {}
+                (r64, r32) => {
+                    // Only on the boundary: the f64 verdict flips within the f32 tolerance.
+                    let near = [0.9999, 1.0001]
+                        .iter()
+                        .any(|k| solve_scaled(&w, &(f * *k), &b, obj).is_ok() != r64.is_ok());
+                    assert!(near, "({x}, {y}) {f:?} {obj:?}: f64 {r64:?}, f32 {r32:?}");
+                }
+            }
+        }
+    }
+    assert!(
+        compared > 3000 && scaled > 300,
+        "{compared} compared, {scaled} scaled"
+    );
+    Ok(())
+}

@@ -7,9 +7,9 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow, bail};
+use iceoryx2::node::NodeView;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 
 use super::msg::{CommandMsg, ControlMsg, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
@@ -97,7 +97,17 @@ impl Bus {
         set_log_level(LogLevel::Error);
         let name =
             NodeName::new(&format!("cdpr-{role}")).map_err(|e| anyhow!("node name: {e:?}"))?;
+        // iceoryx2 cleans "dead" nodes by itself when a node is created or destroyed and
+        // when a service is opened, with no settle time: a node of a parallel session that
+        // is being created at that instant looks dead, and its live connections get torn
+        // down (seen: a logger stopped receiving the plant mid-run). The session cleans
+        // stale nodes itself, safely, at its start (`clean_dead_nodes`).
+        let mut config = Config::global_config().clone();
+        config.global.node.cleanup_dead_nodes_on_creation = false;
+        config.global.node.cleanup_dead_nodes_on_destruction = false;
+        config.global.service.cleanup_dead_nodes_on_open = false;
         let node = NodeBuilder::new()
+            .config(&config)
             .name(&name)
             .create::<ipc::Service>()
             .map_err(|e| anyhow!("cannot create the iceoryx2 node for {role}: {e:?}"))?;

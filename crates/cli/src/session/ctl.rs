@@ -13,7 +13,8 @@ use tension::device::Model;
 
 use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
 use super::msg::{
-    CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, pad,
+    CommandMsg, ControlMsg, Invalid, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, StatusMsg,
+    TargetMsg, pad,
 };
 use super::{Mode, RoleArgs};
 
@@ -81,6 +82,8 @@ where
 
     let max_counts = (1e3 / d.winch.length_per_count()) as i64;
     let mut last_sensor: Option<u64> = None;
+    let mut good: Option<([i64; MAX_CABLES], u32)> = None;
+    let mut refused: Option<SVector<f64, N>> = None;
     let mut last_target_seq: Option<u64> = None;
     let mut pending_targets: Vec<TargetMsg> = Vec::new();
     let mut hmi_done = false;
@@ -138,12 +141,33 @@ where
             continue;
         };
         last_msg = Instant::now();
-        if let Err(e) = s.validate(M, last_sensor, max_counts) {
-            rejected += 1;
-            eprintln!("controller: rejected a sensor message: {e}");
-            continue;
+        // An invalid reading that is not a repeat still makes a period, with the last good
+        // counts and no fresh encoder seq: the low level's stale-encoder surveillance then
+        // latches a fault, and commands and status keep flowing (docs/RELIABILITY.md).
+        match s.validate(M, last_sensor, max_counts) {
+            Ok(()) => good = Some((s.encoder_counts, s.seq as u32)),
+            Err(e) => {
+                rejected += 1;
+                if rejected <= 5 {
+                    eprintln!(
+                        "controller: t = {:.3} s: rejected a sensor message: {e}",
+                        s.t_ns as f64 * 1e-9
+                    );
+                }
+                if matches!(e, Invalid::Stale(..)) {
+                    continue;
+                }
+            }
+        }
+        if last_sensor.is_none() {
+            // The HMI answers status, which starts with the plant: its silence counts from
+            // the first period, not from its first (history) message.
+            last_hmi = Instant::now();
         }
         last_sensor = Some(s.seq);
+        let Some((counts, encoder_seq)) = good else {
+            continue;
+        };
         // Lockstep: at HMI boundaries wait for the HMI's message for this step.
         if args.mode == Mode::Lockstep && s.seq.is_multiple_of(args.hmi_div) && !hmi_done {
             let wait_start = Instant::now();
@@ -181,7 +205,19 @@ where
                     _ => request,
                 };
                 let tq = SVector::<f64, N>::from_iterator(t.target.iter().copied().take(N));
-                if t.movement != movement || tq != target {
+                let inside =
+                    (0..N).all(|i| tq[i] >= cfg.workspace_min[i] && tq[i] <= cfg.workspace_max[i]);
+                if !inside {
+                    rejected += 1;
+                    if refused.replace(tq) != Some(tq) {
+                        eprintln!(
+                            "controller: t = {:.3} s: refused an HMI target outside the workspace: {:?}; keeping {:?}",
+                            s.t_ns as f64 * 1e-9,
+                            tq.as_slice(),
+                            target.as_slice()
+                        );
+                    }
+                } else if t.movement != movement || tq != target {
                     movement = t.movement;
                     target = tq;
                     let from = lowl.pose();
@@ -214,8 +250,8 @@ where
             high_cmd = h.command;
         }
         let input = Input::<N, M> {
-            encoder_counts: std::array::from_fn(|i| s.encoder_counts.get(i).copied().unwrap_or(0)),
-            encoder_seq: s.seq as u32,
+            encoder_counts: std::array::from_fn(|i| counts.get(i).copied().unwrap_or(0)),
+            encoder_seq,
             command: high_cmd,
             estop: false,
             request,

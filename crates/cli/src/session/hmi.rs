@@ -13,7 +13,7 @@ use iceoryx2::port::update_connections::UpdateConnections;
 
 use super::bus::{Bus, TOPICS, drain, send};
 use super::msg::{ControlMsg, MAX_DOF, StatusMsg, TargetMsg, pad, state_name};
-use super::{Mode, RoleArgs};
+use super::{InjectKind, Mode, RoleArgs};
 use tension::device::Workspace;
 
 /// Time a reach may take beyond the patient's reach and dwell times before it is skipped (s).
@@ -63,13 +63,50 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     let mut last_draw = Instant::now();
     let mut done = false;
     let mut last_seen = Instant::now();
+    // Fault injection (`--inject target-outside@T`, tests only): from T on the HMI commands
+    // a target outside the workspace box — beyond its upper edge in the first coordinate by
+    // a quarter of the box, in the middle of the others.
+    let outside_from = args
+        .inject
+        .iter()
+        .filter(|f| f.kind == InjectKind::TargetOutside)
+        .map(|f| f.at)
+        .reduce(f64::min);
+    let outside: Vec<f64> = {
+        let (lo, hi, _, _) = cdpr::rig::limits(d);
+        lo.iter()
+            .zip(hi.iter())
+            .enumerate()
+            .take(dof)
+            .map(|(i, (a, b))| {
+                if i == 0 {
+                    b + 0.25 * (b - a)
+                } else {
+                    0.5 * (a + b)
+                }
+            })
+            .collect()
+    };
+    let injecting = std::cell::Cell::new(false);
+    if let Some(at) = outside_from {
+        eprintln!("hmi: FAULT INJECTION (test use only): target-outside@{at}");
+    }
     let publish = |seq: &mut u64, for_step: u64, movement: usize, done: bool| -> Result<()> {
         *seq += 1;
-        let target = targets
+        let mut target = targets
             .get(movement)
             .or(targets.last())
             .cloned()
             .unwrap_or_else(|| scenario.start.clone());
+        if outside_from.is_some_and(|at| for_step as f64 * dt + 1e-9 >= at) {
+            if !injecting.replace(true) {
+                eprintln!(
+                    "hmi: t = {:.3} s: injecting target-outside: commanding {outside:?} (outside the workspace)",
+                    for_step as f64 * dt
+                );
+            }
+            target = outside.clone();
+        }
         send(
             &out,
             TargetMsg {

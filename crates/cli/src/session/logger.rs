@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
+use iceoryx2::port::update_connections::UpdateConnections;
 use serde_json::{Value, json};
 
 use super::bus::{Bus, TOPICS, drain, send};
@@ -81,8 +82,8 @@ impl McapLog {
         }
         let file =
             File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        let mut writer =
-            mcap::Writer::new(BufWriter::new(file)).map_err(|e| anyhow!("mcap: {e}"))?;
+        let mut writer = mcap::Writer::new(BufWriter::new(file))
+            .map_err(|e| anyhow::Error::new(e).context("mcap"))?;
         let schemas: [(&str, Value); 6] = [
             ("cdpr.SensorMsg", SensorMsg::schema()),
             ("cdpr.TruthMsg", TruthMsg::schema()),
@@ -96,10 +97,10 @@ impl McapLog {
             let data = serde_json::to_vec(schema)?;
             let sid = writer
                 .add_schema(name, "jsonschema", &data)
-                .map_err(|e| anyhow!("mcap schema: {e}"))?;
+                .map_err(|e| anyhow::Error::new(e).context("mcap schema"))?;
             let cid = writer
                 .add_channel(sid, topic, "json", &BTreeMap::new())
-                .map_err(|e| anyhow!("mcap channel: {e}"))?;
+                .map_err(|e| anyhow::Error::new(e).context("mcap channel"))?;
             channels.push(cid);
         }
         Ok(Self {
@@ -125,7 +126,7 @@ impl McapLog {
         };
         self.writer
             .write_to_known_channel(&header, body)
-            .map_err(|e| anyhow!("mcap write: {e}"))?;
+            .map_err(|e| anyhow::Error::new(e).context("mcap write"))?;
         self.written += 1;
         Ok(())
     }
@@ -137,14 +138,14 @@ impl McapLog {
                 name: name.to_string(),
                 metadata: map,
             })
-            .map_err(|e| anyhow!("mcap metadata: {e}"))
+            .map_err(|e| anyhow::Error::new(e).context("mcap metadata"))
     }
 
     /// Writes the summary and closes the file.
     pub fn finish(mut self) -> Result<u64> {
         self.writer
             .finish()
-            .map_err(|e| anyhow!("mcap finish: {e}"))?;
+            .map_err(|e| anyhow::Error::new(e).context("mcap finish"))?;
         Ok(self.written)
     }
 }
@@ -216,6 +217,11 @@ pub fn session_metadata(role: &super::RoleArgs) -> Result<BTreeMap<String, Strin
     );
     m.insert("f_max_n".into(), s.device.tension.f_max.to_string());
     m.insert("targets".into(), serde_json::to_string(&s.targets)?);
+    if !role.inject.is_empty() {
+        // A log with injected faults says so (tests only; never in a normal session).
+        let list: Vec<String> = role.inject.iter().map(ToString::to_string).collect();
+        m.insert("fault_injection".into(), list.join(" "));
+    }
     Ok(m)
 }
 
@@ -234,23 +240,38 @@ pub struct LoggerArgs {
 /// Runs the logger until told to stop (or until the session goes silent).
 pub fn run(args: &LoggerArgs) -> Result<()> {
     let bus = Bus::new(&args.prefix, "logger")?;
+    // The progress publisher first, with a first (empty) report in its history: the session
+    // starts the plant once the logger's subscribers exist, so a lockstep plant then always
+    // knows there is a logger to wait for, even when the logger is slow to get going (a
+    // plant that has heard nothing runs free, and a starved logger then loses messages).
+    let progress = bus.publisher::<ProgressMsg>(TOPICS[6])?;
+    send(
+        &progress,
+        ProgressMsg {
+            seq: 1,
+            received: [0; 5],
+        },
+    )?;
     let sensors = bus.subscriber::<SensorMsg>(TOPICS[0])?;
     let truth = bus.subscriber::<TruthMsg>(TOPICS[1])?;
     let command = bus.subscriber::<CommandMsg>(TOPICS[2])?;
     let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
     let target = bus.subscriber::<TargetMsg>(TOPICS[4])?;
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
-    let progress = bus.publisher::<ProgressMsg>(TOPICS[6])?;
     let mut received = [0u64; 5];
     let mut published = [0u64; 5];
-    let mut progress_seq = 0u64;
+    let mut progress_seq = 1u64;
     let mut last_progress = Instant::now();
-    let mut log = McapLog::create(&args.out)?;
-    log.metadata(METADATA_NAME, args.metadata.clone())?;
+    let mut log = McapLog::create(&args.out).map_err(|e| write_failed(e, &args.out, 0, 0))?;
+    log.metadata(METADATA_NAME, args.metadata.clone())
+        .map_err(|e| write_failed(e, &args.out, 0, 0))?;
     let mut pending: BTreeMap<(u64, usize, u64), Vec<u8>> = BTreeMap::new();
     let mut newest: u64 = 0;
-    let mut last_seq: HashMap<usize, u64> = HashMap::new();
+    // The per-period topics count from step 1: a first message after 1 is a loss too.
+    let mut last_seq: HashMap<usize, u64> = (0..4).map(|topic| (topic, 0)).collect();
     let mut gaps: u64 = 0;
+    let mut lost = [0u64; 5];
+    let mut gap_reports = 0u32;
     let mut last_activity = Instant::now();
     let scene_every = 1_000_000_000 / SCENE_HZ;
     let mut next_scene = 0u64;
@@ -267,7 +288,24 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
                 && seq > prev + 1
                 && topic != 4
             {
-                gaps += seq - prev - 1;
+                // Safe overflow drops the oldest samples of a full subscriber buffer: the
+                // loss is counted, reported here and recorded in the log's metadata.
+                let n = seq - prev - 1;
+                gaps += n;
+                if let Some(l) = lost.get_mut(topic) {
+                    *l += n;
+                }
+                gap_reports += 1;
+                if gap_reports <= 10 {
+                    eprintln!(
+                        "logger: t = {:.3} s: {n} message(s) lost on {} (seq {} to {}): never received (its subscriber buffer of {} overflowed: the logger fell behind)",
+                        t as f64 * 1e-9,
+                        LOG_TOPICS.get(topic).copied().unwrap_or("?"),
+                        prev + 1,
+                        seq - 1,
+                        super::bus::BUFFER
+                    );
+                }
             }
             if let Some(r) = received.get_mut(topic) {
                 *r = (*r).max(seq);
@@ -310,7 +348,8 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
                 break;
             }
             let ((t, topic, _), body) = entry.remove_entry();
-            log.write(topic, t, &body)?;
+            log.write(topic, t, &body)
+                .map_err(|e| write_failed(e, &args.out, t, log.written))?;
         }
         // Report progress when it changed (at most every 2 ms while busy), so writers that
         // wait for the logger before exiting see their last message acknowledged.
@@ -337,16 +376,46 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
                 );
                 break;
             }
+            // Deliver the first report (history) to a plant that subscribed after it.
+            let _ = progress.update_connections();
             std::thread::sleep(Duration::from_micros(500));
         }
     }
     for ((t, topic, _), body) in std::mem::take(&mut pending) {
-        log.write(topic, t, &body)?;
+        log.write(topic, t, &body)
+            .map_err(|e| write_failed(e, &args.out, t, log.written))?;
     }
-    let n = log.finish()?;
+    // What the logger itself lost, for anyone who reads the log later.
+    let mut m = BTreeMap::new();
+    m.insert("written".to_string(), log.written.to_string());
+    m.insert("lost_to_overflow".to_string(), gaps.to_string());
+    for (topic, n) in LOG_TOPICS.iter().zip(lost) {
+        m.insert(format!("lost{topic}"), n.to_string());
+    }
+    let (written, end) = (log.written, newest);
+    log.metadata(LOGGER_METADATA_NAME, m)
+        .and_then(|()| log.finish())
+        .map_err(|e| write_failed(e, &args.out, end, written))?;
     eprintln!(
-        "logger: wrote {n} messages to {} ({gaps} lost to buffer overflow)",
+        "logger: wrote {written} messages to {} ({gaps} lost to buffer overflow)",
         args.out.display()
     );
+    if gaps > 0 {
+        anyhow::bail!(
+            "logger: {gaps} messages were lost to subscriber buffer overflow (the logger fell behind); the log has gaps"
+        );
+    }
     Ok(())
+}
+
+/// Name of the MCAP metadata record in which the logger states its own losses.
+pub const LOGGER_METADATA_NAME: &str = "cdpr.logger";
+
+/// The error of a failed write (a full disk, usually), with where the log ends.
+fn write_failed(e: anyhow::Error, out: &Path, t_ns: u64, written: u64) -> anyhow::Error {
+    anyhow!(
+        "logger: cannot write {} at t = {:.3} s simulated after {written} messages ({e:#}); the log ends there, possibly mid-chunk (its last records may be lost), and control goes on without it",
+        out.display(),
+        t_ns as f64 * 1e-9
+    )
 }

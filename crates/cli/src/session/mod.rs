@@ -93,6 +93,103 @@ pub struct RoleArgs {
     /// realtime, 30 s in lockstep (where a busy machine only slows a run down).
     #[arg(long)]
     pub peer_timeout: Option<f64>,
+    /// Fault injection, for the reliability tests only (docs/RELIABILITY.md); hidden from
+    /// `--help`. `KIND@T[:N]` from simulated time `T` (s) on: plant `nan-tension`,
+    /// `absurd-counts`, `encoder-jump` (cable 1 by `N` counts, default 1000); HMI
+    /// `target-outside`. Repeatable; the session passes it to every role.
+    #[arg(long = "inject", hide = true, value_parser = parse_injection)]
+    pub inject: Vec<Injection>,
+}
+
+/// A fault to inject (see `--inject`); each role applies the kinds it owns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Injection {
+    /// What goes wrong.
+    pub kind: InjectKind,
+    /// From this simulated time on (s).
+    pub at: f64,
+    /// The size, where the kind has one (encoder-jump: counts).
+    pub amount: i64,
+}
+
+/// The faults `--inject` knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InjectKind {
+    /// Plant: the sensor message's tension fields are NaN (a broken force-sensor driver).
+    NanTension,
+    /// Plant: the encoder counts are absurd (`i64::MAX`, `i64::MIN`: a broken encoder bus).
+    AbsurdCounts,
+    /// Plant: cable 1's encoder jumps by `amount` counts and stays offset (a slipped or
+    /// miscounting encoder).
+    EncoderJump,
+    /// HMI: the target is outside the device's workspace (a faulty HMI).
+    TargetOutside,
+}
+
+impl InjectKind {
+    /// The name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            InjectKind::NanTension => "nan-tension",
+            InjectKind::AbsurdCounts => "absurd-counts",
+            InjectKind::EncoderJump => "encoder-jump",
+            InjectKind::TargetOutside => "target-outside",
+        }
+    }
+}
+
+impl std::fmt::Display for Injection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}@{}", self.kind.name(), self.at)?;
+        if self.kind == InjectKind::EncoderJump {
+            write!(f, ":{}", self.amount)?;
+        }
+        Ok(())
+    }
+}
+
+/// Parses `KIND@T[:N]`.
+pub fn parse_injection(s: &str) -> Result<Injection, String> {
+    let kinds = [
+        InjectKind::NanTension,
+        InjectKind::AbsurdCounts,
+        InjectKind::EncoderJump,
+        InjectKind::TargetOutside,
+    ];
+    let (name, rest) = s
+        .split_once('@')
+        .ok_or_else(|| format!("`{s}`: expected KIND@T[:N], e.g. encoder-jump@1.0:1000"))?;
+    let kind = kinds
+        .into_iter()
+        .find(|k| k.name() == name)
+        .ok_or_else(|| {
+            format!(
+                "`{name}` is not a fault to inject; known: {}",
+                kinds.map(InjectKind::name).join(", ")
+            )
+        })?;
+    let (at, amount) = match rest.split_once(':') {
+        Some((t, n)) => (t, Some(n)),
+        None => (rest, None),
+    };
+    let at: f64 = at
+        .parse()
+        .map_err(|_| format!("`{at}` is not a time in s"))?;
+    if !(at.is_finite() && (0.0..=86_400.0).contains(&at)) {
+        return Err(format!(
+            "injection time {at} s is out of range; allowed: [0, 86400] s"
+        ));
+    }
+    let amount = match (amount, kind) {
+        (None, _) => 1000,
+        (Some(n), InjectKind::EncoderJump) => n
+            .parse::<i64>()
+            .ok()
+            .filter(|n| n.unsigned_abs() <= 1 << 40)
+            .ok_or_else(|| format!("`{n}` is not a count in [-2^40, 2^40]"))?,
+        (Some(_), k) => return Err(format!("`{}` takes no amount", k.name())),
+    };
+    Ok(Injection { kind, at, amount })
 }
 
 impl RoleArgs {

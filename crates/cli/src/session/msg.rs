@@ -283,8 +283,13 @@ impl SensorMsg {
 }
 
 impl CommandMsg {
-    /// Checks a command for `cables` cables with rated torque `rated` (N·m).
+    /// Checks a command for `cables` cables with rated torque `rated` (N·m). A `rated` that
+    /// is NaN, infinite or negative refuses every command (fail-safe: found by the
+    /// `ipc_messages` fuzz target, a NaN limit used to let any finite torque through).
     pub fn validate(&self, cables: usize, last: Option<u64>, rated: f64) -> Result<(), Invalid> {
+        if !rated.is_finite() || rated < 0.0 {
+            return Err(Invalid::Range("rated torque", rated.to_string()));
+        }
         fresh(self.seq, last)?;
         if self.cables as usize != cables {
             return Err(Invalid::Range("cables", self.cables.to_string()));
@@ -457,4 +462,76 @@ pub fn pad<const K: usize>(v: &[f64]) -> [f64; K] {
         *d = *s;
     }
     a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn command(torque: f64) -> CommandMsg {
+        CommandMsg {
+            seq: 1,
+            t_ns: 0,
+            echo_ns: 0,
+            cables: 4,
+            motor_torque: [torque; MAX_CABLES],
+            slider_position: 0.0,
+            enabled: true,
+        }
+    }
+
+    /// Regression (fuzz/fuzz_targets/ipc_messages.rs): with a NaN rated torque every
+    /// `|t| > rated` test was false, so any finite torque was accepted.
+    #[test]
+    fn a_bad_rated_torque_refuses_every_command() {
+        for rated in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0] {
+            for t in [0.0, 0.15, 1e300] {
+                assert!(
+                    command(t).validate(4, None, rated).is_err(),
+                    "torque {t} accepted with rated {rated}"
+                );
+            }
+        }
+        assert!(command(0.15).validate(4, None, 0.3).is_ok());
+        assert!(command(0.31).validate(4, None, 0.3).is_err());
+        assert!(command(f64::NAN).validate(4, None, 0.3).is_err());
+    }
+
+    #[test]
+    fn every_validation_refuses_stale_and_foreign_messages() {
+        assert_eq!(
+            command(0.1).validate(4, Some(1), 0.3),
+            Err(Invalid::Stale(1, 1))
+        );
+        assert!(command(0.1).validate(3, None, 0.3).is_err());
+        let target = TargetMsg {
+            seq: 5,
+            for_step: 0,
+            t_ns: 0,
+            movement: 0,
+            dof: 2,
+            target: [0.0; MAX_DOF],
+            request: 0,
+            done: false,
+            strength: 0.5,
+        };
+        assert!(target.validate(2, Some(4)).is_ok());
+        assert!(target.validate(2, Some(5)).is_err());
+        assert!(
+            TargetMsg {
+                strength: f64::NAN,
+                ..target
+            }
+            .validate(2, None)
+            .is_err()
+        );
+        assert!(
+            TargetMsg {
+                request: 4,
+                ..target
+            }
+            .validate(2, None)
+            .is_err()
+        );
+    }
 }

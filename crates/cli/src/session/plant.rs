@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow};
 use cdpr_core::CableRobot;
+use iceoryx2::prelude::*;
 use sim::{AnyPlant, Plant};
 use tension::device::Model;
 
@@ -17,11 +18,16 @@ use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
 use super::msg::{
     CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad,
 };
-use super::{Mode, RoleArgs};
+use super::{InjectKind, Injection, Mode, RoleArgs};
 
 /// Silence after which the plant declares the controller lost and its drives hold the safe
 /// state (realtime): 50 ms, i.e. 50 periods at 1 kHz.
 const LOST_AFTER_S: f64 = 0.05;
+
+/// Lateness of the plant's own loop beyond which it counts as stalled and skips ahead
+/// (realtime): 20 ms, well under [`LOST_AFTER_S`], so catching up never looks like a lost
+/// controller.
+const STALL_S: f64 = 0.02;
 
 /// Round-trip histogram: 1 µs bins up to 20 ms, fixed memory.
 pub struct Histogram {
@@ -78,6 +84,39 @@ impl Default for Histogram {
     }
 }
 
+/// Applies the plant's fault injections due at simulated time `t` (s) to a reading: what a
+/// broken sensor, encoder or driver would send (`--inject`, docs/RELIABILITY.md). Prints each
+/// once, when it starts.
+fn inject(faults: &[Injection], t: f64, m: &mut SensorMsg, started: &mut [bool]) {
+    for (f, started) in faults.iter().zip(started.iter_mut()) {
+        // 1 ns of tolerance, so that `@1.0` hits step 1000 at 1 kHz despite rounding.
+        if t + 1e-9 < f.at {
+            continue;
+        }
+        match f.kind {
+            InjectKind::NanTension => {
+                m.tension_valid = true;
+                m.tension = [f64::NAN; MAX_CABLES];
+            }
+            InjectKind::AbsurdCounts => {
+                for (i, c) in m.encoder_counts.iter_mut().enumerate() {
+                    *c = if i % 2 == 0 { i64::MAX } else { i64::MIN };
+                }
+            }
+            InjectKind::EncoderJump => {
+                if let Some(c) = m.encoder_counts.first_mut() {
+                    *c = c.saturating_add(f.amount);
+                }
+            }
+            InjectKind::TargetOutside => continue,
+        }
+        if !*started {
+            *started = true;
+            eprintln!("plant: t = {t:.3} s: injecting {f}");
+        }
+    }
+}
+
 /// Runs the plant role.
 pub fn run(args: &RoleArgs) -> Result<()> {
     super::tight_timer_slack();
@@ -119,6 +158,21 @@ where
     let progress = bus.subscriber::<ProgressMsg>(TOPICS[6])?;
     let mut logged: Option<ProgressMsg> = None;
     let mut logger_gone = false;
+    // Whether a logger is on the bus (its progress publisher exists).
+    let progress_service = ServiceName::new(&format!("{}/{}", args.prefix, TOPICS[6]))
+        .ok()
+        .and_then(|name| {
+            bus.node
+                .service_builder(&name)
+                .publish_subscribe::<ProgressMsg>()
+                .open()
+                .ok()
+        });
+    let logger_exists = || {
+        progress_service
+            .as_ref()
+            .is_some_and(|s| s.dynamic_config().number_of_publishers() > 0)
+    };
     let command_wake = bus.listener(TOPICS[2])?;
     let steps = (scenario.duration / dt).ceil() as u64 + (2.0 / dt) as u64;
 
@@ -135,14 +189,24 @@ where
     let mut rejected = 0u64;
     let mut rtt = Histogram::new();
     let epoch = Instant::now();
+    // The wall clock of period k is `epoch + slip + k·dt`; `slip` grows when the plant
+    // itself stalls (it skips ahead rather than rushing the missed periods).
+    let mut slip = Duration::ZERO;
+    let mut stalls = 0u64;
     let mut k = 0u64;
     let mut late_steps = 0u64;
+    let mut injected = vec![false; args.inject.len()];
+    for f in &args.inject {
+        if f.kind != InjectKind::TargetOutside {
+            eprintln!("plant: FAULT INJECTION (test use only): {f}");
+        }
+    }
 
     'run: while k < steps && bus.alive() {
         if drain(&control)?.iter().any(|c| c.stop) {
             break;
         }
-        let period_start = epoch + Duration::from_nanos(k * dt_ns);
+        let period_start = epoch + slip + Duration::from_nanos(k * dt_ns);
         // HMI messages: the patient's target and strength.
         for t in drain(&targets)? {
             if t.validate(N, last_target_seq).is_ok() {
@@ -203,21 +267,23 @@ where
             .step(&applied, dt)
             .map_err(|e| anyhow!("plant step {step_no}: {e}"))?;
         let sent = Instant::now();
-        send(
-            &sensors_pub,
-            SensorMsg {
-                seq: step_no,
-                t_ns: step_no * dt_ns,
-                sent_ns: sent.duration_since(epoch).as_nanos() as u64,
-                cables: M as u32,
-                encoder_counts: std::array::from_fn(|i| {
-                    s.encoder_counts.get(i).copied().unwrap_or(0)
-                }),
-                tension: pad::<MAX_CABLES>(&s.tension),
-                tension_valid: s.tension_valid,
-                slider_counts: s.slider_counts,
-            },
-        )?;
+        let mut reading = SensorMsg {
+            seq: step_no,
+            t_ns: step_no * dt_ns,
+            sent_ns: sent.duration_since(epoch).as_nanos() as u64,
+            cables: M as u32,
+            encoder_counts: std::array::from_fn(|i| s.encoder_counts.get(i).copied().unwrap_or(0)),
+            tension: pad::<MAX_CABLES>(&s.tension),
+            tension_valid: s.tension_valid,
+            slider_counts: s.slider_counts,
+        };
+        inject(
+            &args.inject,
+            step_no as f64 * dt,
+            &mut reading,
+            &mut injected,
+        );
+        send(&sensors_pub, reading)?;
         super::bus::wake(&sensors_wake);
 
         // Wait for the answer.
@@ -350,6 +416,28 @@ where
         // timing only, never content).
         if args.mode == Mode::Lockstep && k.is_multiple_of(500) && !logger_gone {
             let behind = (2.0 / dt) as u64;
+            // A logger that exists but has not reported yet (slow to start on a loaded
+            // machine) is waited for too: without a first report the wait below returns at
+            // once, the plant runs free and the logger's buffers overflow.
+            if logged.is_none() && logger_exists() {
+                let since = Instant::now();
+                while logged.is_none() && since.elapsed() < args.logger_silence() {
+                    if let Some(p) = drain(&progress)?.pop() {
+                        logged = Some(p);
+                    }
+                    if drain(&control)?.iter().any(|c| c.stop) {
+                        break 'run;
+                    }
+                    std::thread::sleep(Duration::from_micros(200));
+                }
+                if logged.is_none() {
+                    logger_gone = true;
+                    eprintln!(
+                        "plant: t = {:.3} s: the logger never reported; running on without it",
+                        k as f64 * dt
+                    );
+                }
+            }
             // A logger that falls silent (`logger_silence`) is taken as gone: control goes on.
             let caught_up = wait_for_logger(
                 &progress,
@@ -368,9 +456,21 @@ where
             }
         }
         if args.mode == Mode::Realtime {
-            let next = epoch + Duration::from_nanos(k * dt_ns);
+            let next = epoch + slip + Duration::from_nanos(k * dt_ns);
             let now = Instant::now();
-            if now > next {
+            if now > next + Duration::from_secs_f64(STALL_S) {
+                // The plant itself was held up (descheduled or stopped): catching up would
+                // run the missed periods back to back, each a deadline miss, and after 50 ms
+                // of them blame the controller. Skip ahead instead, and say so.
+                let behind = now - next;
+                stalls += 1;
+                slip += behind;
+                eprintln!(
+                    "plant: t = {:.3} s: the plant stalled for {:.0} ms (its own loop was held up); resuming on the wall clock without catching up",
+                    k as f64 * dt,
+                    behind.as_secs_f64() * 1e3
+                );
+            } else if now > next {
                 late_steps += 1;
             } else {
                 // Sleep to the period boundary; the kernel overshoots by tens of µs, which
@@ -387,6 +487,14 @@ where
     // Also after a stop: the log must hold everything up to it. A dead logger is noticed
     // after a second of silence.
     if !logger_gone {
+        // (Also a logger that has not reported yet: without it the wait returns at once.)
+        let since = Instant::now();
+        while logged.is_none() && logger_exists() && since.elapsed() < args.logger_silence() {
+            if let Some(p) = drain(&progress)?.pop() {
+                logged = Some(p);
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
         wait_for_logger(
             &progress,
             &mut logged,
@@ -399,7 +507,7 @@ where
     let wall = epoch.elapsed().as_secs_f64();
     let sim_t = k as f64 * dt;
     eprintln!(
-        "plant: {k} steps, {sim_t:.2} s simulated in {wall:.2} s wall ({:.1}x real time); round trip p50 {:.0} µs, p99 {:.0} µs, p99.9 {:.0} µs, max {:.0} µs; {misses} deadline misses, {late_steps} late periods, {rejected} rejected messages",
+        "plant: {k} steps, {sim_t:.2} s simulated in {wall:.2} s wall ({:.1}x real time); round trip p50 {:.0} µs, p99 {:.0} µs, p99.9 {:.0} µs, max {:.0} µs; {misses} deadline misses, {late_steps} late periods, {stalls} stalls, {rejected} rejected messages",
         sim_t / wall.max(1e-9),
         rtt.quantile_us(0.5),
         rtt.quantile_us(0.99),

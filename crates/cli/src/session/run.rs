@@ -90,6 +90,10 @@ fn role_args(r: &RoleArgs) -> Vec<String> {
         v.push("--seed".into());
         v.push(s.to_string());
     }
+    for f in &r.inject {
+        v.push("--inject".into());
+        v.push(f.to_string());
+    }
     v
 }
 
@@ -97,6 +101,8 @@ struct Proc {
     name: &'static str,
     child: Child,
     status: Option<std::process::ExitStatus>,
+    /// The session killed it (hung): its exit by signal is expected, and already reported.
+    killed: bool,
 }
 
 /// Starts a role process. `niceness` < 0 raises its scheduling priority (the real-time
@@ -123,6 +129,7 @@ fn spawn(name: &'static str, args: Vec<String>, quiet_stdout: bool, niceness: i3
         name,
         child,
         status: None,
+        killed: false,
     })
 }
 
@@ -153,6 +160,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         .with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let mcap = out.join("session.mcap");
 
+    // iceoryx2 warns about its default configuration at its first use; keep it quiet.
+    set_log_level(LogLevel::Error);
     let cleaned = clean_dead_nodes();
     if cleaned > 0 {
         eprintln!("session: removed {cleaned} stale iceoryx2 node(s) left by killed processes");
@@ -194,6 +203,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         role.prefix,
         mcap.display()
     );
+    for f in &role.inject {
+        eprintln!("session: FAULT INJECTION (test use only): {f}");
+    }
     // The session watches the plant's truth: it carries the plant's verdict on the
     // controller (lost after 50 ms of silence) and is itself the plant's heartbeat.
     let truth = bus.subscriber::<TruthMsg>(TOPICS[1])?;
@@ -233,6 +245,15 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
+    // The controller's status (created after the readiness check, which counts the status
+    // subscribers): a latched fault ends the session; it is also the controller's heartbeat
+    // when the HMI goes quiet.
+    let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
+    let mut last_status: Option<Instant> = None;
+    let mut last_state: Option<u8> = None;
+    let mut fault_at: Option<Instant> = None;
+    let workspace = cdpr::rig::limits(&scenario.device);
+    let mut refused_target: Option<[f64; 3]> = None;
     procs.push(spawn("plant", args, false, -10)?);
 
     let started = Instant::now();
@@ -242,6 +263,12 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut hmi_end: Option<Instant> = None;
     let mut hung_since: Option<Instant> = None;
     let mut lost_since: Option<(Instant, u64)> = None;
+    // Faults the session recovered from (a stalled process): reported on stderr and in
+    // outcome.json, but they do not fail the session.
+    let mut incidents: Vec<String> = Vec::new();
+    let sim_now = |last: &Option<(Instant, TruthMsg)>| {
+        last.as_ref().map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9)
+    };
     let stop_all = |seq: &mut u64| -> Result<()> {
         *seq += 1;
         send(
@@ -256,13 +283,16 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         for p in procs.iter_mut().filter(|p| p.status.is_none()) {
             if let Some(st) = p.child.try_wait()? {
                 p.status = Some(st);
-                if !st.success() {
+                if !st.success() && !p.killed {
                     let when = started.elapsed().as_secs_f64();
-                    let sim = last_truth
-                        .as_ref()
-                        .map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9);
+                    let sim = sim_now(&last_truth);
+                    let how = if stopping.is_some() {
+                        "failed while stopping"
+                    } else {
+                        "ended unexpectedly"
+                    };
                     let msg = format!(
-                        "the {} process ended unexpectedly ({st}) {when:.3} s after the start, at t = {sim:.3} s simulated",
+                        "the {} process {how} ({st}) {when:.3} s after the start, at t = {sim:.3} s simulated",
                         p.name
                     );
                     eprintln!("session: {msg}");
@@ -284,7 +314,25 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         if procs.iter().all(|p| p.status.is_some()) {
             break;
         }
-        for t in super::bus::drain(&truth)? {
+        let fresh_truth = super::bus::drain(&truth)?;
+        // A plant that was silent for more than 50 ms in realtime stalled (the 1 s rule
+        // below ends the session if it does not come back).
+        if let (Some((at, prev)), Some(first), Mode::Realtime) =
+            (&last_truth, fresh_truth.first(), role.mode)
+        {
+            let gap = at.elapsed();
+            if gap > Duration::from_millis(50) && stopping.is_none() {
+                let msg = format!(
+                    "the plant stalled: no truth for {:.0} ms between t = {:.3} s and t = {:.3} s simulated",
+                    gap.as_secs_f64() * 1e3,
+                    prev.t_ns as f64 * 1e-9,
+                    first.t_ns as f64 * 1e-9
+                );
+                eprintln!("session: {msg}");
+                incidents.push(msg);
+            }
+        }
+        for t in fresh_truth {
             // The plant holds its safe state after 50 ms of silence; a controller that is
             // still silent a second later is hung (or dead) and ends the session.
             if t.controller_lost && stopping.is_none() {
@@ -300,18 +348,72 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                     failures.push(msg);
                     hung_since.get_or_insert_with(Instant::now);
                 }
-            } else if let Some((at, t0)) = lost_since.take() {
-                eprintln!(
-                    "session: the controller stalled for {:.0} ms at t = {:.3} s (the plant held its safe state meanwhile)",
-                    at.elapsed().as_secs_f64() * 1e3,
+            } else if let Some((_, t0)) = lost_since.take() {
+                let msg = format!(
+                    "the controller stalled: the plant held its safe state for {:.0} ms from t = {:.3} s simulated",
+                    (t.t_ns.saturating_sub(t0)) as f64 * 1e-6,
                     t0 as f64 * 1e-9
                 );
+                eprintln!("session: {msg}");
+                incidents.push(msg);
             }
             last_truth = Some((Instant::now(), t));
         }
         for t in super::bus::drain(&targets)? {
             hmi_done |= t.done;
             last_target = Some(Instant::now());
+            // The controller refuses a target outside its workspace box; the session
+            // reports the faulty HMI (once per target) and fails.
+            let (lo, hi, _, _) = &workspace;
+            let outside = lo
+                .iter()
+                .zip(hi.iter())
+                .zip(t.target.iter())
+                .any(|((a, b), v)| !(a..=b).contains(&v));
+            if outside && refused_target != Some(t.target) {
+                refused_target = Some(t.target);
+                let n = lo.len().min(t.target.len());
+                let msg = format!(
+                    "the hmi commanded a target outside the workspace at t = {:.3} s simulated: {:?} (the controller refuses it)",
+                    t.t_ns as f64 * 1e-9,
+                    &t.target[..n]
+                );
+                eprintln!("session: {msg}");
+                failures.push(msg);
+            }
+        }
+        for st in super::bus::drain(&status)? {
+            last_status = Some(Instant::now());
+            if last_state != Some(st.state) {
+                last_state = Some(st.state);
+                if st.state == 4 {
+                    // Latched: only a reset leaves it, and the HMI never sends one.
+                    let msg = format!(
+                        "the controller latched a fault at t = {:.3} s simulated: {} (every cable at f_min)",
+                        st.t_ns as f64 * 1e-9,
+                        super::msg::fault_name(st.fault)
+                    );
+                    eprintln!("session: {msg}");
+                    failures.push(msg);
+                    fault_at.get_or_insert_with(Instant::now);
+                } else if st.state == 3 {
+                    let msg = format!(
+                        "the controller entered safe-hold at t = {:.3} s simulated ({})",
+                        st.t_ns as f64 * 1e-9,
+                        super::msg::fault_name(st.fault)
+                    );
+                    eprintln!("session: {msg}");
+                    incidents.push(msg);
+                }
+            }
+        }
+        // After a latched fault, log the safe state for half a second, then stop.
+        if let Some(f) = fault_at
+            && stopping.is_none()
+            && f.elapsed() > Duration::from_millis(500)
+        {
+            stop_all(&mut seq)?;
+            stopping = Some(Instant::now());
         }
         // A hung HMI: silent for 0.5 s in realtime before saying the exercise is over. (The
         // controller has stopped assisting after 50 ms already, so the patient is safe.)
@@ -319,11 +421,11 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             && stopping.is_none()
             && !hmi_done
             && at.elapsed() > Duration::from_millis(500)
+            && last_status.is_some_and(|s| s.elapsed() < Duration::from_millis(100))
             && procs.iter().any(|p| p.name == "hmi" && p.status.is_none())
         {
-            let sim = last_truth
-                .as_ref()
-                .map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9);
+            // (The HMI answers the controller's status: it is hung only if that still flows.)
+            let sim = sim_now(&last_truth);
             let msg = format!("the hmi stopped publishing (hung) around t = {sim:.3} s simulated");
             eprintln!("session: {msg}");
             failures.push(msg);
@@ -345,6 +447,15 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             );
             eprintln!("session: {msg}");
             failures.push(msg);
+            // A hung plant does not read the stop either.
+            for p in procs
+                .iter_mut()
+                .filter(|p| p.name == "plant" && p.status.is_none())
+            {
+                eprintln!("session: killing the hung plant process");
+                p.killed = true;
+                let _ = p.child.kill();
+            }
             stop_all(&mut seq)?;
             stopping = Some(Instant::now());
         }
@@ -358,6 +469,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 .filter(|p| p.name == "controller" && p.status.is_none())
             {
                 eprintln!("session: killing the hung controller process");
+                p.killed = true;
                 let _ = p.child.kill();
             }
             stop_all(&mut seq)?;
@@ -403,6 +515,12 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         std::thread::sleep(Duration::from_millis(20));
     }
     drop(services);
+    // Only a regular file is read back (a log path that is a device or a pipe would never end).
+    if !std::fs::metadata(&mcap).is_ok_and(|m| m.is_file()) {
+        failures.push(format!("no log: {} is not a regular file", mcap.display()));
+        write_outcome(&out, &failures, &incidents);
+        bail!("session finished with errors: {}", failures.join("; "));
+    }
     // The log must hold every period (lockstep: by construction; realtime: the plant
     // publishes every step and the controller answers each). A gap is a failure, never a
     // silent hole in the record.
@@ -411,28 +529,66 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             for b in v.violations.iter().take(5) {
                 eprintln!("session: log check: {b}");
             }
+            let missing = v.violations.iter().any(|b| b.contains("follows step"));
             failures.push(format!(
-                "the log failed its check ({} problem(s); `cdpr report {} --validate` lists them)",
+                "the log failed its check ({} problem(s){}; `cdpr report {} --validate` lists them)",
                 v.violation_count,
+                if missing {
+                    ", messages are missing from it"
+                } else {
+                    ""
+                },
                 mcap.display()
             ));
         }
         Ok(_) => {}
         Err(e) => failures.push(format!("the log cannot be checked: {e:#}")),
     }
-    let report = crate::report::analyze(&mcap)?;
     println!(
         "session finished in {:.1} s wall; log {} (written by the logger process, read back here)",
         started.elapsed().as_secs_f64(),
         mcap.display()
     );
-    report.print_table();
-    crate::report::write_summary(&report, &out)?;
-    if let Err(e) = crate::report::write_plots(&report, &out) {
-        eprintln!("session: no plots: {e:#}");
+    // Whatever went wrong, the failures are reported: a log that cannot be analysed (a
+    // killed logger, a full disk) adds to them rather than replacing them.
+    match crate::report::analyze(&mcap) {
+        Ok(report) => {
+            report.print_table();
+            if let Err(e) = crate::report::write_plots(&report, &out) {
+                eprintln!("session: no plots: {e:#}");
+            }
+            if let Err(e) = crate::report::write_summary(&report, &out) {
+                failures.push(format!("no summary.json: {e:#}"));
+            }
+        }
+        Err(e) => failures.push(format!("the log cannot be analysed: {e:#}")),
+    }
+    write_outcome(&out, &failures, &incidents);
+    for i in &incidents {
+        eprintln!("session: incident: {i}");
     }
     if !failures.is_empty() {
         bail!("session finished with errors: {}", failures.join("; "));
     }
     Ok(mcap)
+}
+
+/// Writes the session's outcome beside its report, `<out>/outcome.json`: `ok`, `failures`
+/// (each one fails the session) and `incidents` (faults recovered from, e.g. a stalled
+/// process). (`summary.json` stays what `cdpr report` draws from the log alone.) Best
+/// effort: on a full disk it cannot be written, and the failures are still on stderr and
+/// in the exit status.
+fn write_outcome(out: &Path, failures: &[String], incidents: &[String]) {
+    let path = out.join("outcome.json");
+    let v = serde_json::json!({
+        "ok": failures.is_empty(),
+        "failures": failures,
+        "incidents": incidents,
+    });
+    let written = serde_json::to_string_pretty(&v)
+        .map_err(anyhow::Error::from)
+        .and_then(|t| std::fs::write(&path, t).map_err(anyhow::Error::from));
+    if let Err(e) = written {
+        eprintln!("session: cannot write {}: {e:#}", path.display());
+    }
 }
