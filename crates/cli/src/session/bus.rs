@@ -57,21 +57,25 @@ pub fn clean_dead_nodes() -> usize {
         });
         ids
     };
-    let first = dead_ids();
-    if first.is_empty() {
-        return 0;
-    }
-    std::thread::sleep(Duration::from_millis(250));
     let mut cleaned = 0;
-    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(view) = state
-            && first.contains(view.id())
-            && view.try_remove_stale_resources().is_ok()
-        {
-            cleaned += 1;
+    // Processes killed a moment ago may still be dying at the first look: look again
+    // after every round that found something (at most a few rounds).
+    for _ in 0..4 {
+        let first = dead_ids();
+        if first.is_empty() {
+            break;
         }
-        CallbackProgression::Continue
-    });
+        std::thread::sleep(Duration::from_millis(250));
+        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+            if let NodeState::Dead(view) = state
+                && first.contains(view.id())
+                && view.try_remove_stale_resources().is_ok()
+            {
+                cleaned += 1;
+            }
+            CallbackProgression::Continue
+        });
+    }
     cleaned
 }
 

@@ -29,6 +29,64 @@ pub struct SessionArgs {
     /// Output folder; default `runs/<UTC timestamp>/`. The log is `<out>/session.mcap`.
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
+    /// How the real-time pair (plant and controller) is scheduled in realtime mode:
+    /// `fifo` = SCHED_FIFO priority 10 (chrt) with both pinned to the last CPU (taskset),
+    /// falling back to `nice` where that is not permitted; `nice` = nice -10 only.
+    /// Lockstep always uses `nice`.
+    #[arg(long, value_enum, default_value = "fifo")]
+    pub sched: Sched,
+}
+
+/// Scheduling of the real-time pair in realtime mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Sched {
+    /// SCHED_FIFO, pinned to one CPU (a woken task preempts at once and never waits for
+    /// a cross-CPU wake-up; both measured in docs/PERFORMANCE.md).
+    Fifo,
+    /// Ordinary time sharing at nice -10.
+    Nice,
+}
+
+/// How one role process is started.
+#[derive(Clone, Debug)]
+enum Launch {
+    /// `nice -n N` (0: plain).
+    Nice(i32),
+    /// `taskset -c CPU` (when given) `chrt -f PRIO`.
+    Fifo { prio: u8, cpu: Option<usize> },
+}
+
+/// The launch of the real-time pair: SCHED_FIFO when asked for and permitted (probed by
+/// running `chrt`/`taskset` on `true`), else nice -10. Says which on stderr.
+fn realtime_launch(sched: Sched, mode: Mode, rate: f64) -> Launch {
+    if sched == Sched::Nice || mode == Mode::Lockstep {
+        return Launch::Nice(-10);
+    }
+    let ok = |cmd: &str, args: &[&str]| {
+        Command::new(cmd)
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if !ok("chrt", &["-f", "10", "true"]) {
+        eprintln!(
+            "session: SCHED_FIFO is not permitted here (needs root or CAP_SYS_NICE); plant and controller run at nice -10"
+        );
+        return Launch::Nice(-10);
+    }
+    // One CPU carries both at up to 2 kHz (each period is tens of µs of work); faster
+    // loops keep the scheduler's choice of CPU.
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cpu = (cpus > 1 && rate <= 2000.0)
+        .then_some(cpus - 1)
+        .filter(|c| ok("taskset", &["-c", &c.to_string(), "true"]));
+    eprintln!(
+        "session: plant and controller run SCHED_FIFO priority 10{}",
+        cpu.map_or(String::new(), |c| format!(", pinned to CPU {c}"))
+    );
+    Launch::Fifo { prio: 10, cpu }
 }
 
 /// UTC `YYYYMMDD-HHMMSS` from the system clock (civil-from-days, no time-zone database).
@@ -105,18 +163,37 @@ struct Proc {
     killed: bool,
 }
 
-/// Starts a role process. `niceness` < 0 raises its scheduling priority (the real-time
-/// pair, plant and controller), > 0 lowers it (logger, HMI), through `nice(1)`; where
-/// raising is not permitted, `nice` still runs the process at normal priority.
-fn spawn(name: &'static str, args: Vec<String>, quiet_stdout: bool, niceness: i32) -> Result<Proc> {
+/// Starts a role process. `Nice(n)`: n < 0 raises its priority (the real-time pair), n > 0
+/// lowers it (logger, HMI), through `nice(1)`; where raising is not permitted, `nice`
+/// still runs the process at normal priority. `Fifo`: through `taskset` and `chrt`.
+fn spawn(
+    name: &'static str,
+    args: Vec<String>,
+    quiet_stdout: bool,
+    launch: Launch,
+) -> Result<Proc> {
     let exe = std::env::current_exe().context("cannot find the cdpr executable")?;
-    let has_nice = niceness != 0 && Path::new("/usr/bin/nice").exists();
-    let mut c = if has_nice {
-        let mut c = Command::new("/usr/bin/nice");
-        c.arg("-n").arg(niceness.to_string()).arg(exe);
-        c
-    } else {
-        Command::new(exe)
+    let mut c = match launch {
+        Launch::Nice(n) if n != 0 && Path::new("/usr/bin/nice").exists() => {
+            let mut c = Command::new("/usr/bin/nice");
+            c.arg("-n").arg(n.to_string()).arg(exe);
+            c
+        }
+        Launch::Nice(_) => Command::new(exe),
+        Launch::Fifo {
+            prio,
+            cpu: Some(cpu),
+        } => {
+            let mut c = Command::new("taskset");
+            c.arg("-c").arg(cpu.to_string()).arg("chrt").arg("-f");
+            c.arg(prio.to_string()).arg(exe);
+            c
+        }
+        Launch::Fifo { prio, cpu: None } => {
+            let mut c = Command::new("chrt");
+            c.arg("-f").arg(prio.to_string()).arg(exe);
+            c
+        }
     };
     c.arg(name).args(args).stdin(Stdio::null());
     if quiet_stdout {
@@ -224,9 +301,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut procs = Vec::new();
     let mut logger_args = args.clone();
     logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
-    procs.push(spawn("logger", logger_args, false, 10)?);
-    procs.push(spawn("controller", args.clone(), false, -10)?);
-    procs.push(spawn("hmi", args.clone(), false, 5)?);
+    let rt = realtime_launch(a.sched, role.mode, role.rate);
+    procs.push(spawn("logger", logger_args, false, Launch::Nice(10))?);
+    procs.push(spawn("controller", args.clone(), false, rt.clone())?);
+    procs.push(spawn("hmi", args.clone(), false, Launch::Nice(5))?);
     // The plant starts once the logger and the controller listen, so nothing is lost.
     let ready = Instant::now();
     while sensors_svc.dynamic_config().number_of_subscribers() < 2
@@ -254,7 +332,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut fault_at: Option<Instant> = None;
     let workspace = cdpr::rig::limits(&scenario.device);
     let mut refused_target: Option<[f64; 3]> = None;
-    procs.push(spawn("plant", args, false, -10)?);
+    procs.push(spawn("plant", args, false, rt)?);
 
     let started = Instant::now();
     let mut seq = 0u64;
