@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# Fuzz every target for a fixed time: the short run of CI, or the long run of
+# docs/FUZZING.md.
+#
+#   fuzz/run.sh [SECONDS_PER_TARGET] [TARGET...]      (default: 20 s, every target)
+#
+# 1. installs what a fresh machine lacks (a C++ compiler for libFuzzer, the nightly
+#    toolchain, cargo-fuzz);
+# 2. builds every target (cargo fuzz build: release, debug assertions and overflow checks
+#    on, sanitizer-coverage instrumentation; no sanitizer by default — every crate of the
+#    workspace denies `unsafe_code`, so the findings are panics, aborts, failed assertions,
+#    time-outs and out-of-memory; FUZZ_SANITIZER=address adds ASan);
+# 3. runs each target for SECONDS_PER_TARGET with the checked-in seeds (fuzz/seeds/<target>,
+#    devices/ and scenarios/) and a dictionary, growing fuzz/corpus/<target> (not checked
+#    in); any crash fails the script (non-zero exit) and leaves its input in
+#    fuzz/artifacts/<target>/.
+#
+# Logs: fuzz/logs/<target>.log; a summary (executions, exec/s, cov, ft, corpus) is printed
+# at the end.
+set -euo pipefail
+cd "$(dirname "$0")"
+here="$(pwd)"
+root="$(cd .. && pwd)"
+
+secs="${1:-20}"
+shift || true
+all=(device_file scenario_file cli_vectors ipc_messages core_solvers)
+if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
+sanitizer="${FUZZ_SANITIZER:-none}"
+toolchain="${FUZZ_TOOLCHAIN:-nightly}"
+
+echo "== fuzz: prerequisites"
+if ! command -v c++ >/dev/null && ! command -v g++ >/dev/null && ! command -v clang++ >/dev/null; then
+  # libfuzzer-sys compiles libFuzzer (C++) with the cc crate.
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq >/dev/null
+  apt-get install -y -qq g++ >/dev/null
+fi
+if ! rustup run "$toolchain" rustc --version >/dev/null 2>&1; then
+  rustup toolchain install "$toolchain" --profile minimal
+fi
+if ! rustup run "$toolchain" cargo fuzz --version >/dev/null 2>&1; then
+  rustup run "$toolchain" cargo install --locked cargo-fuzz
+fi
+rustup run "$toolchain" rustc --version
+rustup run "$toolchain" cargo fuzz --version
+
+fuzz() { rustup run "$toolchain" cargo fuzz "$@"; }
+
+echo "== fuzz: build (sanitizer: $sanitizer)"
+t0=$(date +%s)
+fuzz build -s "$sanitizer"
+t1=$(date +%s)
+bin="$here/target/$(rustc -vV | sed -n 's/^host: //p')/release"
+echo "build: $((t1 - t0)) s"
+
+seeds_of() {
+  case "$1" in
+    device_file) echo "$root/devices" ;;
+    scenario_file) echo "$root/scenarios" ;;
+    *) echo "$here/seeds/$1" ;;
+  esac
+}
+options_of() {
+  case "$1" in
+    device_file) echo "-dict=$here/dict/device.dict -max_len=16384" ;;
+    scenario_file) echo "-dict=$here/dict/scenario.dict -max_len=16384" ;;
+    cli_vectors) echo "-dict=$here/dict/vector.dict -max_len=256" ;;
+    ipc_messages) echo "-max_len=4096" ;;
+    core_solvers) echo "-max_len=512" ;;
+    *) echo "" ;;
+  esac
+}
+
+mkdir -p logs
+failed=()
+summary=()
+for t in "${targets[@]}"; do
+  echo "== fuzz: $t for $secs s"
+  mkdir -p "corpus/$t"
+  mkdir -p "artifacts/$t"
+  # The binaries of the one build above (`cargo fuzz run` would rebuild whenever a source
+  # file changed in between).
+  # shellcheck disable=SC2046
+  if "$bin/$t" -artifact_prefix="$here/artifacts/$t/" \
+    -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+    $(options_of "$t") "$here/corpus/$t" "$(seeds_of "$t")" >"logs/$t.log" 2>&1; then
+    status=ok
+  else
+    status=FAILED
+    failed+=("$t")
+    tail -n 60 "logs/$t.log"
+    echo "reproduce: cd fuzz && cargo +$toolchain fuzz run -s $sanitizer $t artifacts/$t/<crash-file>"
+    echo "minimize:  cd fuzz && cargo +$toolchain fuzz tmin -s $sanitizer $t artifacts/$t/<crash-file>"
+  fi
+  last=$(grep -E '^#[0-9]+' "logs/$t.log" | tail -n 1 || true)
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "logs/$t.log" | tail -n 1)
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "logs/$t.log" | tail -n 1)
+  rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "logs/$t.log" | tail -n 1)
+  line="$t: $status, ${execs:-?} executions, ${rate:-?} exec/s, peak RSS ${rss:-?} MB | $last"
+  echo "$line"
+  summary+=("$line")
+done
+
+echo "== fuzz: summary ($secs s per target, build $((t1 - t0)) s, total $(($(date +%s) - t0)) s)"
+printf '%s\n' "${summary[@]}"
+if [ "${#failed[@]}" -gt 0 ]; then
+  echo "fuzz: crashes in: ${failed[*]} (inputs in fuzz/artifacts/)"
+  exit 1
+fi
