@@ -51,7 +51,7 @@ echo "== fuzz: build (sanitizer: $sanitizer)"
 t0=$(date +%s)
 fuzz build -s "$sanitizer"
 t1=$(date +%s)
-bin="$here/target/$(rustc -vV | sed -n 's/^host: //p')/release"
+bin="$here/target/$(rustup run "$toolchain" rustc -vV | sed -n 's/^host: //p')/release"
 echo "build: $((t1 - t0)) s"
 
 seeds_of() {
