@@ -10,8 +10,8 @@
 # Usage: scripts/soak.sh [DURATION_S [WARMUP_S]]     (run from the workspace root, on an
 #        idle machine: other load shows up as deadline misses, not as memory)
 #
-# It runs the ignored test `soak_long` of crates/cli/tests/faults.rs, which holds the
-# sampler (the 20 s CI variant, `soak_20_s_memory_stays_flat_after_warm_up`, shares it).
+# It runs the test `soak_memory_stays_flat_after_warm_up` of crates/cli/tests/faults.rs
+# with CDPR_SOAK_S set (without it, the test is the 20 s CI variant).
 # Outputs, in target/fault-tests/soak/: session.mcap, summary.json, the plots, rss.csv
 # (t_s,process,pid,vmrss_kib,rss_anon_kib,rss_shmem_kib) and soak.txt (the report).
 set -euo pipefail
@@ -22,7 +22,7 @@ cargo build -p cli --tests --quiet
 log="$(mktemp)"
 status=0
 CDPR_SOAK_S="$duration" CDPR_SOAK_WARMUP_S="$warmup" \
-    cargo test -p cli --test faults --quiet -- --ignored --exact soak_long --nocapture \
+    cargo test -p cli --test faults --quiet -- --exact soak_memory_stays_flat_after_warm_up --nocapture \
     >"$log" 2>&1 || status=$?
 mkdir -p target/fault-tests/soak
 # The report: from the SOAK heading to the end of its block.

@@ -1563,36 +1563,23 @@ impl SoakResult {
     }
 }
 
+/// The soak: 20 s with growth counted from 10 s in CI; `scripts/soak.sh` sets
+/// `CDPR_SOAK_S` (600) and `CDPR_SOAK_WARMUP_S` (30) for the full run, alone on an idle
+/// machine.
 #[test]
-fn soak_20_s_memory_stays_flat_after_warm_up() {
-    let r = soak("soak-20s", 20.0, 10.0);
-    r.print(
-        "FAULT FIGURE soak 20 s (CI variant; growth counted from 10 s):",
-        "soak-20s",
-    );
-    assert!(r.ok, "the soak session failed: {}", r.failures);
-    assert!(r.worst() <= 1024, "a process grew by {} KiB", r.worst());
-}
-
-/// The full soak: `CDPR_SOAK_S` seconds (default 600), growth counted from
-/// `CDPR_SOAK_WARMUP_S` (default 30). Run alone on an idle machine: `scripts/soak.sh`.
-#[test]
-#[ignore = "long: run with scripts/soak.sh"]
-fn soak_long() {
-    let env = |k: &str, d: f64| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(d)
-    };
-    let (duration, warmup) = (env("CDPR_SOAK_S", 600.0), env("CDPR_SOAK_WARMUP_S", 30.0));
-    let r = soak("soak", duration, warmup);
+fn soak_memory_stays_flat_after_warm_up() {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    let full = env("CDPR_SOAK_S");
+    let duration = full.unwrap_or(20.0);
+    let warmup = env("CDPR_SOAK_WARMUP_S").unwrap_or(if full.is_some() { 30.0 } else { 10.0 });
+    let name = if full.is_some() { "soak" } else { "soak-20s" };
+    let r = soak(name, duration, warmup);
     r.print(
         &format!(
-            "SOAK {duration:.0} s realtime at 1 kHz (growth counted from {warmup:.0} s; rss.csv in target/fault-tests/soak):"
+            "SOAK {duration:.0} s realtime at 1 kHz (growth counted from {warmup:.0} s; rss.csv in target/fault-tests/{name}):"
         ),
-        "soak",
+        name,
     );
-    assert!(r.worst() <= 1024, "a process grew by {} KiB", r.worst());
     assert!(r.ok, "the soak session failed: {}", r.failures);
+    assert!(r.worst() <= 1024, "a process grew by {} KiB", r.worst());
 }
