@@ -1,8 +1,21 @@
 #!/usr/bin/env bash
-# Fuzz every target for a fixed time: the short run of CI, or the long run of
-# docs/FUZZING.md.
+# Fuzz every target: the short, reproducible run of CI, or a timed run (the long run of
+# docs/FUZZING.md).
 #
+#   fuzz/run.sh ci [TARGET...]                         (CI: fixed seed and run count)
 #   fuzz/run.sh [SECONDS_PER_TARGET] [TARGET...]      (default: 20 s, every target)
+#
+# The CI mode is deterministic: libFuzzer's seed is fixed (FUZZ_SEED, default 1), each
+# target runs a fixed number of inputs (about 10 s here), starts from the checked-in seeds
+# only (a fresh corpus-ci/<target>), never re-reads its corpus directory (-reload=0: the
+# re-read is timed) and runs with address-space randomisation off (setarch -R: libFuzzer's
+# table of compared values holds pointer comparisons too, so ASLR alone changed which
+# inputs it tried). So a run that passes on one machine passes on every machine with the
+# same toolchain, and a CI failure reproduces exactly. A timed run explores differently on
+# every machine; it belongs to the long run, not to CI. One thing is left out of the CI
+# mode for the same reason: cli_vectors solves with the core methods only
+# (CDPR_FUZZ_CORE_ONLY=1), because Clarabel keeps its timers in a HashMap whose random
+# keys change the coverage of every run; the timed runs fuzz the reference methods too.
 #
 # 1. installs what a fresh machine lacks (a C++ compiler for libFuzzer, the nightly
 #    toolchain, cargo-fuzz);
@@ -22,8 +35,11 @@ cd "$(dirname "$0")"
 here="$(pwd)"
 root="$(cd .. && pwd)"
 
+mode=timed
 secs="${1:-20}"
+if [ "$secs" = ci ]; then mode=ci; fi
 shift || true
+seed="${FUZZ_SEED:-1}"
 all=(device_file scenario_file cli_vectors ipc_messages core_solvers)
 if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
 sanitizer="${FUZZ_SANITIZER:-none}"
@@ -71,20 +87,50 @@ options_of() {
     *) echo "" ;;
   esac
 }
+# CI mode: inputs per target, about 10 s each on the 2-core development machine.
+runs_of() {
+  case "$1" in
+    device_file) echo 200000 ;;
+    scenario_file) echo 80000 ;;
+    cli_vectors) echo 1000000 ;;
+    ipc_messages) echo 120000 ;;
+    core_solvers) echo 1000000 ;;
+    *) echo 100000 ;;
+  esac
+}
+
+launch=""
+if [ "$mode" = ci ]; then
+  export CDPR_FUZZ_CORE_ONLY=1
+  if setarch "$(uname -m)" -R true 2>/dev/null; then
+    launch="setarch $(uname -m) -R"
+  else
+    echo "fuzz: warning: setarch -R is not permitted here; the run is not reproducible"
+  fi
+fi
 
 mkdir -p logs
 failed=()
 summary=()
 for t in "${targets[@]}"; do
-  echo "== fuzz: $t for $secs s"
-  mkdir -p "corpus/$t"
   mkdir -p "artifacts/$t"
+  if [ "$mode" = ci ]; then
+    corpus="$here/corpus-ci/$t"
+    rm -rf "$corpus"
+    budget="-runs=$(runs_of "$t") -seed=$seed -reload=0"
+    echo "== fuzz: $t, $(runs_of "$t") inputs, seed $seed"
+  else
+    corpus="$here/corpus/$t"
+    budget="-max_total_time=$secs"
+    echo "== fuzz: $t for $secs s"
+  fi
+  mkdir -p "$corpus"
   # The binaries of the one build above (`cargo fuzz run` would rebuild whenever a source
   # file changed in between).
   # shellcheck disable=SC2046
-  if "$bin/$t" -artifact_prefix="$here/artifacts/$t/" \
-    -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-    $(options_of "$t") "$here/corpus/$t" "$(seeds_of "$t")" >"logs/$t.log" 2>&1; then
+  if $launch "$bin/$t" -artifact_prefix="$here/artifacts/$t/" \
+    $budget -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+    $(options_of "$t") "$corpus" "$(seeds_of "$t")" >"logs/$t.log" 2>&1; then
     status=ok
   else
     status=FAILED
@@ -102,7 +148,8 @@ for t in "${targets[@]}"; do
   summary+=("$line")
 done
 
-echo "== fuzz: summary ($secs s per target, build $((t1 - t0)) s, total $(($(date +%s) - t0)) s)"
+if [ "$mode" = ci ]; then per="fixed runs, seed $seed"; else per="$secs s per target"; fi
+echo "== fuzz: summary ($per, build $((t1 - t0)) s, total $(($(date +%s) - t0)) s)"
 printf '%s\n' "${summary[@]}"
 if [ "${#failed[@]}" -gt 0 ]; then
   echo "fuzz: crashes in: ${failed[*]} (inputs in fuzz/artifacts/)"

@@ -24,6 +24,14 @@ use libfuzzer_sys::fuzz_target;
 use tension::device::Model;
 use tension::dispatch::{Dispatcher, Method};
 
+/// `CDPR_FUZZ_CORE_ONLY=1` (set by `fuzz/run.sh ci`): the core methods only. Clarabel's
+/// timers live in a `HashMap`, whose per-process random keys change the probe paths and so
+/// the coverage libFuzzer sees: with the reference methods no run repeats, which CI needs.
+fn core_only() -> bool {
+    static CORE_ONLY: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *CORE_ONLY.get_or_init(|| std::env::var_os("CDPR_FUZZ_CORE_ONLY").is_some_and(|v| v == "1"))
+}
+
 fuzz_target!(|data: &[u8]| {
     let (Some(&which), Some(&opts), Some(rest)) = (data.first(), data.get(1), data.get(2..)) else {
         return;
@@ -69,7 +77,12 @@ fuzz_target!(|data: &[u8]| {
         );
     }
     // `cdpr solve`.
-    let method = Method::ALL[usize::from(opts) % Method::ALL.len()];
+    let methods: &[Method] = if core_only() {
+        &[Method::MinNorm, Method::MinSum]
+    } else {
+        &Method::ALL
+    };
+    let method = methods[usize::from(opts) % methods.len()];
     let scaling = if opts & 4 != 0 {
         Scaling::Largest
     } else {

@@ -837,6 +837,55 @@ fn stall_plant_100_ms_is_reported_and_not_blamed_on_the_controller() {
 }
 
 #[test]
+fn stall_hmi_100_ms_holds_then_resumes_running() {
+    let s = start("stall-hmi", &["--duration", "4"]);
+    s.running(Duration::from_millis(1500));
+    s.signal("hmi", "-STOP");
+    std::thread::sleep(Duration::from_millis(100));
+    s.signal("hmi", "-CONT");
+    let o = s.finish();
+    assert!(
+        o.status.success(),
+        "a recovered HMI stall does not fail the session:\n{}",
+        o.text
+    );
+    let v = validate(&o.dir);
+    assert_eq!(v["ok"], true, "the log must validate: {v}");
+    let log = o.log();
+    log.assert_tensions_in_bounds();
+    let hold = log
+        .first_state("safe-hold", 0.0)
+        .expect("a 100 ms HMI silence must trip the watchdog");
+    assert_eq!(hold.v["fault"], "watchdog", "safe-hold names its cause");
+    // The hold is not latched: when the HMI speaks again the high level resumes, its fresh
+    // command takes the low level back to running, and it assists again.
+    let back = log
+        .first_state("running", hold.t)
+        .unwrap_or_else(|| panic!("still in safe-hold at the end:\n{}", o.text));
+    let held = back.t - hold.t;
+    let assists = log
+        .topic("/controller/status")
+        .filter(|m| m.t > back.t && m.v["state"] == "running")
+        .any(|m| m.v["assistance"].as_f64().unwrap_or(0.0) > 0.0);
+    assert!(assists, "the high level never assisted after the hold");
+    assert!(
+        log.first_state("fault", 0.0).is_none(),
+        "an HMI stall latched a fault"
+    );
+    report(&format!(
+        "stall-hmi 100 ms: safe-hold (watchdog) at {:.3} s, running again at {:.3} s ({:.0} ms held)",
+        hold.t,
+        back.t,
+        held * 1e3
+    ));
+    assert!(
+        held > 0.0 && held < 0.3,
+        "held {:.0} ms for a 100 ms stall",
+        held * 1e3
+    );
+}
+
+#[test]
 fn hung_plant_is_killed_and_reported_within_1_5_s() {
     let s = start("hang-plant", &["--duration", "5"]);
     s.running(Duration::from_millis(1500));

@@ -218,11 +218,33 @@ impl Dispatcher {
                 match ref_solver.solve_static(structure, &scaled, bounds)? {
                     Outcome::Solved(sol) => {
                         let f = SVector::<f64, M>::from_iterator(sol.tensions.iter().copied());
+                        // Even the fallback can stop at reduced accuracy; an answer that
+                        // misses a bound or the equality by more than 1e-6 of the
+                        // problem's size is not passed off as a solution.
+                        let size = 1.0 + f.amax() + bounds.min.amax();
+                        let miss = f
+                            .iter()
+                            .zip(bounds.min.iter().zip(bounds.max.iter()))
+                            .map(|(f, (lo, hi))| (lo - f).max(f - hi).max(0.0))
+                            .fold(0.0_f64, f64::max);
+                        let r = residual(&f, s);
+                        let r_size = 1.0 + (wrench * s).amax() + structure.amax() * f.amax();
+                        if !(miss <= 1e-6 * size && r <= 1e-6 * r_size) {
+                            return Ok(Report::infeasible(
+                                method,
+                                format!(
+                                    "clarabel stopped at {:?} with an inaccurate answer \
+                                     (bound missed by {miss:.3e} N, residual {r:.3e}); no \
+                                     trustworthy tensions",
+                                    sol.status
+                                ),
+                            ));
+                        }
                         Ok(Report {
                             feasible: true,
                             tensions: sol.tensions,
                             method,
-                            residual: residual(&f, s),
+                            residual: r,
                             scale: s,
                             reason: None,
                         })
@@ -308,5 +330,53 @@ impl Dispatcher {
         let w = wrench.map(|w| vec("wrench", w)).transpose()?;
         let bounds = Bounds::<M>::uniform(f_min, f_max).map_err(DispatchError::Solve)?;
         self.solve_robot(robot, &q, w.as_ref(), &bounds, method, scaling)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::device::Device;
+
+    fn device(name: &str) -> Device {
+        Device::load(format!(
+            "{}/../../devices/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap()
+    }
+
+    /// CI fuzz find (cli_vectors): Clarabel's QP stopped at reduced accuracy and the
+    /// report called −8.3e-4 N "feasible" with a residual of 2.6e-3.
+    #[test]
+    fn reference_answers_are_within_their_tolerance_or_not_feasible() {
+        let d = device("shao-config2");
+        let q = d.model.parse_pose("1333.1333333340,1,0").unwrap();
+        for method in [Method::Qp, Method::Lp] {
+            for scaling in [Scaling::Off, Scaling::Largest] {
+                let r = Dispatcher::new()
+                    .solve_model(
+                        &d.model,
+                        &q,
+                        None,
+                        d.tension.f_min,
+                        f64::INFINITY,
+                        method,
+                        scaling,
+                    )
+                    .unwrap();
+                if r.feasible {
+                    let size = 1.0 + r.tensions.iter().fold(0.0_f64, |a, f| a.max(f.abs()));
+                    assert!(
+                        r.tensions
+                            .iter()
+                            .all(|f| *f >= d.tension.f_min - 1e-6 * size),
+                        "{r:?}"
+                    );
+                    assert!(r.residual <= 1e-6 * size, "{r:?}");
+                }
+            }
+        }
     }
 }

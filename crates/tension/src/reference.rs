@@ -15,8 +15,9 @@
 //! and zero-dropping are off so that the sparsity pattern (dense W plus the bound rows) and
 //! the scaling never depend on the placeholder data the solver was built with. Tolerances
 //! are tightened to 1e-10; if that strict solve stops without a verdict (numerical error,
-//! insufficient progress) a second solver with Clarabel's default tolerances, built once on
-//! first need, retries the same data.
+//! insufficient progress) or with only a reduced-accuracy one (`AlmostSolved`), a second
+//! solver with Clarabel's default tolerances, built once on first need, retries the same
+//! data.
 //!
 //! Clarabel layout: `min ½ xᵀ P x + qᵀ x` s.t. `A x + s = b`, `s ∈ {0}ⁿ × R₊^k`.
 
@@ -138,21 +139,12 @@ pub fn settings(strict: bool) -> Result<DefaultSettings<f64>, ReferenceError> {
     b.build().map_err(|e| ReferenceError::Setup(e.to_string()))
 }
 
-fn decided(status: SolverStatus) -> bool {
-    matches!(
-        status,
-        SolverStatus::Solved
-            | SolverStatus::AlmostSolved
-            | SolverStatus::PrimalInfeasible
-            | SolverStatus::AlmostPrimalInfeasible
-    )
-}
-
 /// A Clarabel solver for one problem shape, reused across solves.
 ///
 /// It holds a strict solver (tolerances 1e-10) and, built on first need, a fallback with
 /// Clarabel's default tolerances that is tried when the strict one stops without a
-/// solution or a certificate (numerical error, insufficient progress, iteration limit).
+/// solution or a certificate (numerical error, insufficient progress, iteration limit) or
+/// at reduced accuracy.
 pub struct ReferenceSolver {
     n: usize,
     m: usize,
@@ -361,7 +353,12 @@ impl ReferenceSolver {
         self.solver.update_b(&self.b)?;
         self.solver.solve();
         let mut sol = &self.solver.solution;
-        if !decided(sol.status) {
+        // A reduced-accuracy stop of the strict solver is retried too: its "almost"
+        // answers can miss a bound or the equality by 1e-5 relative (CI fuzz find).
+        if !matches!(
+            sol.status,
+            SolverStatus::Solved | SolverStatus::PrimalInfeasible
+        ) {
             if self.fallback.is_none() {
                 let s = DefaultSolver::new(
                     &self.p,

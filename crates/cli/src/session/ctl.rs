@@ -100,6 +100,7 @@ where
         wrench: SVector::<f64, N>::zeros(),
     };
     let mut request = Request::None;
+    let mut resume = false;
 
     'run: while bus.alive() {
         if drain(&control)?.iter().any(|c| c.stop) {
@@ -232,23 +233,10 @@ where
             request = Request::Arm;
             armed = true;
         }
-        // The high level speaks while the HMI does; in realtime a silent HMI stops it.
-        let hmi_alive = match args.mode {
-            Mode::Lockstep => !hmi_done,
-            Mode::Realtime => !hmi_done && last_hmi.elapsed().as_secs_f64() < hmi_timeout,
-        };
-        let pose = lowl.pose();
-        let vel = lowl.velocity();
-        // The high level assists (and learns) only while the low level runs.
-        let running = matches!(lowl.state(), low::State::Running | low::State::Armed);
-        let h = if hmi_alive && running {
-            Some(highl.step(&pose, &vel, dt))
-        } else {
-            None
-        };
-        if let Some(h) = &h {
-            high_cmd = h.command;
-        }
+        // Answer first, then think: the low level runs on the high level's command of the
+        // previous period and the motor command goes out before the high level computes
+        // the next one, so the high level's time is off the plant's round trip. (The
+        // delay from a pose to the torque it causes is one period either way.)
         let input = Input::<N, M> {
             encoder_counts: std::array::from_fn(|i| counts.get(i).copied().unwrap_or(0)),
             encoder_seq,
@@ -272,6 +260,37 @@ where
             },
         )?;
         super::bus::wake(&command_wake);
+        // The high level speaks while the HMI does; in realtime a silent HMI stops it.
+        let hmi_alive = match args.mode {
+            Mode::Lockstep => !hmi_done,
+            Mode::Realtime => !hmi_done && last_hmi.elapsed().as_secs_f64() < hmi_timeout,
+        };
+        let pose = out.pose;
+        let vel = out.velocity;
+        // The high level assists (and learns) only while the low level runs, or holds after
+        // the watchdog: a hold is not latched, so when the HMI speaks again the high level
+        // resumes the current reach from where the arm is (a fresh plan, so that the
+        // trajectory does not jump to where it would have been) and its fresh command
+        // takes the low level back to running.
+        let state = lowl.state();
+        if state == low::State::SafeHold {
+            resume = true;
+        }
+        let running = matches!(
+            state,
+            low::State::Running | low::State::Armed | low::State::SafeHold
+        );
+        let h = if hmi_alive && running {
+            if std::mem::take(&mut resume) {
+                highl.set_target(assist.slot(movement as usize), pose, target);
+            }
+            Some(highl.step(&pose, &vel, dt))
+        } else {
+            None
+        };
+        if let Some(h) = &h {
+            high_cmd = h.command;
+        }
         let (desired, phase, learned, assistance) = h.map_or((pose, 1.0, 0.0, 0.0), |h| {
             (h.desired, h.phase, h.learned, h.assistance)
         });
