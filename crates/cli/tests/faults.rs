@@ -996,13 +996,22 @@ fn nan_tension_readings_are_refused_and_latch_stale_encoders_within_50_ms() {
         o.text
     );
     // The log records what arrived: NaN has no JSON form, so the bad readings are `null`,
-    // which the schema check flags — at and after the injection only.
+    // which the schema allows for a received tension (and only there) — at and after the
+    // injection only.
     let v = validate(&o.dir);
-    for b in v["violations"].as_array().unwrap() {
-        let b = b.as_str().unwrap();
-        assert!(b.contains("/plant/sensors at") && b.contains("null"), "{b}");
-        assert!(number_after(b, "/plant/sensors at ") >= 1.0, "{b}");
-    }
+    assert_eq!(v["ok"], true, "the log must validate: {v}");
+    let log = o.log();
+    let first_null = log
+        .topic("/plant/sensors")
+        .find(|m| {
+            m.v["tension"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(Value::is_null)
+        })
+        .expect("the NaN readings are not in the log");
+    assert!(first_null.t >= 1.0, "a null reading at {} s", first_null.t);
 }
 
 #[test]

@@ -96,6 +96,19 @@ impl Report {
     }
 }
 
+/// `‖v‖₂` without overflow: the plain sum of squares overflows beyond ~1e154 (a residual of
+/// 1e300 printed as `inf`, FUZZING.md finding 8).
+fn scaled_norm<const N: usize>(v: &SVector<f64, N>) -> f64 {
+    let m = v.amax();
+    if m > 0.0 && m.is_finite() {
+        m * (v / m).norm()
+    } else if v.iter().any(|x| x.is_nan()) {
+        f64::NAN
+    } else {
+        m
+    }
+}
+
 /// Errors that are not "outside the workspace".
 #[derive(Debug, thiserror::Error)]
 pub enum DispatchError {
@@ -170,7 +183,7 @@ impl Dispatcher {
             Method::MinNorm | Method::Qp => (Objective::MinNorm, Problem::MinNorm),
             Method::MinSum | Method::Lp => (Objective::MinSum, Problem::MinSum),
         };
-        let residual = |f: &SVector<f64, M>, s: f64| (structure * f - wrench * s).norm();
+        let residual = |f: &SVector<f64, M>, s: f64| scaled_norm(&(structure * f - wrench * s));
         match method {
             Method::MinNorm | Method::MinSum => {
                 let r = match scaling {
@@ -345,6 +358,18 @@ mod tests {
             env!("CARGO_MANIFEST_DIR")
         ))
         .unwrap()
+    }
+
+    #[test]
+    fn residual_norm_does_not_overflow() {
+        let v = SVector::<f64, 2>::new(3e300, 4e300);
+        assert_eq!(scaled_norm(&v), 5e300);
+        assert_eq!(scaled_norm(&SVector::<f64, 2>::zeros()), 0.0);
+        assert!(scaled_norm(&SVector::<f64, 2>::new(f64::NAN, 1.0)).is_nan());
+        assert_eq!(
+            scaled_norm(&SVector::<f64, 2>::new(f64::INFINITY, 1.0)),
+            f64::INFINITY
+        );
     }
 
     /// CI fuzz find (cli_vectors): Clarabel's QP stopped at reduced accuracy and the

@@ -370,7 +370,10 @@ impl Loggable for SensorMsg {
         json!({"type": "object", "properties": {
             "seq": {"type": "integer"}, "t": {"type": "number", "description": "simulated time (s)"},
             "encoder_counts": {"type": "array", "items": {"type": "integer"}},
-            "tension": num_array("measured tensions (N)"), "slider_counts": {"type": "integer"}}})
+            // Logged as received: a non-finite reading (refused by the controller) is `null`.
+            "tension": {"type": "array", "items": {"type": ["number", "null"]},
+                "description": "measured tensions (N); null: a non-finite reading, as received"},
+            "slider_counts": {"type": "integer"}}})
     }
 }
 
@@ -412,7 +415,8 @@ impl Loggable for StatusMsg {
             "requested": num_array("requested wrench"), "exerted": num_array("exerted wrench"),
             "desired": num_array("nominal position"), "target": num_array("target"),
             "movement": {"type": "integer"}, "phase": {"type": "number"}, "target_error": {"type": "number"},
-            "assistance": {"type": "number"}, "learned": {"type": "number"}, "fk_residual": {"type": "number"}}})
+            "assistance": {"type": "number"}, "learned": {"type": "number"},
+            "fk_residual": {"type": ["number", "null"], "description": "forward-kinematics residual (m); null when it failed"}}})
     }
 }
 
