@@ -222,8 +222,18 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     }
     let ok = results.iter().filter(|r| r.reached).count();
     let worst = results.iter().map(|r| r.final_error).fold(0.0, f64::max);
+    // A run shorter than the exercise ends mid-reach: say so rather than "0/0".
+    let unfinished = if results.len() < targets.len() {
+        format!(
+            "; the run ended during reach {} of {}",
+            results.len() + 1,
+            targets.len()
+        )
+    } else {
+        String::new()
+    };
     println!(
-        "hmi: {ok}/{} reaches reached (tolerance {:.1} {unit}); worst final error {:.2} {unit}{}",
+        "hmi: {ok}/{} reaches reached (tolerance {:.1} {unit}); worst final error {:.2} {unit}{unfinished}{}",
         results.len(),
         tol * show,
         worst * show,

@@ -30,7 +30,7 @@ pub struct SessionArgs {
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
     /// How the real-time pair (plant and controller) is scheduled in realtime mode:
-    /// `fifo` = SCHED_FIFO priority 10 (chrt) with both pinned to the last CPU (taskset),
+    /// `fifo` = SCHED_FIFO (chrt; controller 10, plant 11) with both pinned to the last CPU (taskset),
     /// falling back to `nice` where that is not permitted; `nice` = nice -10 only.
     /// Lockstep always uses `nice`.
     #[arg(long, value_enum, default_value = "fifo")]
@@ -54,6 +54,23 @@ enum Launch {
     Nice(i32),
     /// `taskset -c CPU` (when given) `chrt -f PRIO`.
     Fifo { prio: u8, cpu: Option<usize> },
+}
+
+impl Launch {
+    /// The plant's launch: one SCHED_FIFO priority above the controller's. On one CPU at
+    /// equal priority a woken task waits for the running one to block, so the plant would
+    /// hear the command only after the controller's high level and status; one above, it
+    /// preempts the controller the moment the command is sent (and the controller, woken
+    /// by the sensors, runs as soon as the plant waits).
+    fn above(&self) -> Launch {
+        match *self {
+            Launch::Fifo { prio, cpu } => Launch::Fifo {
+                prio: prio.saturating_add(1),
+                cpu,
+            },
+            Launch::Nice(n) => Launch::Nice(n),
+        }
+    }
 }
 
 /// The launch of the real-time pair: SCHED_FIFO when asked for and permitted (probed by
@@ -83,7 +100,7 @@ fn realtime_launch(sched: Sched, mode: Mode, rate: f64) -> Launch {
         .then_some(cpus - 1)
         .filter(|c| ok("taskset", &["-c", &c.to_string(), "true"]));
     eprintln!(
-        "session: plant and controller run SCHED_FIFO priority 10{}",
+        "session: plant and controller run SCHED_FIFO (priorities 11 and 10){}",
         cpu.map_or(String::new(), |c| format!(", pinned to CPU {c}"))
     );
     Launch::Fifo { prio: 10, cpu }
@@ -332,7 +349,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut fault_at: Option<Instant> = None;
     let workspace = cdpr::rig::limits(&scenario.device);
     let mut refused_target: Option<[f64; 3]> = None;
-    procs.push(spawn("plant", args, false, rt)?);
+    procs.push(spawn("plant", args, false, rt.above())?);
 
     let started = Instant::now();
     let mut seq = 0u64;
