@@ -151,9 +151,13 @@ fuzz_target!(|data: &[u8]| {
     let m = d.model.cables() as f64;
     let entries: Vec<f64> = k.structure.iter().flatten().copied().collect();
     let w_max = max_abs(&entries);
-    // The solvers' documented tolerance counts the particular solution W⁺w of the full
-    // wrench, also when the solution is scaled (s < 1): see docs/FUZZING.md, finding 4.
-    let f_p = particular(&d.model, &k.structure, &wrench).unwrap_or_default();
+    // The solvers' tolerance counts the particular solution of the wrench exerted, s·W⁺w
+    // (docs/FUZZING.md, finding 4: it was the full wrench's, also when s < 1).
+    let f_p: Vec<f64> = particular(&d.model, &k.structure, &wrench)
+        .unwrap_or_default()
+        .iter()
+        .map(|v| report.scale * v)
+        .collect();
     let f_big = max_abs(&report.tensions)
         .max(f_min.abs())
         .max(max_abs(&f_p));
@@ -171,7 +175,8 @@ fuzz_target!(|data: &[u8]| {
     let size = w_max * max_abs(&report.tensions) * m + max_abs(&wrench);
     // Snapping, and the rounding of f = f_p + N z on every cable (see core_solvers.rs).
     let snapping = m * w_max * (400.0 * FEAS_TOL * magnitude + 10.0 * m * f64::EPSILON * f_big);
-    // Rounding, which the closed forms suffer as κ² ε (open finding 6).
+    // Rounding, which the 2 × 4 closed form suffers as κ² ε (finding 6: it refuses rows
+    // less than 3e-5 rad apart; κ here is W's own, larger when the rows' norms differ).
     let scale = pow2_above(w_max);
     let scaled: Vec<Vec<f64>> = k
         .structure

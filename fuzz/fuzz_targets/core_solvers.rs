@@ -253,19 +253,21 @@ fn representable(values: &[f64]) -> bool {
 ///
 /// W is scaled by a power of two so that its entries are ≤ 1 (exact, and no overflow in
 /// W·f at W ≈ 1e300). Snapping moves a cable by at most the solver's tolerance
-/// `FEAS_TOL · magnitude` (× 100 on the second pass of the scaled polygon solver; the
+/// `FEAS_TOL · magnitude` of the wrench exerted, `s·w` (its particular solution is `s·f_p`:
+/// finding 4 of docs/FUZZING.md; × 100 on the second pass of the scaled polygon solver; the
 /// particular solution the closed forms use is at most twice the minimum-norm one, so × 4
 /// covers it): `tol · Σ_j |W_ij|`. Rounding is allowed `max(1e-6, 1e3 ε κ²)` of the row's
-/// size `Σ_j |W_ij f_j| + |s w_i|`, κ the condition number of W: the closed forms (the 2 × 4
-/// kernel plane, eq 3's cofactors) solve through `W Wᵀ` or Cramer's rule and lose κ² ε, not
-/// κ ε — open finding 6 of docs/FUZZING.md (the solvers accept κ up to 1e9, where that leaves
-/// no digit; κ ≤ 1e2 on every device inside its workspace).
+/// size `Σ_j |W_ij f_j| + |s w_i|`, κ the condition number of W: the 2 × 4 kernel plane
+/// solves through `W Wᵀ` and loses κ² ε, not κ ε (it refuses rows less than 3e-5 rad apart,
+/// κ ≳ 7e4 after equilibration: finding 6 of docs/FUZZING.md; κ here is W's own, which rows
+/// of different norms make larger; κ ≤ 1e2 on every device inside its workspace).
 ///
-/// Every solver writes `f = f_p + N z` (or `f̃ + β h`) with a kernel basis known to
-/// `ε` absolutely, so a large `z` carries an absolute error `~ε ‖f‖` onto every cable:
-/// `10 M ε max|f| · Σ_j |W_ij|` more is allowed. Tensions that large (1e11–1e19 N, where
-/// that error exceeds the solver's own tolerance and no bound test means anything) are
-/// open finding 5 of docs/FUZZING.md: the solvers should refuse such problems.
+/// Every solver writes `f = f_p + N z` (or `f̃ + β h`); a Householder basis is known to `ε`
+/// absolutely, so a large `z` carries an absolute error `~ε ‖f‖` onto every cable:
+/// `10 M ε max|f| · Σ_j |W_ij|` more is allowed. The Householder shapes refuse an answer
+/// whose `M ε max|f|` exceeds their tolerance (finding 5 of docs/FUZZING.md: tensions of
+/// 1e11–1e19 N, where no bound test meant anything); the cofactor shapes are accurate cable
+/// by cable.
 fn residual_ok<const N: usize, const M: usize>(
     structure: &SMatrix<f64, N, M>,
     wrench: &SVector<f64, N>,
@@ -276,9 +278,10 @@ fn residual_ok<const N: usize, const M: usize>(
     if !representable(structure.as_slice()) || !representable(wrench.as_slice()) {
         return true;
     }
+    // The particular solution of the wrench exerted, s·w.
     let particular = kernel::Factor::new(structure)
         .map(|q| q.particular(wrench))
-        .map(|p| p.to_vec())
+        .map(|p| p.iter().map(|v| s * v).collect::<Vec<f64>>())
         .unwrap_or_default();
     let solver_tol = FEAS_TOL * magnitude(bounds, &particular);
     let tol = 4.0 * 100.0 * solver_tol + 10.0 * M as f64 * f64::EPSILON * max_abs(f);

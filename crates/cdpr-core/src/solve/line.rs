@@ -22,7 +22,7 @@ use nalgebra::{SMatrix, SVector};
 use super::kernel::Factor;
 use super::{
     Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, finish, magnitude,
-    tolerance, validate,
+    magnitude_at, rounding_within, tolerance, validate,
 };
 use crate::math::{Real, fsum};
 
@@ -65,7 +65,8 @@ pub struct KernelLine<const M: usize, T: Real = f64> {
     pub h: [T; M],
     /// `hᵀ h`.
     pub hh: T,
-    /// Feasibility tolerance (N).
+    /// Feasibility tolerance (N) of the full wrench (`s = 1`); at another scale the
+    /// tolerance is sized by `s·f_p` instead ([`KernelLine::tol_at`]).
     pub tol: T,
     /// The particular solution `f_b` of the base load, if there is one.
     pub base: Option<[T; M]>,
@@ -253,6 +254,22 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
         })
     }
 
+    /// Feasibility tolerance (N) of the wrench `s·w` (`base + s·w`): sized by the bounds
+    /// and `s·f_p` (and `f_b`), so a scaled-down answer is not allowed the full wrench's
+    /// slack (finding 4 of docs/FUZZING.md). [`KernelLine::tol`] at `s = 1`.
+    pub fn tol_at(&self, bounds: &Bounds<M, T>, s: T) -> T {
+        if s == T::one() {
+            self.tol
+        } else {
+            tolerance(magnitude_at(
+                bounds,
+                &self.particular,
+                self.base.as_ref(),
+                s,
+            ))
+        }
+    }
+
     /// `f_b,i + s·f_p,i`: cable i's tension at λ = 0.
     #[inline]
     fn offset(&self, i: usize, s: T) -> T {
@@ -263,8 +280,19 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
         }
     }
 
-    /// The interval of λ allowed by the bounds for the wrench `s·w` (`base + s·w`).
+    /// The interval of λ allowed by the bounds for the wrench `s·w` (`base + s·w`), within
+    /// the tolerance at that scale ([`KernelLine::tol_at`]).
     pub fn interval(&self, bounds: &Bounds<M, T>, s: T) -> Result<Interval<T>, SolveError> {
+        self.interval_within(bounds, s, self.tol_at(bounds, s))
+    }
+
+    /// [`KernelLine::interval`] within the tolerance `tol`.
+    fn interval_within(
+        &self,
+        bounds: &Bounds<M, T>,
+        s: T,
+        tol: T,
+    ) -> Result<Interval<T>, SolveError> {
         let mut lo = End {
             value: T::NEG_INFINITY,
             cable: None,
@@ -285,7 +313,7 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
             let (h, fmin, fmax) = (*h, *fmin, *fmax);
             let f0 = self.offset(i, s);
             if h.abs() <= T::ZERO_KERNEL {
-                if f0 < fmin - self.tol || f0 > fmax + self.tol {
+                if f0 < fmin - tol || f0 > fmax + tol {
                     return Err(Infeasibility::FixedCable { cable: i }.into());
                 }
                 continue;
@@ -313,7 +341,7 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
             }
         }
         // |h_i| ≤ 1, so an overlap of `tol` in λ violates no bound by more than `tol`.
-        if lo.value > hi.value + self.tol {
+        if lo.value > hi.value + tol {
             let mut lower = CableSet::EMPTY;
             let mut upper = CableSet::EMPTY;
             for e in [lo, hi] {
@@ -376,7 +404,10 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
     /// "λ ≥" and a "λ ≤" bound, and each bound on a cable the kernel does not reach, is a
     /// linear inequality `α + s β ≥ 0`).
     pub fn max_scale(&self, bounds: &Bounds<M, T>) -> Result<T, SolveError> {
-        self.scale_range(bounds)?.largest()
+        Ok(self
+            .scale_range(bounds)?
+            .largest(|s| self.tol_at(bounds, s))?
+            .0)
     }
 
     /// The certificates of the feasible range of s.
@@ -435,7 +466,7 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
             };
         }
         let rows = rows.as_flattened();
-        let mut range = ScaleRange::new(self.tol);
+        let mut range = ScaleRange::new();
         for rk in rows.iter() {
             if !rk.live {
                 continue;
@@ -477,25 +508,26 @@ fn dot<T: Real, const M: usize>(a: &[T; M], b: &[T; M]) -> T {
 }
 
 /// Accumulates linear certificates `α + s β ≥ 0` into the feasible range of `s` in [0, 1].
+///
+/// A certificate may fail by the tolerance of the problem at the `s` where it is tested,
+/// which the caller supplies (`tol_at(s)`, sized by `s·f_p`: finding 4 of docs/FUZZING.md).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ScaleRange<T: Real> {
-    tol: T,
     /// Largest lower bound on s: (s, β, why).
     lo: (T, T, (CableSet, CableSet)),
     /// Smallest upper bound on s: (s, α, why).
     hi: (T, T, (CableSet, CableSet)),
-    /// A certificate with β = 0 that fails for every s.
-    never: Option<(CableSet, CableSet)>,
+    /// The most violated certificate with β = 0 (the same for every s): (α, why).
+    never: (T, (CableSet, CableSet)),
 }
 
 impl<T: Real> ScaleRange<T> {
-    pub(crate) fn new(tol: T) -> Self {
+    pub(crate) fn new() -> Self {
         let none = (CableSet::EMPTY, CableSet::EMPTY);
         Self {
-            tol,
             lo: (T::NEG_INFINITY, T::zero(), none),
             hi: (T::INFINITY, T::zero(), none),
-            never: None,
+            never: (T::zero(), none),
         }
     }
 
@@ -512,20 +544,17 @@ impl<T: Real> ScaleRange<T> {
             if s < self.hi.0 {
                 self.hi = (s, alpha, (lower, upper));
             }
-        } else if alpha < -self.tol && self.never.is_none() {
-            self.never = Some((lower, upper));
+        } else if alpha < self.never.0 {
+            self.never = (alpha, (lower, upper));
         }
     }
 
-    /// The largest feasible s in [0, 1] (certificates may fail by at most `tol`), or the
-    /// certificate that excludes every s in [0, 1].
-    pub(crate) fn largest(&self) -> Result<T, SolveError> {
+    /// The largest feasible s in [0, 1] (certificates may fail by at most `tol_at(s)`) and
+    /// `tol_at(s)`, or the certificate that excludes every s in [0, 1].
+    pub(crate) fn largest(&self, tol_at: impl Fn(T) -> T) -> Result<(T, T), SolveError> {
         let conflict = |(l, u): (CableSet, CableSet)| -> SolveError {
             Infeasibility::BoundsConflict { lower: l, upper: u }.into()
         };
-        if let Some(why) = self.never {
-            return Err(conflict(why));
-        }
         let zero = T::zero();
         let (hi, hi_alpha, hi_why) = self.hi;
         let (lo, lo_beta, lo_why) = self.lo;
@@ -535,12 +564,16 @@ impl<T: Real> ScaleRange<T> {
         let mut s = hi.fmin(T::one());
         if s < zero {
             // The binding certificate at s = 0 is just α ≥ 0.
-            if hi_alpha < -self.tol {
+            if hi_alpha < -tol_at(zero) {
                 return Err(conflict(hi_why));
             }
             s = zero;
         }
-        if lo > s && lo_beta * (lo - s) > self.tol {
+        let tol = tol_at(s);
+        if self.never.0 < -tol {
+            return Err(conflict(self.never.1));
+        }
+        if lo > s && lo_beta * (lo - s) > tol {
             let why = if hi >= T::one() {
                 lo_why
             } else {
@@ -551,21 +584,25 @@ impl<T: Real> ScaleRange<T> {
             };
             return Err(conflict(why));
         }
-        Ok(s)
+        Ok((s, tol))
     }
 
-    /// The certificate that excludes s = 0 (the base load alone cannot be held), if any.
-    pub(crate) fn excludes_zero(&self) -> Option<SolveError> {
+    /// The certificate that excludes s = 0 (the base load alone cannot be held, beyond the
+    /// tolerance `tol` of the base problem), if any.
+    pub(crate) fn excludes_zero(&self, tol: T) -> Option<SolveError> {
         let conflict = |(l, u): (CableSet, CableSet)| -> SolveError {
             Infeasibility::BoundsConflict { lower: l, upper: u }.into()
         };
         let zero = T::zero();
         let (hi, hi_alpha, hi_why) = self.hi;
         let (lo, lo_beta, lo_why) = self.lo;
-        if hi < zero && hi_alpha < -self.tol {
+        if self.never.0 < -tol {
+            return Some(conflict(self.never.1));
+        }
+        if hi < zero && hi_alpha < -tol {
             return Some(conflict(hi_why));
         }
-        if lo > zero && lo_beta * lo > self.tol {
+        if lo > zero && lo_beta * lo > tol {
             return Some(conflict(lo_why));
         }
         None
@@ -583,13 +620,38 @@ pub fn solve<T: Real, const N: usize, const M: usize>(
     let one = T::one();
     let iv = line.interval(bounds, one)?;
     let lambda = line.pick(&iv, objective, one);
-    finish(
+    answer(
         line.point(one, lambda),
         bounds,
         line.tol,
-        method(objective),
+        objective,
         one,
+        householder::<N, M>(),
     )
+}
+
+/// Whether [`KernelLine::new`] takes `h` from the Householder factorisation (every shape
+/// but the closed forms' 2 × 3 and 3 × 4), whose rounding spreads over every cable.
+#[inline]
+const fn householder<const N: usize, const M: usize>() -> bool {
+    !((N == 2 && M == 3) || (N == 3 && M == 4))
+}
+
+/// The solution at `f`; with a Householder kernel, only if its rounding (`M ε max|f|`) is
+/// within `tol` ([`rounding_within`]; a cofactor kernel is accurate cable by cable).
+#[inline]
+fn answer<T: Real, const M: usize>(
+    f: [T; M],
+    bounds: &Bounds<M, T>,
+    tol: T,
+    objective: Objective,
+    s: T,
+    householder: bool,
+) -> Result<Solution<M, T>, SolveError> {
+    if householder {
+        rounding_within(&f, tol)?;
+    }
+    finish(f, bounds, tol, method(objective), s)
 }
 
 /// Solves an m = n + 1 problem with force scaling: the largest feasible `s·w`, `s ∈ [0, 1]`.
@@ -600,10 +662,11 @@ pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
     let line = KernelLine::new(structure, wrench, bounds)?;
-    if let Some(sol) = full(&line, bounds, objective) {
+    let hh = householder::<N, M>();
+    if let Some(sol) = full(&line, bounds, objective, hh) {
         return sol;
     }
-    scale_down(&line, bounds, objective)
+    scale_down(&line, bounds, objective, hh)
 }
 
 /// Like [`solve_scaled`], for `base + s·w` ([`super::solve_scaled_on`]).
@@ -615,15 +678,17 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
     // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding).
+    let hh = householder::<N, M>();
     if let Some(sol) = full(
         &KernelLine::new(structure, &(base + wrench), bounds)?,
         bounds,
         objective,
+        hh,
     ) {
         return sol;
     }
     let line = KernelLine::new_on(structure, wrench, bounds, Some(base))?;
-    scale_down(&line, bounds, objective)
+    scale_down(&line, bounds, objective, hh)
 }
 
 /// The solution at s = 1, if the interval is non-empty (`finish` may still reject it).
@@ -631,16 +696,18 @@ fn full<T: Real, const M: usize>(
     line: &KernelLine<M, T>,
     bounds: &Bounds<M, T>,
     objective: Objective,
+    householder: bool,
 ) -> Option<Result<Solution<M, T>, SolveError>> {
     let one = T::one();
     let iv = line.interval(bounds, one).ok()?;
     let lambda = line.pick(&iv, objective, one);
-    Some(finish(
+    Some(answer(
         line.point(one, lambda),
         bounds,
         line.tol,
-        method(objective),
+        objective,
         one,
+        householder,
     ))
 }
 
@@ -649,22 +716,25 @@ fn scale_down<T: Real, const M: usize>(
     line: &KernelLine<M, T>,
     bounds: &Bounds<M, T>,
     objective: Objective,
+    householder: bool,
 ) -> Result<Solution<M, T>, SolveError> {
     let range = line.scale_range(bounds)?;
-    let s = range.largest()?;
+    // s and the tolerance of the wrench actually exerted there, s·w (base + s·w).
+    let (s, tol) = range.largest(|s| line.tol_at(bounds, s))?;
     if line.base.is_some()
-        && let Some(e) = range.excludes_zero()
+        && let Some(e) = range.excludes_zero(line.tol_at(bounds, T::zero()))
     {
         return Err(e);
     }
-    let iv = line.interval(bounds, s)?;
+    let iv = line.interval_within(bounds, s, tol)?;
     let lambda = line.pick(&iv, objective, s);
-    finish(
+    answer(
         line.point(s, lambda),
         bounds,
-        line.tol,
-        method(objective),
+        tol,
+        objective,
         s,
+        householder,
     )
 }
 

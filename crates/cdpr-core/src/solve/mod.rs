@@ -67,7 +67,10 @@ pub const FEAS_TOL: f64 = 1e-11;
 
 /// A row of W whose distance to the span of the previous rows is below this fraction of
 /// its own norm makes W rank deficient (the solvers refuse it rather than return tensions
-/// with a residual they cannot vouch for; f64, `Real::RANK_TOL` per precision).
+/// with a residual they cannot vouch for; f64, `Real::RANK_TOL` per precision). The
+/// Householder kernel and the cofactor kernel lines lose about κ ε of relative accuracy,
+/// so κ up to 1e9 leaves them 7 digits; the 2 × 4 closed form, which works through W Wᵀ
+/// and loses κ² ε, refuses far earlier ([`polygon::GRAM_RANK_TOL`]).
 pub const RANK_TOL: f64 = 1e-9;
 
 /// Largest magnitude of a tension bound (N); `f_max = +∞` means "no upper bound".
@@ -652,7 +655,7 @@ pub(crate) fn tolerance<T: Real>(scale: T) -> T {
 }
 
 /// Magnitude used for the tolerance: the largest |f_min|, finite |f_max|, |f_p| and (with a
-/// base load) |f_b| and |f_b + f_p|.
+/// base load) |f_b| and |f_b + f_p| ([`magnitude_at`] `s = 1`, without its products).
 pub(crate) fn magnitude<T: Real, const M: usize>(
     bounds: &Bounds<M, T>,
     particular: &[T; M],
@@ -683,6 +686,77 @@ pub(crate) fn magnitude<T: Real, const M: usize>(
     // tolerance until everything looks feasible (found by tests/robustness.rs): it counts up
     // to 1e6 times the rest.
     s.fmax(upper.fmin(T::of(1e6) * s.fmax(T::one())))
+}
+
+/// [`magnitude`] of the problem at force-scaling factor `s`, whose particular solution is
+/// `s·f_p`: the largest |f_min|, finite |f_max|, `s·|f_p|` and (with a base load) |f_b| and
+/// `|f_b + s·f_p|`. The tolerance of a scaled answer is sized by this, not by the full
+/// wrench's `f_p` (finding 4 of docs/FUZZING.md: with |f_p| = 1.3e13 the full wrench's
+/// tolerance, 130 N, let `s = 0` pass with every cable at f_min = 5 N, which exerts 20 N).
+#[inline]
+pub(crate) fn magnitude_at<T: Real, const M: usize>(
+    bounds: &Bounds<M, T>,
+    particular: &[T; M],
+    base: Option<&[T; M]>,
+    scale: T,
+) -> T {
+    // Plain comparisons instead of max (no NaN can reach here: the inputs are validated),
+    // which the optimiser turns into single max instructions.
+    let big = |a: T, b: T| if b > a { b } else { a };
+    let mut s = T::zero();
+    let mut upper = T::zero();
+    for ((lo, hi), p) in bounds
+        .min
+        .iter()
+        .zip(bounds.max.iter())
+        .zip(particular.iter())
+    {
+        s = big(big(s, lo.abs()), (scale * *p).abs());
+        if hi.is_finite() {
+            upper = big(upper, hi.abs());
+        }
+    }
+    if let Some(base) = base {
+        for (b, p) in base.iter().zip(particular.iter()) {
+            s = big(big(s, b.abs()), (*b + scale * *p).abs());
+        }
+    }
+    // An upper bound far beyond every other number (f_max = 1e308, say) must not inflate the
+    // tolerance until everything looks feasible (found by tests/robustness.rs): it counts up
+    // to 1e6 times the rest.
+    s.fmax(upper.fmin(T::of(1e6) * s.fmax(T::one())))
+}
+
+/// Refuses ([`Infeasibility::Borderline`]) an answer `f = f_p + N z` whose own rounding
+/// exceeds the tolerance `tol`. A kernel basis from Householder reflections is known to
+/// about ε in every component, whatever the component's size, so a large `z` carries an
+/// error of about `M ε max|f|` onto every cable; beyond `tol` no bound test means anything
+/// (finding 5 of docs/FUZZING.md: two nearly parallel edges of the kernel polygon met at
+/// z ≈ 2.7e19, and an infeasible problem was answered with `W f − w = −4.1e11` for
+/// `w = −26310`). With a finite `f_max` no larger than 1e6 times the other magnitudes this
+/// never triggers (the tolerance counts `f_max ≥ max|f|`, and `M ε ≪` `Real::FEAS_TOL`);
+/// with `f_max = +∞` it refuses tensions beyond about `FEAS_TOL / (M ε)` times the bounds
+/// and `|f_p|` (1e4 in f64, 200 in f32). The closed forms (the 2 × 3 and 3 × 4 kernel lines
+/// and eq 3, whose `h` is made of cofactors, and the 2 × 4 kernel plane, cofactors and one
+/// Gram–Schmidt step) do not take it: they are accurate cable by cable, and their answers
+/// with tensions 1e14 times the bounds keep residuals of 1e-13 relative.
+#[inline]
+pub(crate) fn rounding_within<T: Real, const M: usize>(
+    f: &[T; M],
+    tol: T,
+) -> Result<(), SolveError> {
+    let mut largest = T::zero();
+    for v in f {
+        let size = v.abs();
+        if size > largest {
+            largest = size;
+        }
+    }
+    // `!(x <= tol)`: a NaN certifies nothing.
+    if !(T::of_int(M as i64) * T::default_epsilon() * largest <= tol) {
+        return Err(SolveError::Infeasible(Infeasibility::Borderline));
+    }
+    Ok(())
 }
 
 /// Builds the solution: snaps cables within `tol` of a bound exactly onto it, records

@@ -33,13 +33,26 @@ use super::kernel::{Factor, Kernel};
 use super::line::ScaleRange;
 use super::{
     Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, check_inputs, finish,
-    magnitude, tolerance, validate,
+    magnitude, magnitude_at, rounding_within, tolerance, validate,
 };
 use crate::math::{Real, fsum};
 
 /// Two edge lines whose unit normals have a cross product below this are parallel (f64;
 /// `Real::PARALLEL` per precision).
 pub const PARALLEL: f64 = 1e-13;
+
+/// The 2 × 4 closed form refuses (as rank deficient) a W whose two rows, each scaled to
+/// unit norm, are less than this far apart (the sine of their angle; f64, and
+/// [`Real::RANK_TOL`] where that is larger: f32's 1e-3).
+///
+/// It solves through W Wᵀ and loses `κ² ε` of relative accuracy, κ the condition number of
+/// W with its rows scaled to equal norms (`κ ≈ 2 / sin θ`). At 3e-5, `κ ≈ 6.7e4` and
+/// `κ² ε ≈ 1e-6`: six digits are left. [`super::RANK_TOL`] (1e-9) alone let through
+/// κ ≈ 6.6e9, where `κ² ε ≈ 4400` and no digit is left: finding 6 of docs/FUZZING.md. The
+/// test is on the rows' angle, not their norms, so rows of different units or sizes are not
+/// refused for that (the closed form's rounding does not depend on them). In f32, RANK_TOL
+/// (1e-3) refuses κ beyond about 2000. The devices' W have κ ≤ 1e2 inside their workspaces.
+pub const GRAM_RANK_TOL: f64 = 3e-5;
 
 /// One bound as a half-plane `aᵀ z ≤ b0 + s g` in kernel coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,20 +121,44 @@ fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
 ) -> Result<(Kernel<M, 2, T>, Option<[T; M]>), SolveError> {
     let zero = T::zero();
     let c = [0, 1, 2, 3].map(|j| [at(w, 0, j), at(w, 1, j)]);
-    // Gram matrix G = W Wᵀ and its determinant (= Σ over column pairs of det², Cauchy–Binet).
+    // Gram matrix G = W Wᵀ.
     let (mut g00, mut g01, mut g11) = (zero, zero, zero);
     for col in &c {
         g00 += col[0] * col[0];
         g01 += col[0] * col[1];
         g11 += col[1] * col[1];
     }
-    // The conditioning test of `super::validate` (pivots of G's elimination against its
-    // largest diagonal), made here on this G instead of a second one.
-    let rank_tol = T::RANK_TOL * T::RANK_TOL * g00.fmax(g11);
-    if !(g00 > rank_tol) || !(g11 - g01 / g00 * g01 > rank_tol) {
+    // The best-conditioned column pair, and det G = Σ over column pairs of det² (Cauchy–
+    // Binet). That sum is accurate to a few ε relative; `g00 g11 − g01²` cancels to
+    // ε g00 g11 of noise when the rows are nearly parallel, which made the conditioning test
+    // accept a pivot made of rounding (finding 6 of docs/FUZZING.md: κ ≈ 6.6e9).
+    const PAIRS: [(usize, usize, usize, usize); 6] = [
+        (0, 1, 2, 3),
+        (0, 2, 1, 3),
+        (0, 3, 1, 2),
+        (1, 2, 0, 3),
+        (1, 3, 0, 2),
+        (2, 3, 0, 1),
+    ];
+    let col = |k: usize| c.get(k).copied().unwrap_or([zero; 2]);
+    let mut best = (zero, PAIRS[0]);
+    let mut gdet = zero;
+    for pr in PAIRS {
+        let d = cross(&col(pr.0), &col(pr.1));
+        gdet += d * d;
+        if d.abs() > best.0.abs() || best.0 == zero {
+            best = (d, pr);
+        }
+    }
+    // The conditioning test of `super::validate` (pivots of G's elimination, g00 and
+    // det G / g00, against its largest diagonal), made here on this G instead of a second
+    // one; and the rows' angle, sin²θ = det G / (g00 g11), against GRAM_RANK_TOL².
+    let largest = g00.fmax(g11);
+    let rank_tol = T::RANK_TOL * T::RANK_TOL * largest;
+    let gram_tol = T::of(GRAM_RANK_TOL).fmax(T::RANK_TOL);
+    if !(g00 > rank_tol) || !(gdet > rank_tol * g00) || !(gdet > gram_tol * gram_tol * g00 * g11) {
         return Err(SolveError::RankDeficient);
     }
-    let gdet = g00 * g11 - g01 * g01;
     // f_p = Wᵀ y, G y = w.
     let particular_of = |f: &SVector<T, N>| {
         let (f0, f1) = (
@@ -138,23 +175,6 @@ fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
     };
     let particular = particular_of(f);
     let base = base.map(particular_of);
-    // The best-conditioned column pair.
-    const PAIRS: [(usize, usize, usize, usize); 6] = [
-        (0, 1, 2, 3),
-        (0, 2, 1, 3),
-        (0, 3, 1, 2),
-        (1, 2, 0, 3),
-        (1, 3, 0, 2),
-        (2, 3, 0, 1),
-    ];
-    let col = |k: usize| c.get(k).copied().unwrap_or([zero; 2]);
-    let mut best = (zero, PAIRS[0]);
-    for pr in PAIRS {
-        let d = cross(&col(pr.0), &col(pr.1));
-        if d.abs() > best.0.abs() || best.0 == zero {
-            best = (d, pr);
-        }
-    }
     let (d, (i, j, k, l)) = best;
     let (ci, cj) = (col(i), col(j));
     let kernel_of = |k: usize| {
@@ -210,7 +230,8 @@ pub struct KernelPlane<const M: usize, T: Real = f64> {
     pub particular: [T; M],
     /// The two orthonormal kernel vectors (columns of N).
     pub basis: [[T; M]; 2],
-    /// Feasibility tolerance (N).
+    /// Feasibility tolerance (N) of the full wrench (`s = 1`); at another scale the
+    /// tolerance is sized by `s·f_p` instead ([`KernelPlane::tol_at`]).
     pub tol: T,
     /// `f_b = W⁺ base` of the base load, if there is one.
     pub base: Option<[T; M]>,
@@ -261,6 +282,22 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
         })
     }
 
+    /// Feasibility tolerance (N) of the wrench `s·w` (`base + s·w`): sized by the bounds
+    /// and `s·f_p` (and `f_b`), so a scaled-down answer is not allowed the full wrench's
+    /// slack (finding 4 of docs/FUZZING.md). [`KernelPlane::tol`] at `s = 1`.
+    pub fn tol_at(&self, bounds: &Bounds<M, T>, s: T) -> T {
+        if s == T::one() {
+            self.tol
+        } else {
+            tolerance(magnitude_at(
+                bounds,
+                &self.particular,
+                self.base.as_ref(),
+                s,
+            ))
+        }
+    }
+
     /// `f_b,i + s·f_p,i` for each cable (`s·f_p,i` without a base).
     #[inline]
     fn offsets(&self, s: T) -> [T; M] {
@@ -284,8 +321,9 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     /// does not reach has its (fixed) tension outside its bounds.
     pub fn planes(&self, bounds: &Bounds<M, T>, s: T) -> Result<[[Plane<T>; 2]; M], SolveError> {
         let planes = self.planes_unchecked(bounds, s);
+        let tol = self.tol_at(bounds, s);
         for p in planes.as_flattened() {
-            if p.constant && p.b < -self.tol {
+            if p.constant && p.b < -tol {
                 return Err(Infeasibility::FixedCable { cable: p.cable }.into());
             }
         }
@@ -389,14 +427,17 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     /// The largest `s ∈ [0, 1]` for which the polygon is non-empty (exact, from the Farkas
     /// certificates, each linear in s).
     pub fn max_scale(&self, bounds: &Bounds<M, T>) -> Result<T, SolveError> {
-        self.scale_range(bounds).largest()
+        Ok(self
+            .scale_range(bounds)
+            .largest(|s| self.tol_at(bounds, s))?
+            .0)
     }
 
     /// The certificates of the feasible range of s.
     fn scale_range(&self, bounds: &Bounds<M, T>) -> ScaleRange<T> {
         // A cable the kernel does not reach is handled by its own certificate.
         let planes = self.planes_unchecked(bounds, T::zero());
-        let mut range = ScaleRange::new(self.tol);
+        let mut range = ScaleRange::new();
         certificates(&planes, |alpha, beta, lower, upper| {
             range.add(alpha, beta, lower, upper)
         });
@@ -404,7 +445,8 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     }
 
     /// Why the polygon of `planes` (built at scale `s`) is empty: the most violated
-    /// certificate, or [`Infeasibility::Borderline`] if none is violated beyond `tol`.
+    /// certificate, or [`Infeasibility::Borderline`] if none is violated beyond the
+    /// tolerance of the full wrench ([`KernelPlane::tol`]).
     pub fn conflict(&self, planes: &[[Plane<T>; 2]; M], s: T) -> Infeasibility {
         let mut worst = -self.tol;
         let mut why = Infeasibility::Borderline;
@@ -884,11 +926,38 @@ fn solve_at<T: Real, const M: usize>(
     bounds: &Bounds<M, T>,
     s: T,
     objective: Objective,
+    householder: bool,
 ) -> Result<Solution<M, T>, SolveError> {
     match kp.optimize(bounds, s, objective, kp.tol)? {
-        Some(z) => finish(kp.point(s, z), bounds, kp.tol, method(objective), s),
+        Some(z) => answer(kp.point(s, z), bounds, kp.tol, objective, s, householder),
         None => Err(kp.conflict(&kp.planes(bounds, s)?, s).into()),
     }
+}
+
+/// Whether [`KernelPlane::new`] takes the basis from the Householder factorisation (every
+/// shape but the closed form's 2 × 4), whose rounding spreads over every cable.
+#[inline]
+const fn householder<const N: usize, const M: usize>() -> bool {
+    !(N == 2 && M == 4)
+}
+
+/// The solution at `f`; with a Householder basis, only if its rounding (`M ε max|f|`) is
+/// within `tol` ([`rounding_within`]). The 2 × 4 closed form's basis is made of cofactors
+/// (one Gram–Schmidt step), accurate cable by cable: its answers with tensions 1e4 times
+/// the bounds have residuals of 1e-13 relative, where the Householder shapes' reached 1e-2.
+#[inline]
+fn answer<T: Real, const M: usize>(
+    f: [T; M],
+    bounds: &Bounds<M, T>,
+    tol: T,
+    objective: Objective,
+    s: T,
+    householder: bool,
+) -> Result<Solution<M, T>, SolveError> {
+    if householder {
+        rounding_within(&f, tol)?;
+    }
+    finish(f, bounds, tol, method(objective), s)
 }
 
 /// Solves an m = n + 2 problem for the full wrench.
@@ -899,7 +968,7 @@ pub fn solve<T: Real, const N: usize, const M: usize>(
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
     let kp = KernelPlane::new(structure, wrench, bounds)?;
-    solve_at(&kp, bounds, T::one(), objective)
+    solve_at(&kp, bounds, T::one(), objective, householder::<N, M>())
 }
 
 /// Solves an m = n + 2 problem with force scaling: the largest feasible `s·w`, `s ∈ [0, 1]`.
@@ -910,10 +979,11 @@ pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
     let kp = KernelPlane::new(structure, wrench, bounds)?;
-    if let Some(sol) = full(&kp, bounds, objective) {
+    let hh = householder::<N, M>();
+    if let Some(sol) = full(&kp, bounds, objective, hh) {
         return sol;
     }
-    scale_down(&kp, bounds, objective)
+    scale_down(&kp, bounds, objective, hh)
 }
 
 /// Like [`solve_scaled`], for `base + s·w` ([`super::solve_scaled_on`]).
@@ -925,15 +995,17 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
     // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding).
+    let hh = householder::<N, M>();
     if let Some(sol) = full(
         &KernelPlane::new(structure, &(base + wrench), bounds)?,
         bounds,
         objective,
+        hh,
     ) {
         return sol;
     }
     let kp = KernelPlane::new_on(structure, wrench, bounds, Some(base))?;
-    scale_down(&kp, bounds, objective)
+    scale_down(&kp, bounds, objective, hh)
 }
 
 /// The solution at s = 1, if the optimiser finds a point (`finish` may still reject it).
@@ -941,15 +1013,17 @@ fn full<T: Real, const M: usize>(
     kp: &KernelPlane<M, T>,
     bounds: &Bounds<M, T>,
     objective: Objective,
+    householder: bool,
 ) -> Option<Result<Solution<M, T>, SolveError>> {
     let one = T::one();
     match kp.optimize(bounds, one, objective, kp.tol) {
-        Ok(Some(z)) => Some(finish(
+        Ok(Some(z)) => Some(answer(
             kp.point(one, z),
             bounds,
             kp.tol,
-            method(objective),
+            objective,
             one,
+            householder,
         )),
         _ => None,
     }
@@ -960,19 +1034,21 @@ fn scale_down<T: Real, const M: usize>(
     kp: &KernelPlane<M, T>,
     bounds: &Bounds<M, T>,
     objective: Objective,
+    householder: bool,
 ) -> Result<Solution<M, T>, SolveError> {
     let range = kp.scale_range(bounds);
-    let s = range.largest()?;
+    // s and the tolerance of the wrench actually exerted there, s·w (base + s·w).
+    let (s, tol) = range.largest(|s| kp.tol_at(bounds, s))?;
     if kp.base.is_some()
-        && let Some(e) = range.excludes_zero()
+        && let Some(e) = range.excludes_zero(kp.tol_at(bounds, T::zero()))
     {
         return Err(e);
     }
     // At the largest s the polygon has shrunk to a point or a segment; allow a little more
     // slack than usual for the rounding in s before declaring it borderline.
-    for tol in [kp.tol, T::of(1e2) * kp.tol] {
+    for tol in [tol, T::of(1e2) * tol] {
         if let Some(z) = kp.optimize(bounds, s, objective, tol)? {
-            return finish(kp.point(s, z), bounds, tol, method(objective), s);
+            return answer(kp.point(s, z), bounds, tol, objective, s, householder);
         }
     }
     Err(Infeasibility::Borderline.into())
