@@ -231,3 +231,71 @@ fn low_level_is_in_safehold_within_3_periods_when_the_high_level_stops() {
         );
     }
 }
+
+/// A 20 ms push of `push` N on the handle at rest at the target (-70.7, 70.7) mm: the peak
+/// true speed (m/s) in the first 0.5 s and 1.5–2 s after, and the cable-periods slack.
+fn push_response(s: &Scenario, push: f64) -> (f64, f64, usize) {
+    let mut r = rig(s, Assist::Adaptive);
+    let target = SVector::<f64, 2>::new(-0.0707, 0.0707);
+    r.set_target(0, target);
+    for _ in 0..3000 {
+        step(&mut r, s);
+    }
+    // Along M2–M4, the direction that oscillated in the 10-minute soak (docs/RELIABILITY.md).
+    r.extra = SVector::<f64, 2>::new(0.74, -0.67) * push;
+    for _ in 0..20 {
+        step(&mut r, s);
+    }
+    r.extra = SVector::zeros();
+    let (mut early, mut late, mut slack) = (0.0f64, 0.0f64, 0);
+    for k in 0..2000 {
+        let rec = step(&mut r, s);
+        assert_eq!(rec.low.state, State::Running, "{:?}", rec.low.fault);
+        let v = SVector::<f64, 2>::from(rec.truth.velocity).norm();
+        if k < 500 {
+            early = early.max(v);
+        } else if k >= 1500 {
+            late = late.max(v);
+        }
+        slack += rec.truth.slack.iter().filter(|x| **x).count();
+    }
+    (early, late, slack)
+}
+
+/// The adaptive assistance with the plant's drum inertia (J/r² ≈ 0.59 kg per drum, about
+/// 1.2 kg along any direction, on a 0.8 kg handle): the assisted handle must be damped. With Kd = 8 N·s/m the loop's ~4 Hz
+/// mode had negative damping (ζ ≈ −0.05 on a frictionless table), held only by the table's
+/// Coulomb friction at small amplitudes: a push grew into a limit cycle with slack cables
+/// (the 10-minute lockstep soak's kinematics fault at t = 511.677 s).
+#[test]
+fn adaptive_assistance_damps_a_push_at_the_target() {
+    let s = scenario();
+    // A 10 N push for 20 ms, the table as in the scenario.
+    let (early, late, slack) = push_response(&s, 10.0);
+    println!(
+        "push 10 N × 20 ms at (-70.7, 70.7) mm: peak speed {:.0} mm/s in the first 0.5 s, {:.1} mm/s 1.5–2 s after; {slack} cable-periods slack",
+        early * 1e3,
+        late * 1e3
+    );
+    assert!(
+        late < 0.1 * early,
+        "the push must die out: {early:.3} -> {late:.3} m/s"
+    );
+    assert_eq!(slack, 0, "no cable may go slack after a 10 N push");
+    // Without Coulomb friction (and without tremor and noise, which would keep a lightly
+    // damped mode ringing), the loop itself must be damped: a 2 N push.
+    let mut f = s.clone();
+    f.options.coulomb_friction = 0.0;
+    f.patient.tremor_amplitude = 0.0;
+    f.patient.noise_std = 0.0;
+    let (early, late, _) = push_response(&f, 2.0);
+    println!(
+        "frictionless table, push 2 N × 20 ms: peak speed {:.1} mm/s in the first 0.5 s, {:.2} mm/s 1.5–2 s after",
+        early * 1e3,
+        late * 1e3
+    );
+    assert!(
+        late < 0.1 * early,
+        "the loop must be damped without friction: {early:.4} -> {late:.4} m/s"
+    );
+}

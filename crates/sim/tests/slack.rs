@@ -129,3 +129,73 @@ fn paying_out_makes_cables_slack_and_the_handle_moves_as_if_free() {
         s.pose
     );
 }
+
+/// The slack cables of the 10-minute lockstep soak (docs/RELIABILITY.md) are physical: a
+/// winch driven by a torque command can reel in no faster than its commanded tension
+/// accelerates its own inertia, `a = T r² / J` (5 N on Sophia-4's drum: 8.5 m/s²). A handle
+/// pushed towards an exit below that keeps the cable taut; pushed well above it, the cable
+/// goes slack while its command is unchanged.
+#[test]
+fn a_pretensioned_cable_goes_slack_only_when_the_handle_outruns_its_drum() {
+    let d = common::device("sophia4");
+    let pre = 5.0;
+    let reel_in_limit = pre * d.winch.drum_radius * d.winch.drum_radius / d.winch.inertia;
+    assert!((reel_in_limit - 8.53).abs() < 0.01, "{reel_in_limit}");
+    // Cable 1 runs from the handle at the centre to M1 (-0.20, -0.30).
+    let towards_m1 = [-0.20 / 0.3606 * 0.1, -0.30 / 0.3606 * 0.1];
+    let run = |push: f64| {
+        let patient = Patient::new(
+            PatientParams {
+                max_force: push,
+                stiffness: 1e5,
+                damping: 0.0,
+                passive_damping: 0.0,
+                reach_time: 1e-3,
+                ..PatientParams::healthy_planar()
+            },
+            vec![towards_m1],
+            1,
+        )
+        .expect("patient");
+        let mut p = Sophia4Plant::from_device(
+            &d,
+            &Initial::at_rest([0.0, 0.0], pre),
+            PlantOptions::frictionless(),
+            Some(patient),
+        )
+        .expect("plant");
+        let hold = Command::torques([pre * d.winch.drum_radius; 4]);
+        let (mut slack, mut min_t1, mut peak_a) = (0, f64::INFINITY, 0.0f64);
+        let mut v0 = [0.0; 2];
+        for _ in 0..60 {
+            p.step(&hold, 1e-3).expect("step");
+            let s = p.true_state();
+            slack += usize::from(s.slack[0]);
+            min_t1 = min_t1.min(s.tension[0]);
+            let a =
+                ((s.velocity[0] - v0[0]).powi(2) + (s.velocity[1] - v0[1]).powi(2)).sqrt() / 1e-3;
+            peak_a = peak_a.max(a);
+            v0 = s.velocity;
+        }
+        (slack, min_t1, peak_a)
+    };
+    // 2 N: the handle (0.8 kg, plus the drums' reflected inertia once the cables follow)
+    // accelerates at ~2.5 m/s², with the cable mode's ringing on top.
+    let (slack, min_t1, a) = run(2.0);
+    println!(
+        "push 2 N: peak acceleration {a:.1} m/s², cable 1 ≥ {min_t1:.2} N, {slack} periods slack"
+    );
+    assert!(a < reel_in_limit, "{a}");
+    assert_eq!(
+        slack, 0,
+        "below the reel-in limit cable 1 stays taut (min {min_t1} N)"
+    );
+    assert!(min_t1 > 1.0, "and keeps tension: {min_t1} N");
+    // 30 N: far beyond what 5 N can give cable 1's drum.
+    let (slack, min_t1, a) = run(30.0);
+    println!(
+        "push 30 N: peak acceleration {a:.1} m/s², cable 1 ≥ {min_t1:.2} N, {slack} periods slack"
+    );
+    assert!(a > reel_in_limit, "{a}");
+    assert!(slack > 0 && min_t1 == 0.0, "beyond it cable 1 goes slack");
+}
