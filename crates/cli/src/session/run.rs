@@ -35,6 +35,13 @@ pub struct SessionArgs {
     /// Lockstep always uses `nice`.
     #[arg(long, value_enum, default_value = "fifo")]
     pub sched: Sched,
+    /// Let idle CPUs enter their power-saving idle states during a realtime session. By
+    /// default the session holds `/dev/cpu_dma_latency` at 0 µs (Linux PM QoS, as
+    /// `cyclictest` does) while it runs, where permitted: an idle CPU then polls instead of
+    /// halting, and waking the plant or the controller no longer costs a vCPU's exit from
+    /// halt (measured: round-trip p99 about 200 µs → about 60 µs, docs/PERFORMANCE.md).
+    #[arg(long)]
+    pub allow_deep_idle: bool,
 }
 
 /// Scheduling of the real-time pair in realtime mode.
@@ -104,6 +111,32 @@ fn realtime_launch(sched: Sched, mode: Mode, rate: f64) -> Launch {
         cpu.map_or(String::new(), |c| format!(", pinned to CPU {c}"))
     );
     Launch::Fifo { prio: 10, cpu }
+}
+
+/// Asks Linux to keep every CPU out of deep idle states (PM QoS: writing a 0 µs latency
+/// bound to `/dev/cpu_dma_latency`) for as long as the returned file stays open. `None`
+/// (with a note on stderr) where that is not permitted.
+fn shallow_idle() -> Option<std::fs::File> {
+    use std::io::Write;
+    let path = "/dev/cpu_dma_latency";
+    let r = std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .and_then(|mut f| f.write_all(&0i32.to_ne_bytes()).map(|()| f));
+    match r {
+        Ok(f) => {
+            eprintln!(
+                "session: idle CPUs poll instead of halting ({path} = 0 µs) while the session runs"
+            );
+            Some(f)
+        }
+        Err(e) => {
+            eprintln!(
+                "session: cannot hold {path} at 0 µs ({e}); idle CPUs may halt, which lengthens wake-ups"
+            );
+            None
+        }
+    }
 }
 
 /// UTC `YYYYMMDD-HHMMSS` from the system clock (civil-from-days, no time-zone database).
@@ -319,6 +352,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut logger_args = args.clone();
     logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
     let rt = realtime_launch(a.sched, role.mode, role.rate);
+    // Held until the session ends (closing the file lifts the request).
+    let _idle_latency = (role.mode == Mode::Realtime && !a.allow_deep_idle)
+        .then(shallow_idle)
+        .flatten();
     procs.push(spawn("logger", logger_args, false, Launch::Nice(10))?);
     procs.push(spawn("controller", args.clone(), false, rt.clone())?);
     procs.push(spawn("hmi", args.clone(), false, Launch::Nice(5))?);
