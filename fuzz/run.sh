@@ -7,10 +7,11 @@
 #
 # The CI mode is deterministic: libFuzzer's seed is fixed (FUZZ_SEED, default 1), each
 # target runs a fixed number of inputs (about 10 s here), starts from the checked-in seeds
-# only (a fresh corpus-ci/<target>), never re-reads its corpus directory (-reload=0: the
-# re-read is timed) and runs with address-space randomisation off (setarch -R: libFuzzer's
-# table of compared values holds pointer comparisons too, so ASLR alone changed which
-# inputs it tried). So a run that passes on one machine passes on every machine with the
+# only (a fresh corpus-ci/<target>, the seeds given as a sorted list), never re-reads its
+# corpus directory (-reload=0: the re-read is timed) and runs with address-space
+# randomisation off (setarch -R: libFuzzer's table of compared values holds pointer
+# comparisons too, so ASLR alone changed which inputs it tried); the build remaps the
+# checkout's path. So a run that passes on one machine passes on every machine with the
 # same toolchain, and a CI failure reproduces exactly. A timed run explores differently on
 # every machine; it belongs to the long run, not to CI. One thing is left out of the CI
 # mode for the same reason: cli_vectors solves with the core methods only
@@ -63,25 +64,29 @@ rustup run "$toolchain" cargo fuzz --version
 
 fuzz() { rustup run "$toolchain" cargo fuzz "$@"; }
 
+# The checkout's path is compiled into the binaries (panic locations), where libFuzzer's
+# table of compared values can see it; remapped, the binaries of one commit are the same
+# from any checkout (the ci mode's reproducibility; both modes, so they share one build).
+export RUSTFLAGS="${RUSTFLAGS:-} --remap-path-prefix=$root=/cdpr"
 echo "== fuzz: build (sanitizer: $sanitizer)"
 t0=$(date +%s)
 fuzz build -s "$sanitizer"
 t1=$(date +%s)
-bin="$here/target/$(rustup run "$toolchain" rustc -vV | sed -n 's/^host: //p')/release"
+bin="target/$(rustup run "$toolchain" rustc -vV | sed -n 's/^host: //p')/release"
 echo "build: $((t1 - t0)) s"
 
 seeds_of() {
   case "$1" in
-    device_file) echo "$root/devices" ;;
-    scenario_file) echo "$root/scenarios" ;;
-    *) echo "$here/seeds/$1" ;;
+    device_file) echo "../devices" ;;
+    scenario_file) echo "../scenarios" ;;
+    *) echo "seeds/$1" ;;
   esac
 }
 options_of() {
   case "$1" in
-    device_file) echo "-dict=$here/dict/device.dict -max_len=16384" ;;
-    scenario_file) echo "-dict=$here/dict/scenario.dict -max_len=16384" ;;
-    cli_vectors) echo "-dict=$here/dict/vector.dict -max_len=256" ;;
+    device_file) echo "-dict=dict/device.dict -max_len=16384" ;;
+    scenario_file) echo "-dict=dict/scenario.dict -max_len=16384" ;;
+    cli_vectors) echo "-dict=dict/vector.dict -max_len=256" ;;
     ipc_messages) echo "-max_len=4096" ;;
     core_solvers) echo "-max_len=512" ;;
     *) echo "" ;;
@@ -102,8 +107,12 @@ runs_of() {
 launch=""
 if [ "$mode" = ci ]; then
   export CDPR_FUZZ_CORE_ONLY=1
+  # The same environment and relative paths everywhere: the environment and the
+  # arguments sit at the top of the stack, and with ASLR off their length moves every
+  # stack address that libFuzzer's table of compared values may record.
+  launch="env -i PATH=/usr/bin:/bin LC_ALL=C CDPR_FUZZ_CORE_ONLY=1"
   if setarch "$(uname -m)" -R true 2>/dev/null; then
-    launch="setarch $(uname -m) -R"
+    launch="$launch setarch $(uname -m) -R"
   else
     echo "fuzz: warning: setarch -R is not permitted here; the run is not reproducible"
   fi
@@ -115,12 +124,12 @@ summary=()
 for t in "${targets[@]}"; do
   mkdir -p "artifacts/$t"
   if [ "$mode" = ci ]; then
-    corpus="$here/corpus-ci/$t"
+    corpus="corpus-ci/$t"
     rm -rf "$corpus"
     budget="-runs=$(runs_of "$t") -seed=$seed -reload=0"
     echo "== fuzz: $t, $(runs_of "$t") inputs, seed $seed"
   else
-    corpus="$here/corpus/$t"
+    corpus="corpus/$t"
     budget="-max_total_time=$secs"
     echo "== fuzz: $t for $secs s"
   fi
@@ -128,9 +137,17 @@ for t in "${targets[@]}"; do
   # The binaries of the one build above (`cargo fuzz run` would rebuild whenever a source
   # file changed in between).
   # shellcheck disable=SC2046
-  if $launch "$bin/$t" -artifact_prefix="$here/artifacts/$t/" \
+  if [ "$mode" = ci ]; then
+    # The seeds as a list in name order, not as a directory: libFuzzer sorts its initial
+    # inputs by size with an unstable sort, so equal-sized seeds would run in the order the
+    # file system lists them, which differs between file systems (and so did the runs).
+    seeds=(-seed_inputs="$(find "$(seeds_of "$t")" -type f | LC_ALL=C sort | paste -sd, -)")
+  else
+    seeds=("$(seeds_of "$t")")
+  fi
+  if $launch "$bin/$t" -artifact_prefix="artifacts/$t/" \
     $budget -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-    $(options_of "$t") "$corpus" "$(seeds_of "$t")" >"logs/$t.log" 2>&1; then
+    $(options_of "$t") "$corpus" "${seeds[@]}" >"logs/$t.log" 2>&1; then
     status=ok
   else
     status=FAILED
