@@ -106,7 +106,6 @@ runs_of() {
 
 launch=""
 if [ "$mode" = ci ]; then
-  export CDPR_FUZZ_CORE_ONLY=1
   # The same environment and relative paths everywhere: the environment and the
   # arguments sit at the top of the stack, and with ASLR off their length moves every
   # stack address that libFuzzer's table of compared values may record.

@@ -655,37 +655,15 @@ pub(crate) fn tolerance<T: Real>(scale: T) -> T {
 }
 
 /// Magnitude used for the tolerance: the largest |f_min|, finite |f_max|, |f_p| and (with a
-/// base load) |f_b| and |f_b + f_p| ([`magnitude_at`] `s = 1`, without its products).
+/// base load) |f_b| and |f_b + f_p| ([`magnitude_at`] `s = 1`; `1·x` is exact, so the
+/// results are the same bit for bit, and the multiplications fold away).
+#[inline]
 pub(crate) fn magnitude<T: Real, const M: usize>(
     bounds: &Bounds<M, T>,
     particular: &[T; M],
     base: Option<&[T; M]>,
 ) -> T {
-    // Plain comparisons instead of max (no NaN can reach here: the inputs are validated),
-    // which the optimiser turns into single max instructions.
-    let big = |a: T, b: T| if b > a { b } else { a };
-    let mut s = T::zero();
-    let mut upper = T::zero();
-    for ((lo, hi), p) in bounds
-        .min
-        .iter()
-        .zip(bounds.max.iter())
-        .zip(particular.iter())
-    {
-        s = big(big(s, lo.abs()), p.abs());
-        if hi.is_finite() {
-            upper = big(upper, hi.abs());
-        }
-    }
-    if let Some(base) = base {
-        for (b, p) in base.iter().zip(particular.iter()) {
-            s = big(big(s, b.abs()), (*b + *p).abs());
-        }
-    }
-    // An upper bound far beyond every other number (f_max = 1e308, say) must not inflate the
-    // tolerance until everything looks feasible (found by tests/robustness.rs): it counts up
-    // to 1e6 times the rest.
-    s.fmax(upper.fmin(T::of(1e6) * s.fmax(T::one())))
+    magnitude_at(bounds, particular, base, T::one())
 }
 
 /// [`magnitude`] of the problem at force-scaling factor `s`, whose particular solution is
