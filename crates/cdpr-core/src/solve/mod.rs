@@ -120,7 +120,7 @@ impl<const M: usize, T: Real> Bounds<M, T> {
     }
 
     /// Checks finiteness and ordering.
-    #[inline]
+    #[inline(always)]
     pub fn validate(&self) -> Result<(), SolveError> {
         // Fast path, branch-free: every bound in range (NaN fails every comparison) and
         // ordered.
@@ -539,6 +539,7 @@ pub fn validate<T: Real, const N: usize, const M: usize>(
 
 /// [`validate`] without the conditioning test, for the solvers whose closed forms make the
 /// same test on their own Gram matrix (it would be computed twice).
+#[inline(always)]
 pub(crate) fn check_inputs<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
     wrench: &SVector<T, N>,
@@ -671,7 +672,7 @@ pub(crate) fn magnitude<T: Real, const M: usize>(
 /// `|f_b + s·f_p|`. The tolerance of a scaled answer is sized by this, not by the full
 /// wrench's `f_p` (finding 4 of docs/FUZZING.md: with |f_p| = 1.3e13 the full wrench's
 /// tolerance, 130 N, let `s = 0` pass with every cable at f_min = 5 N, which exerts 20 N).
-#[inline]
+#[inline(always)]
 pub(crate) fn magnitude_at<T: Real, const M: usize>(
     bounds: &Bounds<M, T>,
     particular: &[T; M],
@@ -739,6 +740,7 @@ pub(crate) fn rounding_within<T: Real, const M: usize>(
 
 /// Builds the solution: snaps cables within `tol` of a bound exactly onto it, records
 /// which bound is active, and returns an error if a cable is farther than `tol` outside.
+#[inline(always)]
 pub(crate) fn finish<T: Real, const M: usize>(
     f: [T; M],
     bounds: &Bounds<M, T>,

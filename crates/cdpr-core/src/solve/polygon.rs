@@ -109,18 +109,27 @@ fn at<T: Real, const N: usize, const M: usize>(w: &SMatrix<T, N, M>, r: usize, c
     w.get((r, c)).copied().unwrap_or_else(T::zero)
 }
 
-/// 2 × 4 in closed form (two square roots, no loops): with (i, j) the pair of columns of
-/// largest |det|, each other column k gives the kernel vector
-/// `d e_k − det(c_k, c_j) e_i − det(c_i, c_k) e_j` (`d = det(c_i, c_j)`); the two are
-/// orthonormalised (Gram–Schmidt). `f_p = Wᵀ (W Wᵀ)⁻¹ w` with the explicit 2 × 2 inverse
-/// (and `f_b` of the base load with the same inverse).
+/// 2 × 4 in closed form (two square roots, two divisions, no loops): with
+/// `p_ab = det(c_a, c_b)` the 2 × 2 minors of W's columns, the kernel vector that leaves out
+/// cable l is the cofactor vector of the other three (`(p₁₂, −p₀₂, p₀₁, 0)` for l = 3); l is
+/// the one with the largest `‖v_l‖²`, which is at least half of `det W Wᵀ` (each `p_ab²`
+/// is in two of the four). The second kernel vector is the generalised cross product
+/// `⋆(r₁ ∧ r₂ ∧ n₀)` of W's rows and the first: its entries are 3 × 3 minors, expanded
+/// along n₀ in the same `p_ab`; it is orthogonal to n₀ without a Gram–Schmidt step, and
+/// `‖n₁‖² = ‖n₀‖² det W Wᵀ`, so both normalisations start at once instead of in a chain
+/// of division, square root and division (the solve is bound by latency, not by
+/// instructions). `f_p = Wᵀ (W Wᵀ)⁻¹ w` with the explicit 2 × 2 inverse (and `f_b` of the
+/// base load with the same inverse).
+#[inline(always)]
 fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
     w: &SMatrix<T, N, M>,
     f: &SVector<T, N>,
     base: Option<&SVector<T, N>>,
 ) -> Result<(Kernel<M, 2, T>, Option<[T; M]>), SolveError> {
     let zero = T::zero();
+    let one = T::one();
     let c = [0, 1, 2, 3].map(|j| [at(w, 0, j), at(w, 1, j)]);
+    let [c0, c1, c2, c3] = c;
     // Gram matrix G = W Wᵀ.
     let (mut g00, mut g01, mut g11) = (zero, zero, zero);
     for col in &c {
@@ -128,28 +137,15 @@ fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
         g01 += col[0] * col[1];
         g11 += col[1] * col[1];
     }
-    // The best-conditioned column pair, and det G = Σ over column pairs of det² (Cauchy–
-    // Binet). That sum is accurate to a few ε relative; `g00 g11 − g01²` cancels to
-    // ε g00 g11 of noise when the rows are nearly parallel, which made the conditioning test
-    // accept a pivot made of rounding (finding 6 of docs/FUZZING.md: κ ≈ 6.6e9).
-    const PAIRS: [(usize, usize, usize, usize); 6] = [
-        (0, 1, 2, 3),
-        (0, 2, 1, 3),
-        (0, 3, 1, 2),
-        (1, 2, 0, 3),
-        (1, 3, 0, 2),
-        (2, 3, 0, 1),
-    ];
-    let col = |k: usize| c.get(k).copied().unwrap_or([zero; 2]);
-    let mut best = (zero, PAIRS[0]);
-    let mut gdet = zero;
-    for pr in PAIRS {
-        let d = cross(&col(pr.0), &col(pr.1));
-        gdet += d * d;
-        if d.abs() > best.0.abs() || best.0 == zero {
-            best = (d, pr);
-        }
-    }
+    let (p01, p02, p03) = (cross(&c0, &c1), cross(&c0, &c2), cross(&c0, &c3));
+    let (p12, p13, p23) = (cross(&c1, &c2), cross(&c1, &c3), cross(&c2, &c3));
+    let (q01, q02, q03) = (p01 * p01, p02 * p02, p03 * p03);
+    let (q12, q13, q23) = (p12 * p12, p13 * p13, p23 * p23);
+    // det G = Σ p_ab² (Cauchy–Binet): accurate to a few ε relative, where
+    // `g00 g11 − g01²` cancels to ε g00 g11 of noise when the rows are nearly parallel,
+    // which made the conditioning test accept a pivot made of rounding (finding 6 of
+    // docs/FUZZING.md: κ ≈ 6.6e9).
+    let gdet = (q01 + q02) + (q03 + q12) + (q13 + q23);
     // The conditioning test of `super::validate` (pivots of G's elimination, g00 and
     // det G / g00, against its largest diagonal), made here on this G instead of a second
     // one; and the rows' angle, sin²θ = det G / (g00 g11), against GRAM_RANK_TOL².
@@ -159,14 +155,44 @@ fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
     if !(g00 > rank_tol) || !(gdet > rank_tol * g00) || !(gdet > gram_tol * gram_tol * g00 * g11) {
         return Err(SolveError::RankDeficient);
     }
+    // ‖v_l‖² for l = 0..3 and the largest, by selects (no NaN: W is finite).
+    let cand = [
+        [zero, p23, -p13, p12],
+        [p23, zero, -p03, p02],
+        [p13, -p03, zero, p01],
+        [p12, -p02, p01, zero],
+    ];
+    let [s0, s1, s2, s3] = [
+        q12 + q13 + q23,
+        q02 + q03 + q23,
+        q01 + q03 + q13,
+        q01 + q02 + q12,
+    ];
+    let (l01, b01) = if s1 > s0 { (1, s1) } else { (0, s0) };
+    let (l23, b23) = if s3 > s2 { (3, s3) } else { (2, s2) };
+    let (l, big) = if b23 > b01 { (l23, b23) } else { (l01, b01) };
+    let n0 = cand.get(l).copied().unwrap_or([zero; 4]);
+    let inv0 = one / crate::math::sqrt(big);
+    let inv1 = one / crate::math::sqrt(big * gdet);
+    let inv_det = one / gdet;
+    // n₁_m = (−1)^m det [r₁; r₂; n₀] without column m.
+    let n1 = [
+        n0[1] * p23 - n0[2] * p13 + n0[3] * p12,
+        n0[2] * p03 - n0[0] * p23 - n0[3] * p02,
+        n0[0] * p13 - n0[1] * p03 + n0[3] * p01,
+        n0[1] * p02 - n0[0] * p12 - n0[2] * p01,
+    ];
+    if !(inv0.is_finite() && inv1.is_finite() && inv_det.is_finite()) {
+        return Err(SolveError::RankDeficient);
+    }
     // f_p = Wᵀ y, G y = w.
     let particular_of = |f: &SVector<T, N>| {
         let (f0, f1) = (
             f.get(0).copied().unwrap_or(zero),
             f.get(1).copied().unwrap_or(zero),
         );
-        let y0 = (g11 * f0 - g01 * f1) / gdet;
-        let y1 = (g00 * f1 - g01 * f0) / gdet;
+        let y0 = (g11 * f0 - g01 * f1) * inv_det;
+        let y1 = (g00 * f1 - g01 * f0) * inv_det;
         let mut particular = [zero; M];
         for (p, col) in particular.iter_mut().zip(c.iter()) {
             *p = col[0] * y0 + col[1] * y1;
@@ -175,51 +201,13 @@ fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
     };
     let particular = particular_of(f);
     let base = base.map(particular_of);
-    let (d, (i, j, k, l)) = best;
-    let (ci, cj) = (col(i), col(j));
-    let kernel_of = |k: usize| {
-        let ck = col(k);
-        // Selects, not stores at computed indices (those stall store forwarding: twice the
-        // time of the whole closed form, for fewer instructions).
-        let mut u = [zero; M];
-        for (t, v) in u.iter_mut().enumerate() {
-            *v = if t == k {
-                d
-            } else if t == i {
-                -cross(&ck, &cj)
-            } else if t == j {
-                -cross(&ci, &ck)
-            } else {
-                zero
-            };
-        }
-        u
-    };
-    let mut n0 = kernel_of(k);
-    let mut n1 = kernel_of(l);
-    // Gram–Schmidt with both normalisations at the end (independent, so they overlap).
-    let d0 = fsum(n0.iter().map(|v| *v * *v));
-    let proj = fsum(n0.iter().zip(n1.iter()).map(|(a, b)| *a * *b)) / d0;
-    for (v, a) in n1.iter_mut().zip(n0.iter()) {
-        *v -= proj * *a;
+    let mut basis = [[zero; M]; 2];
+    let [b0, b1] = &mut basis;
+    for (((x, y), a), b) in b0.iter_mut().zip(b1.iter_mut()).zip(n0).zip(n1) {
+        *x = a * inv0;
+        *y = b * inv1;
     }
-    let d1 = fsum(n1.iter().map(|v| *v * *v));
-    let inv0 = T::one() / crate::math::sqrt(d0);
-    let inv1 = T::one() / crate::math::sqrt(d1);
-    if !(inv0.is_finite() && inv1.is_finite()) {
-        return Err(SolveError::RankDeficient);
-    }
-    for (a, b) in n0.iter_mut().zip(n1.iter_mut()) {
-        *a *= inv0;
-        *b *= inv1;
-    }
-    Ok((
-        Kernel {
-            particular,
-            basis: [n0, n1],
-        },
-        base,
-    ))
+    Ok((Kernel { particular, basis }, base))
 }
 
 /// The solution set `f = s·f_p + N z` (`f_b + s·f_p + N z` with a base load) of one
@@ -239,6 +227,7 @@ pub struct KernelPlane<const M: usize, T: Real = f64> {
 
 impl<const M: usize, T: Real> KernelPlane<M, T> {
     /// Decomposes W and w (validating them and the bounds).
+    #[inline(always)]
     pub fn new<const N: usize>(
         structure: &SMatrix<T, N, M>,
         wrench: &SVector<T, N>,
@@ -248,7 +237,7 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     }
 
     /// Like [`KernelPlane::new`], for the wrench `base + s·w`.
-    #[inline]
+    #[inline(always)]
     pub fn new_on<const N: usize>(
         structure: &SMatrix<T, N, M>,
         wrench: &SVector<T, N>,
@@ -386,6 +375,7 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     }
 
     /// `s·f_p + N z` (`f_b + s·f_p + N z`).
+    #[inline(always)]
     pub fn point(&self, s: T, z: [T; 2]) -> [T; M] {
         let mut f = self.offsets(s);
         let [n0, n1] = &self.basis;
@@ -403,6 +393,7 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
 
     /// The optimal z on the polygon of the wrench `s·w`: `Ok(None)` if no candidate point is
     /// inside (within `tol`), an error if a cable the kernel does not reach is out of bounds.
+    #[inline(always)]
     pub fn optimize(
         &self,
         bounds: &Bounds<M, T>,
@@ -410,7 +401,24 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
         objective: Objective,
         tol: T,
     ) -> Result<Option<[T; 2]>, SolveError> {
-        let poly = Poly::new(self, bounds, s, tol)?;
+        self.optimize_with(bounds, s, objective, tol, true)
+    }
+
+    /// [`KernelPlane::optimize`]; without `rounding` it skips the last resort for rounding
+    /// (every vertex of the polygon), for a caller that has a better one: the full-wrench
+    /// attempt of force scaling, whose polygon is usually empty (the exact largest s then
+    /// decides, and its optimisation keeps the last resort).
+    #[inline(always)]
+    fn optimize_with(
+        &self,
+        bounds: &Bounds<M, T>,
+        s: T,
+        objective: Objective,
+        tol: T,
+        rounding: bool,
+    ) -> Result<Option<[T; 2]>, SolveError> {
+        let mut poly = Poly::new(self, bounds, s, tol)?;
+        poly.rounding = rounding;
         Ok(match objective {
             Objective::MinNorm => poly.nearest(),
             Objective::MinSum => {
@@ -480,9 +488,12 @@ struct Poly<'a, const M: usize, T: Real> {
     /// Per cable `(s p_i, n_i, ‖n_i‖²)` (`f_b,i + s p_i` with a base), with `n_i = 0` where
     /// the kernel misses the cable (computed once: every optimiser reads them many times).
     cables: [(T, [T; 2], T); M],
+    /// Whether the optimisers end with the search of every vertex (for rounding only).
+    rounding: bool,
 }
 
 impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
+    #[inline(always)]
     fn new(
         kp: &'a KernelPlane<M, T>,
         bounds: &'a Bounds<M, T>,
@@ -519,6 +530,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
             hi,
             tol,
             cables,
+            rounding: true,
         })
     }
 
@@ -541,7 +553,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     }
 
     /// The edge line of cable i's lower or upper bound (`None`: no such line).
-    #[inline]
+    #[inline(always)]
     fn edge(&self, i: usize, upper: bool) -> Option<Edge<T>> {
         let (p, n, nn) = self.cable(i);
         let (lo, hi) = self.bounds(i);
@@ -565,7 +577,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     }
 
     /// Whether `s p + N z` is within the bounds (± tol).
-    #[inline]
+    #[inline(always)]
     fn inside(&self, z: &[T; 2]) -> bool {
         let tol = self.tol;
         let [b0, b1] = &self.kp.basis;
@@ -580,7 +592,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     }
 
     /// Visits every edge line (cable by cable, lower then upper bound).
-    #[inline]
+    #[inline(always)]
     fn for_each_edge(&self, mut visit: impl FnMut(Edge<T>) -> bool) -> bool {
         for i in 0..M {
             for upper in [false, true] {
@@ -595,6 +607,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     }
 
     /// The point of the polygon nearest the origin.
+    #[inline(always)]
     fn nearest(&self) -> Option<[T; 2]> {
         let tol = self.tol;
         let zero = T::zero();
@@ -654,6 +667,9 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
             }
         }
         // Rounding only: the nearest vertex that is inside.
+        if !self.rounding {
+            return None;
+        }
         self.best_vertex(|z| dot2(z, z), None)
     }
 
@@ -716,6 +732,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     /// otherwise those multipliers are tested first (cheap), and only such vertices are
     /// tested for being inside. Among them (several only when c is normal to an edge: a
     /// tie) the nearest the origin wins.
+    #[inline(always)]
     fn lowest(&self, c: &[T; 2]) -> Option<[T; 2]> {
         // Relative multiplier tolerance: |c| ≤ √M and the normals have |a| ≤ 1.
         let mu_tol = T::MULTIPLIER_TOL * (c[0].abs() + c[1].abs());
@@ -724,7 +741,11 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
         }
         self.best_vertex(|z| dot2(z, z), Some((c, mu_tol)))
             // Rounding only: the lowest vertex that is inside.
-            .or_else(|| self.best_vertex(|z| dot2(c, z), None))
+            .or_else(|| {
+                self.rounding
+                    .then(|| self.best_vertex(|z| dot2(c, z), None))
+                    .flatten()
+            })
     }
 
     /// The minimum-sum vertex by LP duality, without a search over vertices: every vertex
@@ -736,6 +757,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     /// Returns the best one if both its multipliers are strictly positive (it is then the
     /// unique optimum) and it is inside; `None` (ties, degeneracy, an empty polygon) leaves
     /// the case to the vertex search.
+    #[inline(always)]
     fn dual_best(&self, c: &[T; 2], mu_tol: T) -> Option<[T; 2]> {
         let zero = T::zero();
         // Per cable: n_i × c, and the offsets b of its lower and upper edge lines (NaN where
@@ -868,43 +890,75 @@ fn certificates<T: Real, const M: usize>(
         if ui == uj { v } else { -v }
     };
     let plane = |c: usize, u: usize| planes.get(c).and_then(|pl| pl.get(u)).filter(|p| p.live);
+    // The certificate of the planes (ci, ui), (cj, uj), (ck, uk), if their cofactors have
+    // one sign (within PARALLEL of the largest).
+    let mut emit = |ci: usize, ui: usize, cj: usize, uj: usize, ck: usize, uk: usize| {
+        let (Some(p), Some(q), Some(r)) = (plane(ci, ui), plane(cj, uj), plane(ck, uk)) else {
+            return;
+        };
+        let mut y = [
+            x(cj, q.upper, ck, r.upper),
+            x(ck, r.upper, ci, p.upper),
+            x(ci, p.upper, cj, q.upper),
+        ];
+        let big = y.iter().fold(zero, |m, v| m.fmax(v.abs()));
+        if !(big > zero) {
+            return;
+        }
+        let eps = T::PARALLEL * big;
+        let sign = if y.iter().all(|v| *v >= -eps) {
+            T::one()
+        } else if y.iter().all(|v| *v <= eps) {
+            -T::one()
+        } else {
+            return;
+        };
+        for v in y.iter_mut() {
+            *v = (sign * *v).fmax(zero);
+        }
+        let n = y[0] + y[1] + y[2];
+        let alpha = (y[0] * p.b0 + y[1] * q.b0 + y[2] * r.b0) / n;
+        let beta = (y[0] * p.g + y[1] * q.g + y[2] * r.g) / n;
+        let mut why = none;
+        for (yk, pk) in y.iter().zip([p, q, r]) {
+            if *yk > zero {
+                why = add(pk, why);
+            }
+        }
+        visit(alpha, beta, why.0, why.1);
+    };
     for ci in 0..M {
-        for ui in 0..2 {
-            let Some(p) = plane(ci, ui) else { continue };
-            for cj in (ci + 1)..M {
-                for uj in 0..2 {
-                    let Some(q) = plane(cj, uj) else { continue };
-                    let y2 = x(ci, p.upper, cj, q.upper);
-                    for ck in (cj + 1)..M {
-                        for uk in 0..2 {
-                            let Some(r) = plane(ck, uk) else { continue };
-                            let mut y =
-                                [x(cj, q.upper, ck, r.upper), x(ck, r.upper, ci, p.upper), y2];
-                            let big = y.iter().fold(zero, |m, v| m.fmax(v.abs()));
-                            if !(big > zero) {
-                                continue;
+        for cj in (ci + 1)..M {
+            for ck in (cj + 1)..M {
+                // With σ = ±1 for the upper/lower plane of a cable (normal σ n), the
+                // cofactors are (σ_j σ_k X_jk, σ_k σ_i X_ki, σ_i σ_j X_ij). Flipping every σ
+                // leaves them as they are, and of the four other sign classes exactly one
+                // gives them one sign when no X vanishes: σ_i = 1, S = sgn(X_ij X_jk X_ki),
+                // σ_j = S sgn X_ij, σ_k = S sgn X_ki. So a triple of cables has two
+                // certificates (that choice and its flip), not eight candidates. With a
+                // cofactor near zero (parallel normals) several classes may qualify: every
+                // one is tried.
+                let (xij, xjk, xki) = (
+                    x(ci, true, cj, true),
+                    x(cj, true, ck, true),
+                    x(ck, true, ci, true),
+                );
+                let big = xij.abs().fmax(xjk.abs()).fmax(xki.abs());
+                let eps = T::PARALLEL * big;
+                if xij.abs() > eps && xjk.abs() > eps && xki.abs() > eps {
+                    // S > 0 iff an even number of the X are negative.
+                    let negative = [xij, xjk, xki].iter().filter(|v| **v < zero).count();
+                    let s = negative % 2 == 0;
+                    let uj = usize::from(s == (xij > zero));
+                    let uk = usize::from(s == (xki > zero));
+                    emit(ci, 1, cj, uj, ck, uk);
+                    emit(ci, 0, cj, 1 - uj, ck, 1 - uk);
+                } else {
+                    for ui in 0..2 {
+                        for uj in 0..2 {
+                            for uk in 0..2 {
+                                emit(ci, ui, cj, uj, ck, uk);
                             }
-                            let eps = T::PARALLEL * big;
-                            let sign = if y.iter().all(|v| *v >= -eps) {
-                                T::one()
-                            } else if y.iter().all(|v| *v <= eps) {
-                                -T::one()
-                            } else {
-                                continue;
-                            };
-                            for v in y.iter_mut() {
-                                *v = (sign * *v).fmax(zero);
-                            }
-                            let n = y[0] + y[1] + y[2];
-                            let alpha = (y[0] * p.b0 + y[1] * q.b0 + y[2] * r.b0) / n;
-                            let beta = (y[0] * p.g + y[1] * q.g + y[2] * r.g) / n;
-                            let mut why = none;
-                            for (yk, pk) in y.iter().zip([p, q, r]) {
-                                if *yk > zero {
-                                    why = add(pk, why);
-                                }
-                            }
-                            visit(alpha, beta, why.0, why.1);
                         }
                     }
                 }
@@ -921,6 +975,7 @@ fn method(objective: Objective) -> Method {
 }
 
 /// Solves at scale `s` on a polygon known (or expected) to be non-empty.
+#[inline(always)]
 fn solve_at<T: Real, const M: usize>(
     kp: &KernelPlane<M, T>,
     bounds: &Bounds<M, T>,
@@ -943,9 +998,10 @@ const fn householder<const N: usize, const M: usize>() -> bool {
 
 /// The solution at `f`; with a Householder basis, only if its rounding (`M ε max|f|`) is
 /// within `tol` ([`rounding_within`]). The 2 × 4 closed form's basis is made of cofactors
-/// (one Gram–Schmidt step), accurate cable by cable: its answers with tensions 1e4 times
-/// the bounds have residuals of 1e-13 relative, where the Householder shapes' reached 1e-2.
-#[inline]
+/// and their generalised cross product (each entry a short sum of products of W's
+/// entries, then one scaling), accurate cable by cable, where a Householder basis spreads
+/// `ε ‖z‖` over every cable.
+#[inline(always)]
 fn answer<T: Real, const M: usize>(
     f: [T; M],
     bounds: &Bounds<M, T>,
@@ -1016,7 +1072,7 @@ fn full<T: Real, const M: usize>(
     householder: bool,
 ) -> Option<Result<Solution<M, T>, SolveError>> {
     let one = T::one();
-    match kp.optimize(bounds, one, objective, kp.tol) {
+    match kp.optimize_with(bounds, one, objective, kp.tol, false) {
         Ok(Some(z)) => Some(answer(
             kp.point(one, z),
             bounds,
