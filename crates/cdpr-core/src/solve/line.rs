@@ -587,6 +587,11 @@ impl<T: Real> ScaleRange<T> {
         Ok((s, tol))
     }
 
+    /// The bounds (lower, upper cable sets) of the certificate that sets the largest s.
+    pub(crate) fn binding(&self) -> (CableSet, CableSet) {
+        self.hi.2
+    }
+
     /// The certificate that excludes s = 0 (the base load alone cannot be held, beyond the
     /// tolerance `tol` of the base problem), if any.
     pub(crate) fn excludes_zero(&self, tol: T) -> Option<SolveError> {

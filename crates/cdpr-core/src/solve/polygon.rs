@@ -444,21 +444,20 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     /// The certificates of the feasible range of s.
     fn scale_range(&self, bounds: &Bounds<M, T>) -> ScaleRange<T> {
         // A cable the kernel does not reach is handled by its own certificate.
-        let planes = self.planes_unchecked(bounds, T::zero());
         let mut range = ScaleRange::new();
-        certificates(&planes, |alpha, beta, lower, upper| {
+        fast_certificates(self, bounds, |alpha, beta, lower, upper| {
             range.add(alpha, beta, lower, upper)
         });
         range
     }
 
-    /// Why the polygon of `planes` (built at scale `s`) is empty: the most violated
-    /// certificate, or [`Infeasibility::Borderline`] if none is violated beyond the
-    /// tolerance of the full wrench ([`KernelPlane::tol`]).
-    pub fn conflict(&self, planes: &[[Plane<T>; 2]; M], s: T) -> Infeasibility {
+    /// Why the polygon at scale `s` is empty: the most violated certificate, or
+    /// [`Infeasibility::Borderline`] if none is violated beyond the tolerance of the full
+    /// wrench ([`KernelPlane::tol`]).
+    pub fn conflict(&self, bounds: &Bounds<M, T>, s: T) -> Infeasibility {
         let mut worst = -self.tol;
         let mut why = Infeasibility::Borderline;
-        certificates(planes, |alpha, beta, lower, upper| {
+        fast_certificates(self, bounds, |alpha, beta, lower, upper| {
             let v = alpha + s * beta;
             if v < worst {
                 worst = v;
@@ -840,6 +839,169 @@ fn multipliers<T: Real>(p: &Edge<T>, q: &Edge<T>, g: &[T; 2], inv: T) -> (T, T) 
     )
 }
 
+/// [`certificates`] without building the planes, for the common case: when no cable is
+/// missed by the kernel and no two of a triple's normals are parallel (within
+/// [`PARALLEL`] of the triple's largest cross product), each triple of cables has exactly
+/// two certificates. With σ = ±1 for the upper/lower plane of a cable (normal σ n), the
+/// cofactors are (σ_j σ_k X_jk, σ_k σ_i X_ki, σ_i σ_j X_ij), X_ab = n_a × n_b. Flipping every
+/// σ leaves them as they are, and of the four other sign classes exactly one gives them one
+/// sign: σ_i = 1, S = sgn(X_ij X_jk X_ki), σ_j = S sgn X_ij, σ_k = S sgn X_ki. The
+/// normalised multipliers are then (|X_jk|, |X_ki|, |X_ij|) / Σ for both. Anything
+/// degenerate is left to [`certificates`], which tries every combination; the visits come
+/// in the same order as there.
+#[inline(always)]
+fn fast_certificates<T: Real, const M: usize>(
+    kp: &KernelPlane<M, T>,
+    bounds: &Bounds<M, T>,
+    mut visit: impl FnMut(T, T, CableSet, CableSet),
+) {
+    let zero = T::zero();
+    let [b0, b1] = &kp.basis;
+    // Fixed-size views (nalgebra's iterators cost more here than the arithmetic).
+    let [lo] = &bounds.min.data.0;
+    let [hi] = &bounds.max.data.0;
+    // Per cable: its normal, and (b0, g) of its lower and upper planes (the upper one only
+    // with a finite bound).
+    let mut n = [[zero; 2]; M];
+    let mut sides = [[(zero, zero); 2]; M];
+    let mut upper_live = [false; M];
+    let mut degenerate = false;
+    for (i, ((((ni, side), live), (x, y)), (lo, hi))) in n
+        .iter_mut()
+        .zip(sides.iter_mut())
+        .zip(upper_live.iter_mut())
+        .zip(b0.iter().zip(b1.iter()))
+        .zip(lo.iter().zip(hi.iter()))
+        .enumerate()
+    {
+        *ni = [*x, *y];
+        degenerate |= !(*x * *x + *y * *y > T::ZERO_KERNEL * T::ZERO_KERNEL);
+        let p = kp.particular.get(i).copied().unwrap_or(zero);
+        let fb = kp
+            .base
+            .as_ref()
+            .and_then(|b| b.get(i).copied())
+            .unwrap_or(zero);
+        *side = [(fb - *lo, p), (*hi - fb, -p)];
+        *live = hi.is_finite();
+    }
+    // X_ij = n_i × n_j, and the test of every triple at once: a pair within PARALLEL of the
+    // largest cross product of all may be degenerate in some triple (the triple's own
+    // largest is no larger), so it sends the whole case to the full enumeration.
+    let mut xt = [[zero; M]; M];
+    let mut largest = zero;
+    let mut smallest = T::INFINITY;
+    for i in 0..M {
+        for j in (i + 1)..M {
+            let x = cross(
+                &n.get(i).copied().unwrap_or([zero; 2]),
+                &n.get(j).copied().unwrap_or([zero; 2]),
+            );
+            if let Some(v) = xt.get_mut(i).and_then(|row| row.get_mut(j)) {
+                *v = x;
+            }
+            let a = x.abs();
+            largest = if a > largest { a } else { largest };
+            smallest = if a < smallest { a } else { smallest };
+        }
+    }
+    let x = |i: usize, j: usize| {
+        xt.get(i)
+            .and_then(|row| row.get(j))
+            .copied()
+            .unwrap_or(zero)
+    };
+    degenerate |= !(smallest > T::PARALLEL * largest);
+    if degenerate {
+        certificates(&kp.planes_unchecked(bounds, zero), visit);
+        return;
+    }
+    let side = |c: usize, u: usize| {
+        let live = u == 0 || upper_live.get(c).copied().unwrap_or(false);
+        live.then(|| sides.get(c).and_then(|s| s.get(u)).copied())
+            .flatten()
+    };
+    for i in 0..M {
+        for j in (i + 1)..M {
+            for k in (j + 1)..M {
+                let (xij, xjk, xki) = (x(i, j), x(j, k), -x(i, k));
+                // S > 0 iff an even number of the X are negative.
+                let negative = [xij, xjk, xki].iter().filter(|v| **v < zero).count();
+                let s_pos = negative % 2 == 0;
+                let uj = usize::from(s_pos == (xij > zero));
+                let uk = usize::from(s_pos == (xki > zero));
+                let y = [xjk.abs(), xki.abs(), xij.abs()];
+                let inv = T::one() / (y[0] + y[1] + y[2]);
+                // The lower plane of cable i first, as in the scan of `certificates`.
+                for (ui, uj, uk) in [(0, 1 - uj, 1 - uk), (1, uj, uk)] {
+                    let (Some(p), Some(q), Some(r)) = (side(i, ui), side(j, uj), side(k, uk))
+                    else {
+                        continue;
+                    };
+                    let alpha = (y[0] * p.0 + y[1] * q.0 + y[2] * r.0) * inv;
+                    let beta = (y[0] * p.1 + y[1] * q.1 + y[2] * r.1) * inv;
+                    let (mut lower, mut upper) = (CableSet::EMPTY, CableSet::EMPTY);
+                    for (c, u) in [(i, ui), (j, uj), (k, uk)] {
+                        if u == 1 {
+                            upper = upper.with(c);
+                        } else {
+                            lower = lower.with(c);
+                        }
+                    }
+                    visit(alpha, beta, lower, upper);
+                }
+            }
+        }
+    }
+}
+
+/// The point where the edge lines of the binding certificate's three bounds meet at scale
+/// `s` (two of them intersected: the pair with the largest cross product), if the
+/// certificate has three bounds of three cables and the point is inside the polygon
+/// within `tol`.
+#[inline(always)]
+fn binding_point<T: Real, const M: usize>(
+    kp: &KernelPlane<M, T>,
+    bounds: &Bounds<M, T>,
+    (lower, upper): (CableSet, CableSet),
+    s: T,
+    tol: T,
+) -> Option<[T; 2]> {
+    if lower.len() + upper.len() != 3 || lower.0 & upper.0 != 0 {
+        return None;
+    }
+    let poly = Poly::new(kp, bounds, s, tol).ok()?;
+    // The three edges, in cable order.
+    let mut edges = [None; 3];
+    let mut k = 0;
+    for i in 0..M {
+        let up = upper.contains(i);
+        if (up || lower.contains(i))
+            && let Some(slot) = edges.get_mut(k)
+        {
+            *slot = poly.edge(i, up);
+            k += 1;
+        }
+    }
+    let [Some(a), Some(b), Some(c)] = edges else {
+        return None;
+    };
+    let (ab, bc, ca) = (
+        cross(&a.a, &b.a).abs(),
+        cross(&b.a, &c.a).abs(),
+        cross(&c.a, &a.a).abs(),
+    );
+    let (p, q) = if ab >= bc && ab >= ca {
+        (a, b)
+    } else if bc >= ca {
+        (b, c)
+    } else {
+        (c, a)
+    };
+    let (z, _) = vertex(&p, &q)?;
+    poly.inside(&z).then_some(z)
+}
+
 /// Visits every Farkas certificate `α + s β ≥ 0` of the polygon (normalised so that its
 /// multipliers sum to 1, hence in tension units), with the cables whose lower and upper
 /// bounds it combines.
@@ -890,75 +1052,43 @@ fn certificates<T: Real, const M: usize>(
         if ui == uj { v } else { -v }
     };
     let plane = |c: usize, u: usize| planes.get(c).and_then(|pl| pl.get(u)).filter(|p| p.live);
-    // The certificate of the planes (ci, ui), (cj, uj), (ck, uk), if their cofactors have
-    // one sign (within PARALLEL of the largest).
-    let mut emit = |ci: usize, ui: usize, cj: usize, uj: usize, ck: usize, uk: usize| {
-        let (Some(p), Some(q), Some(r)) = (plane(ci, ui), plane(cj, uj), plane(ck, uk)) else {
-            return;
-        };
-        let mut y = [
-            x(cj, q.upper, ck, r.upper),
-            x(ck, r.upper, ci, p.upper),
-            x(ci, p.upper, cj, q.upper),
-        ];
-        let big = y.iter().fold(zero, |m, v| m.fmax(v.abs()));
-        if !(big > zero) {
-            return;
-        }
-        let eps = T::PARALLEL * big;
-        let sign = if y.iter().all(|v| *v >= -eps) {
-            T::one()
-        } else if y.iter().all(|v| *v <= eps) {
-            -T::one()
-        } else {
-            return;
-        };
-        for v in y.iter_mut() {
-            *v = (sign * *v).fmax(zero);
-        }
-        let n = y[0] + y[1] + y[2];
-        let alpha = (y[0] * p.b0 + y[1] * q.b0 + y[2] * r.b0) / n;
-        let beta = (y[0] * p.g + y[1] * q.g + y[2] * r.g) / n;
-        let mut why = none;
-        for (yk, pk) in y.iter().zip([p, q, r]) {
-            if *yk > zero {
-                why = add(pk, why);
-            }
-        }
-        visit(alpha, beta, why.0, why.1);
-    };
     for ci in 0..M {
-        for cj in (ci + 1)..M {
-            for ck in (cj + 1)..M {
-                // With σ = ±1 for the upper/lower plane of a cable (normal σ n), the
-                // cofactors are (σ_j σ_k X_jk, σ_k σ_i X_ki, σ_i σ_j X_ij). Flipping every σ
-                // leaves them as they are, and of the four other sign classes exactly one
-                // gives them one sign when no X vanishes: σ_i = 1, S = sgn(X_ij X_jk X_ki),
-                // σ_j = S sgn X_ij, σ_k = S sgn X_ki. So a triple of cables has two
-                // certificates (that choice and its flip), not eight candidates. With a
-                // cofactor near zero (parallel normals) several classes may qualify: every
-                // one is tried.
-                let (xij, xjk, xki) = (
-                    x(ci, true, cj, true),
-                    x(cj, true, ck, true),
-                    x(ck, true, ci, true),
-                );
-                let big = xij.abs().fmax(xjk.abs()).fmax(xki.abs());
-                let eps = T::PARALLEL * big;
-                if xij.abs() > eps && xjk.abs() > eps && xki.abs() > eps {
-                    // S > 0 iff an even number of the X are negative.
-                    let negative = [xij, xjk, xki].iter().filter(|v| **v < zero).count();
-                    let s = negative % 2 == 0;
-                    let uj = usize::from(s == (xij > zero));
-                    let uk = usize::from(s == (xki > zero));
-                    emit(ci, 1, cj, uj, ck, uk);
-                    emit(ci, 0, cj, 1 - uj, ck, 1 - uk);
-                } else {
-                    for ui in 0..2 {
-                        for uj in 0..2 {
-                            for uk in 0..2 {
-                                emit(ci, ui, cj, uj, ck, uk);
+        for ui in 0..2 {
+            let Some(p) = plane(ci, ui) else { continue };
+            for cj in (ci + 1)..M {
+                for uj in 0..2 {
+                    let Some(q) = plane(cj, uj) else { continue };
+                    let y2 = x(ci, p.upper, cj, q.upper);
+                    for ck in (cj + 1)..M {
+                        for uk in 0..2 {
+                            let Some(r) = plane(ck, uk) else { continue };
+                            let mut y =
+                                [x(cj, q.upper, ck, r.upper), x(ck, r.upper, ci, p.upper), y2];
+                            let big = y.iter().fold(zero, |m, v| m.fmax(v.abs()));
+                            if !(big > zero) {
+                                continue;
                             }
+                            let eps = T::PARALLEL * big;
+                            let sign = if y.iter().all(|v| *v >= -eps) {
+                                T::one()
+                            } else if y.iter().all(|v| *v <= eps) {
+                                -T::one()
+                            } else {
+                                continue;
+                            };
+                            for v in y.iter_mut() {
+                                *v = (sign * *v).fmax(zero);
+                            }
+                            let n = y[0] + y[1] + y[2];
+                            let alpha = (y[0] * p.b0 + y[1] * q.b0 + y[2] * r.b0) / n;
+                            let beta = (y[0] * p.g + y[1] * q.g + y[2] * r.g) / n;
+                            let mut why = none;
+                            for (yk, pk) in y.iter().zip([p, q, r]) {
+                                if *yk > zero {
+                                    why = add(pk, why);
+                                }
+                            }
+                            visit(alpha, beta, why.0, why.1);
                         }
                     }
                 }
@@ -985,7 +1115,11 @@ fn solve_at<T: Real, const M: usize>(
 ) -> Result<Solution<M, T>, SolveError> {
     match kp.optimize(bounds, s, objective, kp.tol)? {
         Some(z) => answer(kp.point(s, z), bounds, kp.tol, objective, s, householder),
-        None => Err(kp.conflict(&kp.planes(bounds, s)?, s).into()),
+        None => {
+            // A cable the kernel misses, out of its bounds, is the reason if there is one.
+            kp.planes(bounds, s)?;
+            Err(kp.conflict(bounds, s).into())
+        }
     }
 }
 
@@ -1100,8 +1234,17 @@ fn scale_down<T: Real, const M: usize>(
     {
         return Err(e);
     }
-    // At the largest s the polygon has shrunk to a point or a segment; allow a little more
-    // slack than usual for the rounding in s before declaring it borderline.
+    // At the largest s the polygon has shrunk to a point or a segment. When the binding
+    // certificate combines three bounds of three cables with positive multipliers, the
+    // polygon is the point where their three edge lines meet: the answer for every
+    // objective, found without the optimisers' search.
+    if s < T::one()
+        && let Some(z) = binding_point(kp, bounds, range.binding(), s, tol)
+    {
+        return answer(kp.point(s, z), bounds, tol, objective, s, householder);
+    }
+    // Otherwise the optimisers; allow a little more slack than usual for the rounding in s
+    // before declaring it borderline.
     for tol in [tol, T::of(1e2) * tol] {
         if let Some(z) = kp.optimize(bounds, s, objective, tol)? {
             return answer(kp.point(s, z), bounds, tol, objective, s, householder);
