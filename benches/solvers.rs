@@ -5,8 +5,9 @@
 //! of poses spread over the workspace is prepared (W and w computed up front, so only the
 //! solve is timed); every iteration solves the next pose of the set. Groups:
 //! `<device>/core_min_norm`, `core_min_sum`, `clarabel_qp`, `clarabel_lp` (full wrench,
-//! feasible poses); `<device>/core_scaled` and `clarabel_max_scale` (poses whose wrench
-//! exceeds f_max, force scaling); `sophia3/core_eq3` (the explicit formula).
+//! feasible poses); `<device>/core_scaled`, `clarabel_scaled` (the `max s` LP, then the
+//! QP at s) and `clarabel_max_scale` (the LP alone), on poses whose wrench exceeds f_max
+//! (force scaling); `sophia3/core_eq3` (the explicit formula).
 //!
 //! `cargo bench --bench solvers` measures; `cargo test --benches` runs each once.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
@@ -20,7 +21,7 @@ use cdpr_core::solve::{self, Bounds, Objective};
 use cdpr_core::wrist::{Wrist, WristParams};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{SMatrix, SVector};
-use tension::reference::{Problem, ReferenceSolver};
+use tension::reference::{Outcome, Problem, ReferenceSolver};
 
 type Case<const N: usize, const M: usize> = (SMatrix<f64, N, M>, SVector<f64, N>);
 
@@ -88,6 +89,28 @@ fn bench_family<const N: usize, const M: usize>(
             solve::solve_scaled(black_box(w), black_box(f), black_box(b), Objective::MinNorm)
         })
     });
+    // The reference path of `cdpr solve --method qp --scale` (tension::dispatch): the
+    // `max s` LP, then the QP of eq 2 at s·w. That is what the core's `solve_scaled`
+    // returns too (s and the minimum-norm tensions there).
+    let mut lp = ReferenceSolver::new(N, M, Problem::MaxScale, upper).unwrap();
+    let mut qp = ReferenceSolver::new(N, M, Problem::MinNorm, upper).unwrap();
+    let mut i = 0;
+    g.bench_function("clarabel_scaled", |bn| {
+        bn.iter(|| {
+            i = (i + 1) % scaled.len();
+            let (w, f) = &scaled[i];
+            let s = match lp
+                .solve_static(black_box(w), black_box(f), black_box(b))
+                .unwrap()
+            {
+                Outcome::Solved(r) => r.scale.clamp(0.0, 1.0),
+                Outcome::Infeasible => 0.0,
+            };
+            qp.solve_static(black_box(w), &(f * s), black_box(b))
+                .unwrap()
+        })
+    });
+    // The LP alone, for comparison.
     let mut r = ReferenceSolver::new(N, M, Problem::MaxScale, upper).unwrap();
     let mut i = 0;
     g.bench_function("clarabel_max_scale", |bn| {

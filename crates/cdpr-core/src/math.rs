@@ -193,6 +193,13 @@ impl Real for f32 {
     }
 }
 
+/// `x` is neither infinite nor NaN, as one comparison (RealField's `is_finite` takes the
+/// bits apart in integer registers, several instructions on the solvers' hot path).
+#[inline(always)]
+pub(crate) fn finite<T: Real>(x: T) -> bool {
+    x.abs() < T::INFINITY
+}
+
 /// `Σ` of the items, left to right from −0 (exactly as `Iterator::sum` of f64 and f32).
 #[inline]
 pub(crate) fn fsum<T: Real>(items: impl Iterator<Item = T>) -> T {

@@ -48,7 +48,7 @@ use core::fmt;
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::ModelError;
-use crate::math::Real;
+use crate::math::{Real, finite};
 use crate::model::CableRobot;
 
 pub mod kernel;
@@ -120,7 +120,7 @@ impl<const M: usize, T: Real> Bounds<M, T> {
     }
 
     /// Checks finiteness and ordering.
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn validate(&self) -> Result<(), SolveError> {
         // Fast path, branch-free: every bound in range (NaN fails every comparison) and
         // ordered.
@@ -539,7 +539,7 @@ pub fn validate<T: Real, const N: usize, const M: usize>(
 
 /// [`validate`] without the conditioning test, for the solvers whose closed forms make the
 /// same test on their own Gram matrix (it would be computed twice).
-#[inline(always)]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 pub(crate) fn check_inputs<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
     wrench: &SVector<T, N>,
@@ -672,7 +672,7 @@ pub(crate) fn magnitude<T: Real, const M: usize>(
 /// `|f_b + s·f_p|`. The tolerance of a scaled answer is sized by this, not by the full
 /// wrench's `f_p` (finding 4 of docs/FUZZING.md: with |f_p| = 1.3e13 the full wrench's
 /// tolerance, 130 N, let `s = 0` pass with every cable at f_min = 5 N, which exerts 20 N).
-#[inline(always)]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 pub(crate) fn magnitude_at<T: Real, const M: usize>(
     bounds: &Bounds<M, T>,
     particular: &[T; M],
@@ -691,7 +691,7 @@ pub(crate) fn magnitude_at<T: Real, const M: usize>(
         .zip(particular.iter())
     {
         s = big(big(s, lo.abs()), (scale * *p).abs());
-        if hi.is_finite() {
+        if finite(*hi) {
             upper = big(upper, hi.abs());
         }
     }
@@ -703,7 +703,8 @@ pub(crate) fn magnitude_at<T: Real, const M: usize>(
     // An upper bound far beyond every other number (f_max = 1e308, say) must not inflate the
     // tolerance until everything looks feasible (found by tests/robustness.rs): it counts up
     // to 1e6 times the rest.
-    s.fmax(upper.fmin(T::of(1e6) * s.fmax(T::one())))
+    let cap = T::of(1e6) * big(s, T::one());
+    big(s, if upper < cap { upper } else { cap })
 }
 
 /// Refuses ([`Infeasibility::Borderline`]) an answer `f = f_p + N z` whose own rounding
@@ -740,7 +741,7 @@ pub(crate) fn rounding_within<T: Real, const M: usize>(
 
 /// Builds the solution: snaps cables within `tol` of a bound exactly onto it, records
 /// which bound is active, and returns an error if a cable is farther than `tol` outside.
-#[inline(always)]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 pub(crate) fn finish<T: Real, const M: usize>(
     f: [T; M],
     bounds: &Bounds<M, T>,
@@ -758,7 +759,7 @@ pub(crate) fn finish<T: Real, const M: usize>(
         .zip(bounds.max.iter())
     {
         let v = *v;
-        if !v.is_finite() || v < *lo - tol || v > *hi + tol {
+        if !finite(v) || v < *lo - tol || v > *hi + tol {
             return Err(SolveError::Infeasible(Infeasibility::Borderline));
         }
         if v <= *lo + tol {

@@ -27,6 +27,13 @@
 //!   exact largest feasible force-scaling factor, with or without a base load
 //!   (`f = f_b + s·f_p + N z`, [`super::solve_scaled_on`]).
 
+// Inlining: on hosted targets the hot path is inlined into `solve` whole
+// (`inline(always)`). Out of line, the Result/Option values passed between its pieces went
+// through memory, written as 8-byte halves and read back as 16-byte vectors, which stalls
+// store forwarding: that was a fifth of the 2 × 4 solve's time on x86-64. On the motor board
+// (`target_os = "none"`, in-order, no such stall) the compiler decides, to keep the flash
+// small.
+
 use nalgebra::{SMatrix, SVector};
 
 use super::kernel::{Factor, Kernel};
@@ -35,7 +42,7 @@ use super::{
     Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, check_inputs, finish,
     magnitude, magnitude_at, rounding_within, tolerance, validate,
 };
-use crate::math::{Real, fsum};
+use crate::math::{Real, finite, fsum};
 
 /// Two edge lines whose unit normals have a cross product below this are parallel (f64;
 /// `Real::PARALLEL` per precision).
@@ -120,7 +127,7 @@ fn at<T: Real, const N: usize, const M: usize>(w: &SMatrix<T, N, M>, r: usize, c
 /// of division, square root and division (the solve is bound by latency, not by
 /// instructions). `f_p = Wᵀ (W Wᵀ)⁻¹ w` with the explicit 2 × 2 inverse (and `f_b` of the
 /// base load with the same inverse).
-#[inline(always)]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
     w: &SMatrix<T, N, M>,
     f: &SVector<T, N>,
@@ -182,7 +189,7 @@ fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
         n0[0] * p13 - n0[1] * p03 + n0[3] * p01,
         n0[1] * p02 - n0[0] * p12 - n0[2] * p01,
     ];
-    if !(inv0.is_finite() && inv1.is_finite() && inv_det.is_finite()) {
+    if !(finite(inv0) && finite(inv1) && finite(inv_det)) {
         return Err(SolveError::RankDeficient);
     }
     // f_p = Wᵀ y, G y = w.
@@ -227,7 +234,7 @@ pub struct KernelPlane<const M: usize, T: Real = f64> {
 
 impl<const M: usize, T: Real> KernelPlane<M, T> {
     /// Decomposes W and w (validating them and the bounds).
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn new<const N: usize>(
         structure: &SMatrix<T, N, M>,
         wrench: &SVector<T, N>,
@@ -237,7 +244,7 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     }
 
     /// Like [`KernelPlane::new`], for the wrench `base + s·w`.
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn new_on<const N: usize>(
         structure: &SMatrix<T, N, M>,
         wrench: &SVector<T, N>,
@@ -375,7 +382,7 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     }
 
     /// `s·f_p + N z` (`f_b + s·f_p + N z`).
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn point(&self, s: T, z: [T; 2]) -> [T; M] {
         let mut f = self.offsets(s);
         let [n0, n1] = &self.basis;
@@ -393,7 +400,7 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
 
     /// The optimal z on the polygon of the wrench `s·w`: `Ok(None)` if no candidate point is
     /// inside (within `tol`), an error if a cable the kernel does not reach is out of bounds.
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn optimize(
         &self,
         bounds: &Bounds<M, T>,
@@ -408,7 +415,7 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
     /// (every vertex of the polygon), for a caller that has a better one: the full-wrench
     /// attempt of force scaling, whose polygon is usually empty (the exact largest s then
     /// decides, and its optimisation keeps the last resort).
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn optimize_with(
         &self,
         bounds: &Bounds<M, T>,
@@ -492,7 +499,7 @@ struct Poly<'a, const M: usize, T: Real> {
 }
 
 impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn new(
         kp: &'a KernelPlane<M, T>,
         bounds: &'a Bounds<M, T>,
@@ -552,14 +559,14 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     }
 
     /// The edge line of cable i's lower or upper bound (`None`: no such line).
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn edge(&self, i: usize, upper: bool) -> Option<Edge<T>> {
         let (p, n, nn) = self.cable(i);
         let (lo, hi) = self.bounds(i);
         if nn == T::zero() {
             None
         } else if upper {
-            hi.is_finite().then_some(Edge {
+            finite(hi).then_some(Edge {
                 a: n,
                 nn,
                 b: hi - p,
@@ -576,7 +583,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     }
 
     /// Whether `s p + N z` is within the bounds (± tol).
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn inside(&self, z: &[T; 2]) -> bool {
         let tol = self.tol;
         let [b0, b1] = &self.kp.basis;
@@ -591,7 +598,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     }
 
     /// Visits every edge line (cable by cable, lower then upper bound).
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn for_each_edge(&self, mut visit: impl FnMut(Edge<T>) -> bool) -> bool {
         for i in 0..M {
             for upper in [false, true] {
@@ -606,7 +613,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     }
 
     /// The point of the polygon nearest the origin.
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn nearest(&self) -> Option<[T; 2]> {
         let tol = self.tol;
         let zero = T::zero();
@@ -731,7 +738,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     /// otherwise those multipliers are tested first (cheap), and only such vertices are
     /// tested for being inside. Among them (several only when c is normal to an edge: a
     /// tie) the nearest the origin wins.
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn lowest(&self, c: &[T; 2]) -> Option<[T; 2]> {
         // Relative multiplier tolerance: |c| ≤ √M and the normals have |a| ≤ 1.
         let mu_tol = T::MULTIPLIER_TOL * (c[0].abs() + c[1].abs());
@@ -756,7 +763,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     /// Returns the best one if both its multipliers are strictly positive (it is then the
     /// unique optimum) and it is inside; `None` (ties, degeneracy, an empty polygon) leaves
     /// the case to the vertex search.
-    #[inline(always)]
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn dual_best(&self, c: &[T; 2], mu_tol: T) -> Option<[T; 2]> {
         let zero = T::zero();
         // Per cable: n_i × c, and the offsets b of its lower and upper edge lines (NaN where
@@ -774,7 +781,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
             *s = cross(n, c);
             if *nn != zero {
                 *bl = *p - *lo;
-                if hi.is_finite() {
+                if finite(*hi) {
                     *bh = *hi - *p;
                 }
             }
@@ -807,7 +814,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
         let (i, up_i, j, up_j) = best?;
         let (si, sj) = (sc.get(i).copied()?, sc.get(j).copied()?);
         // Both multipliers strictly positive: the unique optimum.
-        if !(bn.is_finite() && sj.abs() > mu_tol * bd && si.abs() > mu_tol * bd) {
+        if !(finite(bn) && sj.abs() > mu_tol * bd && si.abs() > mu_tol * bd) {
             return None;
         }
         let (z, _) = vertex(&self.edge(i, up_i)?, &self.edge(j, up_j)?)?;
@@ -849,7 +856,7 @@ fn multipliers<T: Real>(p: &Edge<T>, q: &Edge<T>, g: &[T; 2], inv: T) -> (T, T) 
 /// normalised multipliers are then (|X_jk|, |X_ki|, |X_ij|) / Σ for both. Anything
 /// degenerate is left to [`certificates`], which tries every combination; the visits come
 /// in the same order as there.
-#[inline(always)]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn fast_certificates<T: Real, const M: usize>(
     kp: &KernelPlane<M, T>,
     bounds: &Bounds<M, T>,
@@ -959,7 +966,7 @@ fn fast_certificates<T: Real, const M: usize>(
 /// `s` (two of them intersected: the pair with the largest cross product), if the
 /// certificate has three bounds of three cables and the point is inside the polygon
 /// within `tol`.
-#[inline(always)]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn binding_point<T: Real, const M: usize>(
     kp: &KernelPlane<M, T>,
     bounds: &Bounds<M, T>,
@@ -1105,7 +1112,7 @@ fn method(objective: Objective) -> Method {
 }
 
 /// Solves at scale `s` on a polygon known (or expected) to be non-empty.
-#[inline(always)]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn solve_at<T: Real, const M: usize>(
     kp: &KernelPlane<M, T>,
     bounds: &Bounds<M, T>,
@@ -1135,7 +1142,7 @@ const fn householder<const N: usize, const M: usize>() -> bool {
 /// and their generalised cross product (each entry a short sum of products of W's
 /// entries, then one scaling), accurate cable by cable, where a Householder basis spreads
 /// `ε ‖z‖` over every cable.
-#[inline(always)]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn answer<T: Real, const M: usize>(
     f: [T; M],
     bounds: &Bounds<M, T>,
