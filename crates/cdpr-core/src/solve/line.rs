@@ -120,6 +120,7 @@ fn widen<T: Real, const K: usize, const M: usize>(v: &[T; K]) -> [T; M] {
 type Parts<T, const M: usize> = ([T; M], Option<[T; M]>, [T; M]);
 
 /// 2 × 3: `h` by 2 × 2 cofactors, a particular solution by Cramer's rule (no square root).
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn closed_form_2x3<T: Real, const N: usize, const M: usize>(
     w: &SMatrix<T, N, M>,
     f: &SVector<T, N>,
@@ -157,6 +158,7 @@ fn closed_form_2x3<T: Real, const N: usize, const M: usize>(
 }
 
 /// 3 × 4: `h` by 3 × 3 cofactors, a particular solution by Cramer's rule (no square root).
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn closed_form_3x4<T: Real, const N: usize, const M: usize>(
     w: &SMatrix<T, N, M>,
     f: &SVector<T, N>,
@@ -200,6 +202,7 @@ fn closed_form_3x4<T: Real, const N: usize, const M: usize>(
 
 impl<const M: usize, T: Real> KernelLine<M, T> {
     /// Decomposes W and w (validating them and the bounds).
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn new<const N: usize>(
         structure: &SMatrix<T, N, M>,
         wrench: &SVector<T, N>,
@@ -209,6 +212,7 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
     }
 
     /// Like [`KernelLine::new`], for the wrench `base + s·w`.
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn new_on<const N: usize>(
         structure: &SMatrix<T, N, M>,
         wrench: &SVector<T, N>,
@@ -282,11 +286,13 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
 
     /// The interval of λ allowed by the bounds for the wrench `s·w` (`base + s·w`), within
     /// the tolerance at that scale ([`KernelLine::tol_at`]).
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn interval(&self, bounds: &Bounds<M, T>, s: T) -> Result<Interval<T>, SolveError> {
         self.interval_within(bounds, s, self.tol_at(bounds, s))
     }
 
     /// [`KernelLine::interval`] within the tolerance `tol`.
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn interval_within(
         &self,
         bounds: &Bounds<M, T>,
@@ -359,6 +365,7 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
     }
 
     /// The optimal λ on a non-empty interval (of the wrench at scale `s`).
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn pick(&self, iv: &Interval<T>, objective: Objective, s: T) -> T {
         let (l, u) = if iv.lo.value <= iv.hi.value {
             (iv.lo.value, iv.hi.value)
@@ -392,6 +399,7 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
     }
 
     /// `s·f_p + λ h` (`f_b + s·f_p + λ h`).
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn point(&self, s: T, lambda: T) -> [T; M] {
         let mut f = [T::zero(); M];
         for (i, (fi, h)) in f.iter_mut().zip(self.h.iter()).enumerate() {
@@ -644,7 +652,7 @@ const fn householder<const N: usize, const M: usize>() -> bool {
 
 /// The solution at `f`; with a Householder kernel, only if its rounding (`M ε max|f|`) is
 /// within `tol` ([`rounding_within`]; a cofactor kernel is accurate cable by cable).
-#[inline]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn answer<T: Real, const M: usize>(
     f: [T; M],
     bounds: &Bounds<M, T>,

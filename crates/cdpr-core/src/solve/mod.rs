@@ -506,6 +506,7 @@ impl<const M: usize, T: Real> Solution<M, T> {
 /// must exceed `RANK_TOL²` times its largest diagonal (singular values within 1e-9 of the
 /// largest). Without it, a row that is tiny beside the others (found by
 /// tests/robustness.rs) passes the solvers' per-row checks and yields a wrong answer.
+#[cfg_attr(not(target_os = "none"), inline(always))]
 fn well_conditioned<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
 ) -> Result<(), SolveError> {
@@ -528,6 +529,7 @@ fn well_conditioned<T: Real, const N: usize, const M: usize>(
 }
 
 /// Checks that W and w are finite, W is well conditioned and the bounds valid.
+#[cfg_attr(not(target_os = "none"), inline(always))]
 pub fn validate<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
     wrench: &SVector<T, N>,
@@ -650,7 +652,7 @@ where
 
 /// Feasibility tolerance for a problem whose tensions, bounds and particular solution are
 /// at most `scale` in magnitude.
-#[inline]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 pub(crate) fn tolerance<T: Real>(scale: T) -> T {
     T::FEAS_TOL * scale.fmax(T::MIN_POSITIVE)
 }
@@ -658,7 +660,7 @@ pub(crate) fn tolerance<T: Real>(scale: T) -> T {
 /// Magnitude used for the tolerance: the largest |f_min|, finite |f_max|, |f_p| and (with a
 /// base load) |f_b| and |f_b + f_p| ([`magnitude_at`] `s = 1`; `1·x` is exact, so the
 /// results are the same bit for bit, and the multiplications fold away).
-#[inline]
+#[cfg_attr(not(target_os = "none"), inline(always))]
 pub(crate) fn magnitude<T: Real, const M: usize>(
     bounds: &Bounds<M, T>,
     particular: &[T; M],
