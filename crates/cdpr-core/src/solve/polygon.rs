@@ -116,6 +116,212 @@ fn at<T: Real, const N: usize, const M: usize>(w: &SMatrix<T, N, M>, r: usize, c
     w.get((r, c)).copied().unwrap_or_else(T::zero)
 }
 
+/// W's columns (2 × 4), its Gram matrix `W Wᵀ`, and its 2 × 2 minors `p_ab = det(c_a, c_b)`
+/// (in the order 01, 02, 03, 12, 13, 23) with their squares and `det W Wᵀ = Σ p_ab²`
+/// (Cauchy–Binet: accurate to a few ε relative, where `g00 g11 − g01²` cancels to
+/// ε g00 g11 of noise when the rows are nearly parallel, which made the conditioning test
+/// accept a pivot made of rounding: finding 6 of docs/FUZZING.md, κ ≈ 6.6e9).
+#[derive(Clone, Copy)]
+struct Minors2x4<T> {
+    c: [[T; 2]; 4],
+    g00: T,
+    g01: T,
+    g11: T,
+    p: [T; 6],
+    q: [T; 6],
+    gdet: T,
+}
+
+impl<T: Real> Minors2x4<T> {
+    /// With the conditioning test of `super::validate` (pivots of G's elimination, g00 and
+    /// det G / g00, against its largest diagonal), made here on this G instead of a second
+    /// one, and the rows' angle, sin²θ = det G / (g00 g11), against GRAM_RANK_TOL².
+    #[cfg_attr(not(target_os = "none"), inline(always))]
+    fn new<const N: usize, const M: usize>(w: &SMatrix<T, N, M>) -> Result<Self, SolveError> {
+        let zero = T::zero();
+        let c = [0, 1, 2, 3].map(|j| [at(w, 0, j), at(w, 1, j)]);
+        let [c0, c1, c2, c3] = c;
+        let (mut g00, mut g01, mut g11) = (zero, zero, zero);
+        for col in &c {
+            g00 += col[0] * col[0];
+            g01 += col[0] * col[1];
+            g11 += col[1] * col[1];
+        }
+        let p = [
+            cross(&c0, &c1),
+            cross(&c0, &c2),
+            cross(&c0, &c3),
+            cross(&c1, &c2),
+            cross(&c1, &c3),
+            cross(&c2, &c3),
+        ];
+        let q = p.map(|v| v * v);
+        let gdet = (q[0] + q[1]) + (q[2] + q[3]) + (q[4] + q[5]);
+        let largest = g00.fmax(g11);
+        let rank_tol = T::RANK_TOL * T::RANK_TOL * largest;
+        let gram_tol = T::of(GRAM_RANK_TOL).fmax(T::RANK_TOL);
+        if !(g00 > rank_tol)
+            || !(gdet > rank_tol * g00)
+            || !(gdet > gram_tol * gram_tol * g00 * g11)
+        {
+            return Err(SolveError::RankDeficient);
+        }
+        Ok(Self {
+            c,
+            g00,
+            g01,
+            g11,
+            p,
+            q,
+            gdet,
+        })
+    }
+
+    /// `f_p = Wᵀ y` with `G y = f` (`inv_det = 1 / det G`): the minimum-norm solution.
+    #[cfg_attr(not(target_os = "none"), inline(always))]
+    fn particular<const N: usize, const M: usize>(&self, f: &SVector<T, N>, inv_det: T) -> [T; M] {
+        let zero = T::zero();
+        let (f0, f1) = (
+            f.get(0).copied().unwrap_or(zero),
+            f.get(1).copied().unwrap_or(zero),
+        );
+        let y0 = (self.g11 * f0 - self.g01 * f1) * inv_det;
+        let y1 = (self.g00 * f1 - self.g01 * f0) * inv_det;
+        let mut particular = [zero; M];
+        for (p, col) in particular.iter_mut().zip(self.c.iter()) {
+            *p = col[0] * y0 + col[1] * y1;
+        }
+        particular
+    }
+}
+
+/// Minimum sum for 2 × 4 by LP duality, without the kernel (no square root). The dual of
+/// `min Σ f` s.t. `W f = w`, `lo ≤ f ≤ hi` is `max_λ g(λ) = wᵀλ + Σ_k min(r_k lo_k, r_k hi_k)`
+/// with `r_k = 1 − c_kᵀλ` (c_k the columns of W): concave and piecewise linear, its breaks
+/// on the four lines `c_kᵀλ = 1`. Its maximum, when the primal is feasible, is at one of
+/// the six points where two of them meet (W has rank 2, so the pieces have vertices). At
+/// the best one, (i, j), complementary slackness fixes the other two cables at the bound
+/// their reduced cost r_k points to, and `W f = w` gives f_i and f_j (Cramer). With both
+/// `|r_k|` clear of zero that f is the unique optimum; it is returned only if f_i and f_j
+/// are within their bounds (within `tol`). Anything else (a tie, a reduced cost near zero,
+/// an infeasible problem) is `None`, for the kernel polygon to settle.
+#[cfg_attr(not(target_os = "none"), inline(always))]
+fn min_sum_dual<T: Real, const N: usize, const M: usize>(
+    m: &Minors2x4<T>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
+    tol: T,
+) -> Option<[T; M]> {
+    let zero = T::zero();
+    let one = T::one();
+    let w = [
+        wrench.get(0).copied().unwrap_or(zero),
+        wrench.get(1).copied().unwrap_or(zero),
+    ];
+    // Fixed-size views; every index below is a constant once the six calls are inlined.
+    let [lo] = &bounds.min.data.0;
+    let [hi] = &bounds.max.data.0;
+    let lo = |k: usize| lo.get(k).copied().unwrap_or(zero);
+    let hi = |k: usize| hi.get(k).copied().unwrap_or(T::INFINITY);
+    let col = |k: usize| m.c.get(k).copied().unwrap_or([zero; 2]);
+    let nn = [0, 1, 2, 3].map(|k| dot2(&col(k), &col(k)));
+    let nn = |k: usize| nn.get(k).copied().unwrap_or(zero);
+    let term = |r: T, k: usize| if r >= zero { r * lo(k) } else { r * hi(k) };
+    // g at the meeting point λ of lines i and j (`p = p_ij`, `q = p_ij²`), with the other
+    // two cables k, l and their reduced costs; −∞ for parallel columns (no such point).
+    // Everything the answer needs is kept with g: recomputing it for the winner was slower
+    // (a chain after the comparison), though fewer instructions.
+    let vertex = |i: usize, j: usize, k: usize, l: usize, p: T, q: T| {
+        let (ci, cj) = (col(i), col(j));
+        let inv = one / p;
+        let lambda = [(cj[1] - ci[1]) * inv, (ci[0] - cj[0]) * inv];
+        let (rk, rl) = (one - dot2(&col(k), &lambda), one - dot2(&col(l), &lambda));
+        let g = if q > T::PARALLEL * T::PARALLEL * nn(i) * nn(j) {
+            dot2(&w, &lambda) + term(rk, k) + term(rl, l)
+        } else {
+            T::NEG_INFINITY
+        };
+        (g, (i, j, k, l, inv, rk, rl, lambda))
+    };
+    let [p01, p02, p03, p12, p13, p23] = m.p;
+    let [q01, q02, q03, q12, q13, q23] = m.q;
+    let cands = [
+        vertex(0, 1, 2, 3, p01, q01),
+        vertex(0, 2, 1, 3, p02, q02),
+        vertex(0, 3, 1, 2, p03, q03),
+        vertex(1, 2, 0, 3, p12, q12),
+        vertex(1, 3, 0, 2, p13, q13),
+        vertex(2, 3, 0, 1, p23, q23),
+    ];
+    // The largest g (the first of equals); none if every one is −∞ (or NaN).
+    let mut best = None;
+    let mut best_g = T::NEG_INFINITY;
+    for (g, v) in cands {
+        if g > best_g {
+            (best, best_g) = (Some(v), g);
+        }
+    }
+    let (i, j, k, l, inv, rk, rl, lambda) = best?;
+    // Reduced costs clear of zero (relative to the terms of 1 − c_kᵀλ), so that the
+    // optimum is unique; and no infinite bound is picked.
+    let clear = |r: T, k: usize| r.abs() > T::MULTIPLIER_TOL * (one + dot2(&col(k), &lambda).abs());
+    if !(clear(rk, k) && clear(rl, l)) {
+        return None;
+    }
+    let at_bound = |r: T, k: usize| if r > zero { lo(k) } else { hi(k) };
+    let (fk, fl) = (at_bound(rk, k), at_bound(rl, l));
+    if !(finite(fk) && finite(fl)) {
+        return None;
+    }
+    let (ck, cl, ci, cj) = (col(k), col(l), col(i), col(j));
+    let rhs = [
+        w[0] - ck[0] * fk - cl[0] * fl,
+        w[1] - ck[1] * fk - cl[1] * fl,
+    ];
+    let fi = cross(&rhs, &cj) * inv;
+    let fj = cross(&ci, &rhs) * inv;
+    let within = |f: T, k: usize| f >= lo(k) - tol && f <= hi(k) + tol;
+    if !(within(fi, i) && within(fj, j)) {
+        return None;
+    }
+    let mut f = [zero; M];
+    for (t, v) in f.iter_mut().enumerate() {
+        *v = if t == i {
+            fi
+        } else if t == j {
+            fj
+        } else if t == k {
+            fk
+        } else {
+            fl
+        };
+    }
+    Some(f)
+}
+
+/// [`solve`]'s minimum sum for 2 × 4 through [`min_sum_dual`], with the inputs checked
+/// and the tolerance sized as [`KernelPlane::new`] does; `None` leaves the problem to the
+/// kernel polygon (which also reports any error).
+#[cfg_attr(not(target_os = "none"), inline(always))]
+fn min_sum_2x4<T: Real, const N: usize, const M: usize>(
+    structure: &SMatrix<T, N, M>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
+) -> Option<Solution<M, T>> {
+    if !(N == 2 && M == 4) || check_inputs(structure, wrench, bounds).is_err() {
+        return None;
+    }
+    let m = Minors2x4::new(structure).ok()?;
+    let inv_det = T::one() / m.gdet;
+    if !finite(inv_det) {
+        return None;
+    }
+    let particular: [T; M] = m.particular(wrench, inv_det);
+    let tol = tolerance(magnitude(bounds, &particular, None));
+    let f = min_sum_dual(&m, wrench, bounds, tol)?;
+    answer(f, bounds, tol, Objective::MinSum, T::one(), false).ok()
+}
+
 /// 2 × 4 in closed form (two square roots, two divisions, no loops): with
 /// `p_ab = det(c_a, c_b)` the 2 × 2 minors of W's columns, the kernel vector that leaves out
 /// cable l is the cofactor vector of the other three (`(p₁₂, −p₀₂, p₀₁, 0)` for l = 3); l is
@@ -135,33 +341,10 @@ fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
 ) -> Result<(Kernel<M, 2, T>, Option<[T; M]>), SolveError> {
     let zero = T::zero();
     let one = T::one();
-    let c = [0, 1, 2, 3].map(|j| [at(w, 0, j), at(w, 1, j)]);
-    let [c0, c1, c2, c3] = c;
-    // Gram matrix G = W Wᵀ.
-    let (mut g00, mut g01, mut g11) = (zero, zero, zero);
-    for col in &c {
-        g00 += col[0] * col[0];
-        g01 += col[0] * col[1];
-        g11 += col[1] * col[1];
-    }
-    let (p01, p02, p03) = (cross(&c0, &c1), cross(&c0, &c2), cross(&c0, &c3));
-    let (p12, p13, p23) = (cross(&c1, &c2), cross(&c1, &c3), cross(&c2, &c3));
-    let (q01, q02, q03) = (p01 * p01, p02 * p02, p03 * p03);
-    let (q12, q13, q23) = (p12 * p12, p13 * p13, p23 * p23);
-    // det G = Σ p_ab² (Cauchy–Binet): accurate to a few ε relative, where
-    // `g00 g11 − g01²` cancels to ε g00 g11 of noise when the rows are nearly parallel,
-    // which made the conditioning test accept a pivot made of rounding (finding 6 of
-    // docs/FUZZING.md: κ ≈ 6.6e9).
-    let gdet = (q01 + q02) + (q03 + q12) + (q13 + q23);
-    // The conditioning test of `super::validate` (pivots of G's elimination, g00 and
-    // det G / g00, against its largest diagonal), made here on this G instead of a second
-    // one; and the rows' angle, sin²θ = det G / (g00 g11), against GRAM_RANK_TOL².
-    let largest = g00.fmax(g11);
-    let rank_tol = T::RANK_TOL * T::RANK_TOL * largest;
-    let gram_tol = T::of(GRAM_RANK_TOL).fmax(T::RANK_TOL);
-    if !(g00 > rank_tol) || !(gdet > rank_tol * g00) || !(gdet > gram_tol * gram_tol * g00 * g11) {
-        return Err(SolveError::RankDeficient);
-    }
+    let m = Minors2x4::new(w)?;
+    let gdet = m.gdet;
+    let [p01, p02, p03, p12, p13, p23] = m.p;
+    let [q01, q02, q03, q12, q13, q23] = m.q;
     // ‖v_l‖² for l = 0..3 and the largest, by selects (no NaN: W is finite).
     let cand = [
         [zero, p23, -p13, p12],
@@ -192,20 +375,7 @@ fn closed_form_2x4<T: Real, const N: usize, const M: usize>(
     if !(finite(inv0) && finite(inv1) && finite(inv_det)) {
         return Err(SolveError::RankDeficient);
     }
-    // f_p = Wᵀ y, G y = w.
-    let particular_of = |f: &SVector<T, N>| {
-        let (f0, f1) = (
-            f.get(0).copied().unwrap_or(zero),
-            f.get(1).copied().unwrap_or(zero),
-        );
-        let y0 = (g11 * f0 - g01 * f1) * inv_det;
-        let y1 = (g00 * f1 - g01 * f0) * inv_det;
-        let mut particular = [zero; M];
-        for (p, col) in particular.iter_mut().zip(c.iter()) {
-            *p = col[0] * y0 + col[1] * y1;
-        }
-        particular
-    };
+    let particular_of = |f: &SVector<T, N>| m.particular(f, inv_det);
     let particular = particular_of(f);
     let base = base.map(particular_of);
     let mut basis = [[zero; M]; 2];
@@ -587,14 +757,18 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     fn inside(&self, z: &[T; 2]) -> bool {
         let tol = self.tol;
         let [b0, b1] = &self.kp.basis;
-        self.cables
+        // Every cable, without an early exit (`all` was left out of line, and M is small).
+        let mut ok = true;
+        for (((p, _, _), (x, y)), (lo, hi)) in self
+            .cables
             .iter()
             .zip(b0.iter().zip(b1.iter()))
             .zip(self.lo.iter().zip(self.hi.iter()))
-            .all(|(((p, _, _), (x, y)), (lo, hi))| {
-                let f = *p + *x * z[0] + *y * z[1];
-                f >= *lo - tol && f <= *hi + tol
-            })
+        {
+            let f = *p + *x * z[0] + *y * z[1];
+            ok &= (f >= *lo - tol) & (f <= *hi + tol);
+        }
+        ok
     }
 
     /// Visits every edge line (cable by cable, lower then upper bound).
@@ -683,7 +857,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
         if !self.rounding {
             return None;
         }
-        self.best_vertex(|z| dot2(z, z), None)
+        self.best_vertex(None, None)
     }
 
     /// [`Poly::nearest`]'s step (3') when the origin and the feet of the `violated` bounds'
@@ -755,10 +929,11 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
         best.map(|(z, _)| z)
     }
 
-    /// The vertex inside the polygon with the smallest `key` (optionally only those whose
-    /// multipliers for `-g` are non-negative, within `mu_tol`; one with both strictly
-    /// positive is the unique optimum and returned at once), over every pair of edges.
-    fn best_vertex(&self, key: impl Fn(&[T; 2]) -> T, kkt: Option<(&[T; 2], T)>) -> Option<[T; 2]> {
+    /// The vertex inside the polygon with the smallest key, `‖z‖²` or (with `sum = Some(c)`)
+    /// `cᵀz` (optionally only those whose multipliers for `-g` are non-negative, within
+    /// `mu_tol`; one with both strictly positive is the unique optimum and returned at
+    /// once), over every pair of edges. One instance for every caller (the flash).
+    fn best_vertex(&self, sum: Option<&[T; 2]>, kkt: Option<(&[T; 2], T)>) -> Option<[T; 2]> {
         let zero = T::zero();
         let mut edges = [[None; 2]; M];
         for (i, e) in edges.iter_mut().enumerate() {
@@ -796,7 +971,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
                             // bounds: the optimum is this vertex alone.
                             return Some(z);
                         }
-                        let v = key(&z);
+                        let v = sum.map_or(dot2(&z, &z), |c| dot2(c, &z));
                         if best.is_none_or(|(_, bv)| v < bv) {
                             best = Some((z, v));
                         }
@@ -821,11 +996,11 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
         if let Some(z) = self.dual_best(c, mu_tol) {
             return Some(z);
         }
-        self.best_vertex(|z| dot2(z, z), Some((c, mu_tol)))
+        self.best_vertex(None, Some((c, mu_tol)))
             // Rounding only: the lowest vertex that is inside.
             .or_else(|| {
                 self.rounding
-                    .then(|| self.best_vertex(|z| dot2(c, z), None))
+                    .then(|| self.best_vertex(Some(c), None))
                     .flatten()
             })
     }
@@ -1240,6 +1415,11 @@ pub fn solve<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
+    if objective == Objective::MinSum
+        && let Some(sol) = min_sum_2x4(structure, wrench, bounds)
+    {
+        return Ok(sol);
+    }
     let kp = KernelPlane::new(structure, wrench, bounds)?;
     solve_at(&kp, bounds, T::one(), objective, householder::<N, M>())
 }
@@ -1251,6 +1431,12 @@ pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
+    // The full wrench first, exactly as `solve` computes it (the same rounding).
+    if objective == Objective::MinSum
+        && let Some(sol) = min_sum_2x4(structure, wrench, bounds)
+    {
+        return Ok(sol);
+    }
     let kp = KernelPlane::new(structure, wrench, bounds)?;
     let hh = householder::<N, M>();
     if let Some(sol) = full(&kp, bounds, objective, hh) {
@@ -1268,6 +1454,11 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
     // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding).
+    if objective == Objective::MinSum
+        && let Some(sol) = min_sum_2x4(structure, &(base + wrench), bounds)
+    {
+        return Ok(sol);
+    }
     let hh = householder::<N, M>();
     if let Some(sol) = full(
         &KernelPlane::new(structure, &(base + wrench), bounds)?,
