@@ -1526,3 +1526,78 @@ fn scale_down<T: Real, const M: usize>(
     }
     Err(Infeasibility::Borderline.into())
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    extern crate std;
+
+    use super::*;
+
+    /// The dual minimum sum (2 × 4) is the kernel polygon's answer, to rounding, wherever it
+    /// answers; it answers most feasible cases and no infeasible one (random W, wrench and
+    /// bounds; a fixed LCG, so the cases are the same on every run).
+    #[test]
+    fn the_dual_minimum_sum_is_the_kernel_polygons() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut dual, mut feasible, mut infeasible) = (0, 0, 0);
+        for _ in 0..20_000 {
+            let w = SMatrix::<f64, 2, 4>::from_fn(|_, _| 2.0 * next() - 1.0);
+            let f = SVector::<f64, 2>::from_fn(|_, _| 20.0 * next() - 10.0);
+            let lo = 5.0 * next();
+            let hi = if next() < 0.2 {
+                f64::INFINITY
+            } else {
+                lo + 1.0 + 40.0 * next()
+            };
+            let b = Bounds::<4>::uniform(lo, hi).unwrap();
+            let kernel = KernelPlane::new(&w, &f, &b)
+                .and_then(|kp| solve_at(&kp, &b, 1.0, Objective::MinSum, false));
+            match (min_sum_2x4(&w, &f, &b), kernel) {
+                (Some(d), Ok(k)) => {
+                    dual += 1;
+                    let scale = 1.0 + k.tensions.amax();
+                    assert!(
+                        (d.tensions - k.tensions).amax() <= 1e-9 * scale,
+                        "dual {:?} kernel {:?} for W {w}, w {f}, [{lo}, {hi}]",
+                        d.tensions,
+                        k.tensions
+                    );
+                    assert_eq!(d.scale, 1.0);
+                }
+                (Some(d), Err(e)) => panic!("dual {d:?} where the kernel polygon says {e}"),
+                (None, Ok(_)) => feasible += 1,
+                (None, Err(_)) => infeasible += 1,
+            }
+        }
+        std::println!(
+            "{dual} by the dual, {feasible} feasible left to the kernel polygon, {infeasible} infeasible"
+        );
+        // Most feasible cases go the dual way; the rest are ties or near-zero reduced costs.
+        assert!(
+            dual > 2_000 && dual > 20 * feasible,
+            "{dual} dual, {feasible} not"
+        );
+        assert!(infeasible > 1_000, "{infeasible} infeasible");
+        // Σ f fixed by the equilibrium (a row of W is all ones): every feasible f is optimal,
+        // every reduced cost is zero, and the tie (the point nearest the origin) is the
+        // kernel polygon's to settle.
+        let w = SMatrix::<f64, 2, 4>::from_row_slice(&[1.0, 1.0, 1.0, 1.0, 0.3, -0.2, 0.5, -0.7]);
+        let f = SVector::<f64, 2>::new(10.0, 0.5);
+        let b = Bounds::<4>::uniform(1.0, 10.0).unwrap();
+        assert!(min_sum_2x4(&w, &f, &b).is_none());
+        let tie = solve(&w, &f, &b, Objective::MinSum).unwrap();
+        let nearest = solve(&w, &f, &b, Objective::MinNorm).unwrap();
+        assert!(
+            (tie.tensions - nearest.tensions).amax() <= 1e-12,
+            "{tie:?} {nearest:?}"
+        );
+    }
+}
