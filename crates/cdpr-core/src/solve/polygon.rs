@@ -822,10 +822,10 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
             }
         }
         // (3') Without the rounding fallback (the full-wrench attempt of force scaling, whose
-        // polygon is usually empty): the segments tell an empty polygon at half the cost of
-        // the vertex search. A polygon that is not empty still goes through (3), so that the
-        // answer is `solve`'s, bit for bit.
-        if !self.rounding && self.nearest_on_segments(&violated).is_none() {
+        // polygon is usually empty): the segments tell an empty polygon, without a division,
+        // at a fraction of the cost of the vertex search. A polygon that is not empty still
+        // goes through (3), so that the answer is `solve`'s, bit for bit.
+        if !self.rounding && !self.some_segment(&violated) {
             return None;
         }
         // (3) Vertices with non-negative multipliers, z + μ_p a_p + μ_q a_q = 0. At such a
@@ -860,31 +860,24 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
         self.best_vertex(None, None)
     }
 
-    /// [`Poly::nearest`]'s step (3') when the origin and the feet of the `violated` bounds'
-    /// edge lines are not inside: the optimum z* minimises ‖z‖ on the segment of a violated
-    /// bound's edge line inside the polygon (its KKT multipliers give ‖z*‖² = −Σ μ_k b_k, so
-    /// an active bound has b_k < 0), and that minimiser is unique (‖z‖ is strictly convex
-    /// along a line). Each segment is an interval of the line parameter t, cut by the other
-    /// cables' bounds as on the kernel line; the foot clamped into it is the segment's
-    /// nearest point, and the nearest of those is z* (`None`: the polygon is empty, within
-    /// the tolerance). An empty polygon is told with half the divisions of the vertex search
-    /// (3), which is faster when there is a KKT vertex, found early.
+    /// [`Poly::nearest`]'s step (3'): whether the edge line of some `violated` bound meets
+    /// the polygon (within the tolerance). When the origin is not inside, the optimum lies
+    /// on such a segment (its KKT multipliers give ‖z*‖² = −Σ μ_k b_k, so an active bound
+    /// has b_k < 0), so `false` means the polygon is empty. Each segment is an interval of
+    /// the line parameter t, cut by the other cables' bounds as on the kernel line;
+    /// everything is scaled by ‖a‖² and the interval ends are compared as fractions, so
+    /// there is no division (a division takes 14 cycles on a Cortex-M4F, an addition 1).
     #[cfg_attr(not(target_os = "none"), inline(always))]
-    fn nearest_on_segments(&self, violated: &[Option<Edge<T>>; M]) -> Option<[T; 2]> {
+    fn some_segment(&self, violated: &[Option<Edge<T>>; M]) -> bool {
         let tol = self.tol;
         let zero = T::zero();
-        // Plain comparisons make single min/max instructions (the operands are finite or
-        // ±∞, never NaN; `fmax`'s NaN handling costs several instructions each).
-        let min = |a: T, b: T| if a < b { a } else { b };
-        let max = |a: T, b: T| if a > b { a } else { b };
-        let mut best: Option<([T; 2], T)> = None;
         for e in violated.iter().flatten() {
-            // z(t) = z0 + t d: z0 the foot, d = a⊥; on it cable j has f_j = f + t·slope.
-            let t0 = e.b / e.nn;
-            let z0 = [e.a[0] * t0, e.a[1] * t0];
-            let d = [-e.a[1], e.a[0]];
-            let (mut t_lo, mut t_hi) = (T::NEG_INFINITY, T::INFINITY);
-            let (mut r_lo, mut r_hi) = (T::NEG_INFINITY, T::INFINITY);
+            // Along z0 + t a⊥ (z0 = a b / ‖a‖² the foot): ‖a‖² f_j = F + t S.
+            let (a, b, nn) = (e.a, e.b, e.nn);
+            let d = [-a[1], a[0]];
+            // t ≥ n_l / d_l and t ≤ n_u / d_u (d > 0), the tightest so far.
+            let mut lower: Option<(T, T)> = None;
+            let mut upper: Option<(T, T)> = None;
             let mut cut = false;
             for (j, ((pj, nj, nnj), (loj, hij))) in self
                 .cables
@@ -895,38 +888,38 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
                 if j == e.cable {
                     continue;
                 }
-                let f = *pj + dot2(nj, &z0);
+                let f = *pj * nn + dot2(nj, &a) * b;
                 let slope = dot2(nj, &d);
-                if !(slope * slope > T::PARALLEL * T::PARALLEL * e.nn * *nnj) {
+                let (l, h) = ((*loj - tol) * nn, (*hij + tol) * nn);
+                if !(slope * slope > T::PARALLEL * T::PARALLEL * nn * *nnj) {
                     // Parallel (or a cable the kernel misses): all of the line or none.
-                    cut |= f < *loj - tol || f > *hij + tol;
+                    cut |= f < l || f > h;
                     continue;
                 }
-                // The interval exactly, and within the tolerance.
-                let r = T::one() / slope;
-                let (a, b) = ((*loj - f) * r, (*hij - f) * r);
-                let tau = tol * r.abs();
-                let (a, b) = (min(a, b), max(a, b));
-                t_lo = max(t_lo, a);
-                t_hi = min(t_hi, b);
-                r_lo = max(r_lo, a - tau);
-                r_hi = min(r_hi, b + tau);
+                let scaled = slope * nn;
+                let den = scaled.abs();
+                let (na, nb) = if scaled > zero {
+                    (l - f, h - f)
+                } else {
+                    (f - h, f - l)
+                };
+                // Infinite ends (no upper bound) compare correctly: den is finite, > 0.
+                if lower.is_none_or(|(n, dn)| na * dn > n * den) {
+                    lower = Some((na, den));
+                }
+                if upper.is_none_or(|(n, dn)| nb * dn < n * den) {
+                    upper = Some((nb, den));
+                }
             }
-            if cut || !(r_lo <= r_hi) {
+            if cut {
                 continue;
             }
-            // The foot (t = 0) clamped into [t_lo, t_hi]; a segment empty only by a sliver
-            // (t_lo > t_hi) gives a point of the gap. Either is kept within the relaxed
-            // interval.
-            let t = max(min(t_lo, t_hi), min(zero, max(t_lo, t_hi)));
-            let t = max(r_lo, min(r_hi, t));
-            let z = [z0[0] + t * d[0], z0[1] + t * d[1]];
-            let v = dot2(&z, &z);
-            if best.is_none_or(|(_, bv)| v < bv) {
-                best = Some((z, v));
+            match (lower, upper) {
+                (Some((nl, dl)), Some((nu, du))) if nl * du > nu * dl => continue,
+                _ => return true,
             }
         }
-        best.map(|(z, _)| z)
+        false
     }
 
     /// The vertex inside the polygon with the smallest key, `‖z‖²` or (with `sum = Some(c)`)
