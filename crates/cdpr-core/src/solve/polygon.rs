@@ -299,27 +299,283 @@ fn min_sum_dual<T: Real, const N: usize, const M: usize>(
     Some(f)
 }
 
-/// [`solve`]'s minimum sum for 2 × 4 through [`min_sum_dual`], with the inputs checked
-/// and the tolerance sized as [`KernelPlane::new`] does; `None` leaves the problem to the
-/// kernel polygon (which also reports any error).
+/// Minimum norm for 2 × 4 in tension space, without the kernel basis (no square root):
+/// the same steps as [`Poly::nearest`], each a small solve. The origin of the kernel plane
+/// is `f_p`; the foot on the edge line of a violated bound `f_a = β` is
+/// `f_p + (β − p_a) P e_a / P_aa`, with `P = I − Wᵀ (W Wᵀ)⁻¹ W` the projector onto ker W; a
+/// vertex fixes two cables a, b at bounds and gives the other two by Cramer's rule, with
+/// the multipliers `μ = β − c_ᵀλ` of the two fixed ones from `f_c = c_cᵀλ`, `f_d = c_dᵀλ`
+/// (`f = Wᵀλ + Σ μ e`, the stationarity of ½‖f‖²; μ ≥ 0 at a lower bound, ≤ 0 at an upper
+/// one, within `tol`). The answers are those of the polygon, to rounding, and in the same
+/// order of search. `Unknown` (a cable the kernel misses, parallel lines, nothing found) leaves
+/// the case to the kernel polygon.
 #[cfg_attr(not(target_os = "none"), inline(always))]
-fn min_sum_2x4<T: Real, const N: usize, const M: usize>(
+fn min_norm_active<T: Real, const N: usize, const M: usize>(
+    m: &Minors2x4<T>,
+    wrench: &SVector<T, N>,
+    bounds: &Bounds<M, T>,
+    particular: &[T; M],
+    tol: T,
+    emptiness: bool,
+) -> Fast<[T; M]> {
+    let zero = T::zero();
+    let one = T::one();
+    let [lo] = &bounds.min.data.0;
+    let [hi] = &bounds.max.data.0;
+    let lo = |k: usize| lo.get(k).copied().unwrap_or(zero);
+    let hi = |k: usize| hi.get(k).copied().unwrap_or(T::INFINITY);
+    let col = |k: usize| m.c.get(k).copied().unwrap_or([zero; 2]);
+    let p = |k: usize| particular.get(k).copied().unwrap_or(zero);
+    let within = |f: T, k: usize| f >= lo(k) - tol && f <= hi(k) + tol;
+    // (1) The origin: f_p.
+    let target = |k: usize| {
+        let (pk, l, h) = (p(k), lo(k), hi(k));
+        if pk < l - tol {
+            Some(l)
+        } else if pk > h + tol {
+            Some(h)
+        } else {
+            None
+        }
+    };
+    let violated = [target(0), target(1), target(2), target(3)];
+    if violated.iter().all(Option::is_none) {
+        return Fast::Found(*particular);
+    }
+    // The projector onto ker W from the minors, without cancellation (Cauchy–Binet, with
+    // `adj(W Wᵀ) = Σ_j (J c_j)(J c_j)ᵀ`): `det(W Wᵀ) P_aa = Σ of p² over the pairs without
+    // a` and `det(W Wᵀ) P_ka = −Σ_j p_kj p_aj` (k ≠ a). `1 − c_aᵀ (W Wᵀ)⁻¹ c_a` cancels to
+    // noise for a cable the kernel (nearly) misses, whose fixed tension then looked free
+    // (found by tests/robustness.rs).
+    let [p01, p02, p03, p12, p13, p23] = m.p;
+    let [q01, q02, q03, q12, q13, q23] = m.q;
+    let minor = [
+        [zero, p01, p02, p03],
+        [-p01, zero, p12, p13],
+        [-p02, -p12, zero, p23],
+        [-p03, -p13, -p23, zero],
+    ];
+    let free = [
+        q12 + q13 + q23,
+        q02 + q03 + q23,
+        q01 + q03 + q13,
+        q01 + q02 + q12,
+    ];
+    let row = |k: usize| minor.get(k).copied().unwrap_or([zero; 4]);
+    // (2) The feet on the violated bounds' lines (KKT with that bound alone):
+    // f_k = p_k + (β − p_a) P_ka / P_aa.
+    let mut feet = [[zero; M]; 4];
+    for (((a, beta), foot), saa) in violated
+        .iter()
+        .enumerate()
+        .zip(feet.iter_mut())
+        .zip(free.iter())
+    {
+        let Some(beta) = *beta else { continue };
+        if !(*saa > T::ZERO_KERNEL * T::ZERO_KERNEL * m.gdet) {
+            // The kernel misses a cable whose fixed tension is out of bounds.
+            return Fast::Unknown;
+        }
+        let t = (beta - p(a)) / *saa;
+        let ra = row(a);
+        let mut ok = true;
+        for (k, fk) in foot.iter_mut().enumerate() {
+            let rk = row(k);
+            let pka = -(rk[0] * ra[0] + rk[1] * ra[1] + rk[2] * ra[2] + rk[3] * ra[3]);
+            *fk = if k == a { beta } else { p(k) + t * pka };
+            ok &= k == a || within(*fk, k);
+        }
+        if ok {
+            return Fast::Found(*foot);
+        }
+    }
+    // (3') With `emptiness` (force scaling's full-wrench attempt, whose polygon is usually
+    // empty): whether some violated bound's edge line meets the polygon (within `tol`).
+    // The optimum is on one of them, so none means an empty polygon, told without the
+    // vertex search. Along a line, f = foot + t v with v the cofactor vector that leaves
+    // out the cable (the kernel direction keeping its tension); each other cable bounds t,
+    // and the ends are compared as fractions (no division).
+    let along = [
+        [zero, p23, -p13, p12],
+        [p23, zero, -p03, p02],
+        [p13, -p03, zero, p01],
+        [p12, -p02, p01, zero],
+    ];
+    let mut meets = [true; 4];
+    for (((a, beta), foot), (v, meet)) in violated
+        .iter()
+        .enumerate()
+        .zip(feet.iter())
+        .zip(along.iter().zip(meets.iter_mut()))
+    {
+        if beta.is_none() || !emptiness {
+            continue;
+        }
+        // t ≥ n_l / d_l and t ≤ n_u / d_u (d > 0), the tightest so far, from −∞/1 and ∞/1.
+        let (mut nl, mut dl) = (T::NEG_INFINITY, one);
+        let (mut nu, mut du) = (T::INFINITY, one);
+        let mut cut = false;
+        for (k, (f, s)) in foot.iter().zip(v.iter()).enumerate() {
+            if k == a {
+                continue;
+            }
+            let (l, h) = (lo(k) - tol, hi(k) + tol);
+            if *s == zero {
+                cut |= *f < l || *f > h;
+                continue;
+            }
+            let den = s.abs();
+            let (na, nb) = if *s > zero {
+                (l - *f, h - *f)
+            } else {
+                (*f - h, *f - l)
+            };
+            // Infinite ends (no upper bound) compare correctly: every d is finite and > 0.
+            if na * dl > nl * den {
+                (nl, dl) = (na, den);
+            }
+            if nb * du < nu * den {
+                (nu, du) = (nb, den);
+            }
+        }
+        *meet = !cut && !(nl * du > nu * dl);
+    }
+    let meet =
+        |a: usize| violated.get(a).is_some_and(Option::is_some) && meets.get(a) == Some(&true);
+    if emptiness && !(meet(0) | meet(1) | meet(2) | meet(3)) {
+        return Fast::Empty;
+    }
+    // (3) Vertices: cables a (a violated bound) and b at bounds, c and d from W f = w.
+    // The other two cables of each pair, and the index of their minor in `m.p`.
+    const OTHERS: [[(usize, usize, usize); 4]; 4] = [
+        [(0, 0, 0), (2, 3, 5), (1, 3, 4), (1, 2, 3)],
+        [(2, 3, 5), (0, 0, 0), (0, 3, 2), (0, 2, 1)],
+        [(1, 3, 4), (0, 3, 2), (0, 0, 0), (0, 1, 0)],
+        [(1, 2, 3), (0, 2, 1), (0, 1, 0), (0, 0, 0)],
+    ];
+    let w = [
+        wrench.get(0).copied().unwrap_or(zero),
+        wrench.get(1).copied().unwrap_or(zero),
+    ];
+    // Every violated bound, as in `solve` (so that the answers agree bit for bit); the test
+    // above only tells an empty polygon.
+    for (a, beta_a) in violated.iter().enumerate() {
+        let Some(beta_a) = *beta_a else { continue };
+        for b in 0..4 {
+            if b == a {
+                continue;
+            }
+            let Some(&(c, d, n)) = OTHERS.get(a).and_then(|row| row.get(b)) else {
+                continue;
+            };
+            let (Some(pcd), Some(qcd)) = (m.p.get(n).copied(), m.q.get(n).copied()) else {
+                continue;
+            };
+            let (cc, cd) = (col(c), col(d));
+            if !(qcd > T::PARALLEL * T::PARALLEL * dot2(&cc, &cc) * dot2(&cd, &cd)) {
+                continue;
+            }
+            let inv = one / pcd;
+            let (ca, cb) = (col(a), col(b));
+            for (upper, beta_b) in [(false, lo(b)), (true, hi(b))] {
+                if upper && !finite(beta_b) {
+                    continue;
+                }
+                // Pairs of two violated bounds are visited once.
+                if violated.get(b).copied().flatten() == Some(beta_b) && b < a {
+                    continue;
+                }
+                let rhs = [
+                    w[0] - ca[0] * beta_a - cb[0] * beta_b,
+                    w[1] - ca[1] * beta_a - cb[1] * beta_b,
+                ];
+                let (fc, fd) = (cross(&rhs, &cd) * inv, cross(&cc, &rhs) * inv);
+                // λ from c_cᵀλ = f_c, c_dᵀλ = f_d.
+                let lambda = [
+                    (fc * cd[1] - fd * cc[1]) * inv,
+                    (cc[0] * fd - cd[0] * fc) * inv,
+                ];
+                let mu_a = beta_a - dot2(&ca, &lambda);
+                let mu_b = beta_b - dot2(&cb, &lambda);
+                // μ ≥ 0 at a lower bound, ≤ 0 at an upper one (a's bound is the one the
+                // origin violates: its lower bound if p_a is below it).
+                let sa = if beta_a == lo(a) && p(a) < beta_a {
+                    one
+                } else {
+                    -one
+                };
+                let sb = if upper { -one } else { one };
+                if sa * mu_a >= -tol && sb * mu_b >= -tol && within(fc, c) && within(fd, d) {
+                    let mut f = [zero; M];
+                    for (k, fk) in f.iter_mut().enumerate() {
+                        *fk = if k == a {
+                            beta_a
+                        } else if k == b {
+                            beta_b
+                        } else if k == c {
+                            fc
+                        } else {
+                            fd
+                        };
+                    }
+                    return Fast::Found(f);
+                }
+            }
+        }
+    }
+    Fast::Unknown
+}
+
+/// The 2 × 4 paths without the kernel basis ([`min_norm_active`], [`min_sum_dual`]), used by
+/// `solve` and by the full-wrench attempt of force scaling alike (the same answer, bit for
+/// bit); the attempt also asks (`emptiness`) to be told an empty polygon. `Unknown` for
+/// every other shape and case.
+#[cfg_attr(not(target_os = "none"), inline(always))]
+fn fast_2x4<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
     wrench: &SVector<T, N>,
     bounds: &Bounds<M, T>,
-) -> Option<Solution<M, T>> {
+    objective: Objective,
+    emptiness: bool,
+) -> Fast<Solution<M, T>> {
+    // The inputs checked and the tolerance sized as `KernelPlane::new` does (an error is
+    // the kernel polygon's to report).
     if !(N == 2 && M == 4) || check_inputs(structure, wrench, bounds).is_err() {
-        return None;
+        return Fast::Unknown;
     }
-    let m = Minors2x4::new(structure).ok()?;
+    let Ok(m) = Minors2x4::new(structure) else {
+        return Fast::Unknown;
+    };
     let inv_det = T::one() / m.gdet;
     if !finite(inv_det) {
-        return None;
+        return Fast::Unknown;
     }
     let particular: [T; M] = m.particular(wrench, inv_det);
     let tol = tolerance(magnitude(bounds, &particular, None));
-    let f = min_sum_dual(&m, wrench, bounds, tol)?;
-    answer(f, bounds, tol, Objective::MinSum, T::one(), false).ok()
+    let found = match objective {
+        Objective::MinNorm => min_norm_active(&m, wrench, bounds, &particular, tol, emptiness),
+        Objective::MinSum => match min_sum_dual(&m, wrench, bounds, tol) {
+            Some(f) => Fast::Found(f),
+            None => Fast::Unknown,
+        },
+    };
+    match found {
+        Fast::Found(f) => match answer(f, bounds, tol, objective, T::one(), false) {
+            Ok(sol) => Fast::Found(sol),
+            Err(_) => Fast::Unknown,
+        },
+        Fast::Empty => Fast::Empty,
+        Fast::Unknown => Fast::Unknown,
+    }
+}
+
+/// What a 2 × 4 path without the kernel basis found: the answer, an empty polygon (no
+/// tension meets the bounds; the kernel polygon gives the reason), or nothing it can vouch
+/// for (the kernel polygon decides).
+enum Fast<S> {
+    Found(S),
+    Empty,
+    Unknown,
 }
 
 /// 2 × 4 in closed form (two square roots, two divisions, no loops): with
@@ -821,13 +1077,6 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
                 return Some(z);
             }
         }
-        // (3') Without the rounding fallback (the full-wrench attempt of force scaling, whose
-        // polygon is usually empty): the segments tell an empty polygon, without a division,
-        // at a fraction of the cost of the vertex search. A polygon that is not empty still
-        // goes through (3), so that the answer is `solve`'s, bit for bit.
-        if !self.rounding && !self.some_segment(&violated) {
-            return None;
-        }
         // (3) Vertices with non-negative multipliers, z + μ_p a_p + μ_q a_q = 0. At such a
         // vertex at least one of the two bounds is violated by the origin (otherwise
         // ‖z‖² ≤ 0), so p runs over the violated ones only; the cheap multiplier test comes
@@ -858,68 +1107,6 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
             return None;
         }
         self.best_vertex(None, None)
-    }
-
-    /// [`Poly::nearest`]'s step (3'): whether the edge line of some `violated` bound meets
-    /// the polygon (within the tolerance). When the origin is not inside, the optimum lies
-    /// on such a segment (its KKT multipliers give ‖z*‖² = −Σ μ_k b_k, so an active bound
-    /// has b_k < 0), so `false` means the polygon is empty. Each segment is an interval of
-    /// the line parameter t, cut by the other cables' bounds as on the kernel line;
-    /// everything is scaled by ‖a‖² and the interval ends are compared as fractions, so
-    /// there is no division (a division takes 14 cycles on a Cortex-M4F, an addition 1).
-    #[cfg_attr(not(target_os = "none"), inline(always))]
-    fn some_segment(&self, violated: &[Option<Edge<T>>; M]) -> bool {
-        let tol = self.tol;
-        let zero = T::zero();
-        for e in violated.iter().flatten() {
-            // Along z0 + t a⊥ (z0 = a b / ‖a‖² the foot): ‖a‖² f_j = F + t S.
-            let (a, b, nn) = (e.a, e.b, e.nn);
-            let d = [-a[1], a[0]];
-            // t ≥ n_l / d_l and t ≤ n_u / d_u (d > 0), the tightest so far.
-            let mut lower: Option<(T, T)> = None;
-            let mut upper: Option<(T, T)> = None;
-            let mut cut = false;
-            for (j, ((pj, nj, nnj), (loj, hij))) in self
-                .cables
-                .iter()
-                .zip(self.lo.iter().zip(self.hi.iter()))
-                .enumerate()
-            {
-                if j == e.cable {
-                    continue;
-                }
-                let f = *pj * nn + dot2(nj, &a) * b;
-                let slope = dot2(nj, &d);
-                let (l, h) = ((*loj - tol) * nn, (*hij + tol) * nn);
-                if !(slope * slope > T::PARALLEL * T::PARALLEL * nn * *nnj) {
-                    // Parallel (or a cable the kernel misses): all of the line or none.
-                    cut |= f < l || f > h;
-                    continue;
-                }
-                let scaled = slope * nn;
-                let den = scaled.abs();
-                let (na, nb) = if scaled > zero {
-                    (l - f, h - f)
-                } else {
-                    (f - h, f - l)
-                };
-                // Infinite ends (no upper bound) compare correctly: den is finite, > 0.
-                if lower.is_none_or(|(n, dn)| na * dn > n * den) {
-                    lower = Some((na, den));
-                }
-                if upper.is_none_or(|(n, dn)| nb * dn < n * den) {
-                    upper = Some((nb, den));
-                }
-            }
-            if cut {
-                continue;
-            }
-            match (lower, upper) {
-                (Some((nl, dl)), Some((nu, du))) if nl * du > nu * dl => continue,
-                _ => return true,
-            }
-        }
-        false
     }
 
     /// The vertex inside the polygon with the smallest key, `‖z‖²` or (with `sum = Some(c)`)
@@ -977,18 +1164,16 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
 
     /// The vertex of the polygon minimising `cᵀ z` (ties: the one nearest the origin).
     ///
-    /// An optimal vertex has multipliers `μ ≥ 0` with `c + μ_p a_p + μ_q a_q = 0`. By LP
-    /// duality ([`Poly::dual_best`]) the optimum is usually found without visiting vertices;
-    /// otherwise those multipliers are tested first (cheap), and only such vertices are
-    /// tested for being inside. Among them (several only when c is normal to an edge: a
-    /// tie) the nearest the origin wins.
+    /// An optimal vertex has multipliers `μ ≥ 0` with `c + μ_p a_p + μ_q a_q = 0`: those are
+    /// tested first (cheap), and only such vertices are tested for being inside. Among them
+    /// (several only when c is normal to an edge: a tie) the nearest the origin wins. (The
+    /// clean 2 × 4 case never gets here: [`min_sum_dual`] answers it by LP duality, and a
+    /// scan of the cable pairs by duality here as well no longer fitted the motor board's
+    /// flash for the little it still saved.)
     #[cfg_attr(not(target_os = "none"), inline(always))]
     fn lowest(&self, c: &[T; 2]) -> Option<[T; 2]> {
         // Relative multiplier tolerance: |c| ≤ √M and the normals have |a| ≤ 1.
         let mu_tol = T::MULTIPLIER_TOL * (c[0].abs() + c[1].abs());
-        if let Some(z) = self.dual_best(c, mu_tol) {
-            return Some(z);
-        }
         self.best_vertex(None, Some((c, mu_tol)))
             // Rounding only: the lowest vertex that is inside.
             .or_else(|| {
@@ -996,73 +1181,6 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
                     .then(|| self.best_vertex(Some(c), None))
                     .flatten()
             })
-    }
-
-    /// The minimum-sum vertex by LP duality, without a search over vertices: every vertex
-    /// whose multipliers are non-negative (`c + μ_p a_p + μ_q a_q = 0`, a basic solution of
-    /// the dual) bounds the optimum from below by its own `cᵀz = −(μ_p b_p + μ_q b_q)`, and
-    /// the largest such bound is the optimum. For a pair of cables (i, j) only one choice of
-    /// their lower/upper bounds has non-negative multipliers (fixed by the signs of
-    /// `n_j × c`, `n_i × c` and `n_i × n_j`), so the M(M−1)/2 cable pairs are the candidates.
-    /// Returns the best one if both its multipliers are strictly positive (it is then the
-    /// unique optimum) and it is inside; `None` (ties, degeneracy, an empty polygon) leaves
-    /// the case to the vertex search.
-    #[cfg_attr(not(target_os = "none"), inline(always))]
-    fn dual_best(&self, c: &[T; 2], mu_tol: T) -> Option<[T; 2]> {
-        let zero = T::zero();
-        // Per cable: n_i × c, and the offsets b of its lower and upper edge lines (NaN where
-        // there is no such line, so that it never wins below).
-        let mut sc = [zero; M];
-        let mut b_lo = [T::NAN; M];
-        let mut b_hi = [T::NAN; M];
-        for ((((s, bl), bh), (p, n, nn)), (lo, hi)) in sc
-            .iter_mut()
-            .zip(b_lo.iter_mut())
-            .zip(b_hi.iter_mut())
-            .zip(self.cables.iter())
-            .zip(self.lo.iter().zip(self.hi.iter()))
-        {
-            *s = cross(n, c);
-            if *nn != zero {
-                *bl = *p - *lo;
-                if finite(*hi) {
-                    *bh = *hi - *p;
-                }
-            }
-        }
-        // The pair with the largest cᵀz = −(|n_j × c| b_p + |n_i × c| b_q) / |n_i × n_j|,
-        // compared without dividing.
-        let (mut best, mut bn, mut bd) = (None, T::INFINITY, T::one());
-        for i in 0..M {
-            for j in (i + 1)..M {
-                let (Some(ci), Some(cj)) = (self.cables.get(i), self.cables.get(j)) else {
-                    continue;
-                };
-                let x = cross(&ci.1, &cj.1);
-                let (si, sj) = (sc.get(i).copied()?, sc.get(j).copied()?);
-                // μ_p = (n_j × c) / (σ_i x) ≥ 0 and μ_q = −(n_i × c) / (σ_j x) ≥ 0, with
-                // σ = +1 for the upper bound (a = n) and −1 for the lower (a = −n).
-                let up_i = (sj > zero) == (x > zero);
-                let up_j = (si < zero) == (x > zero);
-                let bp = if up_i { b_hi.get(i) } else { b_lo.get(i) };
-                let bq = if up_j { b_hi.get(j) } else { b_lo.get(j) };
-                let (Some(bp), Some(bq)) = (bp, bq) else {
-                    continue;
-                };
-                let (ax, num) = (x.abs(), sj.abs() * *bp + si.abs() * *bq);
-                if num * bd < bn * ax {
-                    (best, bn, bd) = (Some((i, up_i, j, up_j)), num, ax);
-                }
-            }
-        }
-        let (i, up_i, j, up_j) = best?;
-        let (si, sj) = (sc.get(i).copied()?, sc.get(j).copied()?);
-        // Both multipliers strictly positive: the unique optimum.
-        if !(finite(bn) && sj.abs() > mu_tol * bd && si.abs() > mu_tol * bd) {
-            return None;
-        }
-        let (z, _) = vertex(&self.edge(i, up_i)?, &self.edge(j, up_j)?)?;
-        self.inside(&z).then_some(z)
     }
 }
 
@@ -1408,9 +1526,7 @@ pub fn solve<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    if objective == Objective::MinSum
-        && let Some(sol) = min_sum_2x4(structure, wrench, bounds)
-    {
+    if let Fast::Found(sol) = fast_2x4(structure, wrench, bounds, objective, false) {
         return Ok(sol);
     }
     let kp = KernelPlane::new(structure, wrench, bounds)?;
@@ -1424,15 +1540,17 @@ pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    // The full wrench first, exactly as `solve` computes it (the same rounding).
-    if objective == Objective::MinSum
-        && let Some(sol) = min_sum_2x4(structure, wrench, bounds)
-    {
+    // The full wrench first, exactly as `solve` computes it (the same rounding); an empty
+    // polygon goes straight to the largest s.
+    let fast = fast_2x4(structure, wrench, bounds, objective, true);
+    if let Fast::Found(sol) = fast {
         return Ok(sol);
     }
     let kp = KernelPlane::new(structure, wrench, bounds)?;
     let hh = householder::<N, M>();
-    if let Some(sol) = full(&kp, bounds, objective, hh) {
+    if !matches!(fast, Fast::Empty)
+        && let Some(sol) = full(&kp, bounds, objective, hh)
+    {
         return sol;
     }
     scale_down(&kp, bounds, objective, hh)
@@ -1446,19 +1564,17 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding).
-    if objective == Objective::MinSum
-        && let Some(sol) = min_sum_2x4(structure, &(base + wrench), bounds)
-    {
+    // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding);
+    // an empty polygon goes straight to the largest s.
+    let fast = fast_2x4(structure, &(base + wrench), bounds, objective, true);
+    if let Fast::Found(sol) = fast {
         return Ok(sol);
     }
     let hh = householder::<N, M>();
-    if let Some(sol) = full(
-        &KernelPlane::new(structure, &(base + wrench), bounds)?,
-        bounds,
-        objective,
-        hh,
-    ) {
+    let full_kp = KernelPlane::new(structure, &(base + wrench), bounds)?;
+    if !matches!(fast, Fast::Empty)
+        && let Some(sol) = full(&full_kp, bounds, objective, hh)
+    {
         return sol;
     }
     let kp = KernelPlane::new_on(structure, wrench, bounds, Some(base))?;
@@ -1528,6 +1644,93 @@ mod tests {
 
     use super::*;
 
+    /// The minimum norm in tension space (2 × 4) is the kernel polygon's answer, to rounding,
+    /// wherever it answers; it answers every feasible case here, calls no feasible one
+    /// empty, and tells most infeasible ones empty.
+    #[test]
+    fn the_tension_space_minimum_norm_is_the_kernel_polygons() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut fast, mut feasible, mut empty, mut infeasible) = (0, 0, 0, 0);
+        for _ in 0..20_000 {
+            let w = SMatrix::<f64, 2, 4>::from_fn(|_, _| 2.0 * next() - 1.0);
+            let f = SVector::<f64, 2>::from_fn(|_, _| 20.0 * next() - 10.0);
+            let lo = 5.0 * next();
+            let hi = if next() < 0.2 {
+                f64::INFINITY
+            } else {
+                lo + 1.0 + 40.0 * next()
+            };
+            let b = Bounds::<4>::uniform(lo, hi).unwrap();
+            let kernel = KernelPlane::new(&w, &f, &b)
+                .and_then(|kp| solve_at(&kp, &b, 1.0, Objective::MinNorm, false));
+            match (fast_2x4(&w, &f, &b, Objective::MinNorm, true), kernel) {
+                (Fast::Found(d), Ok(k)) => {
+                    fast += 1;
+                    let scale = 1.0 + k.tensions.amax();
+                    assert!(
+                        (d.tensions - k.tensions).amax() <= 1e-9 * scale,
+                        "tension space {:?} kernel {:?} for W {w}, w {f}, [{lo}, {hi}]",
+                        d.tensions,
+                        k.tensions
+                    );
+                }
+                (Fast::Found(d), Err(e)) => panic!("{d:?} where the kernel polygon says {e}"),
+                (Fast::Empty, Ok(k)) => panic!("empty, where the kernel polygon has {k:?}"),
+                (Fast::Empty, Err(_)) => empty += 1,
+                (Fast::Unknown, Ok(_)) => feasible += 1,
+                (Fast::Unknown, Err(_)) => infeasible += 1,
+            }
+        }
+        std::println!(
+            "{fast} in tension space, {feasible} feasible left to the kernel polygon, \
+             {empty} infeasible told empty, {infeasible} other infeasible"
+        );
+        assert!(
+            fast > 2_000 && fast > 20 * feasible,
+            "{fast} fast, {feasible} not"
+        );
+        assert!(empty > 1_000, "{empty} told empty");
+    }
+
+    /// A cable the kernel misses (here two whose columns of W are zero, so the equilibrium
+    /// fixes the other two) is fixed, not free: its projector diagonal comes from the
+    /// minors, exactly 0 here, where `1 − c_aᵀ (W Wᵀ)⁻¹ c_a` cancelled to rounding and the
+    /// tension-space minimum norm answered an infeasible problem with a residual of 965 N
+    /// (found by tests/robustness.rs while this path was written).
+    #[test]
+    fn a_cable_fixed_by_the_equilibrium_is_not_free_in_tension_space() {
+        let w = SMatrix::<f64, 2, 4>::from_column_slice(&[
+            673.6979857198295,
+            130.1319301757086,
+            0.0,
+            -311.73704976404724,
+            0.0,
+            0.0,
+            0.0,
+            -0.0,
+        ]);
+        let f = SVector::<f64, 2>::new(0.0, 965.0481256291506);
+        let b = Bounds::<4>::uniform(0.0, 0.0).unwrap();
+        assert!(!matches!(
+            fast_2x4(&w, &f, &b, Objective::MinNorm, true),
+            Fast::Found(_)
+        ));
+        for obj in [Objective::MinNorm, Objective::MinSum] {
+            assert!(solve(&w, &f, &b, obj).is_err(), "{obj:?}");
+            assert!(
+                solve_scaled(&w, &f, &b, obj).is_err_and(|e| e != SolveError::RankDeficient)
+                    || solve_scaled(&w, &f, &b, obj).is_ok_and(|s| s.scale < 1.0),
+                "{obj:?}"
+            );
+        }
+    }
+
     /// The dual minimum sum (2 × 4) is the kernel polygon's answer, to rounding, wherever it
     /// answers; it answers most feasible cases and no infeasible one (random W, wrench and
     /// bounds; a fixed LCG, so the cases are the same on every run).
@@ -1553,8 +1756,8 @@ mod tests {
             let b = Bounds::<4>::uniform(lo, hi).unwrap();
             let kernel = KernelPlane::new(&w, &f, &b)
                 .and_then(|kp| solve_at(&kp, &b, 1.0, Objective::MinSum, false));
-            match (min_sum_2x4(&w, &f, &b), kernel) {
-                (Some(d), Ok(k)) => {
+            match (fast_2x4(&w, &f, &b, Objective::MinSum, false), kernel) {
+                (Fast::Found(d), Ok(k)) => {
                     dual += 1;
                     let scale = 1.0 + k.tensions.amax();
                     assert!(
@@ -1565,9 +1768,9 @@ mod tests {
                     );
                     assert_eq!(d.scale, 1.0);
                 }
-                (Some(d), Err(e)) => panic!("dual {d:?} where the kernel polygon says {e}"),
-                (None, Ok(_)) => feasible += 1,
-                (None, Err(_)) => infeasible += 1,
+                (Fast::Found(d), Err(e)) => panic!("dual {d:?} where the kernel polygon says {e}"),
+                (_, Ok(_)) => feasible += 1,
+                (_, Err(_)) => infeasible += 1,
             }
         }
         std::println!(
@@ -1585,7 +1788,10 @@ mod tests {
         let w = SMatrix::<f64, 2, 4>::from_row_slice(&[1.0, 1.0, 1.0, 1.0, 0.3, -0.2, 0.5, -0.7]);
         let f = SVector::<f64, 2>::new(10.0, 0.5);
         let b = Bounds::<4>::uniform(1.0, 10.0).unwrap();
-        assert!(min_sum_2x4(&w, &f, &b).is_none());
+        assert!(matches!(
+            fast_2x4(&w, &f, &b, Objective::MinSum, false),
+            Fast::Unknown
+        ));
         let tie = solve(&w, &f, &b, Objective::MinSum).unwrap();
         let nearest = solve(&w, &f, &b, Objective::MinNorm).unwrap();
         assert!(
