@@ -431,8 +431,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                     failures.push(msg);
                     // Nobody waits for the logger: without it control goes on to the end.
                     if stopping.is_none() && p.name != "logger" {
-                        // Give the others a moment to reach and log their safe state.
-                        std::thread::sleep(Duration::from_millis(500));
+                        // Give the others a moment to reach and log their safe state (the
+                        // plant needs 50 ms of silence; a second covers a loaded machine,
+                        // where 500 ms once ended a session before its log showed it).
+                        std::thread::sleep(Duration::from_millis(1000));
                         stop_all(&mut seq)?;
                         stopping = Some(Instant::now());
                     }
