@@ -316,7 +316,6 @@ fn min_norm_active<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     particular: &[T; M],
     tol: T,
-    emptiness: bool,
 ) -> Fast<[T; M]> {
     let zero = T::zero();
     let one = T::one();
@@ -389,12 +388,13 @@ fn min_norm_active<T: Real, const N: usize, const M: usize>(
             return Fast::Found(*foot);
         }
     }
-    // (3') With `emptiness` (force scaling's full-wrench attempt, whose polygon is usually
-    // empty): whether some violated bound's edge line meets the polygon (within `tol`).
-    // The optimum is on one of them, so none means an empty polygon, told without the
-    // vertex search. Along a line, f = foot + t v with v the cofactor vector that leaves
-    // out the cable (the kernel direction keeping its tension); each other cable bounds t,
-    // and the ends are compared as fractions (no division).
+    // (3') Whether some violated bound's edge line meets the polygon (within `tol`). The
+    // optimum is on one of them, so none means an empty polygon, told before the vertex
+    // search: `Empty` spares force scaling (whose full-wrench polygon is usually empty) that
+    // search and the kernel polygon's, and `solve` reports the same (infeasible), so that
+    // the two never disagree. Along a line, f = foot + t v with v the
+    // cofactor vector that leaves out the cable (the kernel direction keeping its tension);
+    // each other cable bounds t, and the ends are compared as fractions (no division).
     let along = [
         [zero, p23, -p13, p12],
         [p23, zero, -p03, p02],
@@ -408,7 +408,7 @@ fn min_norm_active<T: Real, const N: usize, const M: usize>(
         .zip(feet.iter())
         .zip(along.iter().zip(meets.iter_mut()))
     {
-        if beta.is_none() || !emptiness {
+        if beta.is_none() {
             continue;
         }
         // t ≥ n_l / d_l and t ≤ n_u / d_u (d > 0), the tightest so far, from −∞/1 and ∞/1.
@@ -442,7 +442,7 @@ fn min_norm_active<T: Real, const N: usize, const M: usize>(
     }
     let meet =
         |a: usize| violated.get(a).is_some_and(Option::is_some) && meets.get(a) == Some(&true);
-    if emptiness && !(meet(0) | meet(1) | meet(2) | meet(3)) {
+    if !(meet(0) | meet(1) | meet(2) | meet(3)) {
         return Fast::Empty;
     }
     // (3) Vertices: cables a (a violated bound) and b at bounds, c and d from W f = w.
@@ -457,8 +457,6 @@ fn min_norm_active<T: Real, const N: usize, const M: usize>(
         wrench.get(0).copied().unwrap_or(zero),
         wrench.get(1).copied().unwrap_or(zero),
     ];
-    // Every violated bound, as in `solve` (so that the answers agree bit for bit); the test
-    // above only tells an empty polygon.
     for (a, beta_a) in violated.iter().enumerate() {
         let Some(beta_a) = *beta_a else { continue };
         for b in 0..4 {
@@ -528,15 +526,14 @@ fn min_norm_active<T: Real, const N: usize, const M: usize>(
 
 /// The 2 × 4 paths without the kernel basis ([`min_norm_active`], [`min_sum_dual`]), used by
 /// `solve` and by the full-wrench attempt of force scaling alike (the same answer, bit for
-/// bit); the attempt also asks (`emptiness`) to be told an empty polygon. `Unknown` for
-/// every other shape and case.
+/// bit), and both report an `Empty` polygon as infeasible. `Unknown` for every other shape
+/// and case.
 #[cfg_attr(not(target_os = "none"), inline(always))]
 fn fast_2x4<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
     wrench: &SVector<T, N>,
     bounds: &Bounds<M, T>,
     objective: Objective,
-    emptiness: bool,
 ) -> Fast<Solution<M, T>> {
     // The inputs checked and the tolerance sized as `KernelPlane::new` does (an error is
     // the kernel polygon's to report).
@@ -553,7 +550,7 @@ fn fast_2x4<T: Real, const N: usize, const M: usize>(
     let particular: [T; M] = m.particular(wrench, inv_det);
     let tol = tolerance(magnitude(bounds, &particular, None));
     let found = match objective {
-        Objective::MinNorm => min_norm_active(&m, wrench, bounds, &particular, tol, emptiness),
+        Objective::MinNorm => min_norm_active(&m, wrench, bounds, &particular, tol),
         Objective::MinSum => match min_sum_dual(&m, wrench, bounds, tol) {
             Some(f) => Fast::Found(f),
             None => Fast::Unknown,
@@ -834,24 +831,7 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
         objective: Objective,
         tol: T,
     ) -> Result<Option<[T; 2]>, SolveError> {
-        self.optimize_with(bounds, s, objective, tol, true)
-    }
-
-    /// [`KernelPlane::optimize`]; without `rounding` it skips the last resort for rounding
-    /// (every vertex of the polygon), for a caller that has a better one: the full-wrench
-    /// attempt of force scaling, whose polygon is usually empty (the exact largest s then
-    /// decides, and its optimisation keeps the last resort).
-    #[cfg_attr(not(target_os = "none"), inline(always))]
-    fn optimize_with(
-        &self,
-        bounds: &Bounds<M, T>,
-        s: T,
-        objective: Objective,
-        tol: T,
-        rounding: bool,
-    ) -> Result<Option<[T; 2]>, SolveError> {
-        let mut poly = Poly::new(self, bounds, s, tol)?;
-        poly.rounding = rounding;
+        let poly = Poly::new(self, bounds, s, tol)?;
         Ok(match objective {
             Objective::MinNorm => poly.nearest(),
             Objective::MinSum => {
@@ -920,8 +900,6 @@ struct Poly<'a, const M: usize, T: Real> {
     /// Per cable `(s p_i, n_i, ‖n_i‖²)` (`f_b,i + s p_i` with a base), with `n_i = 0` where
     /// the kernel misses the cable (computed once: every optimiser reads them many times).
     cables: [(T, [T; 2], T); M],
-    /// Whether the optimisers end with the search of every vertex (for rounding only).
-    rounding: bool,
 }
 
 impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
@@ -962,7 +940,6 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
             hi,
             tol,
             cables,
-            rounding: true,
         })
     }
 
@@ -1103,9 +1080,6 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
             }
         }
         // Rounding only: the nearest vertex that is inside.
-        if !self.rounding {
-            return None;
-        }
         self.best_vertex(None, None)
     }
 
@@ -1176,11 +1150,7 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
         let mu_tol = T::MULTIPLIER_TOL * (c[0].abs() + c[1].abs());
         self.best_vertex(None, Some((c, mu_tol)))
             // Rounding only: the lowest vertex that is inside.
-            .or_else(|| {
-                self.rounding
-                    .then(|| self.best_vertex(Some(c), None))
-                    .flatten()
-            })
+            .or_else(|| self.best_vertex(Some(c), None))
     }
 }
 
@@ -1526,10 +1496,17 @@ pub fn solve<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    if let Fast::Found(sol) = fast_2x4(structure, wrench, bounds, objective, false) {
+    let fast = fast_2x4(structure, wrench, bounds, objective);
+    if let Fast::Found(sol) = fast {
         return Ok(sol);
     }
     let kp = KernelPlane::new(structure, wrench, bounds)?;
+    if matches!(fast, Fast::Empty) {
+        // Infeasible: the reason from the kernel polygon (a cable it misses, or the most
+        // violated certificate).
+        kp.planes(bounds, T::one())?;
+        return Err(kp.conflict(bounds, T::one()).into());
+    }
     solve_at(&kp, bounds, T::one(), objective, householder::<N, M>())
 }
 
@@ -1542,7 +1519,7 @@ pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
 ) -> Result<Solution<M, T>, SolveError> {
     // The full wrench first, exactly as `solve` computes it (the same rounding); an empty
     // polygon goes straight to the largest s.
-    let fast = fast_2x4(structure, wrench, bounds, objective, true);
+    let fast = fast_2x4(structure, wrench, bounds, objective);
     if let Fast::Found(sol) = fast {
         return Ok(sol);
     }
@@ -1566,7 +1543,7 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
 ) -> Result<Solution<M, T>, SolveError> {
     // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding);
     // an empty polygon goes straight to the largest s.
-    let fast = fast_2x4(structure, &(base + wrench), bounds, objective, true);
+    let fast = fast_2x4(structure, &(base + wrench), bounds, objective);
     if let Fast::Found(sol) = fast {
         return Ok(sol);
     }
@@ -1589,7 +1566,12 @@ fn full<T: Real, const M: usize>(
     householder: bool,
 ) -> Option<Result<Solution<M, T>, SolveError>> {
     let one = T::one();
-    match kp.optimize_with(bounds, one, objective, kp.tol, false) {
+    // Exactly as `solve` optimises (the last resort for rounding included): whenever
+    // `solve` answers, force scaling answers the same (found by fuzz/fuzz_targets/
+    // core_solvers.rs when this attempt skipped the last resort: a 3 × 5 problem with
+    // tensions of 1e188 N that `solve` answered within the tolerance, and the certificates
+    // called infeasible).
+    match kp.optimize(bounds, one, objective, kp.tol) {
         Ok(Some(z)) => Some(answer(
             kp.point(one, z),
             bounds,
@@ -1669,7 +1651,7 @@ mod tests {
             let b = Bounds::<4>::uniform(lo, hi).unwrap();
             let kernel = KernelPlane::new(&w, &f, &b)
                 .and_then(|kp| solve_at(&kp, &b, 1.0, Objective::MinNorm, false));
-            match (fast_2x4(&w, &f, &b, Objective::MinNorm, true), kernel) {
+            match (fast_2x4(&w, &f, &b, Objective::MinNorm), kernel) {
                 (Fast::Found(d), Ok(k)) => {
                     fast += 1;
                     let scale = 1.0 + k.tensions.amax();
@@ -1718,7 +1700,7 @@ mod tests {
         let f = SVector::<f64, 2>::new(0.0, 965.0481256291506);
         let b = Bounds::<4>::uniform(0.0, 0.0).unwrap();
         assert!(!matches!(
-            fast_2x4(&w, &f, &b, Objective::MinNorm, true),
+            fast_2x4(&w, &f, &b, Objective::MinNorm),
             Fast::Found(_)
         ));
         for obj in [Objective::MinNorm, Objective::MinSum] {
@@ -1756,7 +1738,7 @@ mod tests {
             let b = Bounds::<4>::uniform(lo, hi).unwrap();
             let kernel = KernelPlane::new(&w, &f, &b)
                 .and_then(|kp| solve_at(&kp, &b, 1.0, Objective::MinSum, false));
-            match (fast_2x4(&w, &f, &b, Objective::MinSum, false), kernel) {
+            match (fast_2x4(&w, &f, &b, Objective::MinSum), kernel) {
                 (Fast::Found(d), Ok(k)) => {
                     dual += 1;
                     let scale = 1.0 + k.tensions.amax();
@@ -1789,7 +1771,7 @@ mod tests {
         let f = SVector::<f64, 2>::new(10.0, 0.5);
         let b = Bounds::<4>::uniform(1.0, 10.0).unwrap();
         assert!(matches!(
-            fast_2x4(&w, &f, &b, Objective::MinSum, false),
+            fast_2x4(&w, &f, &b, Objective::MinSum),
             Fast::Unknown
         ));
         let tie = solve(&w, &f, &b, Objective::MinSum).unwrap();
