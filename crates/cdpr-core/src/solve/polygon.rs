@@ -1548,9 +1548,14 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
         return Ok(sol);
     }
     let hh = householder::<N, M>();
-    let full_kp = KernelPlane::new(structure, &(base + wrench), bounds)?;
+    // An empty polygon needs no kernel of the full wrench (its checks passed in `fast_2x4`).
     if !matches!(fast, Fast::Empty)
-        && let Some(sol) = full(&full_kp, bounds, objective, hh)
+        && let Some(sol) = full(
+            &KernelPlane::new(structure, &(base + wrench), bounds)?,
+            bounds,
+            objective,
+            hh,
+        )
     {
         return sol;
     }
@@ -1626,29 +1631,41 @@ mod tests {
 
     use super::*;
 
+    /// A fixed LCG in [0, 1), so that the random cases are the same on every run.
+    fn lcg(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// A random 2 × 4 problem: W, w, the bounds and their ends (no upper bound a fifth of
+    /// the time).
+    fn random_problem(
+        next: &mut impl FnMut() -> f64,
+    ) -> (SMatrix<f64, 2, 4>, SVector<f64, 2>, Bounds<4>, f64, f64) {
+        let w = SMatrix::<f64, 2, 4>::from_fn(|_, _| 2.0 * next() - 1.0);
+        let f = SVector::<f64, 2>::from_fn(|_, _| 20.0 * next() - 10.0);
+        let lo = 5.0 * next();
+        let hi = if next() < 0.2 {
+            f64::INFINITY
+        } else {
+            lo + 1.0 + 40.0 * next()
+        };
+        (w, f, Bounds::<4>::uniform(lo, hi).unwrap(), lo, hi)
+    }
+
     /// The minimum norm in tension space (2 × 4) is the kernel polygon's answer, to rounding,
     /// wherever it answers; it answers every feasible case here, calls no feasible one
     /// empty, and tells most infeasible ones empty.
     #[test]
     fn the_tension_space_minimum_norm_is_the_kernel_polygons() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = lcg(0x9e37_79b9_7f4a_7c15_u64);
         let (mut fast, mut feasible, mut empty, mut infeasible) = (0, 0, 0, 0);
         for _ in 0..20_000 {
-            let w = SMatrix::<f64, 2, 4>::from_fn(|_, _| 2.0 * next() - 1.0);
-            let f = SVector::<f64, 2>::from_fn(|_, _| 20.0 * next() - 10.0);
-            let lo = 5.0 * next();
-            let hi = if next() < 0.2 {
-                f64::INFINITY
-            } else {
-                lo + 1.0 + 40.0 * next()
-            };
-            let b = Bounds::<4>::uniform(lo, hi).unwrap();
+            let (w, f, b, lo, hi) = random_problem(&mut next);
             let kernel = KernelPlane::new(&w, &f, &b)
                 .and_then(|kp| solve_at(&kp, &b, 1.0, Objective::MinNorm, false));
             match (fast_2x4(&w, &f, &b, Objective::MinNorm), kernel) {
@@ -1718,24 +1735,10 @@ mod tests {
     /// bounds; a fixed LCG, so the cases are the same on every run).
     #[test]
     fn the_dual_minimum_sum_is_the_kernel_polygons() {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = lcg(0x2545_f491_4f6c_dd1d_u64);
         let (mut dual, mut feasible, mut infeasible) = (0, 0, 0);
         for _ in 0..20_000 {
-            let w = SMatrix::<f64, 2, 4>::from_fn(|_, _| 2.0 * next() - 1.0);
-            let f = SVector::<f64, 2>::from_fn(|_, _| 20.0 * next() - 10.0);
-            let lo = 5.0 * next();
-            let hi = if next() < 0.2 {
-                f64::INFINITY
-            } else {
-                lo + 1.0 + 40.0 * next()
-            };
-            let b = Bounds::<4>::uniform(lo, hi).unwrap();
+            let (w, f, b, lo, hi) = random_problem(&mut next);
             let kernel = KernelPlane::new(&w, &f, &b)
                 .and_then(|kp| solve_at(&kp, &b, 1.0, Objective::MinSum, false));
             match (fast_2x4(&w, &f, &b, Objective::MinSum), kernel) {
