@@ -1,16 +1,21 @@
 //! Planar design parameters (issue 4): the Sophia layouts' dimensions as named design
 //! parameters for atlases and optimisation ([`tension::indices::PlanarDesign`]) and their
-//! i_F statistics ([`tension::indices::PlanarEvaluator`]).
+//! i_F statistics ([`tension::indices::PlanarEvaluator`]), checked against an oracle that
+//! shares no code with the library (i_F by brute force over the tension box's corners,
+//! `tests/common/oracles.rs`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
+use common::oracles;
+
 use std::path::Path;
 
-use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::Exit;
 use tension::device::{Device, Model, Workspace};
-use tension::indices::{DesignParamError, PlanarDesign, PlanarEvaluator, isotropic_force};
-use tension::workspace::{SampleGrid, ShaoReading, coverage_ratio, wrench_feasible};
+use tension::indices::{DesignParamError, PlanarDesign, PlanarEvaluator};
+use tension::workspace::{SampleGrid, ShaoReading};
 
 fn device(name: &str) -> Device {
     Device::load(
@@ -21,22 +26,32 @@ fn device(name: &str) -> Device {
     .unwrap()
 }
 
-/// Area share with i_F ≥ t, computed directly on the device file's model.
-fn direct_share(d: &Device, grid: &SampleGrid, t: f64) -> f64 {
-    let mut inside = 0.0;
-    for s in &grid.samples {
-        let q = SVector::<f64, 2>::new(s.pose[0], s.pose[1]);
-        let v = match &d.model {
-            Model::Planar3(r) => isotropic_force(r, &q, d.tension.f_min, d.tension.f_max),
-            Model::Planar4(r) => isotropic_force(r, &q, d.tension.f_min, d.tension.f_max),
-            _ => unreachable!(),
-        }
-        .unwrap();
-        if v >= t {
-            inside += s.weight;
-        }
-    }
-    inside / grid.total_weight()
+/// The oracle's i_F at the nodes of `grid` (the library's grid: its nodes and weights are
+/// checked against the oracle's own in `tests/repro_sophia.rs`), for the device file's
+/// geometry.
+fn oracle_values(d: &Device, grid: &SampleGrid) -> Vec<f64> {
+    let robot = oracles::planar_of(d);
+    grid.samples
+        .iter()
+        .map(|s| {
+            oracles::isotropic_force(
+                &robot,
+                [s.pose[0], s.pose[1]],
+                d.tension.f_min,
+                d.tension.f_max,
+            )
+        })
+        .collect()
+}
+
+/// Area share with i_F ≥ t by the oracle, and the weight of the nodes within 1e-6 N of t.
+fn oracle_share(values: &[f64], grid: &SampleGrid, t: f64) -> (f64, f64) {
+    let nodes: Vec<([f64; 2], f64)> = grid
+        .samples
+        .iter()
+        .map(|s| ([s.pose[0], s.pose[1]], s.weight / grid.total_weight()))
+        .collect();
+    oracles::share_above(values, &nodes, t, false, 1e-6)
 }
 
 #[test]
@@ -101,9 +116,10 @@ fn share_through_the_parameters_equals_the_direct_computation() {
             p.set(q.name, v).unwrap();
         }
         let s = ev.stats(&p, &[t]).unwrap();
-        let direct = direct_share(&d, &grid, t);
+        let values = oracle_values(&d, &grid);
+        let (direct, ties) = oracle_share(&values, &grid, t);
         println!(
-            "{name}: i_F ≥ {t} N on {:.2} % (direct {:.2} %), mean {:.2} N, min {:.2} N, coverage {:.3}",
+            "{name}: i_F ≥ {t} N on {:.2} % (oracle {:.2} %), mean {:.2} N, min {:.2} N, coverage {:.3}",
             100.0 * s.shares[0],
             100.0 * direct,
             s.mean_if,
@@ -111,24 +127,41 @@ fn share_through_the_parameters_equals_the_direct_computation() {
             s.coverage
         );
         assert!(
-            (s.shares[0] - direct).abs() < 1e-12,
-            "{} vs {direct}",
+            (s.shares[0] - direct).abs() <= ties + 1e-12,
+            "{} vs the oracle's {direct}",
             s.shares[0]
         );
         assert_eq!(s.samples, 41 * 41);
         assert_eq!(s.failures, 0);
-        assert!(s.min_if <= s.mean_if && s.mean_if <= s.max_if);
-        // Wrench-feasible coverage (the load alone) against the direct membership test.
-        let cov = coverage_ratio(&grid, |n| {
-            let q = SVector::<f64, 2>::new(n.pose[0], n.pose[1]);
-            let z = [SVector::zeros()];
-            match &d.model {
-                Model::Planar3(r) => wrench_feasible(r, &q, &z, 5.0, 87.0),
-                Model::Planar4(r) => wrench_feasible(r, &q, &z, 5.0, 87.0),
-                _ => unreachable!(),
-            }
-            .unwrap()
-        });
+        // Area-weighted mean, min and max i_F by the oracle.
+        let mean = values
+            .iter()
+            .zip(&grid.samples)
+            .map(|(v, n)| v * n.weight)
+            .sum::<f64>()
+            / grid.total_weight();
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let tol = 1e-9 * max;
+        assert!(
+            (s.mean_if - mean).abs() <= tol
+                && (s.min_if - min).abs() <= tol
+                && (s.max_if - max).abs() <= tol,
+            "mean/min/max {} {} {} vs the oracle's {mean} {min} {max}",
+            s.mean_if,
+            s.min_if,
+            s.max_if
+        );
+        // Wrench-feasible coverage (the load alone): the holding force inside the available
+        // forces, by the oracle's margin.
+        let robot = oracles::planar_of(&d);
+        let cov = grid
+            .samples
+            .iter()
+            .filter(|n| oracles::planar_margin(&robot, [n.pose[0], n.pose[1]], 5.0, 87.0) >= 0.0)
+            .map(|n| n.weight)
+            .sum::<f64>()
+            / grid.total_weight();
         assert!((s.coverage - cov).abs() < 1e-12, "{} vs {cov}", s.coverage);
         assert!(s.coverage >= s.shares[0] && s.coverage > 0.9);
     }
@@ -140,6 +173,50 @@ fn share_through_the_parameters_equals_the_direct_computation() {
         .stats(&PlanarDesign::from_model(&d.model).unwrap(), &[60.0])
         .unwrap();
     assert!((s.shares[0] - 0.462).abs() < 0.01, "{}", s.shares[0]);
+}
+
+/// On a tilted table the cables must first hold the hand's weight, `m g sin(tilt)` along
+/// −y: i_F is measured from that holding force. The evaluator against the oracle at 0°,
+/// 20° and 40° (both devices, every node of a 21 × 21 grid), and i_F falls with the tilt.
+#[test]
+fn tilted_tables_agree_with_the_oracle() {
+    for name in ["sophia4.toml", "sophia3.toml"] {
+        let d = device(name);
+        let grid = d.workspace.samples(21, ShaoReading::default());
+        let ev = PlanarEvaluator::new(&grid, 5.0, 87.0, &[]).unwrap();
+        let mut p = PlanarDesign::from_model(&d.model).unwrap();
+        let mut last = f64::INFINITY;
+        for tilt in [0.0, 20.0, 40.0] {
+            p.set("tilt_deg", tilt).unwrap();
+            let model = p.model().unwrap();
+            let robot = oracles::planar_of_model(&model);
+            assert!((robot.tilt - f64::to_radians(tilt)).abs() < 1e-12);
+            let values: Vec<f64> = grid
+                .samples
+                .iter()
+                .map(|s| oracles::isotropic_force(&robot, [s.pose[0], s.pose[1]], 5.0, 87.0))
+                .collect();
+            let nodes = ev.nodes(&model).unwrap();
+            for ((s, o), n) in grid.samples.iter().zip(&values).zip(&nodes) {
+                let (v, _) = n.expect("no model failure inside the workspace");
+                assert!(
+                    (v - o).abs() <= 1e-9 * (1.0 + o),
+                    "{name} tilted {tilt}° at {:?}: i_F {v} N, oracle {o} N",
+                    s.pose
+                );
+            }
+            let (share, ties) = oracle_share(&values, &grid, 50.0);
+            let st = ev.stats(&p, &[50.0]).unwrap();
+            assert!((st.shares[0] - share).abs() <= ties + 1e-12);
+            println!(
+                "{name} tilted {tilt}°: i_F ≥ 50 N on {:.1} %, mean {:.2} N",
+                100.0 * st.shares[0],
+                st.mean_if
+            );
+            assert!(st.mean_if < last, "i_F must fall with the tilt");
+            last = st.mean_if;
+        }
+    }
 }
 
 /// Shrinking Sophia-4's lower base moves M1 and M2 together toward the middle of the lower

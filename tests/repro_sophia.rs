@@ -6,8 +6,17 @@
 //! are the project's reconstruction, so the shares are those of that geometry (see
 //! docs/REPRODUCTIONS.md). Resolution: 41 × 41 nodes over the device files' workspace
 //! rectangle, trapezoid-weighted.
+//!
+//! The shares are pinned as this geometry gives them (a regression guard), and checked
+//! against an oracle that shares no code with the library: i_F by brute force over the
+//! tension box's corners (`tests/common/oracles.rs`) at every node, on the oracle's own
+//! grid and weights.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::oracles;
 
 use std::path::Path;
 
@@ -128,4 +137,54 @@ fn sampled<R: CableRobot<2, M>, const M: usize>(r: &R, q: &SVector<f64, 2>) -> f
                 * big
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// i_F at every node of the 41 × 41 grid (1681 poses per device) against the brute-force
+/// oracle, and the shares of figs 3 and 4 recomputed from the oracle's values.
+#[test]
+fn isotropic_force_and_shares_agree_with_a_brute_force_oracle() {
+    for (name, thresholds) in [
+        ("sophia4.toml", &[60.0, 50.0][..]),
+        ("sophia3.toml", &[50.0][..]),
+    ] {
+        let d = device(name);
+        let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
+        let robot = oracles::planar_of(&d);
+        let (bx, by) = oracles::box_of(&d);
+        let grid = oracles::trapezoid_grid(bx, by, 41);
+        let mut oracle = Vec::with_capacity(grid.len());
+        let mut worst = 0.0f64;
+        for (p, _) in &grid {
+            let o = oracles::isotropic_force(&robot, *p, f_min, f_max);
+            let q = SVector::<f64, 2>::new(p[0], p[1]);
+            let v = match &d.model {
+                Model::Planar3(r) => isotropic_force(r, &q, f_min, f_max),
+                Model::Planar4(r) => isotropic_force(r, &q, f_min, f_max),
+                _ => unreachable!(),
+            }
+            .unwrap();
+            assert!(
+                (v - o).abs() <= 1e-9 * (1.0 + o),
+                "{name} at ({}, {}): i_F {v} N, oracle {o} N",
+                p[0],
+                p[1]
+            );
+            worst = worst.max((v - o).abs());
+            oracle.push(o);
+        }
+        for &t in thresholds {
+            let (lib, _) = share(&d, t);
+            let (o, ties) = oracles::share_above(&oracle, &grid, t, true, 1e-6);
+            println!(
+                "{name}: i_F > {t} N on {:.2} % (oracle {:.2} %); largest |i_F − oracle| {worst:.1e} N over {} nodes",
+                100.0 * lib,
+                100.0 * o,
+                grid.len()
+            );
+            assert!(
+                (lib - o).abs() <= ties + 1e-12,
+                "{name}: share above {t} N {lib} vs oracle {o}"
+            );
+        }
+    }
 }

@@ -7,8 +7,16 @@
 //! here; the tests assert what the implementation honestly gives (docs/REPRODUCTIONS.md).
 //! Resolution: 141 × 141 nodes (1° steps, boundary included) for the optimum; 15 × 15 (10°)
 //! inside the GA to keep the debug test fast.
+//!
+//! The pinned figures are regression guards; what makes them right is the oracle they are
+//! checked against: eqs 7, 10, 11, 13 and 17–21 evaluated directly from the paper
+//! (`tests/common/oracles.rs`, sharing no code with the library) at every node.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::oracles::{self, WristDims};
 
 use cdpr_core::wrist::{Wrist, WristParams};
 use tension::device::Workspace;
@@ -54,6 +62,37 @@ fn gapti_at_the_papers_optimum() {
         at(m.max.1),
         m.min.0,
         at(m.min.1)
+    );
+    // The oracle: eq 20 at every one of the 19 881 nodes, eq 21 their mean.
+    let dims = WristDims {
+        ra: 30.70559e-3,
+        rb: 40e-3,
+        h: 120e-3,
+        hb: 19e-3,
+    };
+    let r70 = 70f64.to_radians();
+    let (oracle, oracle_gapti) = oracles::wrist_gapti(dims, -r70, r70, 141);
+    assert_eq!(m.values.len(), oracle.len());
+    for (i, (v, o)) in m.values.iter().zip(&oracle).enumerate() {
+        assert!(
+            (v - o).abs() <= 1e-12,
+            "APLTI at {:?}°: {v}, eqs 10-20 give {o}",
+            at(i)
+        );
+    }
+    let omax = oracle.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let omin = oracle.iter().copied().fold(f64::INFINITY, f64::min);
+    println!("oracle: GAPTI {oracle_gapti:.4}, max {omax:.4}, min {omin:.4}");
+    assert!(
+        (m.gapti - oracle_gapti).abs() <= 1e-12,
+        "{} vs {oracle_gapti}",
+        m.gapti
+    );
+    assert!(
+        (m.max.0 - omax).abs() <= 1e-12 && (m.min.0 - omin).abs() <= 1e-12,
+        "max {} min {} vs the oracle's {omax} {omin}",
+        m.max.0,
+        m.min.0
     );
     // As computed (paper: 0.7544 / 0.7959 / 0.6686).
     assert!((m.gapti - 0.5424).abs() < 5e-4, "{}", m.gapti);
@@ -106,8 +145,42 @@ fn ga_over_table_1_bounds_is_seeded_and_improves_on_random_designs() {
         a.history.windows(2).all(|w| w[1] >= w[0]),
         "elitism keeps the best"
     );
-    assert!(a.value >= a.history[0]);
     for (v, (lo, hi)) in a.x.iter().zip(b.lo.iter().zip(b.hi.iter())) {
         assert!(v >= lo && v <= hi);
+    }
+    // The reported optimum is the objective at the reported design.
+    assert_eq!(a.value, f(&a.x));
+    // Against random search on the same budget: five runs of `a.evaluations` designs drawn
+    // uniformly from the same box (a generator of this test's own), their best each.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = || {
+        // xorshift64*: the top 53 bits as a fraction.
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut random_best = Vec::new();
+    for _ in 0..5 {
+        let mut best = f64::NEG_INFINITY;
+        for _ in 0..a.evaluations {
+            let x: Vec<f64> = (0..4)
+                .map(|d| b.lo[d] + (b.hi[d] - b.lo[d]) * uniform())
+                .collect();
+            best = best.max(f(&x));
+        }
+        random_best.push(best);
+    }
+    println!(
+        "GA {:.4} after {} evaluations; best of {} random designs, five runs: {random_best:.4?}",
+        a.value, a.evaluations, a.evaluations
+    );
+    for r in &random_best {
+        assert!(
+            a.value > *r,
+            "the GA's {} is not above random search's {r} on the same {} evaluations",
+            a.value,
+            a.evaluations
+        );
     }
 }

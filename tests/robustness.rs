@@ -4,14 +4,23 @@
 //! `cargo test`; the libFuzzer targets of `fuzz/` (docs/FUZZING.md) search the same
 //! boundaries far longer, and every bug they found has a regression test at the end of this
 //! file.
+//!
+//! Never panicking is not enough: every `Ok` is checked against its promises (finite
+//! kinematics, tensions within the bounds, `W f = s w`), and problems that are feasible by
+//! construction (tensions drawn inside the bounds, the wrench they exert) must be solved, so
+//! a solver that answered every input with an error would fail here.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+
+mod common;
 
 use std::path::Path;
 
 use cdpr_core::nalgebra::{SMatrix, SVector};
 use cdpr_core::solve::kernel::{self, Kernel};
-use cdpr_core::solve::{Bounds, Objective, line, solve, solve_scaled, sophia3_explicit};
+use cdpr_core::solve::{
+    Bounds, Objective, Solution, SolveError, line, solve, solve_scaled, sophia3_explicit,
+};
 use proptest::prelude::*;
 use tension::device::Device;
 
@@ -33,8 +42,103 @@ fn any_f64() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// The promises of a core solution: finite tensions within `[lo, hi]` (to the solvers'
+/// tolerance, relative to the largest bound and tension), `0 ≤ s ≤ 1`, and `W f = s w` (∞-norm,
+/// relative to `‖W‖ max|f| + ‖w‖`: no squares, so no overflow at 1e177).
+fn keeps_promises<const N: usize, const M: usize>(
+    w: &SMatrix<f64, N, M>,
+    f: &SVector<f64, N>,
+    lo: f64,
+    hi: f64,
+    s: &Solution<M>,
+) -> Result<(), TestCaseError> {
+    for t in s.tensions.iter() {
+        prop_assert!(
+            t.is_finite()
+                && *t >= lo - 1e-9 * lo.abs().max(1.0)
+                && *t <= hi + 1e-9 * hi.abs().max(1.0),
+            "{N}×{M}: tension {t} outside [{lo}, {hi}]"
+        );
+    }
+    prop_assert!((0.0..=1.0).contains(&s.scale), "{N}×{M}: scale {}", s.scale);
+    let big = s
+        .tensions
+        .abs()
+        .max()
+        .max(lo.abs())
+        .max(if hi.is_finite() { hi.abs() } else { 0.0 });
+    let scale = w.abs().max() * big + f.abs().max();
+    let residual = (w * s.tensions - f * s.scale).abs().max();
+    prop_assert!(
+        residual <= 1e-6 * scale.max(1.0),
+        "{N}×{M}: residual {residual} (scale {scale})"
+    );
+    Ok(())
+}
+
+/// `σ_min / σ_max` of W (nalgebra's SVD, not the solvers' factorisations).
+fn conditioning<const N: usize, const M: usize>(w: &SMatrix<f64, N, M>) -> f64 {
+    let sv = nalgebra::DMatrix::from_column_slice(N, M, w.as_slice())
+        .svd(false, false)
+        .singular_values;
+    sv.min() / sv.max()
+}
+
+/// A problem feasible by construction: every tension strictly inside `[lo, lo + span]`,
+/// and the wrench they exert. The solvers must find tensions (the minimum norm and the
+/// minimum sum no larger than these), and force scaling must not scale.
+fn solves_feasible<const N: usize, const M: usize>(
+    w: &SMatrix<f64, N, M>,
+    inside: &[f64],
+    lo: f64,
+    span: f64,
+) -> Result<(), TestCaseError> {
+    let t = SVector::<f64, M>::from_iterator(inside.iter().map(|u| lo + span * u));
+    let f = w * t;
+    let b = Bounds::<M>::uniform(lo, lo + span).unwrap();
+    // Nearly dependent rows are refused on purpose (RANK_TOL, GRAM_RANK_TOL = 3e-5); a
+    // margin of 30 over the polygon's threshold.
+    let refusable = conditioning(w) < 1e-3;
+    for obj in [Objective::MinNorm, Objective::MinSum] {
+        for scaled in [false, true] {
+            let r = if scaled {
+                solve_scaled(w, &f, &b, obj)
+            } else {
+                solve(w, &f, &b, obj)
+            };
+            match r {
+                Ok(s) => {
+                    keeps_promises(w, &f, lo, lo + span, &s)?;
+                    prop_assert_eq!(s.scale, 1.0, "{}×{}: the full wrench is feasible", N, M);
+                    let tol = 1e-9 * (t.norm() + 1.0);
+                    match obj {
+                        Objective::MinNorm => prop_assert!(
+                            s.tensions.norm() <= t.norm() + tol,
+                            "{N}×{M}: ‖f‖ {} above the feasible {}",
+                            s.tensions.norm(),
+                            t.norm()
+                        ),
+                        Objective::MinSum => prop_assert!(
+                            s.tensions.sum() <= t.sum() + tol * M as f64,
+                            "{N}×{M}: Σf {} above the feasible {}",
+                            s.tensions.sum(),
+                            t.sum()
+                        ),
+                    }
+                }
+                Err(SolveError::RankDeficient) if refusable => {}
+                Err(e) => prop_assert!(
+                    false,
+                    "{N}×{M} {obj:?} (scaled {scaled}): {e} on a feasible problem, W = {w}, t = {t}"
+                ),
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(3000))]
+    #![proptest_config(common::seed::config(3000))]
 
     #[test]
     fn device_parser_never_panics_on_arbitrary_text(text in ".{0,400}") {
@@ -55,7 +159,16 @@ proptest! {
         let mutated = format!("{}{}{}", &text[..start], with, &text[end..]);
         if let Ok(d) = Device::parse(&mutated, Path::new("fuzz.toml")) {
             // Whatever parses must give finite kinematics at its workspace centre or a clean error.
-            let _ = d.model.kinematics(&d.workspace.centre());
+            if let Ok(k) = d.model.kinematics(&d.workspace.centre()) {
+                for (i, l) in k.lengths.iter().enumerate() {
+                    let (b, p) = (k.base_points[i], k.platform_points[i]);
+                    let dist = ((b[0] - p[0]).powi(2) + (b[1] - p[1]).powi(2) + (b[2] - p[2]).powi(2)).sqrt();
+                    prop_assert!(l.is_finite() && *l > 0.0 && (l - dist).abs() <= 1e-12 * dist.max(1.0), "cable {i}: length {l}, points {dist} apart");
+                    let n = k.directions[i].iter().map(|v| v * v).sum::<f64>().sqrt();
+                    prop_assert!((n - 1.0).abs() < 1e-12, "cable {i}: direction of norm {n}");
+                }
+                prop_assert!(k.structure.iter().flatten().all(|v| v.is_finite()), "W {:?}", k.structure);
+            }
         }
     }
 
@@ -92,25 +205,32 @@ proptest! {
         let Ok(b) = Bounds::<4>::uniform(lo, hi) else { return Ok(()) };
         let r = if scaled { solve_scaled(&wm, &fv, &b, obj) } else { solve(&wm, &fv, &b, obj) };
         if let Ok(s) = r {
-            for t in s.tensions.iter() {
-                prop_assert!(t.is_finite() && *t >= lo - 1e-9 * lo.abs().max(1.0) && *t <= hi + 1e-9 * hi.abs().max(1.0), "tension {t} outside [{lo}, {hi}]");
-            }
-            prop_assert!((0.0..=1.0).contains(&s.scale));
-            // The solvers' tolerances are relative to the largest bound and tension.
-            let big = s.tensions.abs().max().max(lo.abs()).max(if hi.is_finite() { hi.abs() } else { 0.0 });
-            let scale = wm.abs().max() * big + fv.abs().max();
-            // ∞-norm: no squares, so no overflow at 1e177.
-            let residual = (wm * s.tensions - fv * s.scale).abs().max();
-            prop_assert!(residual <= 1e-6 * scale.max(1.0), "residual {residual} (scale {scale})");
+            keeps_promises(&wm, &fv, lo, hi, &s)?;
         }
         // And the 3 × 4 and 2 × 3 shapes.
         let w34 = SMatrix::<f64, 3, 4>::from_iterator(w.iter().cycle().take(12).copied());
         let f3 = SVector::<f64, 3>::from_iterator(f.iter().cycle().take(3).copied());
-        let _ = solve(&w34, &f3, &b, obj);
-        let w23 = SMatrix::<f64, 2, 3>::from_iterator(w.iter().take(6).copied());
-        if let Ok(b3) = Bounds::<3>::uniform(lo, hi) {
-            let _ = solve_scaled(&w23, &fv, &b3, obj);
+        if let Ok(s) = solve(&w34, &f3, &b, obj) {
+            keeps_promises(&w34, &f3, lo, hi, &s)?;
+            prop_assert_eq!(s.scale, 1.0);
         }
+        let w23 = SMatrix::<f64, 2, 3>::from_iterator(w.iter().take(6).copied());
+        if let Ok(b3) = Bounds::<3>::uniform(lo, hi)
+            && let Ok(s) = solve_scaled(&w23, &fv, &b3, obj)
+        {
+            keeps_promises(&w23, &fv, lo, hi, &s)?;
+        }
+    }
+
+    /// Feasible by construction, for every shape: an answer, and the right kind of answer.
+    #[test]
+    fn core_solvers_solve_problems_feasible_by_construction(
+        w in prop::collection::vec(-1e3..1e3f64, 12), inside in prop::collection::vec(0.02..0.98f64, 4),
+        lo in prop_oneof![Just(0.0), 0.0..100.0f64], span in 1.0..1000.0f64,
+    ) {
+        solves_feasible(&SMatrix::<f64, 2, 4>::from_column_slice(&w[..8]), &inside, lo, span)?;
+        solves_feasible(&SMatrix::<f64, 3, 4>::from_column_slice(&w), &inside, lo, span)?;
+        solves_feasible(&SMatrix::<f64, 2, 3>::from_column_slice(&w[..6]), &inside[..3], lo, span)?;
     }
 }
 
