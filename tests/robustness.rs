@@ -300,14 +300,26 @@ fn kernel_refuses_a_reflector_that_overflows() {
     let w = SMatrix::<f64, 1, 2>::from_column_slice(&[a, a]);
     let f = SVector::<f64, 1>::new(10.0 * a);
     let k: Result<Kernel<2, 1>, _> = kernel::decompose(&w, &f);
-    if let Ok(k) = k {
-        let wn = (w * SVector::<f64, 2>::from_column_slice(&k.basis[0]))[0] / a.abs();
-        assert!(wn.abs() < 1e-9, "kernel vector not in ker W: {k:?}");
-    }
+    assert_eq!(
+        k.err(),
+        Some(SolveError::RankDeficient),
+        "the row must be refused"
+    );
+    // The solvers refuse it too, or (their 1 × 2 kernel line needs no reflector) answer
+    // [5, 5] exactly as W f = w asks.
     let b = Bounds::uniform(0.0, 10.0).unwrap();
     for obj in [Objective::MinNorm, Objective::MinSum] {
-        if let Ok(s) = solve(&w, &f, &b, obj) {
-            assert!(relative_residual(&w, &f, &s.tensions, 1.0) < 1e-9, "{s:?}");
+        match solve(&w, &f, &b, obj) {
+            Ok(s) => {
+                assert!(relative_residual(&w, &f, &s.tensions, 1.0) < 1e-9, "{s:?}");
+                if obj == Objective::MinNorm {
+                    assert!(
+                        (s.tensions - SVector::<f64, 2>::repeat(5.0)).amax() < 1e-9,
+                        "{s:?}"
+                    );
+                }
+            }
+            Err(e) => assert_eq!(e, SolveError::RankDeficient, "{obj:?}"),
         }
     }
 }
@@ -317,10 +329,9 @@ fn kernel_refuses_a_reflector_that_overflows() {
 fn kernel_refuses_a_subnormal_reflector() {
     let w = SMatrix::<f64, 1, 3>::from_column_slice(&[1e-310, -9.324401825809941e-156, 5e-324]);
     let k: Result<Kernel<3, 2>, _> = kernel::decompose(&w, &SVector::<f64, 1>::new(1e-300));
-    if let Ok(k) = k {
-        assert!(
-            k.basis.iter().flatten().all(|v| v.is_finite()),
-            "non-finite kernel basis {k:?}"
-        );
-    }
+    assert_eq!(
+        k.err(),
+        Some(SolveError::RankDeficient),
+        "the row must be refused"
+    );
 }
