@@ -8,7 +8,11 @@ use controller::high::{
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
 
+#[path = "../../../tests/common/seed.rs"]
+mod seed;
+
 proptest! {
+    #![proptest_config(seed::config(256))]
     #[test]
     fn min_jerk_starts_and_ends_at_rest(x0 in -1.0..1.0f64, y0 in -1.0..1.0f64, x1 in -1.0..1.0f64, y1 in -1.0..1.0f64, t in 0.2..3.0f64) {
         let p = MinJerk::new(Vector2::new(x0, y0), Vector2::new(x1, y1), t);

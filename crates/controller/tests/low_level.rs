@@ -11,6 +11,9 @@ use controller::low::{Command, Config, Fault, Input, LowLevel, Request, State};
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
 
+#[path = "../../../tests/common/seed.rs"]
+mod seed;
+
 const LPC: f64 = 2.0 * std::f64::consts::PI * 0.016 / 4000.0;
 
 fn sophia4() -> Sophia4 {
@@ -231,16 +234,30 @@ fn encoder_jump_stale_encoders_and_nan_commands_fault() {
         estop: false,
         request: Request::None,
     };
-    let mut state = State::Running;
-    for k in 0..10 {
+    // The same encoder sequence number again and again: the first repeat is one silent
+    // period, and the fault latches at exactly `stale_encoder_periods` of them, not before.
+    let periods = rig.low.config().stale_encoder_periods;
+    assert!(periods > 1, "the check needs periods before the fault");
+    for k in 1..=periods {
         let mut i = input;
         i.command.seq += k;
-        state = rig.low.step(&i).state;
-        if state == State::Fault {
-            break;
+        let out = rig.low.step(&i);
+        if k < periods {
+            assert_eq!(
+                (out.state, out.fault),
+                (State::Running, None),
+                "{k} stale period(s) of {periods}"
+            );
+        } else {
+            assert_eq!(
+                (out.state, out.fault),
+                (State::Fault, Some(Fault::StaleEncoders)),
+                "after {periods} stale periods"
+            );
+            assert_eq!(out.tensions, rig.low.config().bounds.min);
+            assert!(out.transition.is_some());
         }
     }
-    assert_eq!(state, State::Fault);
 }
 
 #[test]
@@ -278,7 +295,7 @@ fn force_scaling_keeps_direction_when_fmax_is_not_enough() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(seed::config(200))]
     /// Forward kinematics recovers the pose to within the encoder resolution.
     #[test]
     fn forward_kinematics_tracks_a_moving_pose(x in -0.2..0.2f64, y in -0.15..0.15f64) {

@@ -10,7 +10,7 @@ use sim::shao::pose_from_rotation;
 use sim::{Command, Initial, Plant, PlantOptions, ShaoPlant};
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(common::seed::config(2000))]
 
     #[test]
     fn round_trip(a in -3.1f64..3.1, b in -3.1f64..3.1, g in -3.1f64..3.1, noise in prop::array::uniform3(-0.3f64..0.3)) {

@@ -1,6 +1,7 @@
-//! A slack cable never pushes: under random motor commands (including paying out hard),
-//! every tension is ≥ 0, a cable is slack exactly when its geometric length does not exceed
-//! the paid-out length, and a slack cable carries exactly zero tension.
+//! A slack cable never pushes: under random motor commands of up to 1.5 × the rated torque
+//! (paying out hard, reeling in hard, and saturating), every tension is ≥ 0, a cable is slack
+//! exactly when its geometric length does not exceed the paid-out length, a slack cable
+//! carries exactly zero tension, and no drive delivers more than its rated torque.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 mod common;
@@ -11,7 +12,11 @@ use sim::{
     Sophia4Plant, TrueState, WristPlant,
 };
 
-fn check<const N: usize, const M: usize>(s: &TrueState<N, M>) -> Result<(), TestCaseError> {
+/// The slack rules, and the drives' saturation: no true motor torque beyond ± `rated`.
+fn check<const N: usize, const M: usize>(
+    s: &TrueState<N, M>,
+    rated: f64,
+) -> Result<(), TestCaseError> {
     for i in 0..M {
         prop_assert!(s.tension[i] >= 0.0, "cable {i} pushes: {:?}", s.tension);
         prop_assert_eq!(
@@ -23,67 +28,105 @@ fn check<const N: usize, const M: usize>(s: &TrueState<N, M>) -> Result<(), Test
         if s.slack[i] {
             prop_assert_eq!(s.tension[i], 0.0);
         }
+        prop_assert!(
+            s.motor_torque[i].abs() <= rated * (1.0 + 1e-12),
+            "cable {i}: motor torque {} beyond the rated {rated} N·m",
+            s.motor_torque[i]
+        );
     }
     Ok(())
 }
 
-/// Command sequences: each entry is a torque fraction of the rated torque in [-1, 1.5]
-/// (beyond 1 tests saturation too), held for `hold` steps.
-fn commands(m: usize) -> impl Strategy<Value = Vec<(Vec<f64>, usize)>> {
-    prop::collection::vec((prop::collection::vec(-1.0f64..1.5, m), 1usize..40), 3..8)
+/// Command sequences: each entry is a torque fraction of the rated torque in [-1, 1.5],
+/// held for `hold` steps; one entry, at a random place, drives a random cable to a fraction
+/// in [1.05, 1.5] for at least 10 steps, so every case saturates a drive.
+type Sequence = (Vec<(Vec<f64>, usize)>, usize);
+
+fn commands(m: usize) -> impl Strategy<Value = Sequence> {
+    (
+        prop::collection::vec((prop::collection::vec(-1.0f64..1.5, m), 1usize..40), 3..8),
+        0usize..8,
+        0..m,
+        1.05f64..1.5,
+        10usize..40,
+    )
+        .prop_map(move |(mut seq, at, cable, frac, hold)| {
+            let at = at.min(seq.len());
+            let mut c = seq[at.min(seq.len() - 1)].0.clone();
+            c[cable] = frac;
+            seq.insert(at, (c, hold));
+            (seq, at)
+        })
+}
+
+/// Runs `seq` on `plant` (the true motor torques checked every step), the saturating
+/// entry `at` included: at its end that drive delivers its rated torque, not the command.
+fn run_sequence<const N: usize, const M: usize, P: Plant<N, M>>(
+    p: &mut P,
+    (seq, at): &Sequence,
+    rated: f64,
+    command: impl Fn(&[f64]) -> Command<M>,
+) -> Result<(), TestCaseError> {
+    for (k, (frac, hold)) in seq.iter().enumerate() {
+        let c = command(frac);
+        for _ in 0..*hold {
+            p.step(&c, 1e-3).expect("step");
+            check(&p.true_state(), rated)?;
+        }
+        if k == *at {
+            let s = p.true_state();
+            for (i, f) in frac.iter().enumerate() {
+                if *f > 1.0 {
+                    // The 0.5 ms current loop has settled after 10 ms (e^-20).
+                    prop_assert!(
+                        (s.motor_torque[i] - rated).abs() <= 1e-6 * rated,
+                        "cable {i} commanded {f} × rated, delivers {} N·m (rated {rated})",
+                        s.motor_torque[i]
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn torques<const M: usize>(frac: &[f64], rated: f64) -> Command<M> {
+    Command::torques(std::array::from_fn(|i| frac[i] * rated))
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(common::seed::config(256))]
 
     #[test]
     fn sophia4_slack_never_pushes(x in -0.2f64..0.2, y in -0.15f64..0.15, pre in 0.0f64..20.0, seq in commands(4)) {
         let d = common::device("sophia4");
         let mut p = Sophia4Plant::from_device(&d, &Initial::at_rest([x, y], pre), PlantOptions::default(), None).expect("plant");
         let rated = d.winch.rated_torque;
-        for (frac, hold) in &seq {
-            let mut t = [0.0; 4];
-            for (ti, f) in t.iter_mut().zip(frac) { *ti = f * rated * 0.05; }
-            for _ in 0..*hold {
-                p.step(&Command::torques(t), 1e-3).expect("step");
-                let s = p.true_state();
-                check(&s)?;
-            }
-        }
+        run_sequence(&mut p, &seq, rated, |f| torques(f, rated))?;
     }
 
     #[test]
     fn sophia3_slack_never_pushes(x in -0.2f64..0.2, y in -0.15f64..0.15, seq in commands(3), target in -0.3f64..0.3) {
         let d = common::device("sophia3");
         let mut p = Sophia3Plant::from_device(&d, &Initial::at_rest([x, y], 5.0), PlantOptions::default(), None).expect("plant");
-        for (frac, hold) in &seq {
-            let mut c = Command::<3>::zero();
-            for (ti, f) in c.motor_torque.iter_mut().zip(frac) { *ti = f * d.winch.rated_torque * 0.05; }
+        let rated = d.winch.rated_torque;
+        run_sequence(&mut p, &seq, rated, |f| {
+            let mut c = torques::<3>(f, rated);
             c.slider_position = target;
-            for _ in 0..*hold {
-                p.step(&c, 1e-3).expect("step");
-                check(&p.true_state())?;
-            }
-        }
+            c
+        })?;
     }
 
     #[test]
-    fn shao_and_wrist_slack_never_pushes(seq in commands(4)) {
+    fn shao_and_wrist_slack_never_pushes(seq in commands(4), seq_wrist in commands(3)) {
         let d = common::device("shao-config1");
         let mut p = ShaoPlant::from_device(&d, &Initial::at_rest([0.35, 0.5, 0.0], 0.5), PlantOptions::default(), None).expect("plant");
-        let dw = common::device("wrist-cdwp");
-        let mut w = WristPlant::from_device(&dw, &Initial::at_rest([0.1, -0.1], 2.0), PlantOptions::default(), None).expect("plant");
-        for (frac, hold) in seq.iter().take(4) {
-            let mut t = [0.0; 4];
-            for (ti, f) in t.iter_mut().zip(frac) { *ti = f * 0.02; }
-            let tw = [frac[0] * 0.02, frac[1] * 0.02, frac[2] * 0.02];
-            for _ in 0..(*hold).min(15) {
-                p.step(&Command::torques(t), 1e-3).expect("step");
-                check(&p.true_state())?;
-                w.step(&Command::torques(tw), 1e-3).expect("step");
-                check(&w.true_state())?;
-            }
-        }
+        let rated = d.winch.rated_torque;
+        run_sequence(&mut p, &seq, rated, |f| torques(f, rated))?;
+        let d = common::device("wrist-cdwp");
+        let mut w = WristPlant::from_device(&d, &Initial::at_rest([0.1, -0.1], 2.0), PlantOptions::default(), None).expect("plant");
+        let rated = d.winch.rated_torque;
+        run_sequence(&mut w, &seq_wrist, rated, |f| torques(f, rated))?;
     }
 }
 

@@ -5,6 +5,10 @@ use std::path::PathBuf;
 
 use tension::device::Device;
 
+/// The property tests' fixed seed and failure persistence (shared with the workspace's).
+#[path = "../../../../tests/common/seed.rs"]
+pub mod seed;
+
 /// The repository root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
