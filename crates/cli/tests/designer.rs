@@ -6,6 +6,17 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+/// Independent oracles of i_F and APLTI (shared with the facade crate's tests).
+#[path = "../../../tests/common/oracles.rs"]
+mod oracles;
+
+fn device(name: &str) -> tension::device::Device {
+    tension::device::Device::load(
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../devices")).join(name),
+    )
+    .unwrap()
+}
+
 fn cdpr(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_cdpr"))
         .args(args)
@@ -147,7 +158,29 @@ fn index_if_and_aplti() {
         (f60 - 0.462).abs() < 0.01 && (f50 - 0.658).abs() < 0.01,
         "{v}"
     );
-    assert!(v["max_n"].as_f64().unwrap() <= 87.0 * 2.0);
+    // The oracle on the same 41 × 41 nodes: the shares, the smallest and the largest i_F.
+    let d = device("sophia4.toml");
+    let robot = oracles::planar_of(&d);
+    let (bx, by) = oracles::box_of(&d);
+    let grid = oracles::trapezoid_grid(bx, by, 41);
+    let values: Vec<f64> = grid
+        .iter()
+        .map(|(p, _)| oracles::isotropic_force(&robot, *p, 5.0, 87.0))
+        .collect();
+    for (t, got) in [(60.0, f60), (50.0, f50)] {
+        let (o, ties) = oracles::share_above(&values, &grid, t, true, 1e-6);
+        assert!(
+            (got - o).abs() <= ties + 1e-12,
+            "share above {t} N: {got}, oracle {o}"
+        );
+    }
+    let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let (got_max, got_min) = (v["max_n"].as_f64().unwrap(), v["min_n"].as_f64().unwrap());
+    assert!(
+        (got_max - max).abs() <= 1e-9 * max && (got_min - min).abs() <= 1e-9 * max,
+        "i_F max {got_max} N, min {got_min} N; oracle {max} N, {min} N"
+    );
     let dir = out_dir("aplti");
     let o = ok(&[
         "index",
@@ -172,6 +205,49 @@ fn index_if_and_aplti() {
         "{v}"
     );
     assert_eq!(v["samples"], 121);
+    // The oracle (Sanjuan's eqs 7–21 evaluated directly) on the same 11 × 11 nodes.
+    let d = device("wrist-cdwp.toml");
+    let (tx, ty) = oracles::box_of(&d);
+    assert_eq!(tx, ty, "a square workspace");
+    let (values, gapti) = oracles::wrist_gapti(oracles::wrist_of(&d), tx[0], tx[1], 11);
+    let node = |k: usize| {
+        let at = |i: usize| (tx[0] + (tx[1] - tx[0]) * i as f64 / 10.0).to_degrees();
+        [at(k / 11), at(k % 11)]
+    };
+    let (imax, omax) =
+        values
+            .iter()
+            .copied()
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |b, (i, x)| if x > b.1 { (i, x) } else { b },
+            );
+    let (imin, omin) = values
+        .iter()
+        .copied()
+        .enumerate()
+        .fold(
+            (0, f64::INFINITY),
+            |b, (i, x)| if x < b.1 { (i, x) } else { b },
+        );
+    assert!(
+        (g - gapti).abs() <= 1e-12 && (mx - omax).abs() <= 1e-12 && (mn - omin).abs() <= 1e-12,
+        "GAPTI {g}, max {mx}, min {mn}; oracle {gapti}, {omax}, {omin}"
+    );
+    for (key, k) in [("max", imax), ("min", imin)] {
+        let at: Vec<f64> = v[key]["at_deg"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let want = node(k);
+        assert!(
+            (at[0] - want[0]).abs() < 1e-9 && (at[1] - want[1]).abs() < 1e-9,
+            "{key} APLTI at {at:?}°, the oracle's at {want:?}°"
+        );
+    }
     assert_files(&dir, "aplti", &["csv", "json", "png", "svg"]);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -17,489 +17,32 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
-use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader};
+mod common;
+
+/// The geometry of the exerted force, computed independently (shared with the designer's
+/// tests).
+#[path = "../../../tests/common/oracles.rs"]
+mod oracles;
+
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::{Arc, Condvar, Mutex};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use common::{
+    CAPACITY, FAULTS, Launch, Msg, Outcome, PER_PERIOD, Session, number_after, root, slot, validate,
+};
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
-/// A fresh output folder `target/fault-tests/<name>`.
 fn out(name: &str) -> PathBuf {
-    let d = root().join("target/fault-tests").join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    FAULTS.out(name)
 }
 
 fn prefix(name: &str) -> String {
-    format!("cdpr/fault-{name}-{}", std::process::id())
-}
-
-// ---------------------------------------------------------------------------------------
-// Sharing the machine: a realtime session takes one slot, a lockstep one (which runs as
-// fast as both cores allow) takes both, so lockstep runs never disturb realtime timing.
-
-static SLOTS: Mutex<u32> = Mutex::new(0);
-static FREED: Condvar = Condvar::new();
-const CAPACITY: u32 = 2;
-
-struct Slot(u32);
-
-fn slot(weight: u32) -> Slot {
-    let mut used = SLOTS.lock().unwrap_or_else(|e| e.into_inner());
-    while *used + weight > CAPACITY {
-        used = FREED.wait(used).unwrap_or_else(|e| e.into_inner());
-    }
-    *used += weight;
-    Slot(weight)
-}
-
-impl Drop for Slot {
-    fn drop(&mut self) {
-        let mut used = SLOTS.lock().unwrap_or_else(|e| e.into_inner());
-        *used -= self.0;
-        FREED.notify_all();
-    }
-}
-
-// ---------------------------------------------------------------------------------------
-// A running session whose output lines are time-stamped as they arrive.
-
-type Lines = Arc<Mutex<Vec<(Instant, String)>>>;
-
-struct Session {
-    child: Child,
-    prefix: String,
-    dir: PathBuf,
-    lines: Lines,
-    readers: Vec<std::thread::JoinHandle<()>>,
-    _slot: Slot,
-}
-
-struct Outcome {
-    status: ExitStatus,
-    text: String,
-    lines: Vec<(Instant, String)>,
-    dir: PathBuf,
-}
-
-impl Outcome {
-    /// The arrival time of the first line containing `needle`.
-    fn at(&self, needle: &str) -> Option<Instant> {
-        self.lines
-            .iter()
-            .find(|(_, l)| l.contains(needle))
-            .map(|(t, _)| *t)
-    }
-
-    fn line(&self, needle: &str) -> Option<&str> {
-        self.lines
-            .iter()
-            .find(|(_, l)| l.contains(needle))
-            .map(|(_, l)| l.as_str())
-    }
-
-    fn summary(&self) -> Value {
-        let t = std::fs::read_to_string(self.dir.join("summary.json")).expect("no summary.json");
-        serde_json::from_str(&t).unwrap()
-    }
-
-    /// `outcome.json`: `ok`, `failures`, `incidents`.
-    fn outcome(&self) -> Value {
-        let t = std::fs::read_to_string(self.dir.join("outcome.json")).expect("no outcome.json");
-        serde_json::from_str(&t).unwrap()
-    }
-
-    fn log(&self) -> Log {
-        Log::read(&self.dir.join("session.mcap"))
-    }
-
-    /// The plant's closing line (`plant: N steps, …`).
-    fn plant_summary(&self) -> String {
-        self.lines
-            .iter()
-            .map(|(_, l)| l)
-            .find(|l| l.starts_with("plant: ") && l.contains(" steps, "))
-            .cloned()
-            .unwrap_or_else(|| panic!("no plant summary:\n{}", self.text))
-    }
-}
-
-fn collect(
-    stream: impl std::io::Read + Send + 'static,
-    lines: &Lines,
-) -> std::thread::JoinHandle<()> {
-    let lines = lines.clone();
-    std::thread::spawn(move || {
-        for l in BufReader::new(stream).lines().map_while(Result::ok) {
-            lines.lock().unwrap().push((Instant::now(), l));
-        }
-    })
-}
-
-/// Starts `cdpr session` with `args` under the test's own prefix and folder. `program`
-/// wraps it (e.g. `unshare`); `None` runs it directly.
-fn start_with(
-    name: &str,
-    args: &[&str],
-    wrap: Option<(&str, Vec<String>)>,
-    setup: &dyn Fn(&Path),
-) -> Session {
-    let lockstep = args.contains(&"--lockstep");
-    let s = slot(if lockstep { 2 } else { 1 });
-    start_in(s, name, args, wrap, setup)
-}
-
-fn start_in(
-    s: Slot,
-    name: &str,
-    args: &[&str],
-    wrap: Option<(&str, Vec<String>)>,
-    setup: &dyn Fn(&Path),
-) -> Session {
-    let dir = out(name);
-    setup(&dir);
-    let prefix = prefix(name);
-    let exe = env!("CARGO_BIN_EXE_cdpr");
-    let mut session: Vec<String> = vec![exe.into(), "session".into()];
-    session.extend(args.iter().map(|a| a.to_string()));
-    session.extend([
-        "--prefix".into(),
-        prefix.clone(),
-        "--out".into(),
-        dir.display().to_string(),
-    ]);
-    let mut c = match wrap {
-        None => {
-            let mut c = Command::new(&session[0]);
-            c.args(&session[1..]);
-            c
-        }
-        Some((program, pre)) => {
-            let mut c = Command::new(program);
-            c.args(pre).args(&session);
-            c
-        }
-    };
-    let mut child = c
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("cannot start cdpr session");
-    let lines: Lines = Arc::new(Mutex::new(Vec::new()));
-    let readers = vec![
-        collect(child.stdout.take().unwrap(), &lines),
-        collect(child.stderr.take().unwrap(), &lines),
-    ];
-    Session {
-        child,
-        prefix,
-        dir,
-        lines,
-        readers,
-        _slot: s,
-    }
+    FAULTS.prefix(name)
 }
 
 fn start(name: &str, args: &[&str]) -> Session {
-    start_with(name, args, None, &|_| {})
-}
-
-impl Session {
-    /// Waits (at most `timeout`) for an output line containing `needle`; its arrival time.
-    fn wait_for(&self, needle: &str, timeout: Duration) -> Instant {
-        let t = Instant::now();
-        loop {
-            if let Some((at, _)) = self
-                .lines
-                .lock()
-                .unwrap()
-                .iter()
-                .find(|(_, l)| l.contains(needle))
-            {
-                return *at;
-            }
-            assert!(
-                t.elapsed() < timeout,
-                "no `{needle}` within {timeout:?}:\n{}",
-                self.text()
-            );
-            std::thread::sleep(Duration::from_millis(5));
-        }
-    }
-
-    /// Waits until the controller runs, then `extra` more.
-    fn running(&self, extra: Duration) {
-        self.wait_for("armed -> running", Duration::from_secs(60));
-        std::thread::sleep(extra);
-    }
-
-    /// Sends `signal` (`-KILL`, `-STOP`, `-CONT`) to this session's `role` process; the time.
-    fn signal(&self, role: &str, signal: &str) -> Instant {
-        let pattern = format!("cdpr {role} --prefix {} ", self.prefix);
-        let st = Command::new("pkill")
-            .args([signal, "-f", &pattern])
-            .status()
-            .unwrap();
-        let at = Instant::now();
-        assert!(st.success(), "no `{pattern}` process to signal {signal}");
-        at
-    }
-
-    fn text(&self) -> String {
-        let l = self.lines.lock().unwrap();
-        l.iter()
-            .map(|(_, s)| s.as_str())
-            .collect::<Vec<_>>()
-            .join("\n")
-    }
-
-    fn finish(mut self) -> Outcome {
-        let t = Instant::now();
-        let status = loop {
-            if let Some(st) = self.child.try_wait().unwrap() {
-                break st;
-            }
-            if t.elapsed() > Duration::from_secs(120) {
-                let _ = self.child.kill();
-                panic!("the session did not end within 120 s:\n{}", self.text());
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        };
-        for r in self.readers.drain(..) {
-            let _ = r.join();
-        }
-        let lines = std::mem::take(&mut *self.lines.lock().unwrap());
-        let text = lines
-            .iter()
-            .map(|(_, s)| s.as_str())
-            .collect::<Vec<_>>()
-            .join("\n");
-        Outcome {
-            status,
-            text,
-            lines,
-            dir: self.dir.clone(),
-        }
-    }
-}
-
-/// A number after `key` in a line, e.g. `at t = 2.446 s` with key `at t = `.
-fn number_after(line: &str, key: &str) -> f64 {
-    let rest = &line[line
-        .find(key)
-        .unwrap_or_else(|| panic!("no `{key}` in `{line}`"))
-        + key.len()..];
-    let n: String = rest
-        .chars()
-        .take_while(|c| c.is_ascii_digit() || *c == '.' || *c == '-')
-        .collect();
-    n.parse()
-        .unwrap_or_else(|_| panic!("no number after `{key}` in `{line}`"))
-}
-
-// ---------------------------------------------------------------------------------------
-// Reading a log, up to its first unreadable record (a killed logger or a full disk leaves
-// a file that ends mid-chunk).
-
-struct Msg {
-    topic: String,
-    t: f64,
-    v: Value,
-}
-
-struct Log {
-    msgs: Vec<Msg>,
-    /// Why reading stopped early, if it did.
-    truncated: Option<String>,
-    /// Whether the file was closed (its summary section reads).
-    closed: bool,
-    /// The session's metadata record.
-    meta: BTreeMap<String, String>,
-    /// The logger's own record (losses), when the file was closed.
-    logger: Option<BTreeMap<String, String>>,
-}
-
-const PER_PERIOD: [&str; 4] = [
-    "/plant/sensors",
-    "/plant/truth",
-    "/controller/command",
-    "/controller/status",
-];
-
-impl Log {
-    fn read(path: &Path) -> Log {
-        let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mut msgs = Vec::new();
-        let mut truncated = None;
-        match mcap::MessageStream::new(&bytes) {
-            Ok(stream) => {
-                for m in stream {
-                    match m {
-                        Ok(m) => msgs.push(Msg {
-                            topic: m.channel.topic.clone(),
-                            t: m.log_time as f64 * 1e-9,
-                            v: serde_json::from_slice(&m.data).expect("a body is not JSON"),
-                        }),
-                        Err(e) => {
-                            truncated = Some(e.to_string());
-                            break;
-                        }
-                    }
-                }
-            }
-            Err(e) => truncated = Some(e.to_string()),
-        }
-        let mut meta = BTreeMap::new();
-        let mut logger = None;
-        if let Ok(reader) = mcap::read::LinearReader::new(&bytes) {
-            for r in reader {
-                match r {
-                    Ok(mcap::records::Record::Metadata(m)) if m.name == "cdpr.session" => {
-                        meta = m.metadata;
-                    }
-                    Ok(mcap::records::Record::Metadata(m)) if m.name == "cdpr.logger" => {
-                        logger = Some(m.metadata);
-                    }
-                    Ok(_) => {}
-                    Err(_) => break,
-                }
-            }
-        }
-        let closed = matches!(mcap::Summary::read(&bytes), Ok(Some(_)));
-        Log {
-            msgs,
-            truncated,
-            closed,
-            meta,
-            logger,
-        }
-    }
-
-    fn topic<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a Msg> + 'a {
-        self.msgs.iter().filter(move |m| m.topic == topic)
-    }
-
-    fn meta_f64(&self, key: &str) -> f64 {
-        self.meta
-            .get(key)
-            .and_then(|v| v.parse().ok())
-            .unwrap_or_else(|| panic!("no `{key}` in the log's metadata"))
-    }
-
-    /// The drum radius (m), from the device file in the metadata.
-    fn drum_radius(&self) -> f64 {
-        let dev = self
-            .meta
-            .get("device_file")
-            .expect("no device file in the log");
-        let line = dev
-            .lines()
-            .find(|l| l.trim_start().starts_with("drum_radius_m"))
-            .expect("no drum_radius_m in the device file");
-        line.split('=').nth(1).unwrap().trim().parse().unwrap()
-    }
-
-    /// Rule 1: every commanded tension inside [f_min, f_max]. Returns the number of tension
-    /// values checked.
-    fn assert_tensions_in_bounds(&self) -> usize {
-        let (lo, hi) = (self.meta_f64("f_min_n"), self.meta_f64("f_max_n"));
-        let r = self.drum_radius();
-        let tol = 1e-6;
-        let mut n = 0;
-        for m in self.topic("/controller/status") {
-            for f in m.v["tension"].as_array().unwrap() {
-                let f = f.as_f64().expect("a commanded tension is not a number");
-                assert!(
-                    f >= lo - tol && f <= hi + tol,
-                    "/controller/status at {:.3} s: tension {f} N outside [{lo}, {hi}] N",
-                    m.t
-                );
-                n += 1;
-            }
-        }
-        for m in self.topic("/controller/command") {
-            for tau in m.v["motor_torque"].as_array().unwrap() {
-                let f = tau.as_f64().expect("a motor torque is not a number") / r;
-                assert!(
-                    f >= lo - tol && f <= hi + tol,
-                    "/controller/command at {:.3} s: torque for {f} N outside [{lo}, {hi}] N",
-                    m.t
-                );
-                n += 1;
-            }
-        }
-        assert!(n > 0, "no commanded tension in the log");
-        n
-    }
-
-    /// Rule 3: every per-period topic holds steps 1, 2, … without a gap, and `until` (s,
-    /// log time) is covered by all of them; log times never go back. Returns the steps.
-    fn assert_complete_until(&self, until: f64) -> u64 {
-        let mut last_t = 0.0;
-        for m in &self.msgs {
-            assert!(
-                m.t >= last_t,
-                "{} at {} s goes back from {last_t} s",
-                m.topic,
-                m.t
-            );
-            last_t = m.t;
-        }
-        let mut steps = u64::MAX;
-        for topic in PER_PERIOD {
-            let mut prev = 0;
-            let mut covered = 0.0;
-            for m in self.topic(topic).filter(|m| m.t <= until + 1e-9) {
-                let seq = m.v["seq"].as_u64().unwrap();
-                assert_eq!(
-                    seq,
-                    prev + 1,
-                    "{topic}: step {seq} after {prev} (at {} s)",
-                    m.t
-                );
-                prev = seq;
-                covered = m.t;
-            }
-            assert!(
-                covered >= until - 2.5e-3,
-                "{topic} ends at {covered} s, before {until} s"
-            );
-            steps = steps.min(prev);
-        }
-        steps
-    }
-
-    /// The first status in `state` (by name) at or after `from` (s).
-    fn first_state(&self, state: &str, from: f64) -> Option<&Msg> {
-        self.topic("/controller/status")
-            .find(|m| m.t >= from - 1e-9 && m.v["state"] == state)
-    }
-}
-
-/// `cdpr report FILE --validate --json`.
-fn validate(dir: &Path) -> Value {
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
-        .arg("report")
-        .arg(dir.join("session.mcap"))
-        .args(["--validate", "--json"])
-        .output()
-        .unwrap();
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|_| {
-        panic!(
-            "no JSON from report --validate: {}",
-            String::from_utf8_lossy(&o.stderr)
-        )
-    })
+    common::start(FAULTS, name, args)
 }
 
 /// Prints a measured figure and keeps it in `target/fault-tests/figures/<name>.txt` (the
@@ -558,35 +101,14 @@ fn kill_controller_the_plant_holds_f_min_within_50_ms() {
         .find(|m| m.v["controller_lost"] == true)
         .expect("the plant never declared the controller lost");
     let to_safe = lost.t - last_command;
-    let (f_min, r) = (log.meta_f64("f_min_n"), log.drum_radius());
-    let held = log
-        .topic("/plant/truth")
-        .filter(|m| m.t > lost.t + 0.02)
-        .collect::<Vec<_>>();
-    assert!(
-        held.len() > 100,
-        "only {} periods logged in the safe state",
-        held.len()
-    );
-    for m in &held {
-        assert_eq!(
-            m.v["controller_lost"], true,
-            "the safe state ended at {} s",
-            m.t
-        );
-        for tau in m.v["motor_torque"].as_array().unwrap() {
-            assert!(
-                (tau.as_f64().unwrap() / r - f_min).abs() < 0.01,
-                "drive at {tau} N·m in the safe state at {} s",
-                m.t
-            );
-        }
-    }
+    let held = log.assert_holds_f_min_from(lost.t + 0.02, 0.01);
+    assert!(held > 100, "only {held} periods logged in the safe state");
     report(&format!(
         "kill-controller: last command {last_command:.3} s, plant safe state (f_min) at {:.3} s: {:.1} ms",
         lost.t,
         to_safe * 1e3
     ));
+    // The plant's rule is 50 ms of silence; 2 ms for the last period's own timing.
     assert!(
         to_safe > 0.0 && to_safe <= 0.052,
         "safe state after {:.1} ms",
@@ -594,11 +116,16 @@ fn kill_controller_the_plant_holds_f_min_within_50_ms() {
     );
 }
 
+/// The session polls its processes every 20 ms: it must notice a death "at once". The bound,
+/// 250 ms (docs/RELIABILITY.md), leaves twelve polls for a loaded machine; it is measured
+/// from just before the signal was sent, so it cannot flatter.
+const NOTICE_S: f64 = 0.25;
+
 #[test]
 fn kill_plant_is_reported_at_once_and_the_log_is_closed() {
     let s = start("kill-plant", &["--duration", "5"]);
     s.running(Duration::from_millis(1500));
-    let killed = s.signal("plant", "-KILL");
+    let (killed, _) = s.signal_between("plant", "-KILL");
     let o = s.finish();
     assert!(!o.status.success(), "{}", o.text);
     let seen = o
@@ -624,7 +151,7 @@ fn kill_plant_is_reported_at_once_and_the_log_is_closed() {
         last_truth.t
     ));
     assert!(
-        detect < 0.25,
+        detect < NOTICE_S,
         "the session noticed after {:.0} ms",
         detect * 1e3
     );
@@ -679,7 +206,7 @@ fn kill_hmi_the_controller_holds_safe_hold_within_80_ms() {
 fn kill_logger_control_goes_on_and_the_log_reads_up_to_the_kill() {
     let s = start("kill-logger", &["--duration", "5"]);
     s.running(Duration::from_millis(2000));
-    let killed = s.signal("logger", "-KILL");
+    let (killed, _) = s.signal_between("logger", "-KILL");
     let o = s.finish();
     assert!(!o.status.success(), "{}", o.text);
     let line = o
@@ -717,10 +244,13 @@ fn kill_logger_control_goes_on_and_the_log_reads_up_to_the_kill() {
         lost * 1e3
     ));
     assert!(
-        detect < 0.25,
+        detect < NOTICE_S,
         "the session noticed after {:.0} ms",
         detect * 1e3
     );
+    // What a killed logger loses is what it held: records younger than 0.5 s and one MCAP
+    // chunk (about 0.6 s at 1 kHz); 1.5 s leaves 0.4 s for a logger behind on a loaded
+    // machine.
     assert!(
         (0.0..1.5).contains(&lost),
         "the log ends {lost:.3} s before the kill"
@@ -800,9 +330,15 @@ fn stall_controller_100_ms_the_plant_holds_f_min_and_resumes() {
 fn stall_plant_100_ms_is_reported_and_not_blamed_on_the_controller() {
     let s = start("stall-plant", &["--duration", "4"]);
     s.running(Duration::from_millis(1500));
-    let stopped = s.signal("plant", "-STOP");
+    // The injected fault: stopped for 100 ms (the sleep is the fault, not a wait).
+    let (stopped, stop_sent) = s.signal_between("plant", "-STOP");
     std::thread::sleep(Duration::from_millis(100));
-    s.signal("plant", "-CONT");
+    let (cont, cont_sent) = s.signal_between("plant", "-CONT");
+    // The plant was stopped between these two spans (s).
+    let (shortest, longest) = (
+        cont.duration_since(stop_sent).as_secs_f64(),
+        cont_sent.duration_since(stopped).as_secs_f64(),
+    );
     let o = s.finish();
     assert!(o.status.success(), "{}", o.text);
     let own = o
@@ -833,16 +369,26 @@ fn stall_plant_100_ms_is_reported_and_not_blamed_on_the_controller() {
         "stall-plant 100 ms: the plant reports a {stalled_ms:.0} ms stall, the session {:.0} ms after SIGSTOP; no safe state needed (simulated time stopped with the plant)",
         seen.duration_since(stopped).as_secs_f64() * 1e3
     ));
-    assert!((90.0..400.0).contains(&stalled_ms), "{own}");
+    // The plant measures its stall as how late its next period is: the time it was stopped,
+    // within one period before, and the scheduling after SIGCONT (50 ms for a loaded
+    // machine) after.
+    assert!(
+        stalled_ms >= (shortest - 0.001) * 1e3 && stalled_ms <= (longest + 0.05) * 1e3,
+        "stopped {:.0}–{:.0} ms, the plant says: {own}",
+        shortest * 1e3,
+        longest * 1e3
+    );
 }
 
 #[test]
 fn stall_hmi_100_ms_holds_then_resumes_running() {
     let s = start("stall-hmi", &["--duration", "4"]);
     s.running(Duration::from_millis(1500));
-    s.signal("hmi", "-STOP");
+    // The injected fault: stopped for 100 ms (the sleep is the fault, not a wait).
+    let (stopped, _) = s.signal_between("hmi", "-STOP");
     std::thread::sleep(Duration::from_millis(100));
-    s.signal("hmi", "-CONT");
+    let (_, cont_sent) = s.signal_between("hmi", "-CONT");
+    let longest = cont_sent.duration_since(stopped).as_secs_f64();
     let o = s.finish();
     assert!(
         o.status.success(),
@@ -878,10 +424,14 @@ fn stall_hmi_100_ms_holds_then_resumes_running() {
         back.t,
         held * 1e3
     ));
+    // The hold starts 50 ms into the silence and ends with the HMI's next target: at most
+    // the stop itself, plus the HMI's 20 ms period and 80 ms of scheduling after SIGCONT on
+    // a loaded machine.
     assert!(
-        held > 0.0 && held < 0.3,
-        "held {:.0} ms for a 100 ms stall",
-        held * 1e3
+        held > 0.0 && held < longest + 0.1,
+        "held {:.0} ms for a stop of at most {:.0} ms",
+        held * 1e3,
+        longest * 1e3
     );
 }
 
@@ -889,13 +439,18 @@ fn stall_hmi_100_ms_holds_then_resumes_running() {
 fn hung_plant_is_killed_and_reported_within_1_5_s() {
     let s = start("hang-plant", &["--duration", "5"]);
     s.running(Duration::from_millis(1500));
-    let stopped = s.signal("plant", "-STOP");
+    let (before, after) = s.signal_between("plant", "-STOP");
     let o = s.finish();
     assert!(!o.status.success(), "{}", o.text);
     let seen = o
         .at("the plant stopped publishing (hung)")
         .unwrap_or_else(|| panic!("{}", o.text));
-    let detect = seen.duration_since(stopped).as_secs_f64();
+    // From the earliest and the latest moment the STOP can have landed.
+    let (latest, earliest) = (
+        seen.duration_since(before).as_secs_f64(),
+        seen.duration_since(after).as_secs_f64(),
+    );
+    let detect = latest;
     assert!(
         o.text.contains("killing the hung plant process"),
         "{}",
@@ -910,7 +465,13 @@ fn hung_plant_is_killed_and_reported_within_1_5_s() {
         "hang-plant: reported and killed {:.0} ms after SIGSTOP; log complete to {last:.3} s",
         detect * 1e3
     ));
-    assert!((0.9..1.5).contains(&detect), "detected after {detect:.3} s");
+    // The rule: a hung plant is one silent for a second. Never sooner: its last truth was at
+    // most a period and the session's 20 ms poll before the STOP. Not much later: 1.5 s leaves
+    // 0.5 s for a loaded machine.
+    assert!(
+        latest >= 0.98 && earliest < 1.5,
+        "detected {earliest:.3}–{latest:.3} s after the SIGSTOP"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1187,22 +748,65 @@ fn a_request_beyond_f_max_is_scaled_down_and_every_tension_stays_in_bounds() {
     let log = o.log();
     let checked = log.assert_tensions_in_bounds();
     let f_max = log.meta_f64("f_max_n");
-    let (mut scaled, mut min_scale, mut at_max) = (0, 1.0f64, 0);
+    // The cable geometry from the device file the log carries.
+    let device = tension::device::Device::parse(
+        log.meta
+            .get("device_file")
+            .expect("no device file in the log"),
+        Path::new("sophia4.toml"),
+    )
+    .unwrap();
+    let robot = oracles::planar_of(&device);
+    let nums = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (mut scaled, mut min_scale, mut at_max, mut worst_angle) = (0, 1.0f64, 0, 0.0f64);
     for m in log.topic("/controller/status") {
         let s = m.v["scale"].as_f64().unwrap();
+        let (tension, pose) = (nums(&m.v["tension"]), nums(&m.v["pose"]));
+        let (requested, exerted) = (nums(&m.v["requested"]), nums(&m.v["exerted"]));
+        // What the tensions exert at the estimated pose, W f, is what the status says.
+        let dirs = oracles::planar_directions(&robot, [pose[0], pose[1]]).unwrap();
+        let wf = (0..2)
+            .map(|k| {
+                dirs.iter()
+                    .zip(&tension)
+                    .map(|(d, f)| d[k] * f)
+                    .sum::<f64>()
+            })
+            .collect::<Vec<f64>>();
+        assert!(
+            (wf[0] - exerted[0]).abs().max((wf[1] - exerted[1]).abs()) <= 1e-9 * f_max,
+            "at {} s the tensions exert {wf:?}, the status says {exerted:?}",
+            m.t
+        );
         if s < 0.999 {
             scaled += 1;
-            // The cables saturate rather than the request being dropped.
-            let peak = m.v["tension"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|f| f.as_f64().unwrap())
-                .fold(0.0, f64::max);
+            // The cables saturate rather than the request being dropped: the most loaded
+            // cable at exactly f_max, the exerted force the requested one scaled by s.
+            let peak = tension.iter().copied().fold(0.0, f64::max);
             if (peak - f_max).abs() < 1e-6 {
                 at_max += 1;
             }
             assert!(s > 0.0, "the assistance was dropped entirely at {} s", m.t);
+            let (rx, ry, ex, ey) = (requested[0], requested[1], exerted[0], exerted[1]);
+            let angle = (rx * ey - ry * ex).atan2(rx * ex + ry * ey).abs();
+            worst_angle = worst_angle.max(angle);
+            assert!(
+                angle < 1e-6,
+                "at {} s the exerted {exerted:?} turned {angle:e} rad from the requested {requested:?}",
+                m.t
+            );
+            let ratio = ex.hypot(ey) / rx.hypot(ry);
+            assert!(
+                (ratio - s).abs() < 1e-6,
+                "at {} s |exerted|/|requested| = {ratio}, scale {s}",
+                m.t
+            );
         }
         min_scale = min_scale.min(s);
         assert!(
@@ -1213,13 +817,13 @@ fn a_request_beyond_f_max_is_scaled_down_and_every_tension_stays_in_bounds() {
         );
     }
     report(&format!(
-        "force-beyond-fmax: {scaled} periods scaled (smallest factor {min_scale:.3}), {at_max} with a cable at f_max = {f_max} N; {checked} tensions checked, none outside"
+        "force-beyond-fmax: {scaled} periods scaled (smallest factor {min_scale:.3}), {at_max} with a cable at f_max = {f_max} N, direction kept within {worst_angle:.1e} rad; {checked} tensions checked, none outside"
     ));
     assert!(
         scaled >= 50,
         "the scenario must exceed f_max (scaled periods: {scaled})"
     );
-    assert!(at_max >= scaled / 2);
+    assert_eq!(at_max, scaled, "every scaled period has a cable at f_max");
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1294,7 +898,23 @@ fn a_stalled_logger_in_lockstep_is_waited_for_and_nothing_is_lost() {
     let s = start("overflow-lockstep", &["--lockstep", "--duration", "30"]);
     s.running(Duration::ZERO);
     let stopped = s.signal("logger", "-STOP");
+    // The injected fault: the logger stopped for 3 s (the sleep is the fault, not a wait).
     std::thread::sleep(Duration::from_millis(3000));
+    // The stop must have caught the plant mid-run (otherwise it tested nothing): it is still
+    // there when the logger resumes. 30 000 steps are far more than the 8192 it may run
+    // ahead of a stopped logger.
+    let plant = format!("cdpr plant --prefix {} ", s.prefix);
+    let waiting = Command::new("pgrep")
+        .args(["-f", &plant])
+        .stdout(Stdio::null())
+        .status()
+        .unwrap()
+        .success();
+    assert!(
+        waiting,
+        "the plant was gone before the logger resumed:\n{}",
+        s.text()
+    );
     s.signal("logger", "-CONT");
     let o = s.finish();
     let took = stopped.elapsed().as_secs_f64();
@@ -1350,11 +970,21 @@ fn a_full_disk_under_the_logger_is_reported_and_control_goes_on() {
             c = copy.display()
         );
         let wrap = vec!["-rm".into(), "sh".into(), "-c".into(), script];
-        start_with(name, &["--duration", "5"], Some(("unshare", wrap)), &|_| {})
+        let launch = Launch {
+            wrap: Some(("unshare", wrap)),
+            ..Launch::default()
+        };
+        common::start_with(FAULTS, name, &["--duration", "5"], launch, &|_| {})
     } else {
-        start_with(name, &["--duration", "5"], None, &|d| {
-            std::os::unix::fs::symlink("/dev/full", d.join("session.mcap")).unwrap();
-        })
+        common::start_with(
+            FAULTS,
+            name,
+            &["--duration", "5"],
+            Launch::default(),
+            &|d| {
+                std::os::unix::fs::symlink("/dev/full", d.join("session.mcap")).unwrap();
+            },
+        )
     };
     let mut o = s.finish();
     if probe {
@@ -1406,7 +1036,7 @@ fn a_full_disk_under_the_logger_is_reported_and_control_goes_on() {
 
 #[test]
 fn a_second_session_on_the_same_prefix_is_refused_and_the_first_is_unharmed() {
-    let first = start("same-prefix-a", &["--duration", "4"]);
+    let mut first = start("same-prefix-a", &["--duration", "4"]);
     first.running(Duration::from_millis(500));
     let t = Instant::now();
     let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
@@ -1423,6 +1053,10 @@ fn a_second_session_on_the_same_prefix_is_refused_and_the_first_is_unharmed() {
         .output()
         .unwrap();
     let refused_in = t.elapsed().as_secs_f64();
+    assert!(
+        first.alive(),
+        "the first session ended before the second was refused"
+    );
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert!(
         !o.status.success(),
@@ -1494,7 +1128,14 @@ fn soak(name: &str, duration: f64, warmup: f64) -> SoakResult {
     // a logger that falls behind holds more records in memory (a high-water mark, not a
     // leak, but it shows as growth).
     let args = ["--scenario", "fault-soak", "--duration", &d];
-    let s = start_in(slot(CAPACITY), name, &args, None, &|_| {});
+    let s = common::start_in(
+        slot(CAPACITY),
+        FAULTS,
+        name,
+        &args,
+        Launch::default(),
+        &|_| {},
+    );
     s.wait_for("armed -> running", Duration::from_secs(60));
     let t0 = Instant::now();
     let mut pids: Vec<(String, u32)> = vec![("session".into(), s.child.id())];

@@ -64,6 +64,89 @@ fn assert_plots(dir: &Path) {
     }
 }
 
+/// Figures recomputed from a log's messages.
+struct Figures {
+    messages: std::collections::BTreeMap<&'static str, u64>,
+    /// Per cable: smallest and largest commanded tension in the armed and running periods.
+    tension: Vec<(f64, f64)>,
+    rms: f64,
+    running: u64,
+    shares: std::collections::BTreeMap<String, f64>,
+    /// Per movement: the smallest target error before the HMI said it was done.
+    min_error: std::collections::BTreeMap<u64, f64>,
+}
+
+fn recompute(mcap: &Path) -> Figures {
+    let bytes = std::fs::read(mcap).unwrap();
+    let mut messages: std::collections::BTreeMap<&'static str, u64> =
+        TOPICS.iter().map(|t| (*t, 0)).collect();
+    let mut tension: Vec<(f64, f64)> = Vec::new();
+    let (mut sq, mut running, mut periods) = (0.0, 0u64, 0u64);
+    let mut states: std::collections::BTreeMap<String, u64> = Default::default();
+    let mut min_error: std::collections::BTreeMap<u64, (Vec<f64>, f64)> = Default::default();
+    let mut done = false;
+    let nums = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let topic = TOPICS
+            .iter()
+            .find(|t| **t == m.channel.topic)
+            .unwrap_or_else(|| panic!("unknown topic {}", m.channel.topic));
+        *messages.get_mut(topic).unwrap() += 1;
+        let v: Value = serde_json::from_slice(&m.data).unwrap();
+        if *topic == "/hmi/target" && v["done"] == true {
+            done = true;
+        }
+        if *topic != "/controller/status" {
+            continue;
+        }
+        periods += 1;
+        let state = v["state"].as_str().unwrap().to_string();
+        *states.entry(state.clone()).or_default() += 1;
+        if state == "armed" || state == "running" {
+            let f = nums(&v["tension"]);
+            tension.resize(f.len(), (f64::INFINITY, f64::NEG_INFINITY));
+            for (c, x) in tension.iter_mut().zip(f) {
+                *c = (c.0.min(x), c.1.max(x));
+            }
+        }
+        if state == "running" {
+            let (p, d) = (nums(&v["pose"]), nums(&v["desired"]));
+            sq += p.iter().zip(&d).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+            running += 1;
+        }
+        // A movement starts when its target is set: until the HMI's first target arrives
+        // the controller holds its start pose as the target.
+        if !done {
+            let target = nums(&v["target"]);
+            let e = min_error
+                .entry(v["movement"].as_u64().unwrap())
+                .or_insert((target.clone(), f64::INFINITY));
+            if e.0 != target {
+                *e = (target, f64::INFINITY);
+            }
+            e.1 = e.1.min(v["target_error"].as_f64().unwrap());
+        }
+    }
+    Figures {
+        messages,
+        tension,
+        rms: (sq / running as f64).sqrt(),
+        running,
+        shares: states
+            .into_iter()
+            .map(|(k, n)| (k, n as f64 / periods as f64))
+            .collect(),
+        min_error: min_error.into_iter().map(|(k, (_, e))| (k, e)).collect(),
+    }
+}
+
 #[test]
 fn a_short_lockstep_session_validates_and_reports() {
     let dir = root().join("target/session-tests/report");
@@ -78,6 +161,7 @@ fn a_short_lockstep_session_validates_and_reports() {
         dir.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o));
+    let session_out = text(&o);
     let mcap = dir.join("session.mcap");
     let file = mcap.to_str().unwrap();
     // The session drew its own report beside the log.
@@ -138,8 +222,55 @@ fn a_short_lockstep_session_validates_and_reports() {
     }
     assert_plots(&out);
     let s = json_file(&out.join("summary.json"));
-    // The same figures as the session's own summary.
+    // The same figures as the session's own summary (both are `cdpr report`'s analysis of
+    // the same file: this checks that the session wrote it, not that it is right).
     assert_eq!(s, json_file(&dir.join("summary.json")));
+    // What is right is recomputed here from the log's messages, as the summary's fields are
+    // documented: counts per topic, commanded tensions per cable over the armed and running
+    // periods, the RMS of |pose − desired| over the running periods, the states' shares.
+    let figures = recompute(&mcap);
+    for topic in TOPICS {
+        assert_eq!(
+            s["messages"][topic].as_u64(),
+            Some(figures.messages[topic]),
+            "{topic}"
+        );
+    }
+    let cables = s["tensions"].as_array().unwrap();
+    assert_eq!(cables.len(), figures.tension.len());
+    for (c, (lo, hi)) in cables.iter().zip(&figures.tension) {
+        assert_eq!(
+            (c["min_n"].as_f64().unwrap(), c["max_n"].as_f64().unwrap()),
+            (*lo, *hi),
+            "cable {}",
+            c["cable"]
+        );
+    }
+    let rms = s["rms_tracking_error"].as_f64().unwrap();
+    assert!(
+        (rms - figures.rms).abs() <= 1e-12 * figures.rms,
+        "RMS tracking error {rms} m, recomputed {} m",
+        figures.rms
+    );
+    assert_eq!(s["running_periods"].as_u64(), Some(figures.running));
+    for (state, share) in &figures.shares {
+        assert!(
+            (s["state_share"][state].as_f64().unwrap() - share).abs() < 1e-12,
+            "share of {state}: {} vs {share}",
+            s["state_share"][state]
+        );
+    }
+    // Reaches: the summary's count against the tolerance, and against the HMI's own verdict
+    // (printed during the run; it also asks for a dwell at rest, so it can only be lower).
+    let tol = s["tolerance"].as_f64().unwrap();
+    let reached = figures.min_error.values().filter(|e| **e < tol).count() as u64;
+    assert_eq!(s["targets_reached"].as_u64(), Some(reached), "{s:#}");
+    let hmi = session_out
+        .lines()
+        .find_map(|l| l.strip_prefix("hmi: ")?.split_once(" reaches reached"))
+        .and_then(|(n, _)| n.split('/').next()?.parse::<u64>().ok())
+        .unwrap_or_else(|| panic!("no HMI verdict in:\n{session_out}"));
+    assert!(hmi >= 1 && hmi <= reached, "HMI {hmi}, summary {reached}");
     for topic in TOPICS {
         assert_eq!(
             s["messages"][topic], v["topics"][topic]["messages"],

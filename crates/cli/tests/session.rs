@@ -1,24 +1,27 @@
 //! End-to-end tests of `cdpr session`: real processes, real iceoryx2 shared memory, real
-//! MCAP files. Each test uses its own output folder and its own service prefix.
+//! MCAP files. Each test uses its own output folder (under `target/session-tests/`) and its
+//! own service prefix, and synchronises on what the session says or leaves (a line on its
+//! output, its exit, its files), never on a sleep. The shared machinery is in `common/`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
+use common::{Launch, Log, SESSIONS, number_after, root, slot, validate};
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
-fn out(name: &str) -> PathBuf {
-    let d = root().join("target/session-tests").join(name);
+/// A fresh output folder `target/session-tests/<name>`, removed (the session creates it).
+fn out(name: &str) -> std::path::PathBuf {
+    let d = SESSIONS.out(name);
     let _ = std::fs::remove_dir_all(&d);
     d
 }
 
+/// Runs `cdpr session ARGS --out DIR` to its end (the caller holds the machine's slots).
 fn session(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_cdpr"))
         .arg("session")
@@ -45,6 +48,7 @@ fn text(o: &Output) -> String {
 
 #[test]
 fn lockstep_with_the_same_seed_gives_the_same_mcap_message_for_message() {
+    let _machine = slot(common::CAPACITY);
     let (a, b, c) = (out("det-a"), out("det-b"), out("det-c"));
     let args = ["--lockstep", "--duration", "3", "--seed", "7"];
     let oa = session(&args, &a);
@@ -81,26 +85,13 @@ fn lockstep_with_the_same_seed_gives_the_same_mcap_message_for_message() {
 
 #[test]
 fn two_sessions_at_once_do_not_cross() {
+    let _machine = slot(common::CAPACITY);
     let (a, b) = (out("par-a"), out("par-b"));
-    let spawn = |dir: &Path| {
-        Command::new(env!("CARGO_BIN_EXE_cdpr"))
-            .args([
-                "session",
-                "--lockstep",
-                "--duration",
-                "2",
-                "--seed",
-                "3",
-                "--out",
-            ])
-            .arg(dir)
-            .current_dir(root())
-            .output()
-    };
+    let args = ["--lockstep", "--duration", "2", "--seed", "3"];
     let (ra, rb) = std::thread::scope(|s| {
-        let ha = s.spawn(|| spawn(&a));
-        let hb = s.spawn(|| spawn(&b));
-        (ha.join().unwrap().unwrap(), hb.join().unwrap().unwrap())
+        let ha = s.spawn(|| session(&args, &a));
+        let hb = s.spawn(|| session(&args, &b));
+        (ha.join().unwrap(), hb.join().unwrap())
     });
     assert!(ra.status.success(), "{}", text(&ra));
     assert!(rb.status.success(), "{}", text(&rb));
@@ -113,34 +104,21 @@ fn two_sessions_at_once_do_not_cross() {
 
 #[test]
 fn a_prefix_in_use_is_refused_with_a_clear_message() {
-    let a = out("prefix-a");
-    let prefix = format!("cdpr/test-prefix-{}", std::process::id());
-    let mut first = Command::new(env!("CARGO_BIN_EXE_cdpr"))
-        .args([
-            "session",
-            "--lockstep",
-            "--duration",
-            "6",
-            "--prefix",
-            &prefix,
-            "--out",
-        ])
-        .arg(&a)
-        .current_dir(root())
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    // Wait until the first session's log exists (its services are up).
-    let t = Instant::now();
-    while !a.join("session.mcap").exists() && t.elapsed() < Duration::from_secs(30) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    // The first session runs in realtime for 3 s; the second starts once the first's
+    // controller runs, and the first must still be running when the second has been
+    // refused (checked: otherwise the prefix was not in use and nothing was tested).
+    let mut first = common::start(SESSIONS, "prefix-a", &["--duration", "3"]);
+    first.wait_for("armed -> running", Duration::from_secs(60));
     let o = session(
-        &["--lockstep", "--duration", "1", "--prefix", &prefix],
+        &["--lockstep", "--duration", "1", "--prefix", &first.prefix],
         &out("prefix-b"),
     );
-    let _ = first.wait();
+    assert!(
+        first.alive(),
+        "the first session ended before the second was refused:\n{}",
+        first.text()
+    );
+    let a = first.finish();
     assert!(
         !o.status.success(),
         "a second session on a live prefix must be refused"
@@ -150,39 +128,82 @@ fn a_prefix_in_use_is_refused_with_a_clear_message() {
         "{}",
         text(&o)
     );
+    assert!(
+        !root()
+            .join("target/session-tests/prefix-b/session.mcap")
+            .exists(),
+        "the refused session must not start a log"
+    );
+    // The first is unharmed.
+    assert!(a.status.success(), "{}", a.text);
+    assert_eq!(validate(&a.dir)["ok"], true, "the first session's log");
 }
 
 #[test]
 fn realtime_session_measures_round_trips_and_deadline_misses() {
-    let d = out("realtime");
-    let o = session(&["--duration", "3"], &d);
-    assert!(o.status.success(), "{}", text(&o));
-    let s = summary(&d);
+    let s = common::start(SESSIONS, "realtime", &["--duration", "3"]);
+    let o = s.finish();
+    assert!(o.status.success(), "{}", o.text);
+    let s = o.summary();
+    let steps = s["messages"]["/plant/truth"].as_u64().unwrap();
     let rtt = &s["round_trip_us"];
-    assert!(rtt["samples"].as_u64().unwrap() > 2000, "{s}");
-    let p50 = rtt["p50"].as_f64().unwrap();
+    // Every period answered in time has a round trip: all but a few.
+    let samples = rtt["samples"].as_u64().unwrap();
     assert!(
-        p50 > 0.0 && p50 < 1000.0,
-        "median round trip {p50} µs at 1 kHz"
+        samples * 100 >= steps * 95 && samples <= steps,
+        "{samples} round trips over {steps} periods"
     );
-    assert!(s["deadline_misses"].as_u64().is_some());
+    let p50 = rtt["p50"].as_f64().unwrap();
+    let p99 = rtt["p99"].as_f64().unwrap();
+    assert!(0.0 < p50 && p50 <= p99, "p50 {p50} µs, p99 {p99} µs");
+    // The target is p99 ≤ 200 µs on an idle machine (PERFORMANCE.md: 58–63 µs there, 52–59
+    // µs *median* under load). This machine is shared, so the bound is on the median: 200
+    // µs, three times what it measures under load.
+    assert!(p50 <= 200.0, "median round trip {p50} µs");
+    // Deadline misses: the summary's count is the plant's own (its closing line), and stays
+    // below 5 % of the steps: ten times the 0.5 % target (met idle, 0.3–0.6 % measured under
+    // load), because other jobs share this machine.
+    let misses = s["deadline_misses"]
+        .as_u64()
+        .expect("realtime counts misses");
+    let plant = o.plant_summary();
+    let own: u64 = plant
+        .split(" deadline misses")
+        .next()
+        .and_then(|l| l.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no deadline misses in `{plant}`"));
+    assert_eq!(misses, own, "summary {misses}, plant: {plant}");
+    assert!(
+        misses * 20 <= steps,
+        "{misses} deadline misses in {steps} steps"
+    );
     let simulated = s["simulated_s"].as_f64().unwrap();
     assert!((simulated - 3.0).abs() < 0.2, "simulated {simulated} s");
     println!(
-        "realtime 3 s: round trip p50 {p50} µs, p99 {} µs, deadline misses {}",
-        rtt["p99"], s["deadline_misses"]
+        "realtime 3 s: round trip p50 {p50} µs, p99 {p99} µs, deadline misses {misses} of {steps}"
     );
 }
 
+/// The closed loop of the shoulder and the wrist, from the log's summary: every reach the
+/// exercise finished was reached, and the HMI agrees; every commanded tension within the
+/// log's own bounds; the tracking error of the minimum-jerk plan bounded.
 #[test]
 fn shoulder_and_wrist_sessions_run() {
-    for dev in ["shao-config1", "wrist-cdwp"] {
-        let d = out(dev);
-        let o = session(&["--lockstep", "--device", dev, "--duration", "4"], &d);
-        assert!(o.status.success(), "{dev}: {}", text(&o));
-        let s = summary(&d);
+    // RMS of |pose − desired| over the running periods. Measured (lockstep, deterministic):
+    // shoulder 0.0167 rad, wrist 0.0088 rad; the bounds are those plus half (a controller
+    // that stopped tracking its plan is off by tenths of a radian).
+    for (dev, rms_bound) in [("shao-config1", 0.025), ("wrist-cdwp", 0.013)] {
+        let s = common::start(
+            SESSIONS,
+            dev,
+            &["--lockstep", "--device", dev, "--duration", "8"],
+        );
+        let o = s.finish();
+        assert!(o.status.success(), "{dev}: {}", o.text);
+        let s = o.summary();
         assert!(
-            s["messages"]["/controller/status"].as_u64().unwrap() >= 4000,
+            s["messages"]["/controller/status"].as_u64().unwrap() >= 8000,
             "{dev}: {s}"
         );
         let states: Vec<&str> = s["state_changes"]
@@ -191,11 +212,44 @@ fn shoulder_and_wrist_sessions_run() {
             .iter()
             .map(|c| c["to"].as_str().unwrap())
             .collect();
-        assert!(!states.contains(&"fault"), "{dev}: {states:?}");
         assert!(
-            text(&o).contains("reached"),
-            "{dev}: no reach completed\n{}",
-            text(&o)
+            !states.contains(&"fault") && !states.contains(&"safe-hold"),
+            "{dev}: {states:?}"
+        );
+        // Reaches: every finished one reached, at least two of them.
+        let targets = s["targets"].as_array().unwrap();
+        let finished: Vec<&Value> = targets.iter().filter(|t| t["finished"] == true).collect();
+        assert!(
+            finished.len() >= 2,
+            "{dev}: {} reaches finished",
+            finished.len()
+        );
+        for t in &finished {
+            assert_eq!(t["reached"], true, "{dev}: {t}");
+        }
+        let (k, n) = o.hmi_reaches();
+        assert!(
+            k == n && n >= 2,
+            "{dev}: the HMI says {k}/{n} reaches reached"
+        );
+        // Tensions: the summary's verdict and each cable's range, against the log's bounds.
+        let log = o.log();
+        let (lo, hi) = (log.meta_f64("f_min_n"), log.meta_f64("f_max_n"));
+        assert_eq!(s["tensions_within_bounds"], true, "{dev}: {s}");
+        for c in s["tensions"].as_array().unwrap() {
+            let (min, max) = (c["min_n"].as_f64().unwrap(), c["max_n"].as_f64().unwrap());
+            assert!(
+                lo - 1e-6 <= min && max <= hi + 1e-6,
+                "{dev}: {c} outside [{lo}, {hi}]"
+            );
+        }
+        log.assert_tensions_in_bounds();
+        let tol = s["tolerance"].as_f64().unwrap();
+        let rms = s["rms_tracking_error"].as_f64().unwrap();
+        println!("{dev}: {k}/{n} reaches, RMS tracking error {rms:.4} rad (tolerance {tol:.4})");
+        assert!(
+            rms > 0.0 && rms <= rms_bound,
+            "{dev}: RMS tracking error {rms} rad (bound {rms_bound}, tolerance {tol})"
         );
     }
 }
@@ -218,29 +272,11 @@ fn bad_arguments_are_errors_not_panics() {
 
 #[test]
 fn services_left_by_a_killed_session_are_cleaned_up() {
-    let a = out("stale-a");
-    let prefix = format!("cdpr/test-stale-{}", std::process::id());
-    let mut first = Command::new(env!("CARGO_BIN_EXE_cdpr"))
-        .args([
-            "session",
-            "--lockstep",
-            "--duration",
-            "30",
-            "--prefix",
-            &prefix,
-            "--out",
-        ])
-        .arg(&a)
-        .current_dir(root())
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let t = Instant::now();
-    while !a.join("session.mcap").exists() && t.elapsed() < Duration::from_secs(30) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    std::thread::sleep(Duration::from_millis(500));
+    // A realtime session, far longer than the test: it is certainly running when every one
+    // of its processes is SIGKILLed, once its controller runs.
+    let first = common::start(SESSIONS, "stale-a", &["--duration", "60"]);
+    first.wait_for("armed -> running", Duration::from_secs(60));
+    let prefix = first.prefix.clone();
     // SIGKILL the session and every role process: nothing gets to clean up.
     let killed = Command::new("pkill")
         .args(["-9", "-f", &prefix])
@@ -250,7 +286,10 @@ fn services_left_by_a_killed_session_are_cleaned_up() {
         killed.success(),
         "pkill found no process of the first session"
     );
-    let _ = first.wait();
+    let a = first.finish();
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(a.status.signal(), Some(9), "the first session was killed");
+    let _machine = slot(common::CAPACITY);
     let o = session(
         &["--lockstep", "--duration", "1", "--prefix", &prefix],
         &out("stale-b"),
@@ -259,133 +298,100 @@ fn services_left_by_a_killed_session_are_cleaned_up() {
     assert!(text(&o).contains("stale iceoryx2 node"), "{}", text(&o));
 }
 
-/// Every message of one topic: (log time in s, JSON body).
-fn read_topic(mcap_path: &Path, topic: &str) -> Vec<(f64, Value)> {
-    let bytes = std::fs::read(mcap_path).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.expect("unreadable MCAP record"))
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| {
-            (
-                m.log_time as f64 * 1e-9,
-                serde_json::from_slice(&m.data).unwrap(),
-            )
-        })
-        .collect()
-}
-
 #[test]
 fn killing_the_controller_mid_run_leads_to_the_safe_state_and_a_readable_log() {
-    let d = out("kill-controller");
-    let prefix = format!("cdpr/test-kill-{}", std::process::id());
-    let child = Command::new(env!("CARGO_BIN_EXE_cdpr"))
-        .args(["session", "--duration", "8", "--prefix", &prefix, "--out"])
-        .arg(&d)
-        .current_dir(root())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(3500));
-    let killed = Command::new("pkill")
-        .args(["-9", "-f", &format!("cdpr controller --prefix {prefix}")])
-        .status()
-        .unwrap();
-    assert!(killed.success(), "no controller process to kill");
-    let o = child.wait_with_output().unwrap();
-    let all = text(&o);
+    let s = common::start(SESSIONS, "kill-controller", &["--duration", "8"]);
+    s.running(Duration::from_millis(1500));
+    s.signal("controller", "-KILL");
+    let o = s.finish();
     assert!(
         !o.status.success(),
-        "a killed controller must make the session fail:\n{all}"
+        "a killed controller must make the session fail:\n{}",
+        o.text
     );
     assert!(
-        all.contains("controller"),
-        "the message must name the controller:\n{all}"
+        o.text.contains("the controller process ended unexpectedly"),
+        "the message must name the controller:\n{}",
+        o.text
     );
     // The log reads to its end and holds the safe state after the kill.
-    let log = d.join("session.mcap");
-    let commands = read_topic(&log, "/controller/command");
-    let truth = read_topic(&log, "/plant/truth");
+    let log = o.log();
+    assert!(log.closed, "the logger survives and closes the log");
+    let commands: Vec<f64> = log.topic("/controller/command").map(|m| m.t).collect();
+    let truth = log.topic("/plant/truth").count();
     assert!(
-        commands.len() > 1000 && truth.len() > commands.len(),
-        "{} commands, {} truth",
-        commands.len(),
-        truth.len()
+        commands.len() > 1000 && truth > commands.len(),
+        "{} commands, {truth} truth",
+        commands.len()
     );
-    let last_command = commands.last().unwrap().0;
-    let lost = truth
-        .iter()
-        .find(|(_, v)| v["controller_lost"] == true)
-        .expect("the plant never declared the controller lost");
-    let detection = lost.0 - last_command;
+    let last_command = *commands.last().unwrap();
+    log.assert_complete_until(last_command);
+    let lost = log
+        .topic("/plant/truth")
+        .find(|m| m.v["controller_lost"] == true)
+        .expect("the plant never declared the controller lost")
+        .t;
+    let detection = lost - last_command;
     println!(
-        "controller killed: last command at {last_command:.3} s, plant safe state at {:.3} s ({:.0} ms later)",
-        lost.0,
+        "controller killed: last command at {last_command:.3} s, plant safe state at {lost:.3} s ({:.0} ms later)",
         detection * 1e3
     );
+    // The plant's rule is 50 ms of silence; 2 ms for the last period's own timing.
     assert!(
-        detection > 0.0 && detection <= 0.06,
+        detection > 0.0 && detection <= 0.052,
         "detection took {:.1} ms",
         detection * 1e3
     );
-    // Safe state: every drive at f_min·r, cables taut.
-    let f_min = 5.0;
-    let r = 0.016;
-    let (_, later) = truth
-        .iter()
-        .rev()
-        .find(|(t, _)| *t > lost.0 + 0.2)
-        .expect("no truth 200 ms after the safe state");
-    for tau in later["motor_torque"].as_array().unwrap() {
-        assert!(
-            (tau.as_f64().unwrap() - f_min * r).abs() < 1e-3,
-            "motor torque {tau} in the safe state"
-        );
-    }
+    // Safe state: every drive at f_min·r (the log's own), cables taut, to the end.
+    let held = log.assert_holds_f_min_from(lost + 0.02, 0.01);
+    assert!(held > 100, "only {held} periods logged in the safe state");
 }
 
 #[test]
 fn ctrl_c_ends_the_session_cleanly_with_a_complete_log_and_summary() {
-    use std::os::unix::process::CommandExt;
-    let d = out("ctrl-c");
-    let child = Command::new(env!("CARGO_BIN_EXE_cdpr"))
-        .args(["session", "--duration", "30", "--out"])
-        .arg(&d)
-        .current_dir(root())
-        .process_group(0) // its own group, like a shell job, so Ctrl-C reaches every process
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(3000));
-    let pgid = child.id();
-    let sent = Command::new("kill")
-        .args(["-INT", "--", &format!("-{pgid}")])
-        .status()
-        .unwrap();
-    assert!(sent.success());
+    let launch = Launch {
+        own_group: true,
+        ..Launch::default()
+    };
+    let s = common::start_with(SESSIONS, "ctrl-c", &["--duration", "30"], launch, &|_| {});
+    // The HMI's first verdict on a reach: by then the log holds at least that much.
+    s.wait_for("hmi: reach ", Duration::from_secs(60));
     let t = Instant::now();
-    let o = child.wait_with_output().unwrap();
+    s.interrupt();
+    let o = s.finish();
+    // Ctrl-C stops every role at once and the logger closes the file; 10 s covers a loaded
+    // machine (measured: well under 2 s).
     assert!(
         t.elapsed() < Duration::from_secs(10),
         "Ctrl-C took {:?} to end the session",
         t.elapsed()
     );
-    let s = summary(&d);
+    assert!(
+        o.text.contains("session: interrupted; stopping"),
+        "{}",
+        o.text
+    );
+    let reach = o.line("hmi: reach ").unwrap().to_string();
+    let reach_t = number_after(&reach, " in ");
+    let s = o.summary();
     let n = s["messages"]["/plant/sensors"].as_u64().unwrap();
-    assert!(n > 1500, "the log holds {n} periods: {}", text(&o));
-    // The file was finished: it has its summary section and every record reads.
+    let log = Log::read(&o.dir.join("session.mcap"));
+    assert!(
+        n as f64 >= reach_t * log.meta_f64("rate_hz"),
+        "the log holds {n} periods, the first reach took {reach_t} s: {}",
+        o.text
+    );
+    // The file was finished: it has its summary section, every record reads, and every
+    // period is there.
+    assert!(log.closed && log.truncated.is_none());
+    let last = log.topic("/plant/truth").last().unwrap().t;
+    assert_eq!(log.assert_complete_until(last), n);
     let r = Command::new(env!("CARGO_BIN_EXE_cdpr"))
         .arg("report")
-        .arg(d.join("session.mcap"))
+        .arg(o.dir.join("session.mcap"))
         .arg("--out")
-        .arg(d.join("report"))
+        .arg(o.dir.join("report"))
         .output()
         .unwrap();
     assert!(r.status.success(), "{}", text(&r));
-    assert_eq!(
-        read_topic(&d.join("session.mcap"), "/plant/sensors").len() as u64,
-        n
-    );
 }
