@@ -373,24 +373,32 @@ mod tests {
     }
 
     /// CI fuzz find (cli_vectors): Clarabel's QP stopped at reduced accuracy and the
-    /// report called −8.3e-4 N "feasible" with a residual of 2.6e-3.
+    /// report called −8.3e-4 N "feasible" with a residual of 2.6e-3. The core solver of the
+    /// same objective is the oracle: tensions the reference reports must satisfy the
+    /// tolerance and agree with the core's, and where the core finds tensions the reference
+    /// may only decline by naming its inaccurate answer (never by calling it infeasible).
     #[test]
     fn reference_answers_are_within_their_tolerance_or_not_feasible() {
         let d = device("shao-config2");
         let q = d.model.parse_pose("1333.1333333340,1,0").unwrap();
-        for method in [Method::Qp, Method::Lp] {
+        let mut dispatcher = Dispatcher::new();
+        let mut solve = |method, scaling| {
+            dispatcher
+                .solve_model(
+                    &d.model,
+                    &q,
+                    None,
+                    d.tension.f_min,
+                    f64::INFINITY,
+                    method,
+                    scaling,
+                )
+                .unwrap()
+        };
+        for (method, core) in [(Method::Qp, Method::MinNorm), (Method::Lp, Method::MinSum)] {
             for scaling in [Scaling::Off, Scaling::Largest] {
-                let r = Dispatcher::new()
-                    .solve_model(
-                        &d.model,
-                        &q,
-                        None,
-                        d.tension.f_min,
-                        f64::INFINITY,
-                        method,
-                        scaling,
-                    )
-                    .unwrap();
+                let r = solve(method, scaling);
+                let c = solve(core, scaling);
                 if r.feasible {
                     let size = 1.0 + r.tensions.iter().fold(0.0_f64, |a, f| a.max(f.abs()));
                     assert!(
@@ -400,6 +408,35 @@ mod tests {
                         "{r:?}"
                     );
                     assert!(r.residual <= 1e-6 * size, "{r:?}");
+                    assert!(
+                        c.feasible,
+                        "the reference's tensions exist, the core found none: {c:?}"
+                    );
+                    let dev = r
+                        .tensions
+                        .iter()
+                        .zip(&c.tensions)
+                        .fold(0.0_f64, |a, (x, y)| a.max((x - y).abs()));
+                    let obj = |t: &[f64]| match method {
+                        Method::Qp => t.iter().map(|f| f * f).sum::<f64>(),
+                        _ => t.iter().sum::<f64>(),
+                    };
+                    assert!(
+                        dev <= 1e-5 * size
+                            || (method == Method::Lp
+                                && (obj(&r.tensions) - obj(&c.tensions)).abs() <= 1e-6 * size),
+                        "reference {r:?}, core {c:?}"
+                    );
+                } else {
+                    let why = r.reason.clone().unwrap_or_default();
+                    assert!(!why.is_empty(), "{r:?}");
+                    if c.feasible {
+                        assert!(
+                            why.contains("inaccurate"),
+                            "the core holds the load ({c:?}); the reference may only decline \
+                             an inaccurate answer, not: {why}"
+                        );
+                    }
                 }
             }
         }
