@@ -9,17 +9,15 @@
 //! QEMU is required: without `qemu-system-arm` this test FAILS (it never skips). CI
 //! installs the Debian package `qemu-system-arm`.
 //!
-//! Tolerance, target against host f32: both do IEEE-754 binary32 with correctly rounded
+//! Target against host f32: bit for bit. Both do IEEE-754 binary32 with correctly rounded
 //! `+ − × ÷` (SSE on the host, the M4F's FPU), correctly rounded square roots (libm's
 //! `sqrtf` on the target, `sqrtss` on the host) and integer conversions, take `sin` from the
 //! same libm code (only when the robot is built), and Rust never contracts `a·b + c` into an
-//! FMA; the solvers' `max`/`min` are plain comparisons in f32 (`Real::fmax`). The outputs are
-//! therefore expected to be bit for bit identical. The check allows a relative difference of
-//! 1e-6 (8 ulp of f32: 87 µN on a tension, 0.3 µm on the pose, 1/80 of the 25 µm encoder
-//! count) so that a toolchain whose square root or conversion rounded differently by an ulp,
-//! amplified by the Gauss–Newton fit, would not fail the guard, while any real divergence (a
-//! different state, a wrong tension) does. Discrete outputs (state, fault, transitions) must
-//! match exactly.
+//! FMA; the solvers' `max`/`min` are plain comparisons in f32 (`Real::fmax`). Every output,
+//! discrete or floating, must therefore have the same bits; the one exception is NaN, whose
+//! payload the two FPUs set differently (a NaN on one side must be a NaN on the other). A
+//! toolchain that rounded a square root or a conversion differently would fail here: that
+//! is a change of what runs on the board, to be looked at, not absorbed by a tolerance.
 //!
 //! f32 against f64 (host): the discrete outputs must be the same; the pose may differ by at
 //! most a tenth of an encoder count (below what the controller can observe), the tensions by
@@ -38,9 +36,6 @@ use controller::low::{LowLevel, Stage};
 #[path = "../firmware/src/scenario.rs"]
 mod scenario;
 
-/// Relative tolerance of the target's f32 outputs against the host's f32 build (see the
-/// crate docs).
-const TOL: f64 = 1e-6;
 /// Largest accepted f32-vs-f64 pose difference: a tenth of an encoder count (m).
 const POSE_F32_F64: f64 = 0.1 * scenario::LENGTH_PER_COUNT;
 /// Largest accepted f32-vs-f64 tension difference: 0.1 % of f_max (N).
@@ -49,12 +44,14 @@ const TENSION_F32_F64: f64 = 1e-3 * 87.0;
 const FLASH_TARGET: usize = 64 * 1024;
 const RAM_TARGET: usize = 16 * 1024;
 const STEP_TARGET: f64 = 20_000.0;
-/// Regression ceilings: the measured figures plus a margin (docs/MOTOR_BOARD.md). The
-/// instruction counts under `-icount` are deterministic, so growth beyond these is a real
-/// change of the code, not noise.
+/// Regression ceilings: the measured figures plus under 10 % (docs/MOTOR_BOARD.md: worst
+/// periods 6,920 flat and 7,400 tilted, flash 65,060 B). The instruction counts under
+/// `-icount` are deterministic (to SysTick's 40-instruction tick), so growth beyond these is
+/// a real change of the code, not noise; a change that costs more must raise them with the
+/// figures in the doc.
 const FLASH_CEILING: usize = 64 * 1024;
-const STEP_CEILING_FLAT: f64 = 13_000.0;
-const STEP_CEILING_TILTED: f64 = 14_000.0;
+const STEP_CEILING_FLAT: f64 = 7_600.0;
+const STEP_CEILING_TILTED: f64 = 8_100.0;
 
 fn firmware_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware")
@@ -273,6 +270,8 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
     let cfg64 = scenario::config::<f64>().unwrap();
     let (mut max_abs, mut max_rel, mut max_ulp, mut identical, mut compared) =
         (0.0f64, 0.0f64, 0u64, 0usize, 0usize);
+    // Floating outputs whose bits differ (reported in full after the figures).
+    let mut different: Vec<String> = Vec::new();
     // Largest |f32 − f64| per output group, and where.
     let mut vs64: BTreeMap<&str, (f64, usize, usize)> = BTreeMap::new();
     for variant in 0..scenario::VARIANTS {
@@ -322,10 +321,9 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
                 max_abs = max_abs.max(abs);
                 max_rel = max_rel.max(rel);
                 max_ulp = max_ulp.max((x as f32).to_bits().abs_diff((y as f32).to_bits()).into());
-                assert!(
-                    rel <= TOL,
+                different.push(format!(
                     "variant {variant}, period {k}: {name} host {x:e} target {y:e} (rel {rel:e})"
-                );
+                ));
             }
         }
     }
@@ -460,7 +458,7 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
     }
     println!(
         "host f32 vs target f32: {compared} values, {identical} bit-identical; max |diff| \
-         {max_abs:e}, max relative {max_rel:e}, max {max_ulp} ulp (tolerance relative {TOL:e})"
+         {max_abs:e}, max relative {max_rel:e}, max {max_ulp} ulp (required: bit-identical)"
     );
     let far = |g: &str| vs64.get(g).copied().unwrap_or((0.0, 0, 0));
     println!(
@@ -491,6 +489,18 @@ fn firmware_matches_host_under_qemu_and_fits_the_motor_board() {
     );
 
     // Guards.
+    assert!(
+        different.is_empty(),
+        "{} of {compared} outputs differ between the board and the host's f32 build:\n{}",
+        different.len(),
+        different
+            .iter()
+            .take(20)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    assert_eq!(identical, compared);
     assert!(
         dp <= POSE_F32_F64,
         "f32 pose {dp:e} m from f64 (limit {POSE_F32_F64:e} m)"
