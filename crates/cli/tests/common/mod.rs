@@ -93,9 +93,12 @@ impl Drop for Slot {
 // ---------------------------------------------------------------------------------------
 // A running session whose output lines are time-stamped as they arrive.
 
+/// Output lines with their arrival times.
+type Timed = Vec<(Instant, String)>;
+
 /// Output lines with their arrival times, and a condition variable signalled on each.
 #[derive(Clone, Default)]
-pub struct Lines(Arc<(Mutex<Vec<(Instant, String)>>, Condvar)>);
+pub struct Lines(Arc<(Mutex<Timed>, Condvar)>);
 
 impl Lines {
     fn push(&self, line: String) {
