@@ -29,7 +29,8 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{
-    CAPACITY, FAULTS, Launch, Msg, Outcome, PER_PERIOD, Session, number_after, root, slot, validate,
+    CAPACITY, FAULTS, Launch, Msg, Outcome, PER_PERIOD, Session, number_after, numbers, root, slot,
+    validate,
 };
 use serde_json::Value;
 
@@ -757,18 +758,11 @@ fn a_request_beyond_f_max_is_scaled_down_and_every_tension_stays_in_bounds() {
     )
     .unwrap();
     let robot = oracles::planar_of(&device);
-    let nums = |v: &Value| -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect()
-    };
     let (mut scaled, mut min_scale, mut at_max, mut worst_angle) = (0, 1.0f64, 0, 0.0f64);
     for m in log.topic("/controller/status") {
         let s = m.v["scale"].as_f64().unwrap();
-        let (tension, pose) = (nums(&m.v["tension"]), nums(&m.v["pose"]));
-        let (requested, exerted) = (nums(&m.v["requested"]), nums(&m.v["exerted"]));
+        let (tension, pose) = (numbers(&m.v["tension"]), numbers(&m.v["pose"]));
+        let (requested, exerted) = (numbers(&m.v["requested"]), numbers(&m.v["exerted"]));
         // What the tensions exert at the estimated pose, W f, is what the status says.
         let dirs = oracles::planar_directions(&robot, [pose[0], pose[1]]).unwrap();
         let wf = (0..2)

@@ -3,17 +3,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Output};
 
+use common::{PER_PERIOD, numbers, root};
 use serde_json::Value;
 
-const PER_PERIOD: [&str; 4] = [
-    "/plant/sensors",
-    "/plant/truth",
-    "/controller/command",
-    "/controller/status",
-];
 const TOPICS: [&str; 6] = [
     "/plant/sensors",
     "/plant/truth",
@@ -23,10 +20,6 @@ const TOPICS: [&str; 6] = [
     "/scene",
 ];
 const PLOTS: [&str; 3] = ["path", "tensions", "assistance"];
-
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
 
 fn cdpr(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_cdpr"))
@@ -85,13 +78,6 @@ fn recompute(mcap: &Path) -> Figures {
     let mut states: std::collections::BTreeMap<String, u64> = Default::default();
     let mut min_error: std::collections::BTreeMap<u64, (Vec<f64>, f64)> = Default::default();
     let mut done = false;
-    let nums = |v: &Value| -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect()
-    };
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         let topic = TOPICS
@@ -110,21 +96,21 @@ fn recompute(mcap: &Path) -> Figures {
         let state = v["state"].as_str().unwrap().to_string();
         *states.entry(state.clone()).or_default() += 1;
         if state == "armed" || state == "running" {
-            let f = nums(&v["tension"]);
+            let f = numbers(&v["tension"]);
             tension.resize(f.len(), (f64::INFINITY, f64::NEG_INFINITY));
             for (c, x) in tension.iter_mut().zip(f) {
                 *c = (c.0.min(x), c.1.max(x));
             }
         }
         if state == "running" {
-            let (p, d) = (nums(&v["pose"]), nums(&v["desired"]));
+            let (p, d) = (numbers(&v["pose"]), numbers(&v["desired"]));
             sq += p.iter().zip(&d).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
             running += 1;
         }
         // A movement starts when its target is set: until the HMI's first target arrives
         // the controller holds its start pose as the target.
         if !done {
-            let target = nums(&v["target"]);
+            let target = numbers(&v["target"]);
             let e = min_error
                 .entry(v["movement"].as_u64().unwrap())
                 .or_insert((target.clone(), f64::INFINITY));

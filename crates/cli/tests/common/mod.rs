@@ -404,6 +404,15 @@ impl Session {
     }
 }
 
+/// The numbers of a JSON array (a log message's vector field).
+pub fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap_or_else(|| panic!("not a number: {x}")))
+        .collect()
+}
+
 /// A number after `key` in a line, e.g. `at t = 2.446 s` with key `at t = `.
 pub fn number_after(line: &str, key: &str) -> f64 {
     let rest = &line[line
