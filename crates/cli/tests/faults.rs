@@ -265,6 +265,7 @@ fn kill_logger_control_goes_on_and_the_log_reads_up_to_the_kill() {
 fn stall_controller_100_ms_the_plant_holds_f_min_and_resumes() {
     let s = start("stall-controller", &["--duration", "4"]);
     s.running(Duration::from_millis(1500));
+    // The injected fault: stopped for 100 ms (the sleep is the fault, not a wait).
     s.signal("controller", "-STOP");
     std::thread::sleep(Duration::from_millis(100));
     s.signal("controller", "-CONT");
@@ -828,6 +829,7 @@ fn overflowing_the_logger_buffers_in_realtime_is_reported_not_silent() {
     // 9.5 s stopped at 1 kHz: more than the 8192 messages each subscriber buffer holds.
     let s = start("overflow-realtime", &["--duration", "12"]);
     s.running(Duration::from_millis(500));
+    // The injected fault: the logger stopped for 9.5 s (the sleep is the fault, not a wait).
     s.signal("logger", "-STOP");
     std::thread::sleep(Duration::from_millis(9500));
     let resumed = s.signal("logger", "-CONT");

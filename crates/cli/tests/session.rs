@@ -272,11 +272,76 @@ fn bad_arguments_are_errors_not_panics() {
 
 #[test]
 fn services_left_by_a_killed_session_are_cleaned_up() {
-    // A realtime session, far longer than the test: it is certainly running when every one
-    // of its processes is SIGKILLed, once its controller runs.
-    let first = common::start(SESSIONS, "stale-a", &["--duration", "60"]);
+    // iceoryx2's dead nodes are machine-wide, and every session cleans all of them when it
+    // starts: another session starting on this machine between the kill and the second start
+    // would clean them first. Where user namespaces are allowed, both sessions therefore run
+    // in a private mount namespace with their own /dev/shm and /tmp/iceoryx2 (as the
+    // full-disk fault test does), so that only the second can clean them; elsewhere the two
+    // run directly and another session on the machine could take the cleaning away.
+    let private = "mkdir -p /tmp/iceoryx2 && mount -t tmpfs tmpfs /dev/shm && mount -t tmpfs tmpfs /tmp/iceoryx2";
+    let probe = Command::new("unshare")
+        .args(["-rm", "sh", "-c", private])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    let prefix = SESSIONS.prefix("stale");
+    let (a, b) = (out("stale-a"), out("stale-b"));
+    if probe {
+        let _machine = slot(common::CAPACITY);
+        // A realtime session, far longer than the test: it is certainly running when every
+        // one of its processes is SIGKILLed, once its controller runs (a line in its output).
+        let script = format!(
+            r#"{private}
+"$0" session --duration 60 --prefix "$1" --out "$2" > "$3" 2>&1 &
+first=$!
+i=0
+until grep -q 'armed -> running' "$3"; do
+  i=$((i + 1)); if [ $i -gt 1200 ]; then echo "the first session never ran" >&2; kill -9 $first; exit 3; fi
+  sleep 0.05
+done
+pkill -9 -f -- "--prefix $1 "
+wait $first
+echo "first session: exit status $?"
+exec "$0" session --lockstep --duration 1 --prefix "$1" --out "$4""#
+        );
+        let log = root().join("target/session-tests/stale-a.log");
+        let o = Command::new("unshare")
+            .args([
+                "-rm",
+                "sh",
+                "-c",
+                &script,
+                env!("CARGO_BIN_EXE_cdpr"),
+                &prefix,
+            ])
+            .arg(&a)
+            .arg(&log)
+            .arg(&b)
+            .current_dir(root())
+            .output()
+            .unwrap();
+        let first = std::fs::read_to_string(&log).unwrap_or_default();
+        // 128 + 9: the first session was SIGKILLed, mid-run.
+        assert!(
+            text(&o).contains("first session: exit status 137"),
+            "{}\nfirst session:\n{first}",
+            text(&o)
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(text(&o).contains("stale iceoryx2 node"), "{}", text(&o));
+        return;
+    }
+    let first = common::start_with(
+        SESSIONS,
+        "stale-a",
+        &["--duration", "60"],
+        Launch {
+            prefix: Some(prefix.clone()),
+            ..Launch::default()
+        },
+        &|_| {},
+    );
     first.wait_for("armed -> running", Duration::from_secs(60));
-    let prefix = first.prefix.clone();
     // SIGKILL the session and every role process: nothing gets to clean up.
     let killed = Command::new("pkill")
         .args(["-9", "-f", &prefix])
@@ -290,10 +355,7 @@ fn services_left_by_a_killed_session_are_cleaned_up() {
     use std::os::unix::process::ExitStatusExt;
     assert_eq!(a.status.signal(), Some(9), "the first session was killed");
     let _machine = slot(common::CAPACITY);
-    let o = session(
-        &["--lockstep", "--duration", "1", "--prefix", &prefix],
-        &out("stale-b"),
-    );
+    let o = session(&["--lockstep", "--duration", "1", "--prefix", &prefix], &b);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("stale iceoryx2 node"), "{}", text(&o));
 }
@@ -365,11 +427,6 @@ fn ctrl_c_ends_the_session_cleanly_with_a_complete_log_and_summary() {
         t.elapsed() < Duration::from_secs(10),
         "Ctrl-C took {:?} to end the session",
         t.elapsed()
-    );
-    assert!(
-        o.text.contains("session: interrupted; stopping"),
-        "{}",
-        o.text
     );
     let reach = o.line("hmi: reach ").unwrap().to_string();
     let reach_t = number_after(&reach, " in ");

@@ -374,22 +374,34 @@ impl Session {
     }
 
     /// Waits (at most 120 s) for the session to end.
-    pub fn finish(mut self) -> Outcome {
-        let t = Instant::now();
-        let status = loop {
-            if let Some(st) = self.child.try_wait().unwrap() {
-                break st;
+    pub fn finish(self) -> Outcome {
+        let Session {
+            mut child,
+            dir,
+            lines,
+            readers,
+            _slot,
+            ..
+        } = self;
+        let pid = child.id();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let waiter = std::thread::spawn(move || {
+            let _ = tx.send(child.wait());
+        });
+        let status = match rx.recv_timeout(Duration::from_secs(120)) {
+            Ok(st) => st.unwrap(),
+            Err(_) => {
+                let _ = Command::new("kill")
+                    .args(["-KILL", &pid.to_string()])
+                    .status();
+                panic!("the session did not end within 120 s:\n{}", lines.text());
             }
-            if t.elapsed() > Duration::from_secs(120) {
-                let _ = self.child.kill();
-                panic!("the session did not end within 120 s:\n{}", self.text());
-            }
-            std::thread::sleep(Duration::from_millis(10));
         };
-        for r in self.readers.drain(..) {
+        let _ = waiter.join();
+        for r in readers {
             let _ = r.join();
         }
-        let lines = std::mem::take(&mut *self.lines.0.0.lock().unwrap());
+        let lines = std::mem::take(&mut *lines.0.0.lock().unwrap());
         let text = lines
             .iter()
             .map(|(_, s)| s.as_str())
@@ -399,7 +411,7 @@ impl Session {
             status,
             text,
             lines,
-            dir: self.dir.clone(),
+            dir,
         }
     }
 }
