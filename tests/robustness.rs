@@ -335,3 +335,33 @@ fn kernel_refuses_a_subnormal_reflector() {
         "the row must be refused"
     );
 }
+
+/// A 2 × 4 problem whose particular solution overflows (|w| = 2.2e304): the min-sum fast
+/// path sized its tolerance by it, got ∞, and accepted every cable at its fixed bound 0,
+/// which exerts nothing. Found by the property test above with a random seed.
+#[test]
+fn min_sum_refuses_a_wrench_whose_particular_solution_overflows() {
+    let w = SMatrix::<f64, 2, 4>::from_column_slice(&[
+        -386.1111618990126,
+        -806.5024548173044,
+        0.0,
+        0.0,
+        379.3121480013351,
+        -837.7658564938213,
+        0.0,
+        0.0,
+    ]);
+    let f = SVector::<f64, 2>::new(2.18099929786226e304, 0.0);
+    let b = Bounds::uniform(0.0, 0.0).unwrap();
+    for obj in [Objective::MinNorm, Objective::MinSum] {
+        for r in [solve(&w, &f, &b, obj), solve_scaled(&w, &f, &b, obj)] {
+            match r {
+                Ok(s) => assert!(
+                    relative_residual(&w, &f, &s.tensions, s.scale) < 1e-9,
+                    "{obj:?}: {s:?} does not exert the wrench"
+                ),
+                Err(e) => assert!(matches!(e, SolveError::Infeasible(_)), "{obj:?}: {e:?}"),
+            }
+        }
+    }
+}

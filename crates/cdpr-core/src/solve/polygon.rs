@@ -549,6 +549,11 @@ fn fast_2x4<T: Real, const N: usize, const M: usize>(
     }
     let particular: [T; M] = m.particular(wrench, inv_det);
     let tol = tolerance(magnitude(bounds, &particular, None));
+    // A particular solution that overflowed gives an infinite tolerance, which every
+    // tension would meet: the kernel polygon decides (it refuses such a problem).
+    if !finite(tol) {
+        return Fast::Unknown;
+    }
     let found = match objective {
         Objective::MinNorm => min_norm_active(&m, wrench, bounds, &particular, tol),
         Objective::MinSum => match min_sum_dual(&m, wrench, bounds, tol) {
