@@ -25,7 +25,8 @@
 #    workspace denies `unsafe_code`, so the findings are panics, aborts, failed assertions,
 #    time-outs and out-of-memory; FUZZ_SANITIZER=address adds ASan);
 # 3. runs each target for SECONDS_PER_TARGET with the checked-in seeds (fuzz/seeds/<target>,
-#    devices/ and scenarios/) and a dictionary, growing fuzz/corpus/<target> (not checked
+#    devices/ and scenarios/; session_log's are real session logs and damaged copies, from
+#    fuzz/make_log_seeds.sh) and a dictionary, growing fuzz/corpus/<target> (not checked
 #    in); any crash fails the script (non-zero exit) and leaves its input in
 #    fuzz/artifacts/<target>/.
 #
@@ -41,7 +42,7 @@ secs="${1:-20}"
 if [ "$secs" = ci ]; then mode=ci; fi
 shift || true
 seed="${FUZZ_SEED:-1}"
-all=(device_file scenario_file cli_vectors ipc_messages core_solvers)
+all=(device_file scenario_file cli_vectors ipc_messages core_solvers session_log)
 if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
 sanitizer="${FUZZ_SANITIZER:-none}"
 toolchain="${FUZZ_TOOLCHAIN:-nightly}"
@@ -89,6 +90,9 @@ options_of() {
     cli_vectors) echo "-dict=dict/vector.dict -max_len=256" ;;
     ipc_messages) echo "-max_len=4096" ;;
     core_solvers) echo "-max_len=512" ;;
+    # The seeds are real logs of about 30 KiB; libFuzzer's malloc limit (= the RSS limit)
+    # catches a reservation beyond 2 GiB as a finding.
+    session_log) echo "-max_len=65536" ;;
     *) echo "" ;;
   esac
 }
@@ -100,6 +104,7 @@ runs_of() {
     cli_vectors) echo 1000000 ;;
     ipc_messages) echo 120000 ;;
     core_solvers) echo 1000000 ;;
+    session_log) echo 20000 ;;
     *) echo 100000 ;;
   esac
 }

@@ -1,8 +1,10 @@
 //! Writes the checked-in seed corpora of the binary fuzz targets (`fuzz/seeds/<target>/`):
 //! the real devices' tension problems for `core_solvers`, a well-formed session exchange
-//! for `ipc_messages`, and the README's pose and wrench examples for `cli_vectors`.
-//! (`device_file` and `scenario_file` are seeded with `devices/` and `scenarios/`
-//! themselves.)
+//! for `ipc_messages`, the README's pose and wrench examples for `cli_vectors`, and
+//! damaged copies of the real session logs in `fuzz/seeds/session_log/` for `session_log`
+//! (the logs themselves come from `fuzz/make_log_seeds.sh`, which runs real lockstep
+//! sessions and then this program). (`device_file` and `scenario_file` are seeded with
+//! `devices/` and `scenarios/` themselves.)
 //!
 //! `cd fuzz && cargo +nightly run --release --example make_seeds`
 
@@ -25,6 +27,71 @@ fn main() {
     core_solvers();
     ipc_messages();
     cli_vectors();
+    session_log();
+}
+
+/// Damaged copies of the first clean log `seeds/session_log/<name>.mcap` (in name order):
+/// one bit flipped in the compressed records of its chunk of messages (the last chunk), in
+/// that chunk's declared uncompressed size, in its CRC and in the first record's length,
+/// and the log cut in the middle of that chunk.
+fn session_log() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("seeds/session_log");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return;
+    };
+    let mut clean: Vec<_> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "mcap")
+                && !p
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with("damaged-"))
+        })
+        .collect();
+    clean.sort();
+    for path in clean.into_iter().take(1) {
+        let Ok(data) = std::fs::read(&path) else {
+            panic!("cannot read {}", path.display());
+        };
+        let stem = path
+            .file_stem()
+            .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+        // Top-level records: opcode, u64 length, body.
+        let mut chunks = Vec::new();
+        let mut at = 8usize;
+        while at + 9 <= data.len() {
+            let len = u64::from_le_bytes(data[at + 1..at + 9].try_into().unwrap_or([0; 8]));
+            let Ok(len) = usize::try_from(len) else { break };
+            if data[at] == 0x06 {
+                chunks.push((at, len));
+            }
+            if data[at] == 0x02 {
+                break;
+            }
+            at += 9 + len;
+        }
+        let Some(&(chunk, len)) = chunks.last() else {
+            panic!("{} has no chunk", path.display());
+        };
+        let body = chunk + 9;
+        let clen = u32::from_le_bytes(data[body + 28..body + 32].try_into().unwrap_or([0; 4]));
+        let records = body + 32 + clen as usize + 8;
+        let flip = |offset: usize, bit: u8| {
+            let mut d = data.clone();
+            d[offset] ^= 1 << bit;
+            d
+        };
+        let mid = records + (body + len - records) / 2;
+        save("session_log", &format!("damaged-{stem}-chunk-bit"), &flip(mid, 4));
+        save("session_log", &format!("damaged-{stem}-chunk-size"), &flip(body + 23, 7));
+        save("session_log", &format!("damaged-{stem}-chunk-crc"), &flip(body + 24, 0));
+        save("session_log", &format!("damaged-{stem}-record-length"), &flip(8 + 8, 6));
+        save(
+            "session_log",
+            &format!("damaged-{stem}-cut"),
+            &data[..chunk + len / 2],
+        );
+    }
 }
 
 /// Shape byte (see fuzz_targets/core_solvers.rs), objective, W column-major, w, bounds.

@@ -7,12 +7,31 @@ use cdpr_core::planar::Exit;
 use nalgebra::DMatrix;
 use serde_json::json;
 use tension::device::{Device, DynKinematics, Model, Workspace};
+use tension::input::{CSV_LIMIT, escape, excerpt, shown};
+
+use crate::out::outln;
+
+/// `cdpr solve` found a problem infeasible (exit status 1; the reason is already printed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Infeasible {
+    /// How many of the problems were infeasible.
+    pub count: usize,
+}
+
+impl std::fmt::Display for Infeasible {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} problem(s) infeasible", self.count)
+    }
+}
+
+impl std::error::Error for Infeasible {}
 
 /// Finds a device file: a path as given, or `NAME` / `NAME.toml` in `devices/` (relative to
 /// the working directory, then to the repository this binary was built from).
 pub fn resolve_device(name: &str) -> Result<PathBuf> {
     let direct = PathBuf::from(name);
-    if direct.is_file() {
+    if direct.exists() {
+        // A path that exists is used as given; a FIFO or a device is refused when read.
         return Ok(direct);
     }
     let file = if name.ends_with(".toml") {
@@ -28,34 +47,50 @@ pub fn resolve_device(name: &str) -> Result<PathBuf> {
         }
     }
     bail!(
-        "no device file `{name}`: give a path to a .toml file or the name of one in devices/ (see `cdpr device list`)"
+        "no device file `{}`: give a path to a .toml file or the name of one in devices/ (see `cdpr device list`)",
+        excerpt(name, 80)
     )
 }
 
-/// Loads a device by path or name.
+/// Loads a device by path or name, for display: its free-text strings have their control
+/// characters escaped (a name from a file must not drive the terminal).
 pub fn load_device(name: &str) -> Result<Device> {
     let path = resolve_device(name)?;
-    Ok(Device::load(&path)?)
+    let mut d = Device::load(&path)?;
+    for s in [
+        &mut d.name,
+        &mut d.description,
+        &mut d.winch.motor,
+        &mut d.cable.material,
+    ] {
+        *s = escape(s).into_owned();
+    }
+    if let Some(sd) = d.slider_drive.as_mut() {
+        sd.motor = escape(&sd.motor).into_owned();
+    }
+    Ok(d)
 }
 
 pub fn device_list(dir: &Path) -> Result<()> {
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot list {}", dir.display()))?
+        .with_context(|| format!("cannot list {}", shown(dir)))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     entries.sort();
     for p in entries {
+        // Every entry goes through the same reader: a FIFO or a device named `*.toml` is
+        // listed as invalid, never opened for reading.
         match Device::load(&p) {
-            Ok(d) => println!(
+            Ok(d) => outln!(
                 "{:<28} {:<7} {} DOF, {} cables  {}",
-                p.display(),
+                shown(&p),
                 d.model.family(),
                 d.model.dof(),
                 d.model.cables(),
-                d.name
+                escape(&d.name)
             ),
-            Err(e) => println!("{:<28} INVALID: {e}", p.display()),
+            Err(e) => outln!("{:<28} INVALID: {e}", shown(&p)),
         }
     }
     Ok(())
@@ -99,8 +134,18 @@ fn derive(d: &Device) -> Derived {
     out
 }
 
+/// `[a, b]` with `digits` decimals; magnitudes of 1e9 and beyond in exponent form.
 fn fmt_vec(v: &[f64], digits: usize) -> String {
-    let parts: Vec<String> = v.iter().map(|x| format!("{x:.digits$}")).collect();
+    let parts: Vec<String> = v
+        .iter()
+        .map(|x| {
+            if x.is_finite() && x.abs() >= 1e9 {
+                format!("{x:.3e}")
+            } else {
+                format!("{x:.digits$}")
+            }
+        })
+        .collect();
     format!("[{}]", parts.join(", "))
 }
 
@@ -128,27 +173,27 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
             "min_singular_value_of_w": der.min_singular,
             "at_workspace_centre": der.centre,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
-    println!(
+    outln!(
         "{}  ({}, {} DOF, {} cables)  [{}]",
-        d.name,
+        escape(&d.name),
         d.model.family(),
         d.model.dof(),
         d.model.cables(),
-        path.display()
+        shown(&path)
     );
-    if !d.description.is_empty() {
-        println!("  {}", d.description);
+    for line in d.description.lines() {
+        outln!("  {}", escape(line));
     }
-    println!("geometry:");
+    outln!("geometry:");
     match &d.model {
-        Model::Planar3(r) => print_planar(r.exits(), r.mass(), r.tilt()),
-        Model::Planar4(r) => print_planar(r.exits(), r.mass(), r.tilt()),
+        Model::Planar3(r) => print_planar(r.exits(), r.mass(), r.tilt())?,
+        Model::Planar4(r) => print_planar(r.exits(), r.mass(), r.tilt())?,
         Model::Shao(s) => {
             let p = s.params();
-            println!(
+            outln!(
                 "  R = {} m, r = {} m, h = {} m; e1..e4 = {:.1}°, {:.1}°, {:.1}°, {:.1}°",
                 p.base_radius,
                 p.cuff_radius,
@@ -158,7 +203,7 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
                 p.e3.to_degrees(),
                 p.e4.to_degrees()
             );
-            println!(
+            outln!(
                 "  base turned by θ = {:.1}°, φ = {:.1}° (eq 1); gravity {} N at the cuff centre",
                 p.theta.to_degrees(),
                 p.phi.to_degrees(),
@@ -167,14 +212,14 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
         }
         Model::Wrist(w) => {
             let p = w.params();
-            println!(
+            outln!(
                 "  Ra = {:.5} mm, Rb = {:.3} mm, h = {:.3} mm, hb = {:.3} mm",
                 p.ra * 1e3,
                 p.rb * 1e3,
                 p.h * 1e3,
                 p.hb * 1e3
             );
-            println!(
+            outln!(
                 "  load {} kg at {} mm beyond the joint; gravity along {:?} (base frame)",
                 p.load_mass,
                 p.load_com * 1e3,
@@ -182,13 +227,14 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
             );
         }
     }
-    println!(
+    outln!(
         "tensions: f_min = {} N, f_max = {} N",
-        d.tension.f_min, d.tension.f_max
+        d.tension.f_min,
+        d.tension.f_max
     );
-    println!(
+    outln!(
         "winch: {}; {} N·m on a {} mm drum -> {:.1} N at rated torque; {} ppr -> {:.1} µm of cable per count",
-        d.winch.motor,
+        escape(&d.winch.motor),
         d.winch.rated_torque,
         d.winch.drum_radius * 1e3,
         d.winch.max_tension(),
@@ -196,32 +242,32 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
         d.winch.length_per_count() * 1e6
     );
     if let Some(s) = &d.slider_drive {
-        println!(
+        outln!(
             "moving block: {}; {} mm lead -> {:.2} m/s at {} rad/s",
-            s.motor,
+            escape(&s.motor),
             s.screw_lead * 1e3,
             s.max_speed * s.screw_lead / (2.0 * std::f64::consts::PI),
             s.max_speed
         );
     }
-    println!(
+    outln!(
         "cable: {}, {} mm, E·A = {} N",
-        d.cable.material,
+        escape(&d.cable.material),
         d.cable.diameter * 1e3,
         d.cable.axial_stiffness
     );
     match &d.workspace {
-        Workspace::Planar { x, y } => println!(
+        Workspace::Planar { x, y } => outln!(
             "workspace: x in {} m, y in {} m",
             fmt_vec(x, 3),
             fmt_vec(y, 3)
         ),
-        Workspace::Spherical { horizontal, side } => println!(
+        Workspace::Spherical { horizontal, side } => outln!(
             "workspace: spherical surface, horizontal projection {:.0}°, side projection {:.0}°",
             horizontal.to_degrees(),
             side.to_degrees()
         ),
-        Workspace::Wrist { theta_x, theta_y } => println!(
+        Workspace::Wrist { theta_x, theta_y } => outln!(
             "workspace: θx in [{:.0}°, {:.0}°], θy in [{:.0}°, {:.0}°]",
             theta_x[0].to_degrees(),
             theta_x[1].to_degrees(),
@@ -229,18 +275,18 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
             theta_y[1].to_degrees()
         ),
     }
-    println!(
+    outln!(
         "over a {g}x{g} grid of the workspace ({} poses, {} without kinematics):",
         der.poses,
         der.failures,
         g = der.grid
     );
     for (i, r) in der.length_range.iter().enumerate() {
-        println!("  cable {}: length {:.4} .. {:.4} m", i + 1, r[0], r[1]);
+        outln!("  cable {}: length {:.4} .. {:.4} m", i + 1, r[0], r[1]);
     }
-    println!("  smallest singular value of W: {:.4}", der.min_singular);
+    outln!("  smallest singular value of W: {:.4}", der.min_singular);
     if let Some(k) = &der.centre {
-        println!(
+        outln!(
             "at the workspace centre {}: lengths {} m, gravity wrench {}",
             fmt_vec(&k.pose, 4),
             fmt_vec(&k.lengths, 4),
@@ -250,32 +296,36 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
     Ok(())
 }
 
-fn print_planar<const M: usize>(exits: &[Exit; M], mass: f64, tilt: f64) {
+fn print_planar<const M: usize>(exits: &[Exit; M], mass: f64, tilt: f64) -> Result<()> {
     for (i, e) in exits.iter().enumerate() {
         match e {
-            Exit::Fixed { x, y } => println!("  exit {}: fixed at ({x:.3}, {y:.3}) m", i + 1),
-            Exit::Slider { y, x_min, x_max } => println!(
+            Exit::Fixed { x, y } => outln!("  exit {}: fixed at ({x:.3}, {y:.3}) m", i + 1),
+            Exit::Slider { y, x_min, x_max } => outln!(
                 "  exit {}: moving block on y = {y:.3} m, x in [{x_min:.3}, {x_max:.3}] m, tracking the handle's x",
                 i + 1
             ),
         }
     }
-    println!(
+    outln!(
         "  moving mass {mass} kg, table tilt {:.1}° (in-plane gravity {:.3} N along −y)",
         tilt.to_degrees(),
         mass * cdpr_core::planar::G0 * tilt.sin()
     );
+    Ok(())
 }
 
 pub fn kinematics(device: &str, pose: &str, as_json: bool) -> Result<()> {
     let d = load_device(device)?;
     let q = d.model.parse_pose(pose)?;
-    let k = d
-        .model
-        .kinematics(&q)
-        .with_context(|| format!("no kinematics for {} at pose {}", d.name, fmt_vec(&q, 6)))?;
+    let k = d.model.kinematics(&q).with_context(|| {
+        format!(
+            "no kinematics for {} at pose {}",
+            escape(&d.name),
+            fmt_vec(&q, 6)
+        )
+    })?;
     if as_json {
-        println!("{}", serde_json::to_string(&k)?);
+        outln!("{}", serde_json::to_string(&k)?);
         return Ok(());
     }
     let coords = d.model.pose_coords();
@@ -290,10 +340,10 @@ pub fn kinematics(device: &str, pose: &str, as_json: bool) -> Result<()> {
             }
         })
         .collect();
-    println!("{} at {}", d.name, pose_txt.join(", "));
-    println!("cable  length [m]   direction (toward frame)");
+    outln!("{} at {}", escape(&d.name), pose_txt.join(", "));
+    outln!("cable  length [m]   direction (toward frame)");
     for (i, (l, u)) in k.lengths.iter().zip(&k.directions).enumerate() {
-        println!(
+        outln!(
             "{:>5}  {l:>10.6}   ({:>8.5}, {:>8.5}, {:>8.5})",
             i + 1,
             u[0],
@@ -302,7 +352,7 @@ pub fn kinematics(device: &str, pose: &str, as_json: bool) -> Result<()> {
         );
     }
     let units: Vec<&str> = d.model.wrench_coords().iter().map(|c| c.unit).collect();
-    println!(
+    outln!(
         "structure matrix W ({}x{}), W·f = wrench:",
         k.structure.len(),
         k.lengths.len()
@@ -312,9 +362,9 @@ pub fn kinematics(device: &str, pose: &str, as_json: bool) -> Result<()> {
         .iter()
         .zip(d.model.wrench_coords().iter().zip(&units))
     {
-        println!("  {:>3} [{u:>3}/N] {}", c.name, fmt_vec(row, 5));
+        outln!("  {:>3} [{u:>3}/N] {}", c.name, fmt_vec(row, 5));
     }
-    println!(
+    outln!(
         "gravity wrench on the end effector: {}",
         fmt_vec(&k.gravity_wrench, 5)
     );
@@ -341,6 +391,8 @@ fn report_json(r: &tension::dispatch::Report) -> serde_json::Value {
     }
 }
 
+/// `cdpr solve`: `Ok` when every problem is solved, the error [`Infeasible`] when one is
+/// not (exit status 1).
 pub fn solve(o: &SolveOptions) -> Result<()> {
     use cdpr_core::solve::Scaling;
     let d = load_device(o.device)?;
@@ -358,32 +410,37 @@ pub fn solve(o: &SolveOptions) -> Result<()> {
     let mut one = |q: &[f64], w: Option<&[f64]>| -> Result<tension::dispatch::Report> {
         Ok(dispatcher.solve_model(&d.model, q, w, d.tension.f_min, f_max, o.method, scaling)?)
     };
-    let print = |r: &tension::dispatch::Report, q: &[f64]| {
+    let mut infeasible = 0usize;
+    let mut print = |r: &tension::dispatch::Report, q: &[f64]| -> Result<()> {
+        if !r.feasible {
+            infeasible += 1;
+        }
         if o.json {
-            println!("{}", report_json(r));
+            outln!("{}", report_json(r));
         } else if r.feasible {
-            println!(
-                "pose {}: tensions {} N ({}, residual {:.1e}, scale {:.4})",
+            outln!(
+                "pose {}: tensions {} N ({}, residual {:.1e}, scale {})",
                 fmt_vec(q, 4),
                 fmt_vec(&r.tensions, 3),
                 r.method.name(),
                 r.residual,
-                r.scale
+                fmt_scale(r.scale)
             );
         } else {
-            println!(
+            outln!(
                 "pose {}: infeasible: {}",
                 fmt_vec(q, 4),
                 r.reason.clone().unwrap_or_default()
             );
         }
+        Ok(())
     };
     if let Some(file) = o.poses {
-        let text = std::fs::read_to_string(file)
-            .with_context(|| format!("cannot read {}", file.display()))?;
+        let text = tension::input::read_text(file, CSV_LIMIT, "a pose file")?;
         let np = d.model.pose_coords().iter().filter(|c| !c.optional).count();
         let nq = d.model.pose_coords().len();
         let nw = d.model.wrench_coords().len();
+        let at = |i: usize| format!("{} line {}", shown(file), i + 1);
         for (i, line) in text.lines().enumerate() {
             let line = line.trim();
             if line.is_empty() || line.starts_with('#') {
@@ -399,33 +456,45 @@ pub fn solve(o: &SolveOptions) -> Result<()> {
             let q = d
                 .model
                 .parse_pose(&pose_part.join(","))
-                .with_context(|| format!("{} line {}", file.display(), i + 1))?;
+                .with_context(|| at(i))?;
             let w = if wrench_part.is_empty() {
                 None
             } else {
                 Some(
                     d.model
                         .parse_wrench(&wrench_part.join(","))
-                        .with_context(|| format!("{} line {}", file.display(), i + 1))?,
+                        .with_context(|| at(i))?,
                 )
             };
             // A pose the model rejects is reported on its line; the others go on.
             match one(&q, w.as_deref()) {
-                Ok(r) => print(&r, &q),
+                Ok(r) => print(&r, &q)?,
                 Err(e) => print(
                     &tension::dispatch::Report::infeasible(o.method, format!("{e:#}")),
                     &q,
-                ),
+                )?,
             }
         }
-        return Ok(());
+    } else {
+        let Some(pose) = o.pose else {
+            bail!("give --pose (one pose) or --poses FILE (CSV, one pose per line)");
+        };
+        let q = d.model.parse_pose(pose)?;
+        let w = o.wrench.map(|w| d.model.parse_wrench(w)).transpose()?;
+        let r = one(&q, w.as_deref())?;
+        print(&r, &q)?;
     }
-    let Some(pose) = o.pose else {
-        bail!("give --pose (one pose) or --poses FILE (CSV, one pose per line)");
-    };
-    let q = d.model.parse_pose(pose)?;
-    let w = o.wrench.map(|w| d.model.parse_wrench(w)).transpose()?;
-    let r = one(&q, w.as_deref())?;
-    print(&r, &q);
+    if infeasible > 0 {
+        return Err(Infeasible { count: infeasible }.into());
+    }
     Ok(())
+}
+
+/// The force-scaling factor: 4 decimals, or 3 significant digits when that would show 0.
+fn fmt_scale(s: f64) -> String {
+    if s == 0.0 || s.abs() >= 1e-3 {
+        format!("{s:.4}")
+    } else {
+        format!("{s:.3e}")
+    }
 }

@@ -2,6 +2,7 @@
 //! `cdpr optimize`. Each prints its figures and, with `--out DIR`, writes a plot (PNG, SVG)
 //! with its data (CSV, JSON) into DIR.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -21,8 +22,16 @@ use tension::indices::{
 use tension::optimize::{self, GaSettings};
 use tension::workspace::{SampleGrid, ShaoReading};
 
+use tension::input::{Num, escape, excerpt, shown};
+
 use crate::commands::load_device;
+use crate::out::{outln, write_file};
 use crate::plot::{Heatmap, LineChart};
+
+/// Default ceiling of the designs one `cdpr atlas` or `cdpr optimize` may evaluate
+/// (`--max-designs` raises it): about an hour of shoulder designs at 41 × 41 samples on two
+/// cores, and, for an atlas, 48 MB of cell data.
+pub const MAX_DESIGNS: u64 = 1_000_000;
 
 // ---------------------------------------------------------------------------------------
 // Shared options.
@@ -187,20 +196,19 @@ fn write_plot(
     if let Some(dir) = out {
         let files = h.write(&dir.join(name))?;
         let sum = dir.join(format!("{name}-summary.json"));
-        std::fs::write(&sum, serde_json::to_string_pretty(summary)?)
-            .with_context(|| format!("cannot write {}", sum.display()))?;
+        write_file(&sum, serde_json::to_string_pretty(summary)?.as_bytes())?;
         for f in files.iter().chain(std::iter::once(&sum)) {
-            println!("wrote {}", f.display());
+            outln!("wrote {}", shown(f));
         }
     }
     Ok(())
 }
 
 fn device_label(d: &Device) -> String {
-    d.source
-        .as_ref()
-        .and_then(|p| p.file_stem())
-        .map_or_else(|| d.name.clone(), |s| s.to_string_lossy().to_string())
+    d.source.as_ref().and_then(|p| p.file_stem()).map_or_else(
+        || escape(&d.name).into_owned(),
+        |s| escape(&s.to_string_lossy()).into_owned(),
+    )
 }
 
 fn deg(v: f64) -> f64 {
@@ -287,13 +295,13 @@ pub fn workspace(a: &WorkspaceArgs) -> Result<()> {
     } else {
         "N·m"
     };
-    println!("device: {} ({})", d.name, device_label(&d));
-    println!("samples: {} ({} × {})", grid.len(), grid.na, grid.nb);
-    println!(
+    outln!("device: {} ({})", escape(&d.name), device_label(&d));
+    outln!("samples: {} ({} × {})", grid.len(), grid.na, grid.nb);
+    outln!(
         "static workspace (load held with f ≥ f_min = {f_min} N, no upper bound): {:.2} % of the required workspace",
         100.0 * static_ratio
     );
-    println!(
+    outln!(
         "wrench-feasible workspace (load{} with {f_min} ≤ f ≤ {f_max} N): {:.2} %",
         if wrenches.is_empty() {
             String::new()
@@ -304,7 +312,7 @@ pub fn workspace(a: &WorkspaceArgs) -> Result<()> {
     );
     let finite: Vec<f64> = margins.iter().flatten().copied().collect();
     if let Some(min) = finite.iter().copied().reduce(f64::min) {
-        println!("capacity margin of the load: min {min:.4} {unit}");
+        outln!("capacity margin of the load: min {min:.4} {unit}");
     }
     let summary = json!({
         "device": d.name, "samples": grid.len(), "static_ratio": static_ratio,
@@ -402,7 +410,7 @@ pub struct IfArgs {
     common: Common,
     /// Report the share of the workspace where i_F exceeds this force (N); repeatable. Also
     /// drawn as contour lines.
-    #[arg(long, short = 't')]
+    #[arg(long, short = 't', value_parser = parse_force)]
     threshold: Vec<f64>,
     /// Print the summary as JSON.
     #[arg(long)]
@@ -466,25 +474,26 @@ fn lafi(a: &LafiArgs) -> Result<()> {
     let ev = ShaoEvaluator::new(&grid, a.sign.into());
     let map = ev.map(exo.params())?;
     if a.json {
-        println!(
+        outln!(
             "{}",
             json!({"mfi": num(map.mfi), "afi": num(map.afi), "samples": map.samples, "infeasible": map.infeasible})
         );
     } else {
-        println!("device: {} ({})", d.name, shao_params_label(exo.params()));
-        println!(
+        outln!("device: {} ({})", d.name, shao_params_label(exo.params()));
+        outln!(
             "main workspace: {} reading, {} samples; static workspace covers {:.2} %",
             ShaoReading::from(a.common.reading).name(),
             map.samples,
             100.0 * map.coverage
         );
-        println!(
+        outln!(
             "MFI = {:.4}   AFI = {:.4}   (N per N of gravity)",
-            map.mfi, map.afi
+            map.mfi,
+            map.afi
         );
         if let Some(i) = map.argmax {
             let s = &grid.samples[i];
-            println!(
+            outln!(
                 "MFI at horizontal {:.1}°, side {:.1}° (α = {:.1}°, β = {:.1}°)",
                 deg(s.plot[0]),
                 deg(s.plot[1]),
@@ -492,7 +501,7 @@ fn lafi(a: &LafiArgs) -> Result<()> {
                 deg(s.pose[1])
             );
         }
-        println!("infeasible samples: {}", map.infeasible);
+        outln!("infeasible samples: {}", map.infeasible);
     }
     let summary = json!({"device": d.name, "mfi": num(map.mfi), "afi": num(map.afi), "samples": map.samples,
         "infeasible": map.infeasible, "coverage": map.coverage, "reading": ShaoReading::from(a.common.reading).name(),
@@ -552,16 +561,16 @@ fn isotropic(a: &IfArgs) -> Result<()> {
     let summary = json!({"device": d.name, "f_min": f_min, "f_max": f_max, "samples": grid.len(),
         "min_n": num(min), "max_n": num(max), "fractions": fractions});
     if a.json {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        println!(
+        outln!(
             "device: {}, f_min = {f_min} N, f_max = {f_max} N, {} samples",
             d.name,
             grid.len()
         );
-        println!("i_F: min {min:.2} N, max {max:.2} N");
+        outln!("i_F: min {min:.2} N, max {max:.2} N");
         for t in &a.threshold {
-            println!(
+            outln!(
                 "share of the workspace with i_F > {t} N: {:.1} %",
                 100.0 * frac(*t)
             );
@@ -595,18 +604,22 @@ fn aplti(a: &ApltiArgs) -> Result<()> {
         "max": {"aplti": m.max.0, "at_deg": at(m.max.1)}, "min": {"aplti": m.min.0, "at_deg": at(m.min.1)},
         "reading": reading});
     if a.json {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        println!("device: {} ({})", d.name, wrist_params_label(w.params()));
-        println!("GAPTI = {:.4} over {} samples", m.gapti, grid.len());
+        outln!("device: {} ({})", d.name, wrist_params_label(w.params()));
+        outln!("GAPTI = {:.4} over {} samples", m.gapti, grid.len());
         let (mx, mn) = (at(m.max.1), at(m.min.1));
-        println!(
+        outln!(
             "APLTI max {:.4} at (θx, θy) = ({:.2}°, {:.2}°)",
-            m.max.0, mx[0], mx[1]
+            m.max.0,
+            mx[0],
+            mx[1]
         );
-        println!(
+        outln!(
             "APLTI min {:.4} at (θx, θy) = ({:.2}°, {:.2}°)",
-            m.min.0, mn[0], mn[1]
+            m.min.0,
+            mn[0],
+            mn[1]
         );
     }
     let h = heatmap(
@@ -649,14 +662,14 @@ fn margin(a: &MarginArgs) -> Result<()> {
     let summary = json!({"device": d.name, "samples": grid.len(), "min": num(min), "unit": unit,
         "positive_share": fin.iter().filter(|v| **v > 0.0).count() as f64 / grid.len() as f64});
     if a.json {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        println!(
+        outln!(
             "device: {}, f ∈ [{f_min}, {f_max}] N, {} samples",
             d.name,
             grid.len()
         );
-        println!("capacity margin of the holding wrench: min {min:.4} {unit}");
+        outln!("capacity margin of the holding wrench: min {min:.4} {unit}");
     }
     let h = heatmap(
         &d,
@@ -736,8 +749,8 @@ impl Design {
             bail!(
                 "{flag} {}:{}:{}: {} is out of range; allowed: [{lo}, {hi}] {unit}",
                 r.name,
-                r.lo,
-                r.hi,
+                Num(r.lo),
+                Num(r.hi),
                 r.name
             );
         }
@@ -828,8 +841,12 @@ pub struct Range {
 
 fn parse_range(s: &str) -> Result<Range, String> {
     let parts: Vec<&str> = s.split(':').collect();
-    let bad =
-        || format!("`{s}`: expected NAME:LO:HI or NAME:LO:HI:STEP (angles in °, lengths in m)");
+    let bad = || {
+        format!(
+            "`{}`: expected NAME:LO:HI or NAME:LO:HI:STEP with finite numbers, STEP > 0 (angles in °, lengths in m)",
+            excerpt(s, 80)
+        )
+    };
     if parts.len() < 3 || parts.len() > 4 {
         return Err(bad());
     }
@@ -847,7 +864,7 @@ fn parse_range(s: &str) -> Result<Range, String> {
         None => None,
     };
     if lo > hi {
-        return Err(format!("`{s}`: LO must not exceed HI"));
+        return Err(format!("`{}`: LO must not exceed HI", excerpt(s, 80)));
     }
     Ok(Range {
         name: parts[0].trim().to_string(),
@@ -860,7 +877,59 @@ fn parse_range(s: &str) -> Result<Range, String> {
 fn parse_assign(s: &str) -> Result<(String, String), String> {
     s.split_once('=')
         .map(|(a, b)| (a.trim().to_string(), b.trim().to_string()))
-        .ok_or_else(|| format!("`{s}`: expected NAME=VALUE (or NAME=OTHER for --tie)"))
+        .ok_or_else(|| {
+            format!(
+                "`{}`: expected NAME=VALUE (or NAME=OTHER for --tie)",
+                excerpt(s, 80)
+            )
+        })
+}
+
+/// A finite number (a contour level).
+fn parse_finite(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("`{}` is not a finite number", excerpt(s, 40)))
+}
+
+/// A force threshold in N: finite and ≥ 0.
+fn parse_force(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "threshold {} N is out of range; allowed: a force ≥ 0 N",
+            Num(v)
+        ))
+    }
+}
+
+/// A ceiling of designs: at least 1.
+fn parse_ceiling(s: &str) -> Result<u64, String> {
+    s.trim()
+        .replace('_', "")
+        .parse::<u64>()
+        .ok()
+        .filter(|v| *v >= 1)
+        .ok_or_else(|| format!("`{}` is not a whole number ≥ 1", excerpt(s, 40)))
+}
+
+/// Refuses work beyond `max` designs before it starts, with the size it would take.
+fn within_ceiling(what: &str, designs: f64, detail: &str, max: u64) -> Result<()> {
+    if designs.is_finite() && designs <= max as f64 {
+        return Ok(());
+    }
+    bail!(
+        "{what} would evaluate {} designs ({detail}); the ceiling is {max} designs (give --max-designs N to raise it, or coarser steps)",
+        if designs < 1e15 {
+            format!("{designs:.0}")
+        } else {
+            Num(designs).to_string()
+        }
+    )
 }
 
 /// Options for varying a design.
@@ -877,17 +946,59 @@ pub struct DesignOpts {
 }
 
 impl DesignOpts {
+    /// Checks the names before any work: every `--set` and `--tie` name is a parameter of
+    /// the design; none is set or tied twice; nothing is tied to itself; and no parameter
+    /// that is varied (`varied`: the flag and the name) is also fixed or tied, since the
+    /// fixed value or the tie would silently overwrite the varied one.
+    fn check(&self, base: &Design, varied: &[(&str, &str)]) -> Result<()> {
+        let mut seen: Vec<(&str, String)> = Vec::new();
+        for (k, _) in &self.set {
+            base.get(k).with_context(|| format!("--set {k}"))?;
+            if let Some((flag, _)) = seen.iter().find(|(_, n)| n == k) {
+                bail!("`{k}` is given twice ({flag} and --set); give each parameter once");
+            }
+            seen.push(("--set", k.clone()));
+        }
+        for (a, b) in &self.tie {
+            base.get(a).with_context(|| format!("--tie {a}={b}"))?;
+            base.get(b).with_context(|| format!("--tie {a}={b}"))?;
+            if a == b {
+                bail!("--tie {a}={b} ties `{a}` to itself");
+            }
+            if let Some((flag, _)) = seen.iter().find(|(_, n)| n == a) {
+                bail!(
+                    "`{a}` is given twice ({flag} and --tie {a}={b}); the tie would overwrite it"
+                );
+            }
+            seen.push(("--tie", a.clone()));
+        }
+        for (flag, name) in varied {
+            if let Some((other, _)) = seen.iter().find(|(_, n)| n.as_str() == *name) {
+                bail!(
+                    "`{name}` is varied by {flag} and also fixed by {other}; the fixed value would overwrite the varied one"
+                );
+            }
+        }
+        Ok(())
+    }
+
     fn apply(&self, base: &mut Design) -> Result<()> {
         for (k, v) in &self.set {
-            let v: f64 = v
+            let x: f64 = v
                 .parse()
-                .with_context(|| format!("--set {k}={v}: not a number"))?;
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .with_context(|| format!("--set {k}={}: not a finite number", excerpt(v, 40)))?;
             if let Some((lo, hi, unit)) = param_range(base, k)
-                && !(v >= lo && v <= hi)
+                && !(x >= lo && x <= hi)
             {
-                bail!("--set {k}={v}: {k} is out of range; allowed: [{lo}, {hi}] {unit}");
+                bail!(
+                    "--set {k}={}: {k} is out of range; allowed: [{lo}, {hi}] {unit}",
+                    Num(x)
+                );
             }
-            base.set(k, v).with_context(|| format!("--set {k}={v}"))?;
+            base.set(k, x)
+                .with_context(|| format!("--set {k}={}", Num(x)))?;
         }
         Ok(())
     }
@@ -965,7 +1076,7 @@ impl Quantity {
 #[derive(Args, Debug, Clone)]
 pub struct PlanarOpts {
     /// if-share: the i_F threshold (N).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_force)]
     threshold: Option<f64>,
     /// wrench-coverage: an extra wrench `fx,fy` (N) the cables must exert on top of holding
     /// the load; repeat for the vertices of a required wrench set. Without it, the load alone.
@@ -1007,7 +1118,10 @@ impl Evaluator {
             let threshold = match (quantity, po.threshold) {
                 (Quantity::IfShare, None) => bail!("-q if-share needs --threshold N (in N)"),
                 (_, Some(t)) if !(t.is_finite() && t >= 0.0) => {
-                    bail!("--threshold {t} is out of range; allowed: a force ≥ 0 N")
+                    bail!(
+                        "--threshold {} is out of range; allowed: a force ≥ 0 N",
+                        Num(t)
+                    )
                 }
                 (_, t) => t.unwrap_or(0.0),
             };
@@ -1212,23 +1326,51 @@ pub struct AtlasArgs {
     #[command(flatten)]
     design: DesignOpts,
     /// Contour levels drawn on the map (e.g. `--contour 0.999` for full coverage).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_finite)]
     contour: Vec<f64>,
     #[command(flatten)]
     planar: PlanarOpts,
+    /// Refuse to start an atlas of more designs than this (cells, times the `--inner`
+    /// designs of each cell).
+    #[arg(long, default_value_t = MAX_DESIGNS, value_parser = parse_ceiling)]
+    max_designs: u64,
 }
 
-fn cancel_flag() -> Arc<AtomicBool> {
+/// Ctrl-C during an atlas: the first press stops starting new cells; a second press quits
+/// at once while cells are still being evaluated (nothing has been written then) and is
+/// ignored once the outputs are being written, so that they are complete.
+struct Cancel {
+    /// Raised by the first Ctrl-C.
+    cancel: Arc<AtomicBool>,
+    /// Raised when the outputs are being written.
+    writing: Arc<AtomicBool>,
+}
+
+fn cancel_flag() -> Cancel {
     let flag = Arc::new(AtomicBool::new(false));
-    let f = Arc::clone(&flag);
+    let writing = Arc::new(AtomicBool::new(false));
+    let (f, w) = (Arc::clone(&flag), Arc::clone(&writing));
     // A second handler cannot be installed in the same process; that only happens in tests.
     let _ = ctrlc::set_handler(move || {
+        if w.load(Ordering::SeqCst) {
+            let _ = writeln!(
+                std::io::stderr(),
+                "\nwriting the outputs: Ctrl-C is ignored until they are complete"
+            );
+            return;
+        }
         if f.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("\ncancelling: finishing the cells in progress (Ctrl-C again to quit now)");
+        let _ = writeln!(
+            std::io::stderr(),
+            "\ncancelling: finishing the cells in progress, then writing what is done (Ctrl-C again to quit now, writing nothing)"
+        );
     });
-    flag
+    Cancel {
+        cancel: flag,
+        writing,
+    }
 }
 
 /// `cdpr atlas`.
@@ -1249,11 +1391,67 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
     base.check_range("--x", &a.x)?;
     if let Some(y) = &a.y {
         base.check_range("--y", y)?;
+        if y.name == a.x.name {
+            bail!(
+                "-x and -y both vary `{}`; give two different parameters (or omit -y for a 1-D atlas)",
+                y.name
+            );
+        }
     }
+    let uses_inner = matches!(a.quantity, Quantity::MinMfi | Quantity::MeanAfi);
+    if !a.inner.is_empty() && !uses_inner {
+        bail!(
+            "--inner applies to -q min-mfi and mean-afi only, not {:?}",
+            a.quantity
+        );
+    }
+    let mut varied: Vec<(&str, &str)> = vec![("-x", a.x.name.as_str())];
+    if let Some(y) = &a.y {
+        varied.push(("-y", y.name.as_str()));
+    }
+    let mut inner_designs = 1.0f64;
+    for r in &a.inner {
+        base.check_range("--inner", r)?;
+        let Some(step) = r.step else {
+            bail!("--inner {}: give a STEP (NAME:LO:HI:STEP)", r.name);
+        };
+        if let Some((flag, _)) = varied.iter().find(|(_, n)| *n == r.name) {
+            bail!(
+                "`{}` is varied by {flag} and by --inner; give each parameter once",
+                r.name
+            );
+        }
+        varied.push(("--inner", r.name.as_str()));
+        inner_designs *= Axis::stepped_len(r.lo, r.hi, step);
+    }
+    a.design.check(&base, &varied)?;
     let need_step = |r: &Range| {
         r.step
             .ok_or_else(|| anyhow::anyhow!("--x/--y {}: give a STEP (NAME:LO:HI:STEP)", r.name))
     };
+    // The size is known before anything is allocated: refuse what cannot fit.
+    let nx = Axis::stepped_len(a.x.lo, a.x.hi, need_step(&a.x)?);
+    let ny = match &a.y {
+        Some(y) => Axis::stepped_len(y.lo, y.hi, need_step(y)?),
+        None => 1.0,
+    };
+    let cells = nx * ny;
+    within_ceiling(
+        "the atlas",
+        cells * inner_designs,
+        &format!(
+            "{} × {} cells{}, at least {} of cell data",
+            Num(nx),
+            Num(ny),
+            if a.inner.is_empty() {
+                String::new()
+            } else {
+                format!(" × {} inner designs each", Num(inner_designs))
+            },
+            tension::input::bytes((cells * 48.0).min(u64::MAX as f64) as u64)
+        ),
+        a.max_designs,
+    )?;
     let xs = Axis::stepped(
         format!("{} ({})", a.x.name, Design::unit(&a.x.name)),
         a.x.lo,
@@ -1302,13 +1500,14 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
             ev.eval(&dsg)
         },
         RunOptions {
-            cancel: Some(&cancel),
+            cancel: Some(&cancel.cancel),
             progress: Some(&progress),
         },
     );
     bar.finish_and_clear();
+    cancel.writing.store(true, Ordering::SeqCst);
     let secs = started.elapsed().as_secs_f64();
-    println!(
+    outln!(
         "{} designs of {} evaluated in {secs:.2} s ({}); {} samples per design",
         result.done(),
         cells,
@@ -1329,7 +1528,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         fin.iter().copied().reduce(f64::min),
         fin.iter().copied().reduce(f64::max),
     ) {
-        println!("{qlabel}: min {lo:.4}, max {hi:.4}");
+        outln!("{qlabel}: min {lo:.4}, max {hi:.4}");
     }
     if a.quantity == Quantity::Coverage {
         let full = result
@@ -1338,7 +1537,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
             .flatten()
             .filter(|v| **v >= 1.0 - 1e-9)
             .count();
-        println!("designs with full coverage: {full}");
+        outln!("designs with full coverage: {full}");
     }
     let label = base.label();
     let fixed: String = a
@@ -1395,11 +1594,11 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
                     .collect(),
             };
             for f in lc.write(&dir.join("atlas"))? {
-                println!("wrote {}", f.display());
+                outln!("wrote {}", shown(&f));
             }
             let sum = dir.join("atlas-summary.json");
-            std::fs::write(&sum, serde_json::to_string_pretty(&summary)?)?;
-            println!("wrote {}", sum.display());
+            write_file(&sum, serde_json::to_string_pretty(&summary)?.as_bytes())?;
+            outln!("wrote {}", shown(&sum));
         }
         return Ok(());
     }
@@ -1455,6 +1654,10 @@ pub struct OptimizeArgs {
     /// Nelder–Mead: largest number of evaluations.
     #[arg(long, default_value_t = 400)]
     max_evals: usize,
+    /// Refuse to start an optimisation of more designs than this (grid: the product of
+    /// the steps; GA: population × (generations + 1); Nelder–Mead: --max-evals).
+    #[arg(long, default_value_t = MAX_DESIGNS, value_parser = parse_ceiling)]
+    max_designs: u64,
     /// Print the result as JSON.
     #[arg(long)]
     json: bool,
@@ -1491,9 +1694,52 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
     } else {
         a.param.clone()
     };
+    let mut varied: Vec<(&str, &str)> = Vec::new();
     for p in &params {
         base.check_range("--param", p)?;
+        if p.step.is_some() {
+            bail!(
+                "--param {}: optimize takes NAME:LO:HI (no STEP); for a grid search give -m grid --steps N",
+                p.name
+            );
+        }
+        if varied.iter().any(|(_, n)| *n == p.name) {
+            bail!(
+                "--param {} is given twice; give each parameter once",
+                p.name
+            );
+        }
+        varied.push(("--param", p.name.as_str()));
     }
+    a.design.check(&base, &varied)?;
+    // The size is known before anything runs: refuse what cannot fit.
+    let dim = params.len() as f64;
+    let ga_designs = a.population as f64 * (a.generations as f64 + 1.0);
+    let (designs, detail) = match a.method {
+        MethodArg::Grid => (
+            (a.steps as f64).powf(dim),
+            format!("{} steps over {} parameter(s)", a.steps, params.len()),
+        ),
+        MethodArg::Ga => (
+            ga_designs,
+            format!(
+                "population {} × {} generations",
+                a.population,
+                a.generations + 1
+            ),
+        ),
+        MethodArg::NelderMead => (a.max_evals as f64, format!("--max-evals {}", a.max_evals)),
+        MethodArg::GaNm => (
+            ga_designs + a.max_evals as f64,
+            format!(
+                "population {} × {} generations, then --max-evals {}",
+                a.population,
+                a.generations + 1,
+                a.max_evals
+            ),
+        ),
+    };
+    within_ceiling("the optimisation", designs, &detail, a.max_designs)?;
     let ev = Evaluator::new(
         &d,
         &a.common,
@@ -1564,25 +1810,25 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         "seed": a.seed, "value": num(value), "parameters": named, "evaluations": best.evaluations,
         "seconds": secs, "history": best.history.iter().map(|v| num(sign * v)).collect::<Vec<_>>()});
     if a.json {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        println!(
+        outln!(
             "device: {}; {:?} over {} parameter(s), {} evaluations in {secs:.2} s",
             d.name,
             a.method,
             params.len(),
             best.evaluations
         );
-        println!("best {qlabel} = {value:.6}");
+        outln!("best {qlabel} = {value:.6}");
         for (p, v) in params.iter().zip(best.x.iter()) {
-            println!("  {} = {v:.6} {}", p.name, Design::unit(&p.name));
+            outln!("  {} = {v:.6} {}", p.name, Design::unit(&p.name));
         }
     }
     if let Some(dir) = &a.common.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        crate::out::output_dir(dir)?;
         let sum = dir.join("optimize-summary.json");
-        std::fs::write(&sum, serde_json::to_string_pretty(&summary)?)?;
-        println!("wrote {}", sum.display());
+        write_file(&sum, serde_json::to_string_pretty(&summary)?.as_bytes())?;
+        outln!("wrote {}", shown(&sum));
         if !best.history.is_empty() {
             let lc = LineChart {
                 title: format!(
@@ -1599,7 +1845,7 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
                     .collect(),
             };
             for f in lc.write(&dir.join("optimize-history"))? {
-                println!("wrote {}", f.display());
+                outln!("wrote {}", shown(&f));
             }
         }
     }

@@ -4,6 +4,7 @@
 //! computation is a call into `cdpr-core` or `tension`. This is the only crate that uses
 //! `anyhow`.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -11,6 +12,7 @@ use clap::{Args, Parser, Subcommand};
 
 mod commands;
 mod design;
+mod out;
 mod plot;
 mod report;
 mod session;
@@ -50,6 +52,9 @@ enum Command {
     /// the device's own load (Shao: unit gravity at the cuff centre, as in the paper).
     /// `--json` prints `{"feasible", "tensions", "method", "residual", "scale"}` or
     /// `{"feasible": false, "reason"}`; with `--poses FILE` one such line per pose.
+    ///
+    /// Exit status: 0 when every problem is solved, 1 when one is infeasible (outside the
+    /// wrench-feasible workspace; the reason is printed), 2 for a usage or input error.
     Solve(SolveArgs),
     /// The main job: a hardware-in-the-loop session. Starts the plant, controller, HMI and
     /// logger as separate processes over iceoryx2 shared memory and logs every topic to
@@ -170,8 +175,9 @@ struct SolveArgs {
     /// in N·m about the joint centre (`tx_nm=…`), wrist `tx,ty` in N·m about its axes.
     #[arg(long, short = 'w', allow_hyphen_values = true)]
     wrench: Option<String>,
-    /// CSV of poses, one per line in CLI units, each optionally followed by a wrench.
-    #[arg(long)]
+    /// CSV of poses, one per line in CLI units, each optionally followed by a wrench
+    /// (instead of `--pose` and `--wrench`).
+    #[arg(long, conflicts_with_all = ["pose", "wrench"])]
     poses: Option<PathBuf>,
     /// min-norm | min-sum (core, allocation-free) | qp | lp (Clarabel reference).
     #[arg(long, short = 'm', default_value = "min-norm")]
@@ -194,8 +200,13 @@ struct LoggerArgs {
     /// The MCAP file to write.
     #[arg(long, short = 'o', default_value = "session.mcap")]
     out: PathBuf,
-    /// Close the log when nothing arrives for this long (s).
-    #[arg(long, default_value_t = 30.0)]
+    /// Close the log when nothing arrives for this long (s), up to 86400.
+    #[arg(
+        long,
+        default_value_t = 30.0,
+        allow_hyphen_values = true,
+        value_parser = session::parse_idle_timeout
+    )]
     idle_timeout: f64,
 }
 
@@ -244,10 +255,13 @@ fn main() -> ExitCode {
         Command::Atlas(a) => design::atlas(&a),
         Command::Optimize(a) => design::optimize(&a),
     };
-    match result {
+    match result.and_then(|()| out::flush()) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of standard output went away (`| head`): nothing left to say.
+        Err(e) if out::is_closed(&e) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<commands::Infeasible>().is_some() => ExitCode::from(1),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
             ExitCode::from(2)
         }
     }

@@ -14,6 +14,9 @@ use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use serde::Serialize;
+use tension::input::shown;
+
+use crate::out::{write_file, write_with};
 
 /// Candidate font files, in order (after `$CDPR_FONT`).
 const FONT_PATHS: [&str; 3] = [
@@ -31,7 +34,8 @@ pub(crate) fn register_font() -> Result<()> {
         }
         paths.extend(FONT_PATHS.iter().map(PathBuf::from));
         for p in &paths {
-            if let Ok(bytes) = std::fs::read(p) {
+            // A font is at most a few MiB; a FIFO or a device is skipped like a missing file.
+            if let Ok(bytes) = tension::input::read_bytes(p, 64 << 20, "a font file") {
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
                 return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
                     .map_err(|_| format!("{} is not a usable font file", p.display()));
@@ -298,11 +302,11 @@ impl Heatmap {
         Ok(())
     }
 
-    /// Writes `<base>.png`, `<base>.svg`, `<base>.csv` and `<base>.json`; returns the paths.
+    /// Writes `<base>.png`, `<base>.svg`, `<base>.csv` and `<base>.json`, each whole or
+    /// not at all (see [`crate::out::write_with`]); returns the paths.
     pub fn write(&self, base: &Path) -> Result<Vec<PathBuf>> {
-        if let Some(dir) = base.parent() {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
+        if let Some(dir) = base.parent().filter(|d| !d.as_os_str().is_empty()) {
+            crate::out::output_dir(dir)?;
         }
         let with = |ext: &str| base.with_extension(ext);
         let mut written = Vec::new();
@@ -315,20 +319,25 @@ impl Heatmap {
             let v = v.map_or_else(|| "NaN".to_string(), |v| format!("{v}"));
             csv += &format!("{},{},{}\n", p[0], p[1], v);
         }
-        std::fs::write(with("csv"), csv)
-            .with_context(|| format!("cannot write {}", with("csv").display()))?;
+        write_file(&with("csv"), csv.as_bytes())?;
         written.push(with("csv"));
-        std::fs::write(with("json"), serde_json::to_string_pretty(self)?)
-            .with_context(|| format!("cannot write {}", with("json").display()))?;
+        write_file(
+            &with("json"),
+            serde_json::to_string_pretty(self)?.as_bytes(),
+        )?;
         written.push(with("json"));
         register_font()?;
         let png = with("png");
-        self.draw(BitMapBackend::new(&png, (900, 720)).into_drawing_area())
-            .with_context(|| format!("cannot draw {}", png.display()))?;
+        write_with(&png, |tmp| {
+            self.draw(BitMapBackend::new(tmp, (900, 720)).into_drawing_area())
+                .with_context(|| format!("cannot draw {}", shown(&png)))
+        })?;
         written.push(png);
         let svg = with("svg");
-        self.draw(SVGBackend::new(&svg, (900, 720)).into_drawing_area())
-            .with_context(|| format!("cannot draw {}", svg.display()))?;
+        write_with(&svg, |tmp| {
+            self.draw(SVGBackend::new(tmp, (900, 720)).into_drawing_area())
+                .with_context(|| format!("cannot draw {}", shown(&svg)))
+        })?;
         written.push(svg);
         Ok(written)
     }
@@ -396,11 +405,10 @@ impl LineChart {
         Ok(())
     }
 
-    /// Writes `<base>.{png,svg,csv,json}`.
+    /// Writes `<base>.{png,svg,csv,json}`, each whole or not at all.
     pub fn write(&self, base: &Path) -> Result<Vec<PathBuf>> {
-        if let Some(dir) = base.parent() {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
+        if let Some(dir) = base.parent().filter(|d| !d.as_os_str().is_empty()) {
+            crate::out::output_dir(dir)?;
         }
         let with = |ext: &str| base.with_extension(ext);
         let mut csv = format!(
@@ -410,11 +418,18 @@ impl LineChart {
         for p in &self.points {
             csv += &format!("{},{}\n", p[0], p[1]);
         }
-        std::fs::write(with("csv"), csv)?;
-        std::fs::write(with("json"), serde_json::to_string_pretty(self)?)?;
+        write_file(&with("csv"), csv.as_bytes())?;
+        write_file(
+            &with("json"),
+            serde_json::to_string_pretty(self)?.as_bytes(),
+        )?;
         register_font()?;
-        self.draw(BitMapBackend::new(&with("png"), (900, 600)).into_drawing_area())?;
-        self.draw(SVGBackend::new(&with("svg"), (900, 600)).into_drawing_area())?;
+        write_with(&with("png"), |tmp| {
+            self.draw(BitMapBackend::new(tmp, (900, 600)).into_drawing_area())
+        })?;
+        write_with(&with("svg"), |tmp| {
+            self.draw(SVGBackend::new(tmp, (900, 600)).into_drawing_area())
+        })?;
         Ok(vec![with("csv"), with("json"), with("png"), with("svg")])
     }
 }

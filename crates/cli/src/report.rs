@@ -10,15 +10,19 @@
 //! shows positions in mm (planar devices) or degrees (the shoulder and the wrist).
 
 use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
+use cli::session_log::{LogError, LogReader};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
 use serde_json::Value;
+use tension::input::{LOG_LIMIT, escape, shown};
 
+use crate::out::outln;
 use crate::session::logger::METADATA_NAME;
 
 /// The topics of a session log, in the logger's order.
@@ -56,9 +60,13 @@ const MAX_PLOT_POINTS: usize = 4000;
 /// Options of `cdpr report`.
 #[derive(Args, Debug)]
 pub struct ReportArgs {
-    /// The session log: an MCAP file written by `cdpr session`.
+    /// The session log: an MCAP file written by `cdpr session` (a regular file of at most
+    /// 4 GiB, starting with the MCAP magic). A damaged log is reported up to the damage,
+    /// and the command then fails naming its byte offset; a log that was not closed (a
+    /// killed session) is reported to its last complete chunk.
     pub file: PathBuf,
-    /// Folder for summary.json and the plots; default: the MCAP's folder.
+    /// Folder for summary.json and the plots; default: the MCAP's folder. Never a folder
+    /// in /dev, /proc or /sys.
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
     /// Only check the log: read back every message and check the per-period counts against
@@ -77,16 +85,17 @@ pub fn run(a: &ReportArgs) -> Result<()> {
     if a.validate {
         let v = validate(&a.file)?;
         if a.json {
-            println!("{}", serde_json::to_string_pretty(&v)?);
+            outln!("{}", serde_json::to_string_pretty(&v)?);
         } else {
-            v.print();
+            v.write(&mut std::io::stdout().lock())
+                .map_err(crate::out::error)?;
         }
         if !v.ok {
             bail!(
                 "{}: {} violation(s); the first: {}",
-                a.file.display(),
+                shown(&a.file),
                 v.violation_count,
-                v.violations.first().map_or("", String::as_str)
+                escape(v.violations.first().map_or("", String::as_str))
             );
         }
         return Ok(());
@@ -99,15 +108,26 @@ pub fn run(a: &ReportArgs) -> Result<()> {
             _ => PathBuf::from("."),
         },
     };
+    // The folder is checked before anything is printed or written.
+    crate::out::output_dir(&out)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        report.print_table();
+        report
+            .write_table(&mut std::io::stdout().lock())
+            .map_err(crate::out::error)?;
     }
     let mut written = vec![write_summary(&report, &out)?];
     written.extend(write_plots(&report, &out)?);
     for w in written {
-        eprintln!("wrote {}", w.display());
+        let _ = writeln!(std::io::stderr(), "wrote {}", shown(&w));
+    }
+    if let Some(e) = &report.log_error {
+        bail!(
+            "{}: {e}; the report covers the {:.3} s of simulated time before it",
+            shown(&a.file),
+            report.simulated_s
+        );
     }
     Ok(())
 }
@@ -115,34 +135,17 @@ pub fn run(a: &ReportArgs) -> Result<()> {
 // ---------------------------------------------------------------------------------------
 // Reading the log.
 
+/// Reads a session log: a regular file of at most [`LOG_LIMIT`] bytes that starts with the
+/// MCAP magic.
 fn read_log(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))
+    let data = tension::input::read_bytes(path, LOG_LIMIT, "a session log")?;
+    cli::session_log::check_magic(&data).map_err(|e| anyhow!("{}: {e}", shown(path)))?;
+    Ok(data)
 }
 
-/// The session's metadata record, from the summary's index or (for a log that was not
-/// closed) by scanning the records.
+/// The session's metadata record, from a scan of the log's top-level records.
 fn read_metadata(data: &[u8]) -> Option<BTreeMap<String, String>> {
-    if let Ok(Some(summary)) = mcap::Summary::read(data) {
-        for index in summary
-            .metadata_indexes
-            .iter()
-            .filter(|i| i.name == METADATA_NAME)
-        {
-            if let Ok(m) = mcap::read::metadata(data, index) {
-                return Some(m.metadata);
-            }
-        }
-    }
-    for record in mcap::read::LinearReader::new(data).ok()? {
-        match record {
-            Ok(mcap::records::Record::Metadata(m)) if m.name == METADATA_NAME => {
-                return Some(m.metadata);
-            }
-            Ok(_) => {}
-            Err(_) => break,
-        }
-    }
-    None
+    cli::session_log::find_metadata(data, METADATA_NAME)
 }
 
 /// What the metadata record says about the session.
@@ -431,6 +434,9 @@ pub struct Report {
     pub assistance_unit: String,
     /// Things the reader should know (missing metadata and the like).
     pub notes: Vec<String>,
+    /// The damage that ended the reading (with its byte offset), if the log is corrupt;
+    /// everything above covers what was read before it.
+    pub log_error: Option<String>,
     /// The time series for the plots.
     #[serde(skip)]
     pub series: Series,
@@ -488,13 +494,18 @@ pub fn analyze(path: &Path) -> Result<Report> {
     let mut periods = 0u64;
     let mut done_at: Option<f64> = None;
 
-    let stream = mcap::MessageStream::new(&data)
-        .map_err(|e| anyhow!("{}: not a readable MCAP: {e}", path.display()))?;
+    let mut log_error = None;
+    let stream = LogReader::new(&data).map_err(|e| anyhow!("{}: {e}", shown(path)))?;
     for m in stream {
         let m = match m {
             Ok(m) => m,
-            Err(e) => {
+            Err(e @ LogError::Truncated { .. }) => {
                 notes.push(format!("the log ends with an unreadable record ({e})"));
+                break;
+            }
+            Err(e) => {
+                notes.push(format!("{e}; the report covers what was read before it"));
+                log_error = Some(e.to_string());
                 break;
             }
         };
@@ -703,13 +714,15 @@ pub fn analyze(path: &Path) -> Result<Report> {
         peak_assistance,
         assistance_unit: units.wrench().to_string(),
         notes,
+        log_error,
         session: info,
         series,
     })
 }
 
-fn or_unknown(s: Option<&String>) -> &str {
-    s.map_or("unknown", String::as_str)
+/// A string from the log for display (control characters escaped), or `unknown`.
+fn or_unknown(s: Option<&String>) -> std::borrow::Cow<'_, str> {
+    s.map_or(std::borrow::Cow::Borrowed("unknown"), |s| escape(s))
 }
 
 impl Report {
@@ -729,12 +742,22 @@ impl Report {
         )
     }
 
-    /// Prints the summary as an aligned table on stdout.
+    /// Prints the summary as an aligned table on stdout; a write error is reported on
+    /// stderr (the session's own summary goes on without its table).
     pub fn print_table(&self) {
+        if let Err(e) = self.write_table(&mut std::io::stdout().lock()) {
+            let _ = writeln!(std::io::stderr(), "cannot print the report table: {e}");
+        }
+    }
+
+    /// Writes the summary as an aligned table. Strings from the log (names, states,
+    /// faults) are written with their control characters escaped.
+    pub fn write_table(&self, w: &mut dyn Write) -> std::io::Result<()> {
         let u = self.units();
         let s = &self.session;
-        let row = |k: &str, v: String| println!("  {k:<22} {v}");
-        println!(
+        let row = |w: &mut dyn Write, k: &str, v: String| writeln!(w, "  {k:<22} {v}");
+        writeln!(
+            w,
             "session report: {} on {}, controller {}, {} at {} Hz, seed {}",
             or_unknown(s.scenario.as_ref()),
             or_unknown(s.device.as_ref()),
@@ -742,9 +765,10 @@ impl Report {
             or_unknown(s.mode.as_ref()),
             s.rate_hz.map_or("?".into(), |r| format!("{r}")),
             s.seed.map_or("?".into(), |r| r.to_string()),
-        );
-        row("log", self.log.clone());
+        )?;
+        row(w, "log", escape(&self.log).into_owned())?;
         row(
+            w,
             "simulated",
             format!(
                 "{:.3} s ({} plant steps, {} controller periods)",
@@ -752,14 +776,15 @@ impl Report {
                 self.messages.get("/plant/truth").copied().unwrap_or(0),
                 self.periods
             ),
-        );
+        )?;
         let msgs: Vec<String> = self
             .messages
             .iter()
-            .map(|(k, v)| format!("{k} {v}"))
+            .map(|(k, v)| format!("{} {v}", escape(k)))
             .collect();
-        row("messages", msgs.join(", "));
+        row(w, "messages", msgs.join(", "))?;
         row(
+            w,
             "targets reached",
             format!(
                 "{}/{} (tolerance {:.1} {})",
@@ -768,10 +793,11 @@ impl Report {
                 u.show(self.tolerance),
                 u.unit()
             ),
-        );
+        )?;
         if !self.targets.is_empty() {
             let un = u.unit();
-            println!(
+            writeln!(
+                w,
                 "    {:>3}  {:>18}  {:>9}  {:>13}  {:>12}  {:>12}  result",
                 "#",
                 format!("target ({un})"),
@@ -779,7 +805,7 @@ impl Report {
                 "to reach (s)",
                 format!("min err ({un})"),
                 format!("final ({un})"),
-            );
+            )?;
             for r in &self.targets {
                 let target: Vec<String> = r
                     .target
@@ -793,7 +819,8 @@ impl Report {
                 } else {
                     "unfinished (log ended)"
                 };
-                println!(
+                writeln!(
+                    w,
                     "    {:>3}  {:>18}  {:>9.3}  {:>13}  {:>12.2}  {:>12.2}  {result}",
                     r.movement + 1,
                     format!("({})", target.join(", ")),
@@ -802,10 +829,11 @@ impl Report {
                         .map_or("-".to_string(), |t| format!("{t:.3}")),
                     u.show(r.min_error),
                     u.show(r.final_error),
-                );
+                )?;
             }
         }
         row(
+            w,
             "RMS tracking error",
             match (self.rms_tracking_error, self.max_tracking_error) {
                 (Some(r), Some(m)) => format!(
@@ -818,7 +846,7 @@ impl Report {
                 ),
                 _ => "n/a (no running periods)".to_string(),
             },
-        );
+        )?;
         let bounds = match (s.f_min_n, s.f_max_n) {
             (Some(lo), Some(hi)) => format!("bounds [{lo:.2}, {hi:.2}] N"),
             _ => "bounds unknown".to_string(),
@@ -829,21 +857,23 @@ impl Report {
             None => "not checked".to_string(),
         };
         row(
+            w,
             "commanded tension",
             format!("{bounds}; armed and running periods; {verdict}"),
-        );
+        )?;
         if !self.tensions.is_empty() {
-            println!("    {:>5}  {:>9}  {:>9}", "cable", "min (N)", "peak (N)");
+            writeln!(w, "    {:>5}  {:>9}  {:>9}", "cable", "min (N)", "peak (N)")?;
             for c in &self.tensions {
-                println!("    {:>5}  {:>9.2}  {:>9.2}", c.cable, c.min_n, c.max_n);
+                writeln!(w, "    {:>5}  {:>9.2}  {:>9.2}", c.cable, c.min_n, c.max_n)?;
             }
         }
         let states: Vec<String> = self
             .state_share
             .iter()
-            .map(|(k, v)| format!("{k} {:.1} %", v * 100.0))
+            .map(|(k, v)| format!("{} {:.1} %", escape(k), v * 100.0))
             .collect();
         row(
+            w,
             "time in state",
             format!(
                 "safe-hold {:.2} %, fault {:.2} % ({})",
@@ -851,16 +881,17 @@ impl Report {
                 self.fault_share * 100.0,
                 states.join(", ")
             ),
-        );
+        )?;
         let r = &self.round_trip_us;
         let fmt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.0}"));
         match self.deadline_misses {
             None => {
-                row("round trip", "n/a (lockstep)".to_string());
-                row("deadline misses", "n/a (lockstep)".to_string());
+                row(w, "round trip", "n/a (lockstep)".to_string())?;
+                row(w, "deadline misses", "n/a (lockstep)".to_string())?;
             }
             Some(m) => {
                 row(
+                    w,
                     "round trip",
                     format!(
                         "p50 {} µs, p99 {} µs, max {} µs over {} periods",
@@ -869,23 +900,26 @@ impl Report {
                         fmt(r.max),
                         r.samples
                     ),
-                );
+                )?;
                 row(
+                    w,
                     "deadline misses",
                     format!(
                         "{m} ({:.3} % of plant steps)",
                         self.deadline_miss_share.unwrap_or(0.0) * 100.0
                     ),
-                );
+                )?;
             }
         }
         if self.controller_lost_periods > 0 {
             row(
+                w,
                 "controller lost",
                 format!("{} periods", self.controller_lost_periods),
-            );
+            )?;
         }
         row(
+            w,
             "assistance",
             format!(
                 "mean {:.2} {}, peak {:.2} {}",
@@ -894,11 +928,12 @@ impl Report {
                 self.peak_assistance,
                 u.wrench()
             ),
-        );
+        )?;
         row(
+            w,
             "state changes",
             format!("{} (simulated time)", self.state_changes.len()),
-        );
+        )?;
         for c in &self.state_changes {
             let from = if c.from.is_empty() { "start" } else { &c.from };
             let fault = if c.fault == "none" {
@@ -906,20 +941,27 @@ impl Report {
             } else {
                 format!(" (fault: {})", c.fault)
             };
-            println!("    {:>9.3} s  {from} -> {}{fault}", c.t, c.to);
+            writeln!(
+                w,
+                "    {:>9.3} s  {} -> {}{}",
+                c.t,
+                escape(from),
+                escape(&c.to),
+                escape(&fault)
+            )?;
         }
         for n in &self.notes {
-            println!("  note: {n}");
+            writeln!(w, "  note: {}", escape(n))?;
         }
+        Ok(())
     }
 }
 
 /// Writes `<out>/summary.json`; returns its path.
 pub fn write_summary(report: &Report, out: &Path) -> Result<PathBuf> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::out::output_dir(out)?;
     let p = out.join("summary.json");
-    std::fs::write(&p, serde_json::to_string_pretty(report)?)
-        .with_context(|| format!("cannot write {}", p.display()))?;
+    crate::out::write_file(&p, serde_json::to_string_pretty(report)?.as_bytes())?;
     Ok(p)
 }
 
@@ -1281,7 +1323,7 @@ impl Plot {
 
 /// Draws `<out>/{path,tensions,assistance}.{png,svg}`; returns the files written.
 pub fn write_plots(report: &Report, out: &Path) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::out::output_dir(out)?;
     crate::plot::register_font()?;
     let plots: [(&str, (u32, u32), Plot); 3] = [
         ("path", (800, 800), Plot::Path),
@@ -1291,11 +1333,15 @@ pub fn write_plots(report: &Report, out: &Path) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     for (name, size, plot) in plots {
         let png = out.join(format!("{name}.png"));
-        plot.draw(report, &BitMapBackend::new(&png, size).into_drawing_area())
-            .with_context(|| format!("cannot draw {}", png.display()))?;
+        crate::out::write_with(&png, |tmp| {
+            plot.draw(report, &BitMapBackend::new(tmp, size).into_drawing_area())
+                .with_context(|| format!("cannot draw {}", shown(&png)))
+        })?;
         let svg = out.join(format!("{name}.svg"));
-        plot.draw(report, &SVGBackend::new(&svg, size).into_drawing_area())
-            .with_context(|| format!("cannot draw {}", svg.display()))?;
+        crate::out::write_with(&svg, |tmp| {
+            plot.draw(report, &SVGBackend::new(tmp, size).into_drawing_area())
+                .with_context(|| format!("cannot draw {}", shown(&svg)))
+        })?;
         written.extend([png, svg]);
     }
     Ok(written)
@@ -1497,13 +1543,14 @@ pub fn validate(path: &Path) -> Result<Validation> {
     let mut checked = 0u64;
     let mut steps = 0u64;
     let mut sensors_last = 0u64;
-    let stream = mcap::MessageStream::new(&data)
-        .map_err(|e| anyhow!("{}: not a readable MCAP: {e}", path.display()))?;
-    for m in stream {
+    let mut stream = LogReader::new(&data).map_err(|e| anyhow!("{}: {e}", shown(path)))?;
+    let mut stopped = false;
+    for m in stream.by_ref() {
         let m = match m {
             Ok(m) => m,
             Err(e) => {
                 bad.push(format!("unreadable record after {checked} messages: {e}"));
+                stopped = true;
                 break;
             }
         };
@@ -1623,9 +1670,12 @@ pub fn validate(path: &Path) -> Result<Validation> {
             "{steps} plant steps, but rate × simulated time = {e:.1} (more than one period apart)"
         ));
     }
-    match mcap::Summary::read(&data) {
-        Ok(Some(summary)) => {
-            if let Some(stats) = summary.stats {
+    // The summary section comes after the messages: read when the stream reached the end
+    // (a log that stopped at damage has its violation already).
+    match (stream.has_footer(), stream.statistics()) {
+        _ if stopped => {}
+        (true, stats) => {
+            if let Some(stats) = stats {
                 if stats.message_count != checked {
                     bad.push(format!(
                         "the summary counts {} messages, {checked} were read",
@@ -1642,8 +1692,9 @@ pub fn validate(path: &Path) -> Result<Validation> {
                 }
             }
         }
-        Ok(None) => bad.push("the log has no summary section (it was not closed)".to_string()),
-        Err(e) => bad.push(format!("the summary section does not read: {e}")),
+        (false, _) => {
+            bad.push("the log has no summary section (it was not closed)".to_string());
+        }
     }
     Ok(Validation {
         log: path.display().to_string(),
@@ -1661,42 +1712,48 @@ pub fn validate(path: &Path) -> Result<Validation> {
 }
 
 impl Validation {
-    /// Prints the validation as text.
-    pub fn print(&self) {
-        println!(
+    /// Writes the validation as text (strings from the log escaped).
+    pub fn write(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(
+            w,
             "validation of {}: {} messages read, {}",
-            self.log,
+            escape(&self.log),
             self.checked,
             if self.ok {
                 "no violations".to_string()
             } else {
                 format!("{} VIOLATION(S)", self.violation_count)
             }
-        );
-        println!(
+        )?;
+        writeln!(
+            w,
             "  {:<22} {:>9} {:>14} {:>12} {:>12}",
             "topic", "messages", "schema-checked", "first (s)", "last (s)"
-        );
+        )?;
         let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
         for (k, t) in &self.topics {
-            println!(
-                "  {k:<22} {:>9} {:>14} {:>12} {:>12}",
+            writeln!(
+                w,
+                "  {:<22} {:>9} {:>14} {:>12} {:>12}",
+                escape(k),
                 t.messages,
                 t.schema_checked,
                 f(t.first_s),
                 f(t.last_s)
-            );
+            )?;
         }
-        println!(
+        writeln!(
+            w,
             "  plant steps {} over {:.3} s simulated; rate × time = {}",
             self.steps,
             self.simulated_s,
             self.expected_steps
                 .map_or("unknown (no rate)".to_string(), |e| format!("{e:.1}"))
-        );
+        )?;
         for v in &self.violations {
-            println!("  violation: {v}");
+            writeln!(w, "  violation: {}", escape(v))?;
         }
+        Ok(())
     }
 }
 

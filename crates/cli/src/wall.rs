@@ -4,10 +4,13 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 use cdpr::rig::{WallTrace, wall_trace};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use tension::input::shown;
+
+use crate::out::{outln, write_file, write_with};
 
 /// Draws tensions (top) and forces (bottom) against y for one run.
 fn draw<DB: DrawingBackend>(t: &WallTrace, root: DrawingArea<DB, Shift>, f_max: f64) -> Result<()>
@@ -102,12 +105,12 @@ where
 pub fn run(scenario: &str, out: &Path) -> Result<()> {
     let path = crate::session::resolve_scenario(scenario)?;
     let s = sim::Scenario::load(&path)?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::out::output_dir(out)?;
     crate::plot::register_font()?;
     let mut written: Vec<PathBuf> = Vec::new();
     for scaling in [true, false] {
         let t = wall_trace(&s, scaling).map_err(|e| anyhow!(e))?;
-        println!(
+        outln!(
             "{}: {} periods with a cable at f_max; worst direction error {:.3}°; largest unwanted |Fx| {:.2} N",
             if scaling {
                 "force scaling      "
@@ -123,20 +126,27 @@ pub fn run(scenario: &str, out: &Path) -> Result<()> {
         } else {
             "wall_clamped"
         });
-        std::fs::write(base.with_extension("csv"), t.csv())?;
-        std::fs::write(base.with_extension("json"), serde_json::to_string(&t)?)?;
+        write_file(&base.with_extension("csv"), t.csv().as_bytes())?;
+        write_file(
+            &base.with_extension("json"),
+            serde_json::to_string(&t)?.as_bytes(),
+        )?;
         let png = base.with_extension("png");
-        draw(
-            &t,
-            BitMapBackend::new(&png, (900, 700)).into_drawing_area(),
-            s.device.tension.f_max,
-        )?;
+        write_with(&png, |tmp| {
+            draw(
+                &t,
+                BitMapBackend::new(tmp, (900, 700)).into_drawing_area(),
+                s.device.tension.f_max,
+            )
+        })?;
         let svg = base.with_extension("svg");
-        draw(
-            &t,
-            SVGBackend::new(&svg, (900, 700)).into_drawing_area(),
-            s.device.tension.f_max,
-        )?;
+        write_with(&svg, |tmp| {
+            draw(
+                &t,
+                SVGBackend::new(tmp, (900, 700)).into_drawing_area(),
+                s.device.tension.f_max,
+            )
+        })?;
         written.extend([
             base.with_extension("csv"),
             base.with_extension("json"),
@@ -145,7 +155,7 @@ pub fn run(scenario: &str, out: &Path) -> Result<()> {
         ]);
     }
     for w in written {
-        println!("wrote {}", w.display());
+        outln!("wrote {}", shown(&w));
     }
     Ok(())
 }

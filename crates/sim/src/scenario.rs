@@ -46,7 +46,8 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
-use tension::device::{Device, DeviceError, Model, Workspace};
+use tension::device::{Device, DeviceError, MESSAGE_LINE, Model, Workspace};
+use tension::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
 
 use crate::actuator::TensionSensor;
 use crate::patient::PatientParams;
@@ -55,16 +56,16 @@ use crate::plant::PlantOptions;
 /// Why a scenario file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("{path}: cannot read the scenario file: {source}")]
+    /// The file could not be read: missing, not a regular file, too large, not text.
+    #[error("{source}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// Why (the message names the path).
+        source: InputError,
     },
     /// Malformed TOML, an unknown or missing key, or a value of the wrong type.
-    #[error("{path}: {message}")]
+    #[error("{}: {message}", shown(path))]
     Syntax {
         /// The file.
         path: PathBuf,
@@ -72,7 +73,10 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value is out of range.
-    #[error("{path}: field `{field}` = {value} is out of range; allowed: {allowed}")]
+    #[error(
+        "{}: field `{field}` = {value} is out of range; allowed: {allowed}",
+        shown(path)
+    )]
     Range {
         /// The file.
         path: PathBuf,
@@ -84,7 +88,7 @@ pub enum ScenarioError {
         allowed: String,
     },
     /// The device file named by the scenario could not be loaded.
-    #[error("{path}: field `device`: {source}")]
+    #[error("{}: field `device`: {source}", shown(path))]
     Device {
         /// The scenario file.
         path: PathBuf,
@@ -189,7 +193,7 @@ struct PlantFile {
     viscous_friction_ns_per_m: Option<f64>,
     stiction_velocity_m_s: Option<f64>,
     joint_damping_nms_per_rad: Option<f64>,
-    body_inertia_kgm2: Option<[f64; 3]>,
+    body_inertia_kgm2: Option<Vec<f64>>,
     tension_sensor: Option<SensorFile>,
 }
 
@@ -212,7 +216,7 @@ struct Range {
 impl fmt::Display for Range {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let open = if self.min_open { '(' } else { '[' };
-        write!(f, "{open}{}, {}]", self.min, self.max)?;
+        write!(f, "{open}{}, {}]", Num(self.min), Num(self.max))?;
         if !self.unit.is_empty() {
             write!(f, " {}", self.unit)?;
         }
@@ -262,7 +266,7 @@ impl V<'_> {
         if ok {
             Ok(v)
         } else {
-            Err(self.range(field, v, r))
+            Err(self.range(field, Num(v), r))
         }
     }
 
@@ -340,8 +344,15 @@ impl V<'_> {
             Some(n) => self.int("plant.substeps", n, 1, 10_000)? as u32,
             None => d.substeps,
         };
-        let body_inertia = match p.body_inertia_kgm2 {
-            Some(i) => {
+        let body_inertia = match &p.body_inertia_kgm2 {
+            Some(v) => {
+                let i: [f64; 3] = v.as_slice().try_into().map_err(|_| {
+                    self.range(
+                        "plant.body_inertia_kgm2",
+                        format!("{} numbers", v.len()),
+                        "exactly 3 numbers (kg·m²)",
+                    )
+                })?;
                 for (k, v) in i.iter().enumerate() {
                     self.num(
                         &format!("plant.body_inertia_kgm2[{k}]"),
@@ -414,7 +425,7 @@ impl V<'_> {
             let names: Vec<&str> = model.pose_coords().iter().map(|c| c.name).collect();
             return Err(self.range(
                 field,
-                format!("{v:?}"),
+                excerpt(&format!("{v:?}"), 80),
                 format!("{n} values ({})", names.join(", ")),
             ));
         }
@@ -582,7 +593,7 @@ impl V<'_> {
             }
             other => Err(self.range(
                 "exercise.kind",
-                format!("\"{other}\""),
+                format!("\"{}\"", excerpt(other, 40)),
                 "\"centre_out\" or \"sequence\"",
             )),
         }
@@ -592,18 +603,16 @@ impl V<'_> {
 fn syntax(path: &Path, e: toml::de::Error) -> ScenarioError {
     ScenarioError::Syntax {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
+        message: shorten_lines(e.to_string().trim_end(), MESSAGE_LINE),
     }
 }
 
 impl Scenario {
-    /// Reads and validates a scenario file and the device file it names.
+    /// Reads and validates a scenario file and the device file it names (each a regular
+    /// file of at most [`TOML_LIMIT`] bytes).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = Self::read(path)?;
         let file: ScenarioFile = toml::from_str(&text).map_err(|e| syntax(path, e))?;
         let device_path = path
             .parent()
@@ -614,6 +623,16 @@ impl Scenario {
             source,
         })?;
         Self::build(file, path, device_path, device)
+    }
+
+    /// Reads a scenario file's text (a regular file of at most [`TOML_LIMIT`] bytes).
+    pub fn read(path: &Path) -> Result<String, ScenarioError> {
+        tension::input::read_text(path, TOML_LIMIT, "a scenario file").map_err(|source| {
+            ScenarioError::Read {
+                path: path.to_path_buf(),
+                source,
+            }
+        })
     }
 
     /// Parses scenario text for an already loaded `device` (the `device` key is kept as

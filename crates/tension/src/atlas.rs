@@ -32,14 +32,22 @@ impl Axis {
         }
     }
 
-    /// Values from `lo` to `hi` in steps of `step` (the last one is `hi` when `hi − lo` is a
-    /// multiple of `step` within 1e-9 of a step).
-    pub fn stepped(name: impl Into<String>, lo: f64, hi: f64, step: f64) -> Self {
-        let n = if step > 0.0 && hi > lo {
-            ((hi - lo) / step + 1e-9).floor() as usize + 1
+    /// How many values [`Axis::stepped`] gives for these bounds, as a float: it may be far
+    /// beyond what memory holds (`-x e1:0:120:1e-9` asks for 1.2e11, `…:1e-300` for 1.2e302),
+    /// so callers check it against their ceiling first. ∞ when it overflows.
+    pub fn stepped_len(lo: f64, hi: f64, step: f64) -> f64 {
+        if step > 0.0 && hi > lo {
+            ((hi - lo) / step + 1e-9).floor() + 1.0
         } else {
-            1
-        };
+            1.0
+        }
+    }
+
+    /// Values from `lo` to `hi` in steps of `step` (the last one is `hi` when `hi − lo` is a
+    /// multiple of `step` within 1e-9 of a step). Check [`Axis::stepped_len`] first: the
+    /// values are allocated, and a count beyond `u32::MAX` is cut there.
+    pub fn stepped(name: impl Into<String>, lo: f64, hi: f64, step: f64) -> Self {
+        let n = Self::stepped_len(lo, hi, step).min(f64::from(u32::MAX)) as usize;
         Self {
             name: name.into(),
             values: (0..n).map(|i| lo + step * i as f64).collect(),
@@ -159,6 +167,16 @@ where
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
+
+    #[test]
+    fn stepped_counts_do_not_overflow() {
+        assert_eq!(Axis::stepped_len(0.0, 120.0, 1.0), 121.0);
+        assert_eq!(Axis::stepped("x", 0.0, 120.0, 1.0).values.len(), 121);
+        assert_eq!(Axis::stepped_len(0.0, 120.0, 1e-9), 120_000_000_001.0);
+        assert!(Axis::stepped_len(0.0, 120.0, 1e-300) > 1e300);
+        assert_eq!(Axis::stepped_len(0.0, 1e308, 1e-308), f64::INFINITY);
+        assert_eq!(Axis::stepped_len(1.0, 1.0, 0.5), 1.0);
+    }
 
     #[test]
     fn grid_order_and_cancel() {

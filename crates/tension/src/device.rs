@@ -16,19 +16,21 @@ use cdpr_core::wrist::{Wrist, WristParams};
 use cdpr_core::{CableRobot, Kinematics, ModelError};
 use serde::{Deserialize, Serialize};
 
+use crate::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
+
 /// Why a device file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum DeviceError {
-    /// The file could not be read.
-    #[error("{path}: cannot read the device file: {source}")]
+    /// The file could not be read: missing, not a regular file, too large, not text.
+    #[error("{source}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// Why (the message names the path).
+        source: InputError,
     },
     /// The TOML is malformed, a key is unknown or missing, or a value has the wrong type.
-    #[error("{path}: {message}")]
+    #[error("{}: {message}", shown(path))]
     Syntax {
         /// The file.
         path: PathBuf,
@@ -36,7 +38,10 @@ pub enum DeviceError {
         message: String,
     },
     /// A value is outside its allowed range.
-    #[error("{path}: field `{field}` = {value} is out of range; allowed: {allowed}")]
+    #[error(
+        "{}: field `{field}` = {value} is out of range; allowed: {allowed}",
+        shown(path)
+    )]
     Range {
         /// The file.
         path: PathBuf,
@@ -48,7 +53,7 @@ pub enum DeviceError {
         allowed: String,
     },
     /// The values are each in range but together describe an unusable device.
-    #[error("{path}: {message}")]
+    #[error("{}: {message}", shown(path))]
     Geometry {
         /// The file.
         path: PathBuf,
@@ -240,7 +245,7 @@ fn dyn_of<const N: usize, const M: usize, R: CableRobot<N, M>>(
 }
 
 /// One coordinate of a family's pose or wrench: its name, SI unit and CLI unit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coord {
     /// Name without unit (`x`, `alpha`, `tx`).
     pub name: &'static str,
@@ -250,6 +255,8 @@ pub struct Coord {
     pub unit: &'static str,
     /// Whether the coordinate may be left out (it is then 0).
     pub optional: bool,
+    /// Largest magnitude accepted, in CLI units (∞: any finite value).
+    pub limit: f64,
 }
 
 const fn c(name: &'static str, angle: bool, unit: &'static str, optional: bool) -> Coord {
@@ -258,10 +265,20 @@ const fn c(name: &'static str, angle: bool, unit: &'static str, optional: bool) 
         angle,
         unit,
         optional,
+        limit: f64::INFINITY,
     }
 }
 
-const PLANAR_POSE: [Coord; 2] = [c("x", false, "m", false), c("y", false, "m", false)];
+/// A planar position: within the frame's coordinate range (the exits' range, 100 m), so
+/// that cable lengths and their squares stay far from overflow.
+const fn planar(name: &'static str) -> Coord {
+    Coord {
+        limit: cdpr_core::planar::MAX_COORD,
+        ..c(name, false, "m", false)
+    }
+}
+
+const PLANAR_POSE: [Coord; 2] = [planar("x"), planar("y")];
 const SHAO_POSE: [Coord; 3] = [
     c("alpha", true, "rad", false),
     c("beta", true, "rad", false),
@@ -279,7 +296,10 @@ const SHAO_WRENCH: [Coord; 3] = [
 ];
 const WRIST_WRENCH: [Coord; 2] = [c("tx", false, "N·m", false), c("ty", false, "N·m", false)];
 
-/// Why a pose or wrench string was rejected.
+/// Longest excerpt of an input quoted in a [`VectorParseError`] (characters).
+const QUOTE: usize = 80;
+
+/// Why a pose or wrench string was rejected. Inputs are quoted as short, escaped excerpts.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum VectorParseError {
     /// A value is not a number.
@@ -287,9 +307,9 @@ pub enum VectorParseError {
     NotANumber {
         /// pose or wrench.
         what: &'static str,
-        /// The whole input.
+        /// The whole input (an excerpt).
         input: String,
-        /// The offending token.
+        /// The offending token (an excerpt).
         text: String,
     },
     /// A value is NaN or infinite.
@@ -299,15 +319,39 @@ pub enum VectorParseError {
         what: &'static str,
         /// Coordinate name.
         name: String,
-        /// The offending token.
+        /// The offending token (an excerpt).
         text: String,
+    },
+    /// A value is finite but beyond the coordinate's range.
+    #[error("{what} coordinate `{name}` = {value} {unit} is out of range; allowed: [{}, {}] {unit}", Num(-*.limit), Num(*.limit))]
+    Range {
+        /// pose or wrench.
+        what: &'static str,
+        /// Coordinate name.
+        name: &'static str,
+        /// The value, in CLI units.
+        value: Num,
+        /// The largest magnitude allowed, in CLI units.
+        limit: f64,
+        /// The CLI unit.
+        unit: &'static str,
+    },
+    /// A field between separators is empty (`10,,5`).
+    #[error("{what} `{input}`: value {position} is empty; give one number per field")]
+    Empty {
+        /// pose or wrench.
+        what: &'static str,
+        /// The whole input (an excerpt).
+        input: String,
+        /// Which field (from 1).
+        position: usize,
     },
     /// Wrong number of values.
     #[error("{what} `{input}` has {got} values; this device needs {expected}: {names}")]
     Count {
         /// pose or wrench.
         what: &'static str,
-        /// The whole input.
+        /// The whole input (an excerpt).
         input: String,
         /// Number of values given.
         got: usize,
@@ -321,7 +365,7 @@ pub enum VectorParseError {
     UnknownKey {
         /// pose or wrench.
         what: &'static str,
-        /// The offending key.
+        /// The offending key (an excerpt).
         key: String,
         /// The allowed keys.
         allowed: String,
@@ -331,7 +375,7 @@ pub enum VectorParseError {
     Keys {
         /// pose or wrench.
         what: &'static str,
-        /// The whole input.
+        /// The whole input (an excerpt).
         input: String,
         /// What is wrong.
         problem: String,
@@ -367,31 +411,51 @@ fn key_unit(u: &str) -> &str {
 
 /// Parses `"a,b[,c]"` (CLI units: m, N, N·m, and degrees for angles) or
 /// `"name_unit=value,..."` into SI values.
+///
+/// Fields are separated by `,` or `;` (an empty field is an error), or, when neither
+/// appears, by white space.
 pub fn parse_vector(
     what: &'static str,
     coords: &[Coord],
     input: &str,
 ) -> Result<Vec<f64>, VectorParseError> {
-    let tokens: Vec<&str> = input
-        .split([',', ' ', ';'])
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
-        .collect();
-    let number = |name: &str, t: &str| -> Result<f64, VectorParseError> {
+    let quoted = || excerpt(input, QUOTE);
+    let tokens: Vec<&str> = if input.contains([',', ';']) {
+        input.split([',', ';']).map(str::trim).collect()
+    } else {
+        input.split_whitespace().collect()
+    };
+    if let Some(k) = tokens.iter().position(|t| t.is_empty()) {
+        return Err(VectorParseError::Empty {
+            what,
+            input: quoted(),
+            position: k + 1,
+        });
+    }
+    // `v` in CLI units; the range is checked in those units too.
+    let number = |c: &Coord, name: &str, t: &str| -> Result<f64, VectorParseError> {
         let v: f64 = t.parse().map_err(|_| VectorParseError::NotANumber {
             what,
-            input: input.to_string(),
-            text: t.to_string(),
+            input: quoted(),
+            text: excerpt(t, QUOTE),
         })?;
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(VectorParseError::NotFinite {
+        if !v.is_finite() {
+            return Err(VectorParseError::NotFinite {
                 what,
-                name: name.to_string(),
-                text: t.to_string(),
-            })
+                name: excerpt(name, QUOTE),
+                text: excerpt(t, QUOTE),
+            });
         }
+        if v.abs() > c.limit {
+            return Err(VectorParseError::Range {
+                what,
+                name: c.name,
+                value: Num(v),
+                limit: c.limit,
+                unit: cli_unit(c),
+            });
+        }
+        Ok(v)
     };
     let required = coords.iter().filter(|c| !c.optional).count();
     let keyed = tokens.iter().any(|t| t.contains('='));
@@ -400,7 +464,7 @@ pub fn parse_vector(
         if tokens.len() < required || tokens.len() > coords.len() {
             return Err(VectorParseError::Count {
                 what,
-                input: input.to_string(),
+                input: quoted(),
                 got: tokens.len(),
                 expected: if required == coords.len() {
                     required.to_string()
@@ -415,7 +479,7 @@ pub fn parse_vector(
             });
         }
         for ((t, c), o) in tokens.iter().zip(coords).zip(out.iter_mut()) {
-            let v = number(c.name, t)?;
+            let v = number(c, c.name, t)?;
             *o = if c.angle { v.to_radians() } else { v };
         }
         return Ok(out);
@@ -425,8 +489,11 @@ pub fn parse_vector(
         let Some((k, v)) = t.split_once('=') else {
             return Err(VectorParseError::Keys {
                 what,
-                input: input.to_string(),
-                problem: format!("`{t}` has no `=`; use all `key=value` or all plain numbers"),
+                input: quoted(),
+                problem: format!(
+                    "`{}` has no `=`; use all `key=value` or all plain numbers",
+                    excerpt(t, QUOTE)
+                ),
             });
         };
         let k = k.trim();
@@ -448,25 +515,25 @@ pub fn parse_vector(
         let Some((i, deg)) = found else {
             return Err(VectorParseError::UnknownKey {
                 what,
-                key: k.to_string(),
+                key: excerpt(k, QUOTE),
                 allowed: key_names(coords),
             });
         };
         if seen[i] {
             return Err(VectorParseError::Keys {
                 what,
-                input: input.to_string(),
+                input: quoted(),
                 problem: format!("`{k}` is given twice"),
             });
         }
         seen[i] = true;
-        let x = number(k, v.trim())?;
+        let x = number(&coords[i], k, v.trim())?;
         out[i] = if deg { x.to_radians() } else { x };
     }
     if let Some(c) = coords.iter().zip(&seen).find(|(c, s)| !c.optional && !**s) {
         return Err(VectorParseError::Keys {
             what,
-            input: input.to_string(),
+            input: quoted(),
             problem: format!(
                 "`{}` is missing (allowed keys: {})",
                 c.0.name,
@@ -544,14 +611,21 @@ impl Model {
     }
 }
 
+/// Longest line of a parser's message quoted in an error (characters).
+pub const MESSAGE_LINE: usize = 160;
+
 impl Device {
-    /// Reads and validates a device file.
+    /// Reads and validates a device file (a regular file of at most
+    /// [`TOML_LIMIT`](crate::input::TOML_LIMIT) bytes).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, DeviceError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| DeviceError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text =
+            crate::input::read_text(path, TOML_LIMIT, "a device file").map_err(|source| {
+                DeviceError::Read {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
         let mut d = Self::parse(&text, path)?;
         d.source = Some(path.to_path_buf());
         Ok(d)
@@ -561,20 +635,22 @@ impl Device {
     pub fn parse(text: &str, path: &Path) -> Result<Self, DeviceError> {
         let syntax = |e: toml::de::Error| DeviceError::Syntax {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
+            message: shorten_lines(e.to_string().trim_end(), MESSAGE_LINE),
         };
         let head: Head = toml::from_str(text).map_err(syntax)?;
         let v = Validator { path };
-        match head.family.as_str() {
+        let d = match head.family.as_str() {
             "planar" => v.planar(toml::from_str(text).map_err(syntax)?),
             "shao" => v.shao(toml::from_str(text).map_err(syntax)?),
             "wrist" => v.wrist(toml::from_str(text).map_err(syntax)?),
             other => Err(v.range(
                 "family",
-                format!("\"{other}\""),
+                format!("\"{}\"", excerpt(other, 40)),
                 "\"planar\", \"shao\" or \"wrist\"",
             )),
-        }
+        }?;
+        v.controllable(&d)?;
+        Ok(d)
     }
 }
 
@@ -666,8 +742,8 @@ struct PlanarGeometry {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PlanarWs {
-    x_m: [f64; 2],
-    y_m: [f64; 2],
+    x_m: Vec<f64>,
+    y_m: Vec<f64>,
 }
 
 #[derive(Deserialize)]
@@ -701,14 +777,14 @@ struct WristGeometry {
     hb_m: f64,
     load_mass_kg: f64,
     load_com_m: f64,
-    gravity_dir: [f64; 3],
+    gravity_dir: Vec<f64>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct WristWs {
-    theta_x_deg: [f64; 2],
-    theta_y_deg: [f64; 2],
+    theta_x_deg: Vec<f64>,
+    theta_y_deg: Vec<f64>,
 }
 
 struct Validator<'a> {
@@ -726,7 +802,7 @@ struct Range {
 impl fmt::Display for Range {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let open = if self.min_open { '(' } else { '[' };
-        write!(f, "{open}{}, {}]", self.min, self.max)
+        write!(f, "{open}{}, {}]", Num(self.min), Num(self.max))
     }
 }
 
@@ -773,21 +849,67 @@ impl Validator<'_> {
         if ok {
             Ok(v)
         } else {
-            Err(self.range(field, v, r))
+            Err(self.range(field, Num(v), r))
         }
     }
 
-    fn interval(&self, field: &str, v: [f64; 2], r: Range) -> Result<[f64; 2], DeviceError> {
+    /// Exactly `N` numbers (a longer or shorter array is an error, never truncated).
+    fn array<const N: usize>(&self, field: &str, v: &[f64]) -> Result<[f64; N], DeviceError> {
+        <[f64; N]>::try_from(v).map_err(|_| {
+            let shown: Vec<String> = v.iter().take(4).map(|x| Num(*x).to_string()).collect();
+            let more = if v.len() > 4 { ", …" } else { "" };
+            self.range(
+                field,
+                format!("[{}{more}] ({} numbers)", shown.join(", "), v.len()),
+                format!("exactly {N} numbers"),
+            )
+        })
+    }
+
+    fn interval(&self, field: &str, v: &[f64], r: Range) -> Result<[f64; 2], DeviceError> {
+        let v: [f64; 2] = self.array(field, v)?;
         self.num(&format!("{field}[0]"), v[0], r)?;
         self.num(&format!("{field}[1]"), v[1], r)?;
         if v[0] >= v[1] {
             return Err(self.range(
                 field,
-                format!("[{}, {}]", v[0], v[1]),
+                format!("[{}, {}]", Num(v[0]), Num(v[1])),
                 "[lo, hi] with lo < hi",
             ));
         }
         Ok(v)
+    }
+
+    /// Refuses a device whose cables cannot exert every wrench anywhere in its workspace:
+    /// W rank-deficient (σmin(W) ≤ 1e-9 σmax(W)) at every pose of a 5 × 5 grid of it
+    /// (Shao with e1 = e3 = e4 = 0 puts every cable in one plane through the joint).
+    fn controllable(&self, d: &Device) -> Result<(), DeviceError> {
+        const GRID: usize = 5;
+        const RANK_TOL: f64 = 1e-9;
+        let poses = d.workspace.grid(GRID);
+        let mut best: Option<f64> = None;
+        for q in &poses {
+            let Ok(k) = d.model.kinematics(q) else {
+                continue;
+            };
+            let (n, m) = (k.structure.len(), k.lengths.len());
+            let w = nalgebra::DMatrix::from_fn(n, m, |i, j| k.structure[i][j]);
+            let sv = w.singular_values();
+            let (lo, hi) = (sv.min(), sv.max());
+            let ratio = if hi > 0.0 { lo / hi } else { 0.0 };
+            best = Some(best.map_or(ratio, |b: f64| b.max(ratio)));
+        }
+        match best {
+            Some(r) if !(r > RANK_TOL) => Err(self.geometry(format!(
+                "the cables cannot exert every {} wrench: the structure matrix W is rank-deficient \
+                 (smallest singular value {} of the largest) at every one of the {} poses of a \
+                 {GRID} × {GRID} grid of the workspace; check the geometry",
+                d.model.family(),
+                Num(r),
+                poses.len()
+            ))),
+            _ => Ok(()),
+        }
     }
 
     fn model(&self, e: ModelError) -> DeviceError {
@@ -802,7 +924,16 @@ impl Validator<'_> {
         slider: Option<&SliderDriveFile>,
     ) -> Result<(TensionBounds, Winch, Cable, Option<SliderDrive>), DeviceError> {
         let f_min = self.num("tension.f_min_n", tension.f_min_n, closed(0.0, 1e5))?;
-        let f_max = self.num("tension.f_max_n", tension.f_max_n, closed(f_min, 1e5))?;
+        // f_max = f_min would leave no tension to distribute: every cable pinned at one value.
+        let f_max = self.num(
+            "tension.f_max_n",
+            tension.f_max_n,
+            Range {
+                min: f_min,
+                max: 1e5,
+                min_open: true,
+            },
+        )?;
         let ppr = u32::try_from(winch.encoder_ppr)
             .ok()
             .filter(|p| (1..=1 << 24).contains(p))
@@ -929,8 +1060,8 @@ impl Validator<'_> {
             n => return Err(self.range("geometry.exits", format!("{n} exits"), "3 or 4 exits")),
         };
         let ws = Workspace::Planar {
-            x: self.interval("workspace.x_m", f.workspace.x_m, coord)?,
-            y: self.interval("workspace.y_m", f.workspace.y_m, coord)?,
+            x: self.interval("workspace.x_m", &f.workspace.x_m, coord)?,
+            y: self.interval("workspace.y_m", &f.workspace.y_m, coord)?,
         };
         Ok(Device {
             name: f.name,
@@ -1015,10 +1146,11 @@ impl Validator<'_> {
         let (tension, winch, cable, _) = self.common(&f.tension, &f.winch, &f.cable, None)?;
         let g = &f.geometry;
         let len = positive(1.0);
-        for (i, v) in g.gravity_dir.iter().enumerate() {
+        let gravity_dir: [f64; 3] = self.array("geometry.gravity_dir", &g.gravity_dir)?;
+        for (i, v) in gravity_dir.iter().enumerate() {
             self.num(&format!("geometry.gravity_dir[{i}]"), *v, closed(-1e6, 1e6))?;
         }
-        if g.gravity_dir.iter().all(|v| *v == 0.0) {
+        if gravity_dir.iter().all(|v| *v == 0.0) {
             return Err(self.range("geometry.gravity_dir", "[0, 0, 0]", "any non-zero vector"));
         }
         let params = WristParams {
@@ -1028,16 +1160,16 @@ impl Validator<'_> {
             hb: self.num("geometry.hb_m", g.hb_m, closed(0.0, 1.0))?,
             load_mass: self.num("geometry.load_mass_kg", g.load_mass_kg, closed(0.0, 20.0))?,
             load_com: self.num("geometry.load_com_m", g.load_com_m, closed(0.0, 1.0))?,
-            gravity_dir: g.gravity_dir,
+            gravity_dir,
         };
         let model = Model::Wrist(Wrist::new(params).map_err(|e| self.model(e))?);
         let ang = closed(-90.0, 90.0);
         let ws = Workspace::Wrist {
             theta_x: self
-                .interval("workspace.theta_x_deg", f.workspace.theta_x_deg, ang)?
+                .interval("workspace.theta_x_deg", &f.workspace.theta_x_deg, ang)?
                 .map(f64::to_radians),
             theta_y: self
-                .interval("workspace.theta_y_deg", f.workspace.theta_y_deg, ang)?
+                .interval("workspace.theta_y_deg", &f.workspace.theta_y_deg, ang)?
                 .map(f64::to_radians),
         };
         Ok(Device {

@@ -14,6 +14,7 @@ use cdpr_core::{CableRobot, ModelError};
 use nalgebra::{SMatrix, SVector};
 
 use crate::device::Model;
+use crate::input::Num;
 use crate::reference::{Outcome, Problem, ReferenceError, ReferenceSolver};
 
 /// A tension method.
@@ -109,6 +110,20 @@ fn scaled_norm<const N: usize>(v: &SVector<f64, N>) -> f64 {
     }
 }
 
+/// An upper bound of `‖W f‖∞` over every `f` within `bounds`: `Σ_j ‖W_j‖∞ ·
+/// max(|f_min,j|, |f_max,j|)` (∞ without upper bounds). No wrench larger than this in any
+/// component is feasible.
+pub fn reach<const N: usize, const M: usize>(
+    structure: &SMatrix<f64, N, M>,
+    bounds: &Bounds<M>,
+) -> f64 {
+    structure
+        .column_iter()
+        .zip(bounds.min.iter().zip(bounds.max.iter()))
+        .map(|(col, (lo, hi))| col.amax() * lo.abs().max(hi.abs()))
+        .sum()
+}
+
 /// Errors that are not "outside the workspace".
 #[derive(Debug, thiserror::Error)]
 pub enum DispatchError {
@@ -171,7 +186,51 @@ impl Dispatcher {
     }
 
     /// Solves for W and w directly.
+    ///
+    /// A wrench beyond what the cables can exert at all (`‖w‖∞ > reach`, see [`reach`]) is
+    /// infeasible without a solve. With force scaling, such a wrench is first shrunk to
+    /// `‖w‖∞ = reach` (same direction) and the factor found for it scaled back: the solvers
+    /// then see data of the device's own size. (Clarabel, given `w = 1e9 N`, stops at its
+    /// relative tolerance with s = 2.9e-9 where the exact factor is 9.67e-8.)
     pub fn solve_structure<const N: usize, const M: usize>(
+        &mut self,
+        structure: &SMatrix<f64, N, M>,
+        wrench: &SVector<f64, N>,
+        bounds: &Bounds<M>,
+        method: Method,
+        scaling: Scaling,
+    ) -> Result<Report, DispatchError> {
+        let size = wrench.amax();
+        let most = reach(structure, bounds);
+        if size.is_finite() && most.is_finite() && size > most {
+            if scaling == Scaling::Off {
+                return Ok(Report::infeasible(
+                    method,
+                    format!(
+                        "the wrench ({} in its largest component) exceeds what the cables can exert at this pose (at most {}: Σ |W column| · max(|f_min|, |f_max|))",
+                        Num(size),
+                        Num(most)
+                    ),
+                ));
+            }
+            if most > 0.0 {
+                let k = most / size;
+                let shrunk = wrench * k;
+                let mut r =
+                    self.solve_structure_as_given(structure, &shrunk, bounds, method, scaling)?;
+                if r.feasible {
+                    r.scale *= k;
+                    r.residual = scaled_norm(
+                        &(structure * SVector::from_column_slice(&r.tensions) - wrench * r.scale),
+                    );
+                }
+                return Ok(r);
+            }
+        }
+        self.solve_structure_as_given(structure, wrench, bounds, method, scaling)
+    }
+
+    fn solve_structure_as_given<const N: usize, const M: usize>(
         &mut self,
         structure: &SMatrix<f64, N, M>,
         wrench: &SVector<f64, N>,
@@ -369,6 +428,72 @@ mod tests {
         assert_eq!(
             scaled_norm(&SVector::<f64, 2>::new(f64::INFINITY, 1.0)),
             f64::INFINITY
+        );
+    }
+
+    /// A 1e9 N wrench: the exact force-scaling factor is the largest force along it
+    /// (96.7 N at Sophia-4's centre, from a 150 N wrench the solvers handle easily) over
+    /// 1e9. Clarabel on the unscaled LP said 2.9e-9.
+    #[test]
+    fn force_scaling_of_a_huge_wrench_is_exact() {
+        let d = device("sophia4");
+        let k = d.model.kinematics(&[0.0, 0.0]).unwrap();
+        let w = SMatrix::<f64, 2, 4>::from_fn(|i, j| k.structure[i][j]);
+        let (lo, hi) = (d.tension.f_min, d.tension.f_max);
+        let mut lp = ReferenceSolver::new(2, 4, Problem::MaxScale, true).unwrap();
+        let scale = |lp: &mut ReferenceSolver, fx: f64| {
+            lp.solve(&w, &[fx, 0.0], &[lo; 4], &[hi; 4])
+                .unwrap()
+                .solution()
+                .unwrap()
+                .scale
+        };
+        let largest = scale(&mut lp, 150.0) * 150.0;
+        assert!((96.0..97.5).contains(&largest), "{largest}");
+        for fx in [1e9, 1e15, 1e300] {
+            let s = scale(&mut lp, fx);
+            assert!(
+                ((s * fx - largest) / largest).abs() < 1e-7,
+                "{fx:e}: s = {s:e}, exact {:e}",
+                largest / fx
+            );
+        }
+        // Through the dispatcher, every method agrees.
+        for method in Method::ALL {
+            let r = Dispatcher::new()
+                .solve_model(
+                    &d.model,
+                    &[0.0, 0.0],
+                    Some(&[1e9, 0.0]),
+                    lo,
+                    hi,
+                    method,
+                    Scaling::Largest,
+                )
+                .unwrap();
+            assert!(
+                ((r.scale * 1e9 - largest) / largest).abs() < 1e-7,
+                "{method}: {r:?}"
+            );
+        }
+        // Beyond the cables' reach, unscaled: infeasible, with the reason.
+        let r = Dispatcher::new()
+            .solve_model(
+                &d.model,
+                &[0.0, 0.0],
+                Some(&[1e308, 0.0]),
+                lo,
+                hi,
+                Method::MinNorm,
+                Scaling::Off,
+            )
+            .unwrap();
+        assert!(!r.feasible);
+        assert!(
+            r.reason
+                .as_deref()
+                .is_some_and(|w| w.contains("exceeds what the cables can exert")),
+            "{r:?}"
         );
     }
 

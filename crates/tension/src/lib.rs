@@ -4,12 +4,13 @@
 //! workspaces, force indices, design atlases and optimisation.
 //!
 //! May depend on: `cdpr-core`, `nalgebra`, `clarabel`, `rayon` (atlases),
-//! `serde`/`toml`/`serde_json` and `thiserror` (library errors). It never depends on the controller, the simulator or the CLI.
+//! `serde`/`toml`/`serde_json`, `thiserror` (library errors) and `libc` (for `O_NONBLOCK`). It never depends on the controller, the simulator or the CLI.
 
 pub mod atlas;
 pub mod device;
 pub mod dispatch;
 pub mod indices;
+pub mod input;
 pub mod optimize;
 pub mod reference;
 pub mod workspace;

@@ -7,7 +7,8 @@
 //!   `min ½‖f‖²` s.t. `W f = w`, `f_min ≤ f`, and (if built with `upper`) `f ≤ f_max`;
 //! * [`Problem::MinSum`]: the LP `min Σ f` under the same constraints (Shao et al., eq 14);
 //! * [`Problem::MaxScale`]: the LP `max s` s.t. `W f = s w`, the bounds and `0 ≤ s ≤ 1`
-//!   (the force-scaling factor of the Sophia paper, figs 7–8).
+//!   (the force-scaling factor of the Sophia paper, figs 7–8), solved for `σ = s‖w‖∞` so
+//!   that a wrench of any size gives data of the device's size.
 //!
 //! A [`ReferenceSolver`] is built once per problem shape (n, m, problem, with or without
 //! upper bound); each [`ReferenceSolver::solve`] only overwrites the data in place
@@ -331,10 +332,30 @@ impl ReferenceSolver {
             }
         }
         let scaled = self.problem == Problem::MaxScale;
+        // MaxScale is solved for σ = s·c, c = ‖w‖∞ (N or N·m): the s column is −w/c and
+        // σ ≤ min(c, 2·reach), reach = Σ_j ‖W_j‖∞·max(|f_min,j|, |f_max,j|) ≥ ‖W f‖∞. So
+        // every entry is of the device's size whatever the wrench's. Unscaled, a 1e9 N
+        // wrench made the column 1e9 times the rest, and Clarabel's relative tolerances
+        // accepted s = 2.9e-9 (gap 2.6e-11 < 1e-10) where the optimum is 9.67e-8.
+        let c = wrench.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+        let c = if c > 0.0 { c } else { 1.0 };
         if scaled {
             let start = m * stride;
             for (v, wi) in self.a_nz.iter_mut().skip(start).take(n).zip(wrench) {
-                *v = -wi;
+                *v = -wi / c;
+            }
+            let reach: f64 = if self.upper {
+                (0..m)
+                    .map(|j| {
+                        let col = (0..n).fold(0.0_f64, |a, i| a.max(structure[(i, j)].abs()));
+                        col * f_min[j].abs().max(f_max[j].abs())
+                    })
+                    .sum()
+            } else {
+                f64::INFINITY
+            };
+            if let Some(v) = self.b.last_mut() {
+                *v = c.min(2.0 * reach);
             }
         }
         // b: [w (or 0 when scaled); −f_min; f_max; 0; 1].
@@ -383,7 +404,7 @@ impl ReferenceSolver {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
                 let tensions: Vec<f64> = sol.x.iter().take(m).copied().collect();
                 let scale = if scaled {
-                    sol.x.get(m).copied().unwrap_or(1.0)
+                    sol.x.get(m).copied().unwrap_or(c) / c
                 } else {
                     1.0
                 };

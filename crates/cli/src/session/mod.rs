@@ -19,6 +19,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use sim::scenario::Scenario;
 use tension::device::Device;
+use tension::input::Num;
 
 /// How the plant keeps time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -80,8 +81,8 @@ pub struct RoleArgs {
     /// Realtime (wall clock) or lockstep (deterministic, as fast as possible).
     #[arg(long, value_enum, default_value_t = Mode::Realtime)]
     pub mode: Mode,
-    /// Simulated duration (s); default: the scenario's.
-    #[arg(long, allow_hyphen_values = true)]
+    /// Simulated duration (s), up to 86400; default: the scenario's.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_duration)]
     pub duration: Option<f64>,
     /// Seed of every random process; default: the scenario's.
     #[arg(long)]
@@ -89,9 +90,9 @@ pub struct RoleArgs {
     /// Control periods per HMI period.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..=10_000))]
     pub hmi_div: u64,
-    /// How long a silent peer is tolerated before the safe state (s); default 2 s in
-    /// realtime, 30 s in lockstep (where a busy machine only slows a run down).
-    #[arg(long)]
+    /// How long a silent peer is tolerated before the safe state (s), up to 3600; default
+    /// 2 s in realtime, 30 s in lockstep (where a busy machine only slows a run down).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_peer_timeout)]
     pub peer_timeout: Option<f64>,
     /// Fault injection, for the reliability tests only (docs/RELIABILITY.md); hidden from
     /// `--help`. `KIND@T[:N]` from simulated time `T` (s) on: plant `nan-tension`,
@@ -174,10 +175,11 @@ pub fn parse_injection(s: &str) -> Result<Injection, String> {
     };
     let at: f64 = at
         .parse()
-        .map_err(|_| format!("`{at}` is not a time in s"))?;
+        .map_err(|_| format!("`{}` is not a time in s", tension::input::excerpt(at, 40)))?;
     if !(at.is_finite() && (0.0..=86_400.0).contains(&at)) {
         return Err(format!(
-            "injection time {at} s is out of range; allowed: [0, 86400] s"
+            "injection time {} s is out of range; allowed: [0, 86400] s",
+            Num(at)
         ));
     }
     let amount = match (amount, kind) {
@@ -214,20 +216,59 @@ impl RoleArgs {
 }
 
 fn parse_rate(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("`{}` is not a number", tension::input::excerpt(s, 40)))?;
     if (100.0..=10_000.0).contains(&v) {
         Ok(v)
     } else {
         Err(format!(
-            "rate {v} Hz is out of range; allowed: [100, 10000] Hz"
+            "rate {} Hz is out of range; allowed: [100, 10000] Hz",
+            Num(v)
         ))
     }
+}
+
+/// A time in seconds in `(0, max]` for `flag` (NaN, ∞ and absurd values are refused: they
+/// would reach `Duration::from_secs_f64`, which panics on them).
+pub fn parse_seconds(flag: &str, s: &str, max: f64) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| {
+        format!(
+            "{flag} `{}` is not a number of seconds",
+            tension::input::excerpt(s, 40)
+        )
+    })?;
+    if v.is_finite() && v > 0.0 && v <= max {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{flag} {} s is out of range; allowed: (0, {}] s",
+            Num(v),
+            Num(max)
+        ))
+    }
+}
+
+/// `--duration`: (0, 86400] s.
+pub fn parse_duration(s: &str) -> Result<f64, String> {
+    parse_seconds("--duration", s, 86_400.0)
+}
+
+/// `--peer-timeout`: (0, 3600] s.
+pub fn parse_peer_timeout(s: &str) -> Result<f64, String> {
+    parse_seconds("--peer-timeout", s, 3600.0)
+}
+
+/// The logger's `--idle-timeout`: (0, 86400] s.
+pub fn parse_idle_timeout(s: &str) -> Result<f64, String> {
+    parse_seconds("--idle-timeout", s, 86_400.0)
 }
 
 /// Resolves a scenario name or path.
 pub fn resolve_scenario(name: &str) -> Result<PathBuf> {
     let direct = PathBuf::from(name);
-    if direct.is_file() {
+    if direct.exists() {
+        // A path that exists is used as given; a FIFO or a device is refused when read.
         return Ok(direct);
     }
     let file = if name.ends_with(".toml") {
@@ -242,7 +283,10 @@ pub fn resolve_scenario(name: &str) -> Result<PathBuf> {
             return Ok(p);
         }
     }
-    bail!("no scenario `{name}`: give a path to a .toml file or the name of one in scenarios/")
+    bail!(
+        "no scenario `{}`: give a path to a .toml file or the name of one in scenarios/",
+        tension::input::excerpt(name, 80)
+    )
 }
 
 fn scenario_dir() -> PathBuf {
@@ -292,8 +336,7 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
     let mut s = match &device {
         None => Scenario::load(&path)?,
         Some(dev) => {
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
+            let text = Scenario::read(&path)?;
             Scenario::parse(&text, &path, Device::load(dev)?)?
         }
     };
@@ -303,7 +346,10 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
     }
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0 && d <= 86_400.0) {
-            bail!("--duration {d} s is out of range; allowed: (0, 86400] s");
+            bail!(
+                "--duration {} s is out of range; allowed: (0, 86400] s",
+                Num(d)
+            );
         }
         s.duration = d;
     }

@@ -21,10 +21,10 @@ pub struct SessionArgs {
     #[command(flatten)]
     pub role: RoleArgs,
     /// Deterministic, as fast as possible (same as `--mode lockstep`).
-    #[arg(long, conflicts_with_all = ["realtime"])]
+    #[arg(long, conflicts_with_all = ["realtime", "mode"])]
     pub lockstep: bool,
     /// On the wall clock at the control rate (the default; same as `--mode realtime`).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "mode")]
     pub realtime: bool,
     /// Output folder; default `runs/<UTC timestamp>/`. The log is `<out>/session.mcap`.
     #[arg(long, short = 'o')]
