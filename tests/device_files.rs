@@ -116,7 +116,7 @@ fn malformed_files_give_their_expected_errors() {
         "sophia4.toml",
         "f_max_n = 87.0",
         "f_max_n = 2.0",
-        &["tension.f_max_n", "2", "[5, 100000]"],
+        &["tension.f_max_n", "2", "(5, 100000]"],
     );
     expect_error(
         "sophia4.toml",
@@ -219,4 +219,67 @@ fn unreadable_file_is_named() {
     let err = Device::load("devices/does-not-exist.toml").unwrap_err();
     assert!(matches!(err, DeviceError::Read { .. }));
     assert!(err.to_string().contains("does-not-exist.toml"));
+}
+
+/// Inputs that are not what they claim: arrays of the wrong length (an error, never cut to
+/// size), tensions pinned at one value, a geometry whose cables cannot exert every wrench,
+/// huge numbers (named in exponent form), and files that are not regular files.
+#[test]
+fn half_read_degenerate_and_special_inputs_are_refused() {
+    expect_error(
+        "sophia4.toml",
+        "x_m = [-0.25, 0.25]",
+        "x_m = [-0.25, 0.25, 0.5]",
+        &["workspace.x_m", "3 numbers", "exactly 2 numbers"],
+    );
+    expect_error(
+        "wrist-cdwp.toml",
+        "theta_x_deg = [-70.0, 70.0]",
+        "theta_x_deg = [-70.0]",
+        &["workspace.theta_x_deg", "1 numbers", "exactly 2 numbers"],
+    );
+    expect_error(
+        "wrist-cdwp.toml",
+        "gravity_dir = [0.0, -1.0, 0.0]",
+        "gravity_dir = [0.0, -1.0, 0.0, 7.0]",
+        &["geometry.gravity_dir", "exactly 3 numbers"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "f_max_n = 87.0",
+        "f_max_n = 5.0",
+        &["tension.f_max_n", "(5, 100000]"],
+    );
+    expect_error(
+        "sophia4.toml",
+        "f_max_n = 87.0",
+        "f_max_n = 1e308",
+        &["`tension.f_max_n` = 1e308", "(5, 100000]"],
+    );
+    let flat = std::fs::read_to_string(devices_dir().join("shao-config1.toml"))
+        .unwrap()
+        .replacen("e1_deg = 100", "e1_deg = 0", 1)
+        .replacen("e3_deg = 90", "e3_deg = 0", 1)
+        .replacen("e4_deg = 90", "e4_deg = 0", 1);
+    let err = Device::parse(&flat, Path::new("flat.toml")).expect_err("a flat design");
+    assert!(
+        matches!(err, DeviceError::Geometry { .. })
+            && err.to_string().contains("rank-deficient")
+            && err.to_string().contains("25 poses"),
+        "{err}"
+    );
+    // e4 = 0 alone leaves a usable design (σmin(W) = 0.13 at worst).
+    let one = std::fs::read_to_string(devices_dir().join("shao-config1.toml"))
+        .unwrap()
+        .replacen("e4_deg = 90", "e4_deg = 0", 1);
+    Device::parse(&one, Path::new("one.toml")).unwrap();
+    for special in ["/dev/zero", "/dev/null", "/tmp"] {
+        let err = Device::load(special).expect_err(special);
+        assert!(
+            matches!(err, DeviceError::Read { .. })
+                && err.to_string().starts_with(special)
+                && err.to_string().contains("not a regular file"),
+            "{err}"
+        );
+    }
 }

@@ -1639,21 +1639,21 @@ pub struct OptimizeArgs {
     /// Method.
     #[arg(long, short = 'm', value_enum, default_value_t = MethodArg::Ga)]
     method: MethodArg,
-    /// Random seed of the GA.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// GA population.
-    #[arg(long, default_value_t = 40)]
-    population: usize,
-    /// GA generations.
-    #[arg(long, default_value_t = 100)]
-    generations: usize,
-    /// Grid search: values per parameter.
-    #[arg(long, default_value_t = 11)]
-    steps: usize,
-    /// Nelder–Mead: largest number of evaluations.
-    #[arg(long, default_value_t = 400)]
-    max_evals: usize,
+    /// GA (ga, ga-nm): random seed [default: 1].
+    #[arg(long)]
+    seed: Option<u64>,
+    /// GA (ga, ga-nm): population [default: 40].
+    #[arg(long)]
+    population: Option<usize>,
+    /// GA (ga, ga-nm): generations [default: 100].
+    #[arg(long)]
+    generations: Option<usize>,
+    /// Grid search (grid): values per parameter [default: 11].
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Nelder–Mead (nelder-mead, ga-nm): largest number of evaluations [default: 400].
+    #[arg(long)]
+    max_evals: Option<usize>,
     /// Refuse to start an optimisation of more designs than this (grid: the product of
     /// the steps; GA: population × (generations + 1); Nelder–Mead: --max-evals).
     #[arg(long, default_value_t = MAX_DESIGNS, value_parser = parse_ceiling)]
@@ -1712,30 +1712,59 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         varied.push(("--param", p.name.as_str()));
     }
     a.design.check(&base, &varied)?;
+    // An option of another method would be silently ignored: an error instead.
+    let method = clap::ValueEnum::to_possible_value(&a.method)
+        .map_or_else(|| format!("{:?}", a.method), |v| v.get_name().to_string());
+    let ga = [MethodArg::Ga, MethodArg::GaNm];
+    let nm = [MethodArg::NelderMead, MethodArg::GaNm];
+    for (flag, given, methods) in [
+        ("--seed", a.seed.is_some(), &ga[..]),
+        ("--population", a.population.is_some(), &ga[..]),
+        ("--generations", a.generations.is_some(), &ga[..]),
+        ("--steps", a.steps.is_some(), &[MethodArg::Grid][..]),
+        ("--max-evals", a.max_evals.is_some(), &nm[..]),
+    ] {
+        if given && !methods.contains(&a.method) {
+            let names: Vec<String> = methods
+                .iter()
+                .filter_map(clap::ValueEnum::to_possible_value)
+                .map(|v| v.get_name().to_string())
+                .collect();
+            bail!(
+                "{flag} does not apply to -m {method}; it is for -m {}",
+                names.join(" or -m ")
+            );
+        }
+    }
+    let seed = a.seed.unwrap_or(1);
+    let population = a.population.unwrap_or(40);
+    let generations = a.generations.unwrap_or(100);
+    let steps = a.steps.unwrap_or(11);
+    let max_evals = a.max_evals.unwrap_or(400);
     // The size is known before anything runs: refuse what cannot fit.
     let dim = params.len() as f64;
-    let ga_designs = a.population as f64 * (a.generations as f64 + 1.0);
+    let ga_designs = population as f64 * (generations as f64 + 1.0);
     let (designs, detail) = match a.method {
         MethodArg::Grid => (
-            (a.steps as f64).powf(dim),
-            format!("{} steps over {} parameter(s)", a.steps, params.len()),
+            (steps as f64).powf(dim),
+            format!("{} steps over {} parameter(s)", steps, params.len()),
         ),
         MethodArg::Ga => (
             ga_designs,
             format!(
                 "population {} × {} generations",
-                a.population,
-                a.generations + 1
+                population,
+                generations + 1
             ),
         ),
-        MethodArg::NelderMead => (a.max_evals as f64, format!("--max-evals {}", a.max_evals)),
+        MethodArg::NelderMead => (max_evals as f64, format!("--max-evals {}", max_evals)),
         MethodArg::GaNm => (
-            ga_designs + a.max_evals as f64,
+            ga_designs + max_evals as f64,
             format!(
                 "population {} × {} generations, then --max-evals {}",
-                a.population,
-                a.generations + 1,
-                a.max_evals
+                population,
+                generations + 1,
+                max_evals
             ),
         ),
     };
@@ -1774,9 +1803,9 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
     )?;
     let started = std::time::Instant::now();
     let ga = GaSettings {
-        population: a.population,
-        generations: a.generations,
-        seed: a.seed,
+        population,
+        generations,
+        seed,
         ..GaSettings::default()
     };
     let x0: Vec<f64> = params
@@ -1784,14 +1813,14 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         .map(|p| base.get(&p.name).unwrap_or(p.lo).clamp(p.lo, p.hi))
         .collect();
     let mut best = match a.method {
-        MethodArg::Grid => optimize::grid_search(&bounds, &vec![a.steps; params.len()], objective)?,
+        MethodArg::Grid => optimize::grid_search(&bounds, &vec![steps; params.len()], objective)?,
         MethodArg::Ga | MethodArg::GaNm => optimize::genetic(&bounds, &ga, objective)?,
         MethodArg::NelderMead => {
-            optimize::nelder_mead(&bounds, &x0, 0.1, a.max_evals, 1e-10, objective)?
+            optimize::nelder_mead(&bounds, &x0, 0.1, max_evals, 1e-10, objective)?
         }
     };
     if a.method == MethodArg::GaNm {
-        let nm = optimize::nelder_mead(&bounds, &best.x, 0.02, a.max_evals, 1e-10, objective)?;
+        let nm = optimize::nelder_mead(&bounds, &best.x, 0.02, max_evals, 1e-10, objective)?;
         let evals = best.evaluations + nm.evaluations;
         if nm.value >= best.value {
             best.x = nm.x;
@@ -1807,7 +1836,7 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         .map(|(p, v)| (p.name.clone(), json!(v)))
         .collect();
     let summary = json!({"device": d.name, "quantity": qlabel, "method": format!("{:?}", a.method),
-        "seed": a.seed, "value": num(value), "parameters": named, "evaluations": best.evaluations,
+        "seed": seed, "value": num(value), "parameters": named, "evaluations": best.evaluations,
         "seconds": secs, "history": best.history.iter().map(|v| num(sign * v)).collect::<Vec<_>>()});
     if a.json {
         outln!("{summary}");
@@ -1833,7 +1862,7 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
             let lc = LineChart {
                 title: format!(
                     "{}: GA best {} per generation (seed {}, population {})",
-                    d.name, qlabel, a.seed, a.population
+                    d.name, qlabel, seed, population
                 ),
                 x_label: "generation".into(),
                 y_label: qlabel.clone(),

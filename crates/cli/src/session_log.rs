@@ -35,6 +35,9 @@ pub const CHUNK_LIMIT: u64 = 64 << 20;
 /// Opcode and length in front of every record (bytes).
 const RECORD_PREFIX: u64 = 9;
 
+/// A top-level record: its offset, opcode and body.
+type TopRecord<'a> = (u64, u8, &'a [u8]);
+
 /// Why a log could not be read (to the end).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum LogError {
@@ -196,7 +199,7 @@ impl<'a> LogReader<'a> {
     }
 
     /// The next top-level record: its offset, opcode and body (borrowed from the file).
-    fn next_record(&mut self) -> Option<Result<(u64, u8, &'a [u8]), LogError>> {
+    fn next_record(&mut self) -> Option<Result<TopRecord<'a>, LogError>> {
         loop {
             let event = match self.top.next_event()? {
                 Ok(e) => e,
@@ -267,8 +270,7 @@ impl<'a> LogReader<'a> {
         let limit = header
             .uncompressed_size
             .max(body.len() as u64)
-            .max(64 << 10)
-            .min(CHUNK_LIMIT);
+            .clamp(64 << 10, CHUNK_LIMIT);
         let options = LinearReaderOptions::default()
             .with_skip_start_magic(true)
             .with_skip_end_magic(true)
@@ -349,20 +351,18 @@ impl<'a> LogReader<'a> {
             mcap::parse_record(opcode, body).map_err(|e| self.corrupt(offset, e.to_string()))?;
         let bad = |s: &Self, e: McapError| s.corrupt(offset, e.to_string());
         match record {
-            Record::Chunk { header, .. } => {
-                if self.decode && !self.past_data_end {
-                    let data_len = body.len() as u64;
-                    if header.compressed_size > data_len {
-                        return Err(self.corrupt(
-                            offset,
-                            format!(
-                                "chunk declares {} compressed bytes, its record holds {data_len}",
-                                header.compressed_size
-                            ),
-                        ));
-                    }
-                    self.read_chunk(offset, &header, body)?;
+            Record::Chunk { header, .. } if self.decode && !self.past_data_end => {
+                let data_len = body.len() as u64;
+                if header.compressed_size > data_len {
+                    return Err(self.corrupt(
+                        offset,
+                        format!(
+                            "chunk declares {} compressed bytes, its record holds {data_len}",
+                            header.compressed_size
+                        ),
+                    ));
                 }
+                self.read_chunk(offset, &header, body)?;
             }
             Record::Schema { header, data } if !self.past_data_end && self.decode => {
                 self.channels

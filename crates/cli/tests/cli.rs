@@ -191,7 +191,8 @@ fn solve_poses_file_prints_one_line_per_pose_and_reports_bad_poses_in_place() {
         f.to_str().unwrap(),
         "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    // Exit status 1: one of the poses is infeasible (all are still reported).
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let lines: Vec<serde_json::Value> = stdout(&o)
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())

@@ -327,8 +327,7 @@ fn records(data: &[u8]) -> Vec<(usize, u8, usize)> {
 fn last_chunk(data: &[u8]) -> (usize, usize, usize) {
     let (at, _, len) = records(data)
         .into_iter()
-        .filter(|r| r.1 == 0x06)
-        .last()
+        .rfind(|r| r.1 == 0x06)
         .expect("no chunk");
     let body = at + 9;
     // start, end, uncompressed size, crc, compression (u32 length + text), size, records.
@@ -953,4 +952,30 @@ fn names_from_files_reach_the_terminal_escaped_and_errors_quote_short_excerpts()
     );
     let t = fails_with(&["device", "show", &bad], 2, &["bad.toml", "more)"]);
     assert!(t.len() < 2000, "{} bytes of error", t.len());
+}
+
+#[test]
+fn options_of_another_optimisation_method_are_errors() {
+    let base = ["optimize", "-d", "wrist-cdwp", "-q", "gapti", "-n", "3"];
+    for (extra, needle) in [
+        (
+            ["-m", "grid", "--population", "8"],
+            "--population does not apply to -m grid; it is for -m ga or -m ga-nm",
+        ),
+        (
+            ["-m", "ga", "--steps", "5"],
+            "--steps does not apply to -m ga; it is for -m grid",
+        ),
+        (
+            ["-m", "grid", "--max-evals", "5"],
+            "--max-evals does not apply to -m grid",
+        ),
+        (
+            ["-m", "nelder-mead", "--seed", "3"],
+            "--seed does not apply to -m nelder-mead",
+        ),
+    ] {
+        let args: Vec<&str> = base.iter().chain(extra.iter()).copied().collect();
+        fails_with(&args, 2, &[needle]);
+    }
 }

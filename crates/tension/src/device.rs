@@ -900,7 +900,7 @@ impl Validator<'_> {
             best = Some(best.map_or(ratio, |b: f64| b.max(ratio)));
         }
         match best {
-            Some(r) if !(r > RANK_TOL) => Err(self.geometry(format!(
+            Some(r) if r.is_nan() || r <= RANK_TOL => Err(self.geometry(format!(
                 "the cables cannot exert every {} wrench: the structure matrix W is rank-deficient \
                  (smallest singular value {} of the largest) at every one of the {} poses of a \
                  {GRID} × {GRID} grid of the workspace; check the geometry",
