@@ -169,6 +169,7 @@ fn a_scenario_whose_device_is_dev_zero_is_refused_at_once() {
             && e.contains("character device"),
         "{e}"
     );
+    assert_eq!(e.matches("not a regular file").count(), 1, "said once: {e}");
     assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
 }
 
@@ -280,6 +281,12 @@ fn report_refuses_what_is_not_an_mcap_and_writes_nothing() {
         2,
         &["/dev/null", "not a regular file", "character device"],
     );
+    let t = fails_with(
+        &["report", "/nonexistent/session.mcap"],
+        2,
+        &["/nonexistent/session.mcap: cannot open"],
+    );
+    assert_eq!(t.matches("No such file").count(), 1, "said once: {t}");
 }
 
 /// The small lockstep Sophia-4 log checked in as a fuzz seed (a chunk of schemas and

@@ -57,12 +57,12 @@ use crate::plant::PlantOptions;
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read: missing, not a regular file, too large, not text.
-    #[error("{source}")]
+    #[error("{reason}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// Why (the message names the path).
-        source: InputError,
+        /// Why (the message names the path; not a `source`, so it is not printed twice).
+        reason: InputError,
     },
     /// Malformed TOML, an unknown or missing key, or a value of the wrong type.
     #[error("{}: {message}", shown(path))]
@@ -88,12 +88,13 @@ pub enum ScenarioError {
         allowed: String,
     },
     /// The device file named by the scenario could not be loaded.
-    #[error("{}: field `device`: {source}", shown(path))]
+    #[error("{}: field `device`: {device}", shown(path))]
     Device {
         /// The scenario file.
         path: PathBuf,
-        /// The device error (it names the device file).
-        source: DeviceError,
+        /// The device error (it names the device file; not a `source`, so it is not
+        /// printed twice).
+        device: DeviceError,
     },
 }
 
@@ -618,19 +619,19 @@ impl Scenario {
             .parent()
             .unwrap_or_else(|| Path::new("."))
             .join(&file.device);
-        let device = Device::load(&device_path).map_err(|source| ScenarioError::Device {
+        let device = Device::load(&device_path).map_err(|device| ScenarioError::Device {
             path: path.to_path_buf(),
-            source,
+            device,
         })?;
         Self::build(file, path, device_path, device)
     }
 
     /// Reads a scenario file's text (a regular file of at most [`TOML_LIMIT`] bytes).
     pub fn read(path: &Path) -> Result<String, ScenarioError> {
-        tension::input::read_text(path, TOML_LIMIT, "a scenario file").map_err(|source| {
+        tension::input::read_text(path, TOML_LIMIT, "a scenario file").map_err(|reason| {
             ScenarioError::Read {
                 path: path.to_path_buf(),
-                source,
+                reason,
             }
         })
     }

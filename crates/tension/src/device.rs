@@ -22,12 +22,12 @@ use crate::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
 #[derive(Debug, thiserror::Error)]
 pub enum DeviceError {
     /// The file could not be read: missing, not a regular file, too large, not text.
-    #[error("{source}")]
+    #[error("{reason}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// Why (the message names the path).
-        source: InputError,
+        /// Why (the message names the path; not a `source`, so it is not printed twice).
+        reason: InputError,
     },
     /// The TOML is malformed, a key is unknown or missing, or a value has the wrong type.
     #[error("{}: {message}", shown(path))]
@@ -620,10 +620,10 @@ impl Device {
     pub fn load(path: impl AsRef<Path>) -> Result<Self, DeviceError> {
         let path = path.as_ref();
         let text =
-            crate::input::read_text(path, TOML_LIMIT, "a device file").map_err(|source| {
+            crate::input::read_text(path, TOML_LIMIT, "a device file").map_err(|reason| {
                 DeviceError::Read {
                     path: path.to_path_buf(),
-                    source,
+                    reason,
                 }
             })?;
         let mut d = Self::parse(&text, path)?;

@@ -207,9 +207,8 @@ impl Dispatcher {
                 return Ok(Report::infeasible(
                     method,
                     format!(
-                        "the wrench ({} in its largest component) exceeds what the cables can exert at this pose (at most {}: Σ |W column| · max(|f_min|, |f_max|))",
-                        Num(size),
-                        Num(most)
+                        "the wrench ({} in its largest component) exceeds what the cables can exert at this pose (at most {most:.3}: Σ |W column| · max(|f_min|, |f_max|))",
+                        Num(size)
                     ),
                 ));
             }

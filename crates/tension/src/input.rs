@@ -27,12 +27,12 @@ pub const LOG_LIMIT: u64 = 4 << 30;
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
     /// The path does not exist or cannot be opened.
-    #[error("{}: cannot open: {source}", shown(path))]
+    #[error("{}: cannot open: {error}", shown(path))]
     Open {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message; not a `source`, so it is not printed twice).
+        error: std::io::Error,
     },
     /// The path names something that is not a regular file.
     #[error("{}: not a regular file (it is a {kind}); give a file", shown(path))]
@@ -60,12 +60,12 @@ pub enum InputError {
         what: &'static str,
     },
     /// Reading failed part way.
-    #[error("{}: cannot read: {source}", shown(path))]
+    #[error("{}: cannot read: {error}", shown(path))]
     Read {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message; not a `source`, so it is not printed twice).
+        error: std::io::Error,
     },
     /// The file is not UTF-8 text.
     #[error("{}: not UTF-8 text (invalid byte at offset {offset})", shown(path))]
@@ -138,9 +138,9 @@ pub fn is_regular_file(path: &Path) -> bool {
 /// again on the open file (the path may have been replaced in between); the open itself
 /// does not block.
 pub fn open_regular(path: &Path) -> Result<(File, u64), InputError> {
-    let open_err = |source| InputError::Open {
+    let open_err = |error| InputError::Open {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let not_regular = |kind| InputError::NotRegular {
         path: path.to_path_buf(),
@@ -183,9 +183,9 @@ pub fn read_bytes(path: &Path, limit: u64, what: &'static str) -> Result<Vec<u8>
         .map_err(|_| too_large(size))?;
     file.take(limit.saturating_add(1))
         .read_to_end(&mut buf)
-        .map_err(|source| InputError::Read {
+        .map_err(|error| InputError::Read {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
     if buf.len() as u64 > limit {
         return Err(too_large(buf.len() as u64));
