@@ -33,6 +33,26 @@ pub enum ModelError {
         /// Index of the cable (0-based).
         cable: usize,
     },
+    /// A per-cable design parameter (anchor, attachment, pulley) is non-finite or outside
+    /// its allowed range `[min, max]`.
+    CableParameter {
+        /// Index of the cable (0-based).
+        cable: usize,
+        /// Name of the parameter (as in the device file, without unit suffix).
+        name: &'static str,
+        /// The rejected value (SI units).
+        value: f64,
+        /// Smallest allowed value (SI units).
+        min: f64,
+        /// Largest allowed value (SI units).
+        max: f64,
+    },
+    /// At this pose the cable's attachment is on its pulley's swivel axis (the pulley plane
+    /// is undefined) or inside the pulley's circle (the cable cannot leave it).
+    PulleyGeometry {
+        /// Index of the cable (0-based).
+        cable: usize,
+    },
 }
 
 impl fmt::Display for ModelError {
@@ -54,6 +74,22 @@ impl fmt::Display for ModelError {
             ModelError::ZeroLengthCable { cable } => {
                 write!(f, "cable {} has zero length at this pose", cable + 1)
             }
+            ModelError::CableParameter {
+                cable,
+                name,
+                value,
+                min,
+                max,
+            } => write!(
+                f,
+                "cable {}: parameter `{name}` = {value} is outside the allowed range [{min}, {max}] (SI units)",
+                cable + 1
+            ),
+            ModelError::PulleyGeometry { cable } => write!(
+                f,
+                "cable {}: at this pose the attachment is on the pulley's swivel axis or inside the pulley",
+                cable + 1
+            ),
         }
     }
 }
@@ -78,6 +114,23 @@ pub(crate) fn check_param<T: Real>(
             max,
         })
     }
+}
+
+/// [`check_param`] for a parameter of cable `cable`.
+pub(crate) fn check_cable_param<T: Real>(
+    cable: usize,
+    name: &'static str,
+    value: T,
+    min: f64,
+    max: f64,
+) -> Result<T, ModelError> {
+    check_param(name, value, min, max).map_err(|_| ModelError::CableParameter {
+        cable,
+        name,
+        value: value.to_f64(),
+        min,
+        max,
+    })
 }
 
 /// Checks that every pose coordinate is finite.

@@ -18,7 +18,16 @@
 //! Every family implements [`CableRobot`]:
 //! * [`planar::PlanarRobot`]: the Sophia-3 / Sophia-4 point-mass robots (Rosati et al.);
 //! * [`shao::ShaoExo`]: the 4-cable spherical-joint shoulder exoskeleton (Shao et al.);
-//! * [`wrist::Wrist`]: the 3-cable universal-joint wrist prosthesis (Sanjuan et al.).
+//! * [`wrist::Wrist`]: the 3-cable universal-joint wrist prosthesis (Sanjuan et al.);
+//! * [`point_mass::PointMass`]: a spatial point mass on 4 to 12 cables;
+//! * [`planar_body::PlanarBody`]: a planar rigid body (x, y, φ) on 4 to 12 cables;
+//! * [`spatial_body::SpatialBody`]: a spatial rigid body (6 DOF) on 7 to 12 cables, its
+//!   orientation in either convention of [`pose::Convention`].
+//!
+//! The general families take their cable exits as [`pulley::Anchor`]s: a point, or a
+//! swivelling pulley of given radius and axis (Pott's model), whose wrapped length and
+//! tangent point follow the cable. [`fk`] is the forward kinematics (lengths to pose) of
+//! every family.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![cfg_attr(
     not(test),
@@ -26,11 +35,17 @@
 )]
 
 pub mod error;
+pub mod fk;
 pub mod math;
 pub mod model;
 pub mod planar;
+pub mod planar_body;
+pub mod point_mass;
+pub mod pose;
+pub mod pulley;
 pub mod shao;
 pub mod solve;
+pub mod spatial_body;
 pub mod wrist;
 
 pub use error::ModelError;

@@ -8,6 +8,11 @@ use crate::math::Real;
 /// Shortest cable that still has a well-defined direction (m).
 pub const MIN_CABLE_LENGTH: f64 = 1e-9;
 
+/// Most cables of the general families ([`crate::point_mass`], [`crate::planar_body`],
+/// [`crate::spatial_body`]): the range over which the general tension solver
+/// ([`crate::solve::general`]) is tested.
+pub const MAX_CABLES: usize = 12;
+
 /// Everything the kinematics gives at one pose. All points are in the world (base) frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kinematics<const N: usize, const M: usize, T: Real = f64> {
