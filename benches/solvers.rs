@@ -9,8 +9,16 @@
 //! QP at s) and `clarabel_max_scale` (the LP alone), on poses whose wrench exceeds f_max
 //! (force scaling); `sophia3/core_eq3` (the explicit formula).
 //!
+//! The general families (`benches/common/general_cases.rs`): a spatial point mass on 4 and 6
+//! cables (3 × 4, 3 × 6) and a spatial rigid body on 7, 8 and 12 cables (6 × 7, 6 × 8,
+//! 6 × 12), the same groups, plus `general_min_norm` / `general_min_sum` (the general active-set solver
+//! itself, where the dispatch takes a specialisation: 3 × 4, 6 × 7, 6 × 8).
+//!
 //! `cargo bench --bench solvers` measures; `cargo test --benches` runs each once.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+
+#[path = "common/general_cases.rs"]
+mod general_cases;
 
 use std::hint::black_box;
 
@@ -257,5 +265,46 @@ fn wrist(c: &mut Criterion) {
     bench_family(c, "wrist", &cases, &scaled, &b);
 }
 
-criterion_group!(benches, sophia4, sophia3, shao, wrist);
+/// The general active-set solver itself on the feasible cases (for the shapes whose dispatch
+/// takes a specialisation).
+fn bench_general<const N: usize, const M: usize>(
+    c: &mut Criterion,
+    name: &str,
+    cases: &[Case<N, M>],
+    b: &Bounds<M>,
+) {
+    let mut g = c.benchmark_group(name);
+    for (label, obj) in [
+        ("general_min_norm", Objective::MinNorm),
+        ("general_min_sum", Objective::MinSum),
+    ] {
+        let mut i = 0;
+        g.bench_function(label, |bn| {
+            bn.iter(|| {
+                i = (i + 1) % cases.len();
+                let (w, f) = &cases[i];
+                solve::general::solve(black_box(w), black_box(f), black_box(b), obj)
+            })
+        });
+    }
+    g.finish();
+}
+
+fn general_shapes(c: &mut Criterion) {
+    let s = general_cases::point3x4();
+    bench_family(c, "point3x4", &s.cases, &s.scaled, &s.bounds);
+    bench_general(c, "point3x4", &s.cases, &s.bounds);
+    let s = general_cases::point3x6();
+    bench_family(c, "point3x6", &s.cases, &s.scaled, &s.bounds);
+    let s = general_cases::body6x7();
+    bench_family(c, "body6x7", &s.cases, &s.scaled, &s.bounds);
+    bench_general(c, "body6x7", &s.cases, &s.bounds);
+    let s = general_cases::body6x8();
+    bench_family(c, "body6x8", &s.cases, &s.scaled, &s.bounds);
+    bench_general(c, "body6x8", &s.cases, &s.bounds);
+    let s = general_cases::body6x12();
+    bench_family(c, "body6x12", &s.cases, &s.scaled, &s.bounds);
+}
+
+criterion_group!(benches, sophia4, sophia3, shao, wrist, general_shapes);
 criterion_main!(benches);

@@ -1,5 +1,6 @@
-//! The core tension solvers (`cdpr_core::solve`: kernel line, kernel polygon, Sophia-3's
-//! explicit formula, force scaling, the Householder kernel) on arbitrary f64 input — NaN,
+//! The core tension solvers (`cdpr_core::solve`: kernel line, kernel polygon, the general
+//! active-set solver (2 × 5), Sophia-3's explicit formula, force scaling, the Householder
+//! kernel) on arbitrary f64 input — NaN,
 //! infinities, subnormals, zeros and extreme magnitudes included.
 //!
 //! Input: a shape byte, an objective byte, then W (column-major), w and the bounds, each
@@ -46,7 +47,7 @@ fuzz_target!(|data: &[u8]| {
         6 => problem::<4, 5, 1>(&mut r, objective),
         7 => explicit(&mut r),
         8 => no_solver::<2, 2>(&mut r, objective),
-        9 => no_solver::<2, 5>(&mut r, objective),
+        9 => problem::<2, 5, 3>(&mut r, objective),
         _ => problem::<4, 6, 2>(&mut r, objective),
     }
 });

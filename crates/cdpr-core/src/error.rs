@@ -33,26 +33,6 @@ pub enum ModelError {
         /// Index of the cable (0-based).
         cable: usize,
     },
-    /// A per-cable design parameter (anchor, attachment, pulley) is non-finite or outside
-    /// its allowed range `[min, max]`.
-    CableParameter {
-        /// Index of the cable (0-based).
-        cable: usize,
-        /// Name of the parameter (as in the device file, without unit suffix).
-        name: &'static str,
-        /// The rejected value (SI units).
-        value: f64,
-        /// Smallest allowed value (SI units).
-        min: f64,
-        /// Largest allowed value (SI units).
-        max: f64,
-    },
-    /// At this pose the cable's attachment is on its pulley's swivel axis (the pulley plane
-    /// is undefined) or inside the pulley's circle (the cable cannot leave it).
-    PulleyGeometry {
-        /// Index of the cable (0-based).
-        cable: usize,
-    },
 }
 
 impl fmt::Display for ModelError {
@@ -74,22 +54,6 @@ impl fmt::Display for ModelError {
             ModelError::ZeroLengthCable { cable } => {
                 write!(f, "cable {} has zero length at this pose", cable + 1)
             }
-            ModelError::CableParameter {
-                cable,
-                name,
-                value,
-                min,
-                max,
-            } => write!(
-                f,
-                "cable {}: parameter `{name}` = {value} is outside the allowed range [{min}, {max}] (SI units)",
-                cable + 1
-            ),
-            ModelError::PulleyGeometry { cable } => write!(
-                f,
-                "cable {}: at this pose the attachment is on the pulley's swivel axis or inside the pulley",
-                cable + 1
-            ),
         }
     }
 }
@@ -116,23 +80,6 @@ pub(crate) fn check_param<T: Real>(
     }
 }
 
-/// [`check_param`] for a parameter of cable `cable`.
-pub(crate) fn check_cable_param<T: Real>(
-    cable: usize,
-    name: &'static str,
-    value: T,
-    min: f64,
-    max: f64,
-) -> Result<T, ModelError> {
-    check_param(name, value, min, max).map_err(|_| ModelError::CableParameter {
-        cable,
-        name,
-        value: value.to_f64(),
-        min,
-        max,
-    })
-}
-
 /// Checks that every pose coordinate is finite.
 pub(crate) fn check_pose<T: Real, const N: usize>(
     q: &nalgebra::SVector<T, N>,
@@ -140,5 +87,78 @@ pub(crate) fn check_pose<T: Real, const N: usize>(
     match q.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(ModelError::NonFinitePose { index }),
         None => Ok(()),
+    }
+}
+
+/// Why a design of the general families (anchors, attachments, pulleys, mass, gravity)
+/// was rejected. Separate from [`ModelError`], which every solver's result carries: its
+/// layout stays that of the original families'.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DesignError {
+    /// A parameter is non-finite or outside its allowed range `[min, max]`.
+    Parameter {
+        /// The cable (0-based) it belongs to, if it is a per-cable parameter.
+        cable: Option<usize>,
+        /// Name of the parameter (as in the device file, without unit suffix).
+        name: &'static str,
+        /// The rejected value (SI units).
+        value: f64,
+        /// Smallest allowed value (SI units).
+        min: f64,
+        /// Largest allowed value (SI units).
+        max: f64,
+    },
+    /// The geometry cannot work at all (W would be rank deficient at every pose).
+    Degenerate {
+        /// What is degenerate.
+        what: &'static str,
+    },
+}
+
+impl fmt::Display for DesignError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            DesignError::Parameter {
+                cable,
+                name,
+                value,
+                min,
+                max,
+            } => {
+                if let Some(c) = cable {
+                    write!(f, "cable {}: ", c + 1)?;
+                }
+                write!(
+                    f,
+                    "parameter `{name}` = {value} is outside the allowed range [{min}, {max}] (SI units)"
+                )
+            }
+            DesignError::Degenerate { what } => write!(f, "degenerate geometry: {what}"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for DesignError {}
+
+/// Checks that `value` is finite and within `[min, max]`, for a design parameter (of cable
+/// `cable`, if given).
+pub(crate) fn check_design<T: Real>(
+    cable: Option<usize>,
+    name: &'static str,
+    value: T,
+    min: f64,
+    max: f64,
+) -> Result<T, DesignError> {
+    if value.is_finite() && value >= T::of(min) && value <= T::of(max) {
+        Ok(value)
+    } else {
+        Err(DesignError::Parameter {
+            cable,
+            name,
+            value: value.to_f64(),
+            min,
+            max,
+        })
     }
 }

@@ -22,6 +22,8 @@
 //! basin give `converged = false` and the best pose found, never an error. Accuracy and
 //! basin measured on every family: docs/GENERAL_ROBOTS.md.
 
+// `!(x > t)` is deliberate: a NaN must fail every "large enough" test.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 use core::fmt;
 
 use nalgebra::{SMatrix, SVector};

@@ -48,6 +48,6 @@ pub mod solve;
 pub mod spatial_body;
 pub mod wrist;
 
-pub use error::ModelError;
+pub use error::{DesignError, ModelError};
 pub use model::{CableRobot, Kinematics};
 pub use nalgebra;

@@ -16,7 +16,7 @@
 
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
 
-use crate::error::{ModelError, check_cable_param, check_param, check_pose};
+use crate::error::{DesignError, ModelError, check_design, check_pose};
 use crate::math::{Real, cos, sin};
 use crate::model::{CableRobot, Kinematics, MAX_CABLES};
 use crate::point_mass::{MAX_GRAVITY, MAX_MASS};
@@ -60,36 +60,36 @@ impl<const M: usize, T: Real> PlanarBody<M, T> {
         mass: T,
         com: Vector2<T>,
         gravity: Vector2<T>,
-    ) -> Result<Self, ModelError> {
+    ) -> Result<Self, DesignError> {
         if !(4..=MAX_CABLES).contains(&M) {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "a planar rigid body needs 4 to 12 cables",
             });
         }
         for (i, (a, b)) in anchors.iter().zip(attachments.iter()).enumerate() {
             a.validate(i)?;
-            check_cable_param(i, "anchor.z", a.point.z, 0.0, 0.0)?;
+            check_design(Some(i), "anchor.z", a.point.z, 0.0, 0.0)?;
             if let Some(p) = &a.pulley {
-                check_cable_param(i, "pulley.axis.z", p.axis().z, 0.0, 0.0)?;
+                check_design(Some(i), "pulley.axis.z", p.axis().z, 0.0, 0.0)?;
             }
             for v in b.iter() {
-                check_cable_param(i, "attachment", *v, -MAX_COORD, MAX_COORD)?;
+                check_design(Some(i), "attachment", *v, -MAX_COORD, MAX_COORD)?;
             }
         }
-        check_param("mass", mass, 0.0, MAX_MASS)?;
+        check_design(None, "mass", mass, 0.0, MAX_MASS)?;
         for v in com.iter() {
-            check_param("com", *v, -MAX_COORD, MAX_COORD)?;
+            check_design(None, "com", *v, -MAX_COORD, MAX_COORD)?;
         }
         for g in gravity.iter() {
-            check_param("gravity", *g, -MAX_GRAVITY, MAX_GRAVITY)?;
+            check_design(None, "gravity", *g, -MAX_GRAVITY, MAX_GRAVITY)?;
         }
         if coincident(&anchors.map(|a| a.point)) {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "all cable anchors coincide",
             });
         }
         if coincident(&attachments.map(|b| Vector3::new(b.x, b.y, T::zero()))) {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "all cable attachments coincide (a point mass, not a rigid body)",
             });
         }
@@ -103,7 +103,7 @@ impl<const M: usize, T: Real> PlanarBody<M, T> {
     }
 
     /// The same robot in another precision, validated again.
-    pub fn cast<U: Real>(&self) -> Result<PlanarBody<M, U>, ModelError> {
+    pub fn cast<U: Real>(&self) -> Result<PlanarBody<M, U>, DesignError> {
         let mut anchors = [Anchor::point(Vector3::zeros()); M];
         for (i, (d, s)) in anchors.iter_mut().zip(self.anchors.iter()).enumerate() {
             *d = s.cast(i)?;

@@ -9,7 +9,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use crate::error::{ModelError, check_param, check_pose};
+use crate::error::{DesignError, ModelError, check_design, check_pose};
 use crate::math::Real;
 use crate::model::{CableRobot, Kinematics, MAX_CABLES};
 use crate::pulley::{Anchor, collinear, exits};
@@ -38,21 +38,21 @@ impl<const M: usize, T: Real> PointMass<M, T> {
     ///
     /// Errors when a value is out of range, when M is outside [4, 12], or when all anchors
     /// lie on one line (then W has rank 2 at every pose).
-    pub fn new(anchors: [Anchor<T>; M], mass: T, gravity: Vector3<T>) -> Result<Self, ModelError> {
+    pub fn new(anchors: [Anchor<T>; M], mass: T, gravity: Vector3<T>) -> Result<Self, DesignError> {
         if !(4..=MAX_CABLES).contains(&M) {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "a spatial point mass needs 4 to 12 cables",
             });
         }
         for (i, a) in anchors.iter().enumerate() {
             a.validate(i)?;
         }
-        check_param("mass", mass, 0.0, MAX_MASS)?;
+        check_design(None, "mass", mass, 0.0, MAX_MASS)?;
         for g in gravity.iter() {
-            check_param("gravity", *g, -MAX_GRAVITY, MAX_GRAVITY)?;
+            check_design(None, "gravity", *g, -MAX_GRAVITY, MAX_GRAVITY)?;
         }
         if collinear(&anchors.map(|a| a.point)) {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "all cable anchors lie on one line",
             });
         }
@@ -65,7 +65,7 @@ impl<const M: usize, T: Real> PointMass<M, T> {
     }
 
     /// The same robot in another precision (`f32` for a motor board), validated again.
-    pub fn cast<U: Real>(&self) -> Result<PointMass<M, U>, ModelError> {
+    pub fn cast<U: Real>(&self) -> Result<PointMass<M, U>, DesignError> {
         let mut anchors = [Anchor::point(Vector3::zeros()); M];
         for (i, (d, s)) in anchors.iter_mut().zip(self.anchors.iter()).enumerate() {
             *d = s.cast(i)?;

@@ -23,9 +23,11 @@
 //! virtual-work identity holds with the wrapped lengths. With `r = 0`, `C = A` and
 //! `L = ‖B − A‖`: the point anchor.
 
+// `!(x > t)` is deliberate: a NaN must fail every "large enough" test.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 use nalgebra::{RealField, Vector3};
 
-use crate::error::{ModelError, check_cable_param};
+use crate::error::{DesignError, ModelError, check_design};
 use crate::math::{Real, cos, sin, sqrt, unit_and_norm};
 use crate::model::MIN_CABLE_LENGTH;
 
@@ -49,13 +51,13 @@ impl<T: Real> Pulley<T> {
     /// A pulley of radius `radius` (m, in [0, 10]) swivelling about `axis` (any non-zero
     /// finite vector: the direction in which the cable runs along the swivel axis as it
     /// arrives at the anchor). `cable` (0-based) is only used to name it in errors.
-    pub fn new(cable: usize, radius: T, axis: Vector3<T>) -> Result<Self, ModelError> {
-        check_cable_param(cable, "pulley.radius", radius, 0.0, MAX_RADIUS)?;
+    pub fn new(cable: usize, radius: T, axis: Vector3<T>) -> Result<Self, DesignError> {
+        check_design(Some(cable), "pulley.radius", radius, 0.0, MAX_RADIUS)?;
         for v in axis.iter() {
-            check_cable_param(cable, "pulley.axis", *v, -1e6, 1e6)?;
+            check_design(Some(cable), "pulley.axis", *v, -1e6, 1e6)?;
         }
         let Some((axis, _)) = unit_and_norm(&axis, T::of(1e-9)) else {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "a pulley's swivel axis is the zero vector",
             });
         };
@@ -80,7 +82,7 @@ impl<T: Real> Pulley<T> {
     }
 
     /// The same pulley in another precision.
-    pub fn cast<U: Real>(&self, cable: usize) -> Result<Pulley<U>, ModelError> {
+    pub fn cast<U: Real>(&self, cable: usize) -> Result<Pulley<U>, DesignError> {
         Pulley::new(
             cable,
             U::of(self.radius.to_f64()),
@@ -115,14 +117,14 @@ impl<T: Real> Pulley<T> {
         let rho = sqrt(vx * vx + vy * vy);
         let eps = T::of(MIN_CABLE_LENGTH);
         if !(rho > eps) {
-            return Err(ModelError::PulleyGeometry { cable });
+            return Err(pulley_geometry(cable));
         }
         let u = (self.e1 * vx + self.e2 * vy) / rho;
         let p = rho - r;
         let d2 = p * p + h * h;
         let free2 = d2 - r * r;
         if !(free2 > eps * eps) || !free2.is_finite() {
-            return Err(ModelError::PulleyGeometry { cable });
+            return Err(pulley_geometry(cable));
         }
         let free = sqrt(free2);
         let mut wrap = RealField::atan2(p, h) + RealField::atan2(r, free);
@@ -154,6 +156,31 @@ pub struct CableExit<T: Real = f64> {
     pub direction: Vector3<T>,
     /// Wrap angle `β` on the pulley (rad; 0 without a pulley).
     pub wrap: T,
+}
+
+/// The error of a cable whose attachment is on its pulley's swivel axis (the pulley plane
+/// is undefined) or inside the pulley's circle (the cable cannot leave it), naming the
+/// cable (a [`ModelError::Degenerate`], whose text is static).
+fn pulley_geometry(cable: usize) -> ModelError {
+    const WHAT: [&str; 12] = [
+        "at this pose the attachment of cable 1 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 2 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 3 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 4 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 5 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 6 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 7 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 8 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 9 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 10 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 11 is on its pulley's swivel axis or inside the pulley",
+        "at this pose the attachment of cable 12 is on its pulley's swivel axis or inside the pulley",
+    ];
+    ModelError::Degenerate {
+        what: WHAT.get(cable).copied().unwrap_or(
+            "at this pose a cable's attachment is on its pulley's swivel axis or inside the pulley",
+        ),
+    }
 }
 
 fn point_exit<T: Real>(
@@ -198,7 +225,7 @@ impl<T: Real> Anchor<T> {
     }
 
     /// The same anchor in another precision.
-    pub fn cast<U: Real>(&self, cable: usize) -> Result<Anchor<U>, ModelError> {
+    pub fn cast<U: Real>(&self, cable: usize) -> Result<Anchor<U>, DesignError> {
         Ok(Anchor {
             point: self.point.map(|v| U::of(v.to_f64())),
             pulley: match &self.pulley {
@@ -217,9 +244,9 @@ impl<T: Real> Anchor<T> {
         }
     }
 
-    pub(crate) fn validate(&self, cable: usize) -> Result<(), ModelError> {
+    pub(crate) fn validate(&self, cable: usize) -> Result<(), DesignError> {
         for v in self.point.iter() {
-            check_cable_param(cable, "anchor", *v, -MAX_COORD, MAX_COORD)?;
+            check_design(Some(cable), "anchor", *v, -MAX_COORD, MAX_COORD)?;
         }
         Ok(())
     }

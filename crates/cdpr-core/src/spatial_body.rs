@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::error::{ModelError, check_cable_param, check_param, check_pose};
+use crate::error::{DesignError, ModelError, check_design, check_pose};
 use crate::math::Real;
 use crate::model::{CableRobot, Kinematics, MAX_CABLES};
 use crate::point_mass::{MAX_GRAVITY, MAX_MASS};
@@ -54,32 +54,32 @@ impl<const M: usize, T: Real> SpatialBody<M, T> {
         com: Vector3<T>,
         gravity: Vector3<T>,
         convention: Convention,
-    ) -> Result<Self, ModelError> {
+    ) -> Result<Self, DesignError> {
         if !(MIN_CABLES..=MAX_CABLES).contains(&M) {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "a spatial rigid body needs 7 to 12 cables",
             });
         }
         for (i, (a, b)) in anchors.iter().zip(attachments.iter()).enumerate() {
             a.validate(i)?;
             for v in b.iter() {
-                check_cable_param(i, "attachment", *v, -MAX_COORD, MAX_COORD)?;
+                check_design(Some(i), "attachment", *v, -MAX_COORD, MAX_COORD)?;
             }
         }
-        check_param("mass", mass, 0.0, MAX_MASS)?;
+        check_design(None, "mass", mass, 0.0, MAX_MASS)?;
         for v in com.iter() {
-            check_param("com", *v, -MAX_COORD, MAX_COORD)?;
+            check_design(None, "com", *v, -MAX_COORD, MAX_COORD)?;
         }
         for g in gravity.iter() {
-            check_param("gravity", *g, -MAX_GRAVITY, MAX_GRAVITY)?;
+            check_design(None, "gravity", *g, -MAX_GRAVITY, MAX_GRAVITY)?;
         }
         if collinear(&anchors.map(|a| a.point)) {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "all cable anchors lie on one line",
             });
         }
         if collinear(&attachments) {
-            return Err(ModelError::Degenerate {
+            return Err(DesignError::Degenerate {
                 what: "all cable attachments lie on one line",
             });
         }
@@ -94,7 +94,7 @@ impl<const M: usize, T: Real> SpatialBody<M, T> {
     }
 
     /// The same robot in another precision, validated again.
-    pub fn cast<U: Real>(&self) -> Result<SpatialBody<M, U>, ModelError> {
+    pub fn cast<U: Real>(&self) -> Result<SpatialBody<M, U>, DesignError> {
         let mut anchors = [Anchor::point(Vector3::zeros()); M];
         for (i, (d, s)) in anchors.iter_mut().zip(self.anchors.iter()).enumerate() {
             *d = s.cast(i)?;

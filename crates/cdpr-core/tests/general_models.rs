@@ -13,6 +13,7 @@
 
 use cdpr_core::CableRobot;
 use cdpr_core::ModelError;
+use cdpr_core::error::DesignError;
 use cdpr_core::nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 use cdpr_core::planar_body::PlanarBody;
 use cdpr_core::point_mass::PointMass;
@@ -420,8 +421,8 @@ fn invalid_designs_are_errors_naming_the_parameter() {
     bad[3].point.y = f64::NAN;
     assert!(matches!(
         SpatialBody::new(bad, attach, 2.0, Vector3::zeros(), g, Convention::FixedXyz),
-        Err(ModelError::CableParameter {
-            cable: 3,
+        Err(DesignError::Parameter {
+            cable: Some(3),
             name: "anchor",
             ..
         })
@@ -437,8 +438,8 @@ fn invalid_designs_are_errors_naming_the_parameter() {
             g,
             Convention::FixedXyz
         ),
-        Err(ModelError::CableParameter {
-            cable: 5,
+        Err(DesignError::Parameter {
+            cable: Some(5),
             name: "attachment",
             ..
         })
@@ -452,7 +453,11 @@ fn invalid_designs_are_errors_naming_the_parameter() {
             g,
             Convention::FixedXyz
         ),
-        Err(ModelError::Parameter { name: "mass", .. })
+        Err(DesignError::Parameter {
+            cable: None,
+            name: "mass",
+            ..
+        })
     ));
     // All attachments on one line: W has rank ≤ 5 everywhere.
     let line = std::array::from_fn(|i| Vector3::new(0.01 * i as f64, 0.0, 0.0));
@@ -465,21 +470,21 @@ fn invalid_designs_are_errors_naming_the_parameter() {
             g,
             Convention::FixedXyz
         ),
-        Err(ModelError::Degenerate { .. })
+        Err(DesignError::Degenerate { .. })
     ));
     // Six cables are too few for a redundant spatial body.
     let six: [Anchor<f64>; 6] = std::array::from_fn(|i| anchors[i]);
     let six_b: [Vector3<f64>; 6] = std::array::from_fn(|i| attach[i]);
     assert!(matches!(
         SpatialBody::new(six, six_b, 2.0, Vector3::zeros(), g, Convention::FixedXyz),
-        Err(ModelError::Degenerate { .. })
+        Err(DesignError::Degenerate { .. })
     ));
     // Collinear point-mass anchors.
     let collinear: [Anchor<f64>; 4] =
         std::array::from_fn(|i| Anchor::point(Vector3::new(i as f64, 2.0 * i as f64, 0.0)));
     assert!(matches!(
         PointMass::new(collinear, 1.0, g),
-        Err(ModelError::Degenerate { .. })
+        Err(DesignError::Degenerate { .. })
     ));
     // A planar body's anchors must lie in the plane, its pulley axes too.
     let mut planar: [Anchor<f64>; 4] = std::array::from_fn(|i| {
@@ -495,8 +500,8 @@ fn invalid_designs_are_errors_naming_the_parameter() {
     planar[2].pulley = Some(Pulley::new(2, 0.03, Vector3::new(0.0, 0.5, 0.5)).unwrap());
     assert!(matches!(
         PlanarBody::new(planar, pb, 1.0, Vector2::zeros(), g2),
-        Err(ModelError::CableParameter {
-            cable: 2,
+        Err(DesignError::Parameter {
+            cable: Some(2),
             name: "pulley.axis.z",
             ..
         })
@@ -504,15 +509,15 @@ fn invalid_designs_are_errors_naming_the_parameter() {
     // Pulley parameters.
     assert!(matches!(
         Pulley::new(1, -0.01, Vector3::z()),
-        Err(ModelError::CableParameter {
-            cable: 1,
+        Err(DesignError::Parameter {
+            cable: Some(1),
             name: "pulley.radius",
             ..
         })
     ));
     assert!(matches!(
         Pulley::new(1, 0.01, Vector3::zeros()),
-        Err(ModelError::Degenerate { .. })
+        Err(DesignError::Degenerate { .. })
     ));
     // Every error prints its cable and parameter.
     let e = Pulley::new(1, 11.0, Vector3::z()).unwrap_err();
@@ -526,13 +531,20 @@ fn invalid_designs_are_errors_naming_the_parameter() {
 fn an_attachment_on_the_swivel_axis_is_an_error_not_a_panic() {
     let p = Pulley::new(0, 0.05, Vector3::new(0.0, 0.0, -1.0)).unwrap();
     let a = Anchor::with_pulley(Vector3::new(0.0, 0.0, 1.0), p);
+    let on_axis = a.exit(0, &Vector3::new(0.0, 0.0, 0.0)).unwrap_err();
+    assert!(matches!(on_axis, ModelError::Degenerate { .. }));
     assert_eq!(
-        a.exit(0, &Vector3::new(0.0, 0.0, 0.0)),
-        Err(ModelError::PulleyGeometry { cable: 0 })
+        on_axis.to_string(),
+        "degenerate geometry: at this pose the attachment of cable 1 is on its pulley's swivel axis or inside the pulley"
     );
     // Inside the pulley's circle.
-    assert_eq!(
-        a.exit(0, &Vector3::new(0.05, 0.0, 1.0)),
-        Err(ModelError::PulleyGeometry { cable: 0 })
-    );
+    assert_eq!(a.exit(0, &Vector3::new(0.05, 0.0, 1.0)), Err(on_axis));
+}
+
+#[test]
+fn the_error_types_stay_small() {
+    // ModelError travels inside SolveError, in every solver's Result.
+    assert_eq!(std::mem::size_of::<ModelError>(), 48);
+    assert_eq!(std::mem::size_of::<cdpr_core::solve::SolveError>(), 48);
+    assert!(std::mem::size_of::<DesignError>() <= 64);
 }

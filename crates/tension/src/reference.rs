@@ -7,7 +7,8 @@
 //!   `min ½‖f‖²` s.t. `W f = w`, `f_min ≤ f`, and (if built with `upper`) `f ≤ f_max`;
 //! * [`Problem::MinSum`]: the LP `min Σ f` under the same constraints (Shao et al., eq 14);
 //! * [`Problem::MaxScale`]: the LP `max s` s.t. `W f = s w`, the bounds and `0 ≤ s ≤ 1`
-//!   (the force-scaling factor of the Sophia paper, figs 7–8).
+//!   (the force-scaling factor of the Sophia paper, figs 7–8); with a base load
+//!   ([`ReferenceSolver::solve_on`]) `W f = base + s w`.
 //!
 //! A [`ReferenceSolver`] is built once per problem shape (n, m, problem, with or without
 //! upper bound); each [`ReferenceSolver::solve`] only overwrites the data in place
@@ -280,6 +281,49 @@ impl ReferenceSolver {
         f_min: &[f64],
         f_max: &[f64],
     ) -> Result<Outcome, ReferenceError> {
+        self.run(structure, wrench, None, f_min, f_max)
+    }
+
+    /// Like [`ReferenceSolver::solve`] for the wrench `base + s·w`: [`Problem::MaxScale`]
+    /// maximises `s` s.t. `W f = base + s·w` (the base held in full, the request scaled);
+    /// the other problems solve for `base + wrench`.
+    pub fn solve_on<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+        &mut self,
+        structure: &Matrix<f64, R, C, S>,
+        base: &[f64],
+        wrench: &[f64],
+        f_min: &[f64],
+        f_max: &[f64],
+    ) -> Result<Outcome, ReferenceError> {
+        if base.len() != self.n {
+            return Err(ReferenceError::Dimension {
+                what: "base wrench",
+                expected: self.n,
+                got: base.len(),
+            });
+        }
+        if let Some(index) = base.iter().position(|x| !x.is_finite()) {
+            return Err(ReferenceError::NonFinite {
+                what: "base wrench component",
+                index,
+            });
+        }
+        if self.problem == Problem::MaxScale {
+            self.run(structure, wrench, Some(base), f_min, f_max)
+        } else {
+            let total: Vec<f64> = base.iter().zip(wrench).map(|(b, w)| b + w).collect();
+            self.run(structure, &total, None, f_min, f_max)
+        }
+    }
+
+    fn run<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+        &mut self,
+        structure: &Matrix<f64, R, C, S>,
+        wrench: &[f64],
+        base: Option<&[f64]>,
+        f_min: &[f64],
+        f_max: &[f64],
+    ) -> Result<Outcome, ReferenceError> {
         let (n, m) = (self.n, self.m);
         let check = |what, got, expected| {
             if got == expected {
@@ -337,9 +381,13 @@ impl ReferenceSolver {
                 *v = -wi;
             }
         }
-        // b: [w (or 0 when scaled); −f_min; f_max; 0; 1].
-        for (v, wi) in self.b.iter_mut().take(n).zip(wrench) {
-            *v = if scaled { 0.0 } else { *wi };
+        // b: [w (or the base, 0 without one, when scaled); −f_min; f_max; 0; 1].
+        for (i, (v, wi)) in self.b.iter_mut().take(n).zip(wrench).enumerate() {
+            *v = if scaled {
+                base.and_then(|b| b.get(i)).copied().unwrap_or(0.0)
+            } else {
+                *wi
+            };
         }
         for (v, lo) in self.b.iter_mut().skip(n).take(m).zip(f_min) {
             *v = -lo;
@@ -405,6 +453,23 @@ impl ReferenceSolver {
             }
             other => Err(ReferenceError::Status(other)),
         }
+    }
+
+    /// [`ReferenceSolver::solve_on`] for the fixed-size types of `cdpr_core`.
+    pub fn solve_on_static<const N: usize, const M: usize>(
+        &mut self,
+        structure: &nalgebra::SMatrix<f64, N, M>,
+        base: &nalgebra::SVector<f64, N>,
+        wrench: &nalgebra::SVector<f64, N>,
+        bounds: &cdpr_core::solve::Bounds<M>,
+    ) -> Result<Outcome, ReferenceError> {
+        self.solve_on(
+            structure,
+            base.as_slice(),
+            wrench.as_slice(),
+            bounds.min.as_slice(),
+            bounds.max.as_slice(),
+        )
     }
 
     /// [`ReferenceSolver::solve`] for the fixed-size types of `cdpr_core`.

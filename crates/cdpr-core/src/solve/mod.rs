@@ -21,6 +21,10 @@
 //!   every violated edge line, then every vertex (with its KKT multipliers), all in
 //!   fixed-size loops. This is the continuous "geometric" algorithm the paper asks for, not
 //!   the nearest-pair decomposition.
+//! * **any other m > n** ([`general`]): the bounds cut the kernel space into a polytope;
+//!   the minimum norm is its point nearest the origin by a dual active-set QP (Goldfarb–
+//!   Idnani), the minimum sum its optimal vertex by a simplex, both in fixed-size
+//!   workspaces with a documented step bound.
 //! * Sophia-3's explicit formula (eq 3) is [`sophia3_explicit`].
 //!
 //! **Force scaling** (the Sophia paper, figs 7–8): [`solve_scaled`] returns the tensions for
@@ -51,11 +55,16 @@ use crate::error::ModelError;
 use crate::math::{Real, finite};
 use crate::model::CableRobot;
 
+pub mod general;
 pub mod kernel;
 pub mod line;
 pub mod polygon;
 
+mod dual_qp;
 mod explicit;
+mod polytope;
+mod simplex;
+mod working_set;
 
 pub use explicit::sophia3_explicit;
 
@@ -201,6 +210,11 @@ pub enum Method {
     PolygonMinSum,
     /// Sophia-3's explicit formula (eq 3): `f = f̃_i + β h`.
     Sophia3Explicit,
+    /// Any shape, minimum norm: the dual active-set QP in kernel coordinates
+    /// ([`general`]).
+    ActiveSetMinNorm,
+    /// Any shape, minimum sum: the simplex in kernel coordinates ([`general`]).
+    SimplexMinSum,
 }
 
 impl Method {
@@ -212,13 +226,15 @@ impl Method {
             Method::PolygonMinNorm => "polygon-min-norm",
             Method::PolygonMinSum => "polygon-min-sum",
             Method::Sophia3Explicit => "sophia3-explicit",
+            Method::ActiveSetMinNorm => "active-set-min-norm",
+            Method::SimplexMinSum => "simplex-min-sum",
         }
     }
 
     /// The objective this method minimises.
     pub fn objective(self) -> Objective {
         match self {
-            Method::LineMinSum | Method::PolygonMinSum => Objective::MinSum,
+            Method::LineMinSum | Method::PolygonMinSum | Method::SimplexMinSum => Objective::MinSum,
             _ => Objective::MinNorm,
         }
     }
@@ -386,7 +402,7 @@ pub enum SolveError {
         /// The cable.
         cable: usize,
     },
-    /// No solver for this shape (the solvers handle m = n + 1 and m = n + 2).
+    /// No solver for this shape (the solvers handle `1 ≤ n < m ≤ 32`).
     Shape {
         /// Rows of W (degrees of freedom).
         dof: usize,
@@ -399,6 +415,9 @@ pub enum SolveError {
     Infeasible(Infeasibility),
     /// The device model rejected the pose ([`solve_robot`]).
     Model(ModelError),
+    /// The general solver ([`general`]) reached its step bound
+    /// ([`general::step_limit`]) without an answer.
+    IterationLimit,
 }
 
 impl From<ModelError> for SolveError {
@@ -442,11 +461,15 @@ impl fmt::Display for SolveError {
             }
             SolveError::Shape { dof, cables } => write!(
                 f,
-                "no tension solver for {dof} degrees of freedom and {cables} cables (needs m = n + 1 or n + 2)"
+                "no tension solver for {dof} degrees of freedom and {cables} cables (needs 1 <= n < m <= 32)"
             ),
             SolveError::RankDeficient => write!(f, "the structure matrix is rank deficient"),
             SolveError::Infeasible(r) => write!(f, "infeasible: {r}"),
             SolveError::Model(e) => write!(f, "model: {e}"),
+            SolveError::IterationLimit => write!(
+                f,
+                "the general tension solver reached its step bound without an answer"
+            ),
         }
     }
 }
@@ -569,8 +592,9 @@ pub(crate) fn check_inputs<T: Real, const N: usize, const M: usize>(
     bounds.validate()
 }
 
-/// Solves the tension problem for the full wrench (`s = 1`), dispatching on the shape:
-/// m = n + 1 to [`line::solve`], m = n + 2 to [`polygon::solve`].
+/// Solves the tension problem for the full wrench (`s = 1`), dispatching on the shape at
+/// compile time: m = n + 1 to [`line::solve`], m = n + 2 to [`polygon::solve`], any other
+/// `n < m` to [`general::solve`].
 pub fn solve<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
     wrench: &SVector<T, N>,
@@ -581,6 +605,8 @@ pub fn solve<T: Real, const N: usize, const M: usize>(
         line::solve(structure, wrench, bounds, objective)
     } else if M == N + 2 {
         polygon::solve(structure, wrench, bounds, objective)
+    } else if N < M {
+        general::solve(structure, wrench, bounds, objective)
     } else {
         Err(SolveError::Shape { dof: N, cables: M })
     }
@@ -598,6 +624,8 @@ pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
         line::solve_scaled(structure, wrench, bounds, objective)
     } else if M == N + 2 {
         polygon::solve_scaled(structure, wrench, bounds, objective)
+    } else if N < M {
+        general::solve_scaled(structure, wrench, bounds, objective)
     } else {
         Err(SolveError::Shape { dof: N, cables: M })
     }
@@ -618,6 +646,8 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
         line::solve_scaled_on(structure, base, wrench, bounds, objective)
     } else if M == N + 2 {
         polygon::solve_scaled_on(structure, base, wrench, bounds, objective)
+    } else if N < M {
+        general::solve_scaled_on(structure, base, wrench, bounds, objective)
     } else {
         Err(SolveError::Shape { dof: N, cables: M })
     }
