@@ -89,3 +89,76 @@ pub(crate) fn check_pose<T: Real, const N: usize>(
         None => Ok(()),
     }
 }
+
+/// Why a design of the general families (anchors, attachments, pulleys, mass, gravity)
+/// was rejected. Separate from [`ModelError`], which every solver's result carries: its
+/// layout stays that of the original families'.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DesignError {
+    /// A parameter is non-finite or outside its allowed range `[min, max]`.
+    Parameter {
+        /// The cable (0-based) it belongs to, if it is a per-cable parameter.
+        cable: Option<usize>,
+        /// Name of the parameter (as in the device file, without unit suffix).
+        name: &'static str,
+        /// The rejected value (SI units).
+        value: f64,
+        /// Smallest allowed value (SI units).
+        min: f64,
+        /// Largest allowed value (SI units).
+        max: f64,
+    },
+    /// The geometry cannot work at all (W would be rank deficient at every pose).
+    Degenerate {
+        /// What is degenerate.
+        what: &'static str,
+    },
+}
+
+impl fmt::Display for DesignError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            DesignError::Parameter {
+                cable,
+                name,
+                value,
+                min,
+                max,
+            } => {
+                if let Some(c) = cable {
+                    write!(f, "cable {}: ", c + 1)?;
+                }
+                write!(
+                    f,
+                    "parameter `{name}` = {value} is outside the allowed range [{min}, {max}] (SI units)"
+                )
+            }
+            DesignError::Degenerate { what } => write!(f, "degenerate geometry: {what}"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for DesignError {}
+
+/// Checks that `value` is finite and within `[min, max]`, for a design parameter (of cable
+/// `cable`, if given).
+pub(crate) fn check_design<T: Real>(
+    cable: Option<usize>,
+    name: &'static str,
+    value: T,
+    min: f64,
+    max: f64,
+) -> Result<T, DesignError> {
+    if value.is_finite() && value >= T::of(min) && value <= T::of(max) {
+        Ok(value)
+    } else {
+        Err(DesignError::Parameter {
+            cable,
+            name,
+            value: value.to_f64(),
+            min,
+            max,
+        })
+    }
+}
