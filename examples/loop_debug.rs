@@ -18,7 +18,7 @@ fn main() -> Result<(), String> {
             let assist = match std::env::var("ASSIST").as_deref() { Ok("none") => Assist::None, Ok("tunnel") => Assist::Tunnel, _ => Assist::Adaptive };
             let mut rig = Rig::<_, _, $n, $m>::new(&s, $p, $r, assist, 1000.0)?;
             let t0 = nalgebra::SVector::<f64, $n>::from_iterator(s.targets[0].iter().copied());
-            rig.set_target(0, t0);
+            rig.set_target(t0);
             for k in 0..(secs * 1000.0) as usize {
                 let r = rig.step()?;
                 if k % 100 == 0 || r.low.transition.is_some() {

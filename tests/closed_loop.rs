@@ -3,7 +3,7 @@
 //! `[f_min, f_max]`.
 //!
 //! Figures are printed (run with `--nocapture`) and the wall traces are written as CSV to
-//! `target/closed-loop/` for `cdpr plot-wall` to draw (paper figs 7 and 8).
+//! `target/closed-loop/` (`cdpr wall` draws them, paper figs 7 and 8).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 use cdpr::rig::{Assist, Record, Rig};
 use cdpr_core::planar::Sophia4;
-use controller::low::State;
+use controller::low::{Hold, Saturation, State};
 use nalgebra::SVector;
 use sim::{Plant, Scenario, Sophia4Plant};
 use tension::device::Model;
@@ -58,8 +58,8 @@ fn out_dir() -> PathBuf {
 #[test]
 fn wall_force_scaling_keeps_direction_and_clamping_does_not() {
     let s = scenario();
-    let scaled = cdpr::rig::wall_trace(&s, true).unwrap();
-    let clamped = cdpr::rig::wall_trace(&s, false).unwrap();
+    let scaled = cdpr::rig::wall_trace(&s, Saturation::ScaleAssistance).unwrap();
+    let clamped = cdpr::rig::wall_trace(&s, Saturation::Clamp).unwrap();
     for (trace, name) in [(&scaled, "wall_scaled.csv"), (&clamped, "wall_clamped.csv")] {
         let lo = s.device.tension.f_min.max(s.pretension);
         for p in &trace.samples {
@@ -117,7 +117,7 @@ fn centre_out(raise_strength_after: Option<usize>, assist: Assist) -> (Vec<f64>,
             r.plant.patient_mut().unwrap().set_impairment(0.0).unwrap();
         }
         let target = SVector::<f64, 2>::from_iterator(t.iter().copied());
-        r.set_target(m, target);
+        r.set_target(target);
         let mut sum = 0.0;
         let mut last = None;
         for _ in 0..per_reach {
@@ -196,7 +196,7 @@ fn impaired_patient_completes_centre_out_and_assistance_fades_when_strength_retu
 fn low_level_is_in_safehold_within_3_periods_when_the_high_level_stops() {
     let s = scenario();
     let mut r = rig(&s, Assist::Adaptive);
-    r.set_target(0, SVector::<f64, 2>::new(0.1, 0.0));
+    r.set_target(SVector::<f64, 2>::new(0.1, 0.0));
     for _ in 0..500 {
         assert_eq!(step(&mut r, &s).low.state, State::Running);
     }
@@ -206,11 +206,7 @@ fn low_level_is_in_safehold_within_3_periods_when_the_high_level_stops() {
         periods += 1;
         let rec = step(&mut r, &s);
         if rec.low.state == State::SafeHold {
-            assert!(
-                rec.low.exerted.norm() < 1e-6,
-                "SafeHold exerts no assistance: {}",
-                rec.low.exerted
-            );
+            assert_ne!(rec.low.hold, Hold::None, "SafeHold is a protective stop");
             break;
         }
         assert!(
@@ -237,7 +233,7 @@ fn low_level_is_in_safehold_within_3_periods_when_the_high_level_stops() {
 fn push_response(s: &Scenario, push: f64) -> (f64, f64, usize) {
     let mut r = rig(s, Assist::Adaptive);
     let target = SVector::<f64, 2>::new(-0.0707, 0.0707);
-    r.set_target(0, target);
+    r.set_target(target);
     for _ in 0..3000 {
         step(&mut r, s);
     }

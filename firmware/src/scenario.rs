@@ -15,7 +15,9 @@ use cdpr_core::math::Real;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::{Exit, PlanarRobot, Sophia4};
 use cdpr_core::solve::{Bounds, Objective};
-use controller::low::{Command, Config, Fault, Input, Output, Request, State};
+use controller::low::{
+    Command, Config, Fault, Input, Output, Request, Saturation, State, StopConfig,
+};
 
 /// Control period (s): the low level at 1 kHz.
 pub const DT: f64 = 1e-3;
@@ -75,8 +77,16 @@ pub fn config<T: Real>() -> Option<Config<2, 4, T>> {
         fk_iterations: 4,
         fk_tolerance: T::of(1e-4),
         gravity_compensation: true,
-        force_scaling: true,
+        saturation: Saturation::ScaleAssistance,
         objective: Objective::MinNorm,
+        axial_force_limit: T::INFINITY,
+        stop: StopConfig {
+            damping: T::of(60.0),
+            stiffness: T::of(600.0),
+            rest_speed: T::of(0.005),
+            ramp_time: T::of(0.2),
+            max_wrench: T::of(40.0),
+        },
     })
 }
 

@@ -248,6 +248,9 @@ fn status(r: &mut Reader, last: &mut Option<u64>) {
         assistance: r.f64(),
         learned: r.f64(),
         fk_residual: r.f64(),
+        arm_force: r.f64(),
+        arm_force_limited: r.byte() & 1 == 1,
+        hold: r.byte(),
     };
     let _ = (m.json(), state_name(m.state), fault_name(m.fault));
     if m.validate(*last).is_ok() {
@@ -257,6 +260,7 @@ fn status(r: &mut Reader, last: &mut Option<u64>) {
         );
         assert!(finite(&m.pose), "non-finite pose accepted: {m:?}");
         assert!(m.state <= 4, "unknown state accepted: {m:?}");
+        assert!(m.hold <= 3, "unknown hold accepted: {m:?}");
         *last = Some(m.seq);
     }
 }

@@ -61,6 +61,43 @@ pub trait CableRobot<const N: usize, const M: usize, T: Real = f64> {
         self.gravity_wrench(q).map(|g| -g)
     }
 
+    /// The pose reached from `q` by the motion `delta`, a twist in the frame that W is dual
+    /// to (to first order `delta = E(q) Δq`): the chart in which the controller moves its
+    /// estimate and measures its errors. Exact for every family and free of coordinate
+    /// singularities: where E is singular (Shao at α = 0) the twist still is not.
+    ///
+    /// The default, `q + delta`, is exact wherever E is the identity (the planar robots,
+    /// the wrist's universal joint, whose two axes are always orthogonal); a family whose E
+    /// is not the identity overrides this and [`CableRobot::difference`] together.
+    fn retract(
+        &self,
+        q: &SVector<T, N>,
+        delta: &SVector<T, N>,
+    ) -> Result<SVector<T, N>, ModelError> {
+        crate::error::check_pose(q)?;
+        crate::error::check_pose(delta)?;
+        Ok(q + delta)
+    }
+
+    /// The twist that takes `from` to `to` (in W's dual frame): `retract(from, d) = to` for
+    /// `d = difference(from, to)`, the geodesic difference. The default is `to − from`.
+    fn difference(
+        &self,
+        from: &SVector<T, N>,
+        to: &SVector<T, N>,
+    ) -> Result<SVector<T, N>, ModelError> {
+        crate::error::check_pose(from)?;
+        crate::error::check_pose(to)?;
+        Ok(to - from)
+    }
+
+    /// The row `c` (one entry per cable) for which `c · f` is the force that tensions `f`
+    /// press along the limb at `q` (Shao's LAFI, eq 12, positive compressive); `None` for
+    /// devices without such an index (the default, which costs nothing where it is used).
+    fn axial_force_coefficients(&self, _q: &SVector<T, N>) -> Option<SVector<T, M>> {
+        None
+    }
+
     /// Analytic `∂L/∂q` (M × N) from the virtual-work identity.
     fn length_jacobian(&self, q: &SVector<T, N>) -> Result<SMatrix<T, M, N>, ModelError> {
         let k = self.kinematics(q)?;

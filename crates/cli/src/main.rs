@@ -84,8 +84,13 @@ enum Command {
     /// jsonschema. It exits non-zero on any violation; `--json` prints the result as JSON.
     Report(report::ReportArgs),
     /// The Sophia paper's virtual-wall test (figs 6-8): the simulated Sophia-4 pushed into a
-    /// 3 N/mm wall at y = 150 mm until its cables saturate, with force scaling and with each
-    /// cable clamped at f_max. Prints the direction errors and writes PNG/SVG/CSV/JSON.
+    /// 3 N/mm wall at y = 150 mm until its cables saturate, under three saturation policies:
+    /// the default (f_max kept in the distribution, the assistance scaled only when that is
+    /// not enough), the paper's force scaling (the whole unbounded minimum-norm solution
+    /// scaled until its most loaded cable is at f_max, fig. 8) and the paper's baseline
+    /// (each cable clamped at f_max, fig. 7). Prints where saturation starts and the
+    /// direction errors; writes one figure per policy, one with all three overlaid
+    /// (wall_compare), and CSV/JSON of every period.
     Wall {
         /// Scenario whose device and plant are used (a Sophia-4 one).
         #[arg(long, short = 's', default_value = "centre-out-impaired")]

@@ -2,14 +2,65 @@
 //! force distribution with force scaling, conversion to motor torques, and surveillance with
 //! a latched fault state machine.
 //!
-//! Safety rule: whatever happens, every commanded tension is inside `[f_min, f_max]`. In
-//! SafeHold the cables hold the zero-wrench minimum-norm distribution (cables taut, no
-//! assistance force); in Fault and Idle every cable holds `f_min`.
+//! Safety rule: whatever happens, every commanded tension is inside `[f_min, f_max]`.
+//!
+//! Poses are moved and compared through the device's chart ([`CableRobot::retract`],
+//! [`CableRobot::difference`]): the Gauss–Newton steps, the velocity estimate and every
+//! error are twists in the frame W is dual to (for the shoulder, rotation vectors in the
+//! global frame), so nothing here meets the coordinate singularity of a polar-like pose.
+//! The high level's command is a wrench in the same frame.
+//!
+//! # The protective stop
+//!
+//! SafeHold and Fault are a protective stop in the sense of IEC 80601-2-78 (a stop that
+//! brings the device to rest and holds it there), with the motors enabled:
+//!
+//! * **Sensing intact** ([`Hold::Brake`], then [`Hold::Pose`]): the cables hold the
+//!   device's own load (gravity compensation) and brake the motion with the damping
+//!   `stop.damping`; once the speed estimate is below `stop.rest_speed` (or after
+//!   [`BRAKE_TIME`]) the pose reached is held with `stop.stiffness` and the same damping.
+//!   The brake and hold wrench is capped at `stop.max_wrench` and rides on the held load
+//!   with force scaling, so every tension stays within the bounds.
+//! * **One encoder implausible** (a jump): that cable is left out of the fit from then on
+//!   (every device has at least N + 1 cables, so the others still determine the pose) and the
+//!   stop brakes and holds as above. Without that, a device whose constant-tension
+//!   equilibrium is unstable (the wrist, whose hand falls over under the open hold) could
+//!   not be held at all.
+//! * **Sensing failed** ([`Hold::Open`]: stale or inconsistent encoders, or a second
+//!   encoder jumping): nothing measured can be trusted, so nothing is fed back. The cables hold the last tensions
+//!   commanded with valid sensing and ramp them linearly, over `stop.ramp_time`, to the
+//!   distribution that holds the device's own load at the last valid pose. The only force
+//!   left on the patient is the load's own support: the stop never pushes.
+//!
+//! The policy per cause:
+//!
+//! | cause | state | stop |
+//! |---|---|---|
+//! | [`Fault::Watchdog`] (the high level went silent) | SafeHold | brake, then hold the pose; a fresh command resumes Running |
+//! | [`Fault::EmergencyStop`] | Fault | brake, then hold the pose |
+//! | [`Fault::NonFiniteCommand`] | Fault | brake, then hold the pose |
+//! | [`Fault::Workspace`] | Fault | brake, then hold the pose (outside the box) |
+//! | [`Fault::Overspeed`] | Fault | brake, then hold the pose |
+//! | [`Fault::Distribution`] (the load cannot be held) | Fault | brake on the zero wrench if the load cannot be held, else as above |
+//! | [`Fault::TensionBounds`] | Fault | brake, then hold the pose |
+//! | [`Fault::StaleEncoders`] | Fault | open: last valid tensions, ramped to the load-holding ones |
+//! | [`Fault::EncoderJump`] | Fault | brake, then hold the pose, on the other encoders; open if they fail too |
+//! | [`Fault::Kinematics`] (the fit failed) | Fault | open |
+//!
+//! A stop that brakes switches to the open hold as soon as its own sensing fails (stale or
+//! jumping encoders, a failed fit). Idle (after a reset or a disarm) holds every cable at
+//! `f_min` with the motors disabled.
 
 use cdpr_core::CableRobot;
 use cdpr_core::math::{Real, sqrt};
 use cdpr_core::solve::{Bounds, Objective, SolveError, solve, solve_scaled, solve_scaled_on};
 use nalgebra::{SMatrix, SVector};
+
+/// Longest time the stop brakes before it holds the pose reached, whatever the speed (s).
+pub const BRAKE_TIME: f64 = 0.5;
+
+/// Bisection steps of the axial-force limit (the scale is found to 2⁻²⁴ of its range).
+const AXIAL_STEPS: u32 = 24;
 
 /// The controller's states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -20,9 +71,9 @@ pub enum State {
     Armed,
     /// Distributing the high level's requested wrench.
     Running,
-    /// The high level went silent: zero-wrench pretension until it speaks again.
+    /// The high level went silent: a protective stop until it speaks again.
     SafeHold,
-    /// A latched fault; only [`Request::Reset`] leaves it.
+    /// A latched fault, with a protective stop; only [`Request::Reset`] leaves it.
     Fault,
 }
 
@@ -85,6 +136,82 @@ pub enum Fault {
     },
     /// The high level's heartbeat stopped (SafeHold, not latched).
     Watchdog,
+}
+
+impl Fault {
+    /// Whether the fault says the sensing as a whole has failed (the stop then feeds
+    /// nothing back: [`Hold::Open`]). A single jumping encoder is not: the others still
+    /// determine the pose.
+    pub fn is_sensing(&self) -> bool {
+        matches!(self, Fault::StaleEncoders | Fault::Kinematics { .. })
+    }
+}
+
+/// What the protective stop is doing (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Hold {
+    /// No stop (Idle, Armed, Running).
+    None,
+    /// Braking the motion, holding the load.
+    Brake,
+    /// At rest: holding the pose reached and the load.
+    Pose,
+    /// Sensing has failed: the last valid tensions, ramped to the load-holding ones.
+    Open,
+}
+
+impl Hold {
+    /// A short name for logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Hold::None => "none",
+            Hold::Brake => "brake",
+            Hold::Pose => "pose",
+            Hold::Open => "open",
+        }
+    }
+
+    /// A stable numeric code for messages.
+    pub fn code(self) -> u8 {
+        match self {
+            Hold::None => 0,
+            Hold::Brake => 1,
+            Hold::Pose => 2,
+            Hold::Open => 3,
+        }
+    }
+}
+
+/// What the low level does when the cables cannot exert the whole request within `f_max`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Saturation {
+    /// The device's own load held in full and the largest feasible multiple `s ∈ [0, 1]`
+    /// of the assistance on top, with `f_min ≤ f ≤ f_max` in the distribution itself: the
+    /// default. The assistance keeps its direction and the load stays held.
+    ScaleAssistance,
+    /// The Sophia paper's force scaling: the distribution without upper bound, the whole
+    /// tension vector multiplied by `s = f_max / max f` when it exceeds `f_max` (load
+    /// included); cables that would fall below `f_min` are held at `f_min`.
+    ScaleAll,
+    /// No scaling (the paper's fig. 7): the distribution without upper bound, each cable
+    /// clamped at `f_max` on its own. The exerted wrench then changes direction.
+    Clamp,
+}
+
+/// The protective stop's gains (see the module documentation). Units: N·s/m and N/m on
+/// a planar device, N·m·s/rad and N·m/rad on an angular one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopConfig<T: Real = f64> {
+    /// Brake damping.
+    pub damping: T,
+    /// Stiffness of the pose hold.
+    pub stiffness: T,
+    /// Speed below which the device is at rest and its pose is held (m/s or rad/s).
+    pub rest_speed: T,
+    /// With failed sensing, the time to ramp to the load-holding tensions (s).
+    pub ramp_time: T,
+    /// Largest brake or hold wrench (N or N·m).
+    pub max_wrench: T,
 }
 
 /// A state change, reported in the status output.
@@ -174,11 +301,16 @@ pub struct Config<const N: usize, const M: usize, T: Real = f64> {
     pub fk_tolerance: T,
     /// Add the device's holding wrench (gravity compensation) to every request.
     pub gravity_compensation: bool,
-    /// When `f_max` is not enough: scale the assistance down, keeping its direction (true),
-    /// or saturate each cable at `f_max` on its own (false, the paper's fig. 7 behaviour).
-    pub force_scaling: bool,
+    /// What to do when `f_max` is not enough for the request.
+    pub saturation: Saturation,
     /// Objective of the distribution.
     pub objective: Objective,
+    /// Largest force the cables may press along the limb ([`CableRobot::axial_force_coefficients`]:
+    /// Shao's LAFI, N): the assistance is scaled down to respect it (`INFINITY`: no limit;
+    /// ignored on devices without the index).
+    pub axial_force_limit: T,
+    /// The protective stop.
+    pub stop: StopConfig<T>,
 }
 
 /// One period's outputs: commands and status.
@@ -194,11 +326,20 @@ pub struct Output<const N: usize, const M: usize, T: Real = f64> {
     pub exerted: SVector<T, N>,
     /// The wrench that was requested (assistance plus gravity compensation).
     pub requested: SVector<T, N>,
-    /// Force-scaling factor of this period (1 when nothing was scaled).
+    /// Force-scaling factor of this period (1 when nothing was scaled): the fraction of
+    /// the assistance (or, under [`Saturation::ScaleAll`], of the whole wrench) exerted.
     pub scale: T,
+    /// The force the tensions press along the limb (Shao's LAFI, N), on devices that have
+    /// the index.
+    pub axial_force: Option<T>,
+    /// Whether the assistance was scaled down this period to keep the axial force within
+    /// its limit.
+    pub axial_limited: bool,
+    /// What the protective stop is doing.
+    pub hold: Hold,
     /// Pose estimate.
     pub pose: SVector<T, N>,
-    /// Filtered velocity estimate.
+    /// Filtered velocity estimate: the twist W is dual to (zero once sensing has failed).
     pub velocity: SVector<T, N>,
     /// RMS cable-length residual of the forward kinematics (m).
     pub fk_residual: T,
@@ -223,7 +364,7 @@ pub enum Stage {
     Structure,
     /// Velocity filter, workspace and speed limits, heartbeat and watchdog.
     Surveillance,
-    /// Force distribution (gravity compensation, force scaling) or pretension.
+    /// Force distribution (gravity compensation, force scaling) or the protective stop.
     Distribution,
     /// The last line of defence on the tensions, exerted wrench, torques.
     Output,
@@ -265,8 +406,19 @@ impl StageClock for () {
     fn mark(&mut self, _: Stage) {}
 }
 
+/// The cable lengths and W at a pose.
+type AtPose<T, const N: usize, const M: usize> = (SVector<T, M>, SMatrix<T, N, M>);
+
 /// A forward-kinematics result: pose, RMS residual, and the lengths and W at the pose.
-type Fit<T, const N: usize, const M: usize> = (SVector<T, N>, T, SVector<T, M>, SMatrix<T, N, M>);
+type Fit<T, const N: usize, const M: usize> = (SVector<T, N>, T, AtPose<T, N, M>);
+
+/// The open hold's ramp: from the last valid tensions to the load-holding ones.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Ramp<T: Real, const M: usize> {
+    from: SVector<T, M>,
+    to: SVector<T, M>,
+    elapsed: T,
+}
 
 /// The low-level loop for device `R`, computing in `T` (`f64` unless said otherwise; `f32`
 /// on a motor board with a single-precision FPU).
@@ -289,8 +441,16 @@ pub struct LowLevel<R, const N: usize, const M: usize, T: Real = f64> {
     last_tensions: SVector<T, M>,
     /// The cable lengths and W at the pose estimate (computed once per period, used by
     /// every stage, and by the next period's first Gauss–Newton iteration, which starts
-    /// from this pose).
-    at_pose: Option<(SVector<T, M>, SMatrix<T, N, M>)>,
+    /// from this pose). Kept at the last valid pose once sensing has failed.
+    at_pose: Option<AtPose<T, N, M>>,
+    hold: Hold,
+    /// The cable whose encoder jumped: left out of the fit until a reset.
+    excluded: Option<usize>,
+    /// The pose held in [`Hold::Pose`].
+    hold_pose: SVector<T, N>,
+    /// Time since the stop began (s).
+    stop_elapsed: T,
+    ramp: Ramp<T, M>,
 }
 
 impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R, N, M, T> {
@@ -313,6 +473,15 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             command_silent: 0,
             last_tensions: cfg.bounds.min,
             at_pose: None,
+            hold: Hold::None,
+            excluded: None,
+            hold_pose: cfg.home,
+            stop_elapsed: T::zero(),
+            ramp: Ramp {
+                from: cfg.bounds.min,
+                to: cfg.bounds.min,
+                elapsed: T::zero(),
+            },
         }
     }
 
@@ -339,6 +508,11 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
     /// The latest filtered velocity estimate.
     pub fn velocity(&self) -> SVector<T, N> {
         self.velocity
+    }
+
+    /// What the protective stop is doing.
+    pub fn hold(&self) -> Hold {
+        self.hold
     }
 
     /// W at the pose estimate of this period.
@@ -378,8 +552,10 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             .map(|f| T::one() + f * self.cfg.cable_compliance)
     }
 
-    /// Bounded Gauss–Newton fit of the pose to the measured lengths, from the last estimate.
-    /// Returns the pose, the RMS residual, and the lengths and W there.
+    /// Bounded Gauss–Newton fit of the pose to the measured lengths, from the last estimate,
+    /// in twist steps (`∂L/∂δ = −Wᵀ`, then [`CableRobot::retract`]), so that it is as well
+    /// conditioned as W itself whatever the pose coordinates. Returns the pose, the RMS
+    /// residual, and the lengths and W there.
     fn forward_kinematics(
         &self,
         measured: &SVector<T, M>,
@@ -401,14 +577,19 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
                     (k.lengths, k.structure)
                 }
             };
-            let e = self.robot.rate_map(&q).map_err(|_| fault(rms))?;
-            let r = lengths - measured;
+            let r = self.masked(lengths - measured);
             rms = sqrt(r.norm_squared() / m);
-            let j: SMatrix<T, M, N> = -(structure.transpose() * e);
-            // Levenberg–Marquardt damping: keeps the step bounded where a pose coordinate is
-            // ill-determined (Shao's β at α = 0) at a negligible cost elsewhere (at least
-            // one ulp of the trace, so that it acts in f32 too).
-            let mut jtj = j.transpose() * j;
+            // JᵀJ = W Wᵀ with J = −Wᵀ. Levenberg–Marquardt damping of at least one ulp of
+            // the trace (so that it acts in f32 too) keeps the step bounded near a singular W.
+            let mut structure = structure;
+            if let Some(c) = self.excluded {
+                for (j, mut col) in structure.column_iter_mut().enumerate() {
+                    if j == c {
+                        col.fill(T::zero());
+                    }
+                }
+            }
+            let mut jtj = structure * structure.transpose();
             let damping = T::of(1e-10).fmax(T::default_epsilon()) * (jtj.trace() + T::of(1e-12));
             for i in 0..N {
                 jtj[(i, i)] += damping;
@@ -416,8 +597,8 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             let Some(ch) = jtj.cholesky() else {
                 return Err(fault(rms));
             };
-            let delta = ch.solve(&(-(j.transpose() * r)));
-            q += delta;
+            let delta = ch.solve(&(structure * r));
+            q = self.robot.retract(&q, &delta).map_err(|_| fault(rms))?;
             // Far below any encoder's resolution (1e-9 m or rad in f64, 1e-6 in f32).
             if delta.norm() < T::STEP_TOL {
                 break;
@@ -426,11 +607,19 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         clock.mark(Stage::GaussNewton);
         // Residual at the final estimate.
         let k = self.robot.kinematics(&q).map_err(|_| fault(rms))?;
-        rms = sqrt((k.lengths - measured).norm_squared() / m);
+        rms = sqrt(self.masked(k.lengths - measured).norm_squared() / m);
         if !rms.is_finite() || rms > self.cfg.fk_tolerance || q.iter().any(|v| !v.is_finite()) {
             return Err(fault(rms));
         }
-        Ok((q, rms, k.lengths, k.structure))
+        Ok((q, rms, (k.lengths, k.structure)))
+    }
+
+    /// `r` with the excluded cable's entry zeroed.
+    fn masked(&self, mut r: SVector<T, M>) -> SVector<T, M> {
+        if let Some(v) = self.excluded.and_then(|c| r.get_mut(c)) {
+            *v = T::zero();
+        }
+        r
     }
 
     /// The wrench the cables hold without any assistance: the device's own load when
@@ -445,47 +634,24 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         }
     }
 
-    /// The high level speaks generalized forces `Q` (dual to the pose rates); W is dual to
-    /// the twist `E q̇`, so the wrench is `w = E⁻ᵀ Q`. `E` is the identity for the planar
-    /// robots and the wrist; where it is singular (Shao at α = 0) the assistance is dropped
-    /// for that period rather than guessed.
-    fn to_structure_frame(&self, q_force: &SVector<T, N>) -> SVector<T, N> {
-        match self.robot.rate_map(&self.pose) {
-            Ok(e) if e == SMatrix::<T, N, N>::identity() => *q_force,
-            Ok(e) => {
-                // Eᵀ w = Q  ⇔  (E Eᵀ) w = E Q, solved by Cholesky (fixed size, no allocation).
-                let Some(ch) = (e * e.transpose()).cholesky() else {
-                    return SVector::zeros();
-                };
-                let w = ch.solve(&(e * q_force));
-                let ok = w.iter().all(|v| v.is_finite())
-                    && (e.transpose() * w - q_force).norm()
-                        <= T::of(1e-6) * (T::one() + q_force.norm());
-                if ok { w } else { SVector::zeros() }
-            }
-            Err(_) => SVector::zeros(),
-        }
+    /// The distribution that holds `base` alone (zero assistance); the zero wrench's if
+    /// the base cannot be held; `None` if neither can or W is unknown.
+    fn holding(&self, base: &SVector<T, N>) -> Option<SVector<T, M>> {
+        let w = self.structure()?;
+        let (b, obj) = (&self.cfg.bounds, self.cfg.objective);
+        solve(w, base, b, obj)
+            .or_else(|_| solve(w, &SVector::zeros(), b, obj))
+            .ok()
+            .map(|s| s.tensions)
     }
 
-    /// The holding distribution (Armed, SafeHold): the base wrench and no assistance; the
-    /// zero wrench if the base cannot be held; `f_min` everywhere if neither can.
-    fn pretension(&self) -> SVector<T, M> {
-        let Some(w) = self.structure() else {
-            return self.cfg.bounds.min;
-        };
-        solve(w, &self.base_wrench(), &self.cfg.bounds, Objective::MinNorm)
-            .or_else(|_| solve(w, &SVector::zeros(), &self.cfg.bounds, Objective::MinNorm))
-            .map_or(self.cfg.bounds.min, |s| s.tensions)
-    }
-
-    /// Tensions for `base + s·assist` with the largest `s ∈ [0, 1]` that the bounds allow
-    /// (force scaling acts on the assistance only, so the load stays held and the
-    /// assistance keeps its direction), exact in both cases (no bisection). Without force
-    /// scaling, `s` is 1 or 0.
+    /// Tensions for `base + assist` under `saturation`, with the factor `s` of what was
+    /// scaled (see [`Saturation`]); exact in every case (no bisection).
     fn distribute(
         &self,
         base: &SVector<T, N>,
         assist: &SVector<T, N>,
+        saturation: Saturation,
     ) -> Result<(SVector<T, M>, T), SolveError> {
         let Some(w) = self.structure() else {
             return Err(SolveError::RankDeficient);
@@ -493,19 +659,27 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         let obj = self.cfg.objective;
         let b = &self.cfg.bounds;
         let zero = T::zero();
-        if !self.cfg.force_scaling {
-            if let Ok(s) = solve(w, &(base + assist), b, obj) {
+        if saturation != Saturation::ScaleAssistance {
+            let total = base + assist;
+            if let Ok(s) = solve(w, &total, b, obj) {
                 return Ok((s.tensions, T::one()));
             }
-            // The naive alternative the Sophia paper shows in its fig. 7: drop the upper bound,
-            // then saturate each cable at f_max on its own. The exerted wrench then changes
-            // direction; kept for comparison.
+            // Without the upper bound (the paper's eq 2 without f_max), then either each cable
+            // clamped at f_max (fig. 7), or the whole vector scaled until the most loaded
+            // cable is at f_max (fig. 8), holding f_min.
             let open = Bounds {
                 min: b.min,
                 max: SVector::repeat(T::INFINITY),
             };
-            let s = solve(w, &(base + assist), &open, obj)?;
-            return Ok((s.tensions.zip_map(&b.max, |t, m| t.fmin(m)), T::one()));
+            let f = solve(w, &total, &open, obj)?.tensions;
+            if saturation == Saturation::Clamp {
+                return Ok((f.zip_map(&b.max, |t, m| t.fmin(m)), T::one()));
+            }
+            let k = f.iter().zip(b.max.iter()).fold(T::one(), |k, (t, m)| {
+                if *t > *m { k.fmin(*m / *t) } else { k }
+            });
+            let scaled = f.zip_map(&b.min, |t, lo| (t * k).fmax(lo));
+            return Ok((scaled.zip_map(&b.max, |t, m| t.fmin(m)), k));
         }
         // Each tries the full request first, as `solve` does.
         let scaled = if base.iter().all(|v| *v == zero) {
@@ -517,6 +691,98 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             solve_scaled_on(w, base, assist, b, obj)
         };
         scaled.map(|s| (s.tensions, s.scale))
+    }
+
+    /// Keeps the axial force `c · f` (Shao's LAFI) of the tensions `f` for `base + s·assist`
+    /// at most `cfg.axial_force_limit` by lowering `s` (bisection on the feasible side: the
+    /// limit holds exactly); the base is never scaled. Returns the tensions, the scale, the
+    /// axial force and whether the limit bound.
+    fn limit_axial(
+        &self,
+        base: &SVector<T, N>,
+        assist: &SVector<T, N>,
+        f: SVector<T, M>,
+        s: T,
+    ) -> (SVector<T, M>, T, Option<T>, bool) {
+        let Some(c) = self.robot.axial_force_coefficients(&self.pose) else {
+            return (f, s, None, false);
+        };
+        let limit = self.cfg.axial_force_limit;
+        let af = c.dot(&f);
+        let Some(w) = self.structure() else {
+            return (f, s, Some(af), false);
+        };
+        if !(af > limit) || !(s > T::zero()) {
+            return (f, s, Some(af), false);
+        }
+        let (b, obj) = (&self.cfg.bounds, self.cfg.objective);
+        // Every s' in [0, s] is feasible (the feasible set is convex); s' = 0 is the base alone.
+        let Ok(at0) = solve(w, base, b, obj) else {
+            return (f, s, Some(af), false);
+        };
+        let (mut lo, mut hi, mut best) = (T::zero(), s, at0.tensions);
+        let half = T::of(0.5);
+        for _ in 0..AXIAL_STEPS {
+            let mid = (lo + hi) * half;
+            match solve(w, &(base + assist * mid), b, obj) {
+                Ok(x) if !(c.dot(&x.tensions) > limit) => {
+                    lo = mid;
+                    best = x.tensions;
+                }
+                _ => hi = mid,
+            }
+        }
+        (best, lo, Some(c.dot(&best)), true)
+    }
+
+    /// Starts the protective stop: braking if the sensing is intact, else the open hold
+    /// from the last valid tensions to the load-holding ones at the last valid pose.
+    fn begin_stop(&mut self, sensing_ok: bool) {
+        self.stop_elapsed = T::zero();
+        if sensing_ok {
+            self.hold = Hold::Brake;
+            self.hold_pose = self.pose;
+        } else {
+            self.begin_open();
+        }
+    }
+
+    fn begin_open(&mut self) {
+        let from = self.last_tensions;
+        let to = self.holding(&self.base_wrench()).unwrap_or(from);
+        self.ramp = Ramp {
+            from,
+            to,
+            elapsed: T::zero(),
+        };
+        self.hold = Hold::Open;
+        self.velocity = SVector::zeros();
+    }
+
+    /// The brake and hold wrench of this period (advances Brake to Pose).
+    fn stop_wrench(&mut self) -> SVector<T, N> {
+        let c = self.cfg.stop;
+        if self.hold == Hold::Brake
+            && (self.velocity.norm() < c.rest_speed || self.stop_elapsed >= T::of(BRAKE_TIME))
+        {
+            self.hold = Hold::Pose;
+            self.hold_pose = self.pose;
+        }
+        let mut w = -(self.velocity * c.damping);
+        if self.hold == Hold::Pose
+            && let Ok(e) = self.robot.difference(&self.hold_pose, &self.pose)
+        {
+            w -= e * c.stiffness;
+        }
+        let n = w.norm();
+        if n > c.max_wrench {
+            w *= c.max_wrench / n;
+        }
+        if w.iter().all(|v| v.is_finite()) {
+            w
+        } else {
+            SVector::zeros()
+        }
     }
 
     /// One period.
@@ -538,6 +804,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             Request::Reset if self.state == State::Fault => {
                 self.fault = None;
                 self.calibrated = false;
+                self.excluded = None;
                 note(self.go(State::Idle, None), &mut transition);
             }
             Request::Disarm if self.state != State::Fault => {
@@ -549,7 +816,9 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             note(self.latch(Fault::EmergencyStop), &mut transition);
         }
 
-        // Encoder freshness and plausibility.
+        // Encoder freshness and plausibility. A failure latches a fault, or, in Fault,
+        // turns a braking stop into the open hold (`sensing_ok` below).
+        let mut sensing_ok = true;
         let fresh_enc = self.last_encoder_seq != Some(input.encoder_seq);
         self.encoder_silent = if fresh_enc {
             0
@@ -557,22 +826,37 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             self.encoder_silent.saturating_add(1)
         };
         self.last_encoder_seq = Some(input.encoder_seq);
-        if self.encoder_silent >= self.cfg.stale_encoder_periods
-            && matches!(self.state, State::Armed | State::Running | State::SafeHold)
-        {
-            note(self.latch(Fault::StaleEncoders), &mut transition);
+        let live = matches!(
+            self.state,
+            State::Armed | State::Running | State::SafeHold | State::Fault
+        );
+        if self.encoder_silent >= self.cfg.stale_encoder_periods && live {
+            sensing_ok = false;
+            if self.state != State::Fault {
+                note(self.latch(Fault::StaleEncoders), &mut transition);
+            }
         }
         if let Some(prev) = self.last_counts
-            && self.state != State::Fault
-            && self.state != State::Idle
+            && live
         {
             let limit = self.cfg.max_encoder_step.unsigned_abs();
-            if let Some(cable) = prev
+            let excluded = self.excluded;
+            let mut jumped = prev
                 .iter()
                 .zip(input.encoder_counts.iter())
-                .position(|(a, b)| a.abs_diff(*b) > limit)
-            {
-                note(self.latch(Fault::EncoderJump { cable }), &mut transition);
+                .enumerate()
+                .filter(|(i, (a, b))| Some(*i) != excluded && a.abs_diff(**b) > limit)
+                .map(|(i, _)| i);
+            if let Some(cable) = jumped.next() {
+                if jumped.next().is_none() && excluded.is_none() && M > N {
+                    // One encoder: leave its cable out; the others still give the pose.
+                    self.excluded = Some(cable);
+                } else {
+                    sensing_ok = false;
+                }
+                if self.state != State::Fault {
+                    note(self.latch(Fault::EncoderJump { cable }), &mut transition);
+                }
             }
         }
         self.last_counts = Some(input.encoder_counts);
@@ -591,6 +875,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
                     self.velocity = SVector::zeros();
                     self.last_command_seq = Some(input.command.seq);
                     self.command_silent = 0;
+                    sensing_ok = true;
                     note(self.go(State::Armed, None), &mut transition);
                 }
                 Err(_) => note(
@@ -602,14 +887,17 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
 
         clock.mark(Stage::Inputs);
 
-        // Pose and velocity.
+        // Pose and velocity: not once sensing has failed (the last valid ones are kept).
         let mut fk_residual = T::zero();
-        if self.calibrated && self.state != State::Idle {
+        if self.calibrated && self.state != State::Idle && sensing_ok && self.hold != Hold::Open {
             let measured = self.lengths(&input.encoder_counts);
             match self.forward_kinematics(&measured, clock) {
-                Ok((q, res, lengths, w)) => {
-                    self.at_pose = Some((lengths, w));
-                    let raw = (q - self.pose) / self.cfg.dt;
+                Ok((q, res, at)) => {
+                    self.at_pose = Some(at);
+                    let raw = self
+                        .robot
+                        .difference(&self.pose, &q)
+                        .map_or(SVector::zeros(), |d| d / self.cfg.dt);
                     // 2π is exact in either precision (π doubled).
                     let tc =
                         T::one() / (T::of(core::f64::consts::TAU) * self.cfg.velocity_cutoff_hz);
@@ -619,7 +907,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
                     fk_residual = res;
                 }
                 Err(f) => {
-                    self.at_pose = None;
+                    sensing_ok = false;
                     if self.state != State::Fault {
                         note(self.latch(f), &mut transition);
                     }
@@ -627,7 +915,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
                 }
             }
             clock.mark(Stage::Structure);
-            if self.state != State::Fault {
+            if self.state != State::Fault && sensing_ok {
                 let lo = self
                     .cfg
                     .workspace_min
@@ -669,32 +957,89 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             _ => {}
         }
 
+        // The protective stop: begins on entering SafeHold or Fault, opens when sensing fails.
+        if matches!(self.state, State::SafeHold | State::Fault) {
+            let sensing = sensing_ok && !self.fault.is_some_and(|f| f.is_sensing());
+            match self.hold {
+                Hold::None => self.begin_stop(sensing && self.calibrated),
+                Hold::Brake | Hold::Pose if !sensing => self.begin_open(),
+                _ => {}
+            }
+        } else {
+            self.hold = Hold::None;
+        }
+
         clock.mark(Stage::Surveillance);
 
         // Distribution.
         let mut requested = SVector::zeros();
         let mut scale = T::one();
         let mut tensions = self.cfg.bounds.min;
-        match self.state {
-            State::Idle | State::Fault => {}
-            State::Armed | State::SafeHold => tensions = self.pretension(),
-            State::Running => {
+        let mut axial_force = None;
+        let mut axial_limited = false;
+        match (self.state, self.hold) {
+            (State::Idle, _) => {}
+            (State::Armed, _) => {
                 let base = self.base_wrench();
-                let assist = self.to_structure_frame(&input.command.wrench);
+                requested = base;
+                if let Some(t) = self.holding(&base) {
+                    tensions = t;
+                }
+            }
+            (State::Running, _) => {
+                let base = self.base_wrench();
+                let assist = input.command.wrench;
                 requested = assist + base;
-                match self.distribute(&base, &assist) {
+                match self.distribute(&base, &assist, self.cfg.saturation) {
                     Ok((t, s)) => {
-                        tensions = t;
-                        scale = s;
+                        (tensions, scale, axial_force, axial_limited) =
+                            self.limit_axial(&base, &assist, t, s);
                     }
                     Err(e) => {
-                        // Even the holding wrench is out of reach here.
+                        // Even the holding wrench is out of reach here: the stop takes over
+                        // from the next period, braking on the zero wrench if it must.
                         note(self.latch(Fault::Distribution(e)), &mut transition);
+                        self.begin_stop(true);
+                        tensions = self.last_tensions;
                     }
                 }
             }
+            (_, Hold::Open) => {
+                let r = &mut self.ramp;
+                let ramp = self.cfg.stop.ramp_time;
+                let k = if ramp > T::zero() {
+                    (r.elapsed / ramp).fmin(T::one())
+                } else {
+                    T::one()
+                };
+                tensions = r.from + (r.to - r.from) * k;
+                r.elapsed += self.cfg.dt;
+                requested = self.base_wrench();
+            }
+            (_, _) => {
+                let extra = self.stop_wrench();
+                let base = self.base_wrench();
+                let zero = SVector::zeros();
+                requested = base + extra;
+                // The load held and the brake on top; if the load cannot be held, the brake
+                // alone; if not even that, the last tensions (they held a moment ago).
+                match self
+                    .distribute(&base, &extra, Saturation::ScaleAssistance)
+                    .map(|(t, s)| (base, t, s))
+                    .or_else(|_| {
+                        self.distribute(&zero, &extra, Saturation::ScaleAssistance)
+                            .map(|(t, s)| (zero, t, s))
+                    }) {
+                    Ok((held, t, s)) => {
+                        (tensions, scale, axial_force, axial_limited) =
+                            self.limit_axial(&held, &extra, t, s);
+                    }
+                    Err(_) => tensions = self.last_tensions,
+                }
+                self.stop_elapsed += self.cfg.dt;
+            }
         }
-        if self.state == State::Fault || self.state == State::Idle {
+        if self.state == State::Idle {
             tensions = self.cfg.bounds.min;
         }
         clock.mark(Stage::Distribution);
@@ -723,12 +1068,16 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         }
         if let Some(cable) = bad {
             note(self.latch(Fault::TensionBounds { cable }), &mut transition);
-        }
-        if self.state == State::Fault {
-            tensions = self.cfg.bounds.min;
+            self.begin_stop(sensing_ok);
         }
 
         self.last_tensions = tensions;
+        if axial_force.is_none() && self.state != State::Idle {
+            axial_force = self
+                .robot
+                .axial_force_coefficients(&self.pose)
+                .map(|c| c.dot(&tensions));
+        }
         let exerted = self.structure().map_or(SVector::zeros(), |w| w * tensions);
         let fault = match self.state {
             State::Fault => self.fault,
@@ -743,6 +1092,9 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             exerted,
             requested,
             scale,
+            axial_force,
+            axial_limited,
+            hold: self.hold,
             pose: self.pose,
             velocity: self.velocity,
             fk_residual,

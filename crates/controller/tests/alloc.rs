@@ -1,5 +1,6 @@
 //! A counting global allocator shows that 100,000 low-level steps (with the high level
-//! running adaptive assistance) allocate nothing.
+//! running adaptive assistance with movement-specific models, and the protective stop in
+//! between) allocate nothing.
 
 #![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -12,9 +13,9 @@ use cdpr_core::CableRobot;
 use cdpr_core::planar::{Exit, Sophia4};
 use cdpr_core::solve::{Bounds, Objective};
 use controller::high::{
-    self, AdaptiveConfig, Assistance, Basis, HighLevel, TunnelConfig, VirtualWall,
+    self, AdaptiveConfig, Assistance, Basis, HighLevel, Models, TunnelConfig, VirtualWall,
 };
-use controller::low::{Command, Config, Input, LowLevel, Request, State};
+use controller::low::{Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig};
 use nalgebra::{SVector, Vector2};
 
 struct Counting;
@@ -74,8 +75,16 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
         fk_iterations: 4,
         fk_tolerance: 1e-4,
         gravity_compensation: true,
-        force_scaling: true,
+        saturation: Saturation::ScaleAssistance,
         objective: Objective::MinNorm,
+        axial_force_limit: f64::INFINITY,
+        stop: StopConfig {
+            damping: 60.0,
+            stiffness: 600.0,
+            rest_speed: 0.005,
+            ramp_time: 0.2,
+            max_wrench: 40.0,
+        },
     };
     let centres = std::array::from_fn(|k| {
         Vector2::new(-0.2 + 0.1 * (k % 5) as f64, -0.2 + 0.1 * (k / 5) as f64)
@@ -87,6 +96,7 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
         adaptive: AdaptiveConfig {
             basis: Basis::Position,
             centres,
+            origin: SVector::zeros(),
             width: 0.07,
             kp: 200.0,
             kd: 10.0,
@@ -95,6 +105,8 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
             forgetting: 0.2,
             max_param: 200.0,
         },
+        models: Models::PerMovement,
+        same_target: 1e-3,
         wall: Some(VirtualWall::new(Vector2::new(0.0, 1.0), 0.15, 3000.0)),
         max_wrench: 60.0,
     };
@@ -126,7 +138,7 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
         "the counter counts nothing"
     );
     let before = ALLOCS.load(Ordering::SeqCst);
-    let mut running = 0u32;
+    let (mut running, mut held) = (0u32, 0u32);
     for k in 0..100_000u32 {
         // An ideal plant that follows a circle, and a new target every 2 s.
         let t = f64::from(k) * 1e-3;
@@ -136,7 +148,7 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
                 0.1 * (f64::from(k / 2000)).cos(),
                 0.1 * (f64::from(k / 2000)).sin(),
             );
-            high.set_target((k / 2000) as usize, q, target);
+            high.set_target(q, target);
         }
         let l = robot.kinematics(&q).unwrap().lengths;
         for i in 0..4 {
@@ -145,14 +157,19 @@ fn hundred_thousand_low_level_steps_allocate_nothing() {
         input.encoder_seq = k + 1;
         let out = low.step(&input);
         let h = high.step(&out.pose, &out.velocity, 1e-3);
-        input.command = h.command;
+        // Every 10 s the high level is silent for 0.2 s: the protective stop (brake, then
+        // the pose hold) runs too, and the fresh commands after it resume Running.
+        if k % 10_000 >= 200 {
+            input.command = h.command;
+        }
         running += u32::from(out.state == State::Running);
+        held += u32::from(out.state == State::SafeHold);
     }
     let after = ALLOCS.load(Ordering::SeqCst);
     COUNTED.with(|c| c.set(false));
     assert!(
-        running > 99_000,
-        "the loop must really run: {running} running periods"
+        running > 97_000 && held > 1_500,
+        "the loop must really run and stop: {running} running, {held} safe-hold periods"
     );
     assert_eq!(after - before, 0, "allocations on the hot path");
 }

@@ -72,6 +72,7 @@ fn adaptive_cfg() -> AdaptiveConfig<2, 9> {
     AdaptiveConfig {
         basis: Basis::Position,
         centres,
+        origin: SVector::zeros(),
         width: 0.07,
         kp: 100.0,
         kd: 5.0,

@@ -7,7 +7,9 @@ use cdpr_core::CableRobot;
 use cdpr_core::planar::{Exit, Sophia4};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::solve::{Bounds, Objective};
-use controller::low::{Command, Config, Fault, Input, LowLevel, Request, State};
+use controller::low::{
+    Command, Config, Fault, Hold, Input, LowLevel, Request, Saturation, State, StopConfig,
+};
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
 
@@ -46,8 +48,16 @@ fn config() -> Config<2, 4> {
         fk_iterations: 4,
         fk_tolerance: 1e-4,
         gravity_compensation: true,
-        force_scaling: true,
+        saturation: Saturation::ScaleAssistance,
         objective: Objective::MinNorm,
+        axial_force_limit: f64::INFINITY,
+        stop: StopConfig {
+            damping: 60.0,
+            stiffness: 600.0,
+            rest_speed: 0.005,
+            ramp_time: 0.2,
+            max_wrench: 40.0,
+        },
     }
 }
 
@@ -182,7 +192,22 @@ fn faults_latch_until_reset() {
     let out = rig.step(q, Vector2::zeros(), Request::None, true, true);
     assert_eq!(out.state, State::Fault);
     assert_eq!(out.fault, Some(Fault::EmergencyStop));
-    assert_eq!(out.tensions, rig.low.config().bounds.min);
+    assert!(
+        out.motors_enabled,
+        "the protective stop holds with the motors on"
+    );
+    assert!(
+        matches!(out.hold, Hold::Brake | Hold::Pose),
+        "{:?}",
+        out.hold
+    );
+    // At rest the stop holds the pose: no net force on a flat table.
+    let mut out = out;
+    for _ in 0..300 {
+        out = rig.step(q, Vector2::zeros(), Request::None, true, true);
+    }
+    assert_eq!(out.hold, Hold::Pose);
+    assert!(out.exerted.norm() < 0.05, "exerted {}", out.exerted);
     // E-stop released, commands keep coming: still latched.
     let out = rig.step(q, Vector2::zeros(), Request::None, false, true);
     assert_eq!(out.state, State::Fault);
@@ -212,12 +237,37 @@ fn encoder_jump_stale_encoders_and_nan_commands_fault() {
     };
     let out = rig.low.step(&input);
     assert_eq!(out.fault, Some(Fault::EncoderJump { cable: 2 }));
+    assert!(
+        matches!(out.hold, Hold::Brake | Hold::Pose),
+        "one jumping encoder: the stop brakes and holds on the others ({:?})",
+        out.hold
+    );
+    // A second encoder jumps: nothing left to trust, the stop opens.
+    rig.enc_seq += 1;
+    let mut c2 = c;
+    c2[0] += 1000;
+    let out = rig.low.step(&Input {
+        encoder_counts: c2,
+        encoder_seq: rig.enc_seq,
+        ..input
+    });
+    assert_eq!(
+        out.fault,
+        Some(Fault::EncoderJump { cable: 2 }),
+        "the first fault stays"
+    );
+    assert_eq!(out.hold, Hold::Open);
 
     let mut rig = Rig::new();
     rig.step(q, Vector2::zeros(), Request::None, false, true);
     let out = rig.step(q, Vector2::new(f64::NAN, 0.0), Request::None, false, true);
     assert_eq!(out.fault, Some(Fault::NonFiniteCommand));
-    assert_eq!(out.tensions, rig.low.config().bounds.min);
+    assert!(
+        matches!(out.hold, Hold::Brake | Hold::Pose),
+        "{:?}",
+        out.hold
+    );
+    assert!(out.tensions.iter().all(|t| t.is_finite()));
 
     let mut rig = Rig::new();
     rig.step(q, Vector2::zeros(), Request::None, false, true);
@@ -277,6 +327,213 @@ fn force_scaling_keeps_direction_when_fmax_is_not_enough() {
     );
 }
 
+#[test]
+fn the_stop_brakes_a_moving_device_then_holds_the_pose_it_reached() {
+    let mut rig = Rig::new();
+    let mut q = Vector2::new(0.0, 0.0);
+    let v = Vector2::new(0.1, 0.0);
+    // Running, moving at 0.1 m/s along x.
+    for _ in 0..200 {
+        q += v * 1e-3;
+        rig.step(q, Vector2::zeros(), Request::None, false, true);
+    }
+    // The high level goes silent: SafeHold brakes against the motion (the ideal plant keeps
+    // moving: the brake must push back, D·v capped at max_wrench).
+    let stop = rig.low.config().stop;
+    let mut braked = None;
+    for k in 0..60 {
+        q += v * 1e-3;
+        let out = rig.step(q, Vector2::zeros(), Request::None, false, false);
+        if k > 40 {
+            assert_eq!(out.state, State::SafeHold);
+            assert_eq!(out.hold, Hold::Brake);
+            braked = Some(out);
+        }
+    }
+    let out = braked.unwrap();
+    let want = -(v * stop.damping);
+    assert!(
+        (out.exerted - want).norm() < 0.05 * want.norm(),
+        "brake {} vs -D·v = {want}",
+        out.exerted
+    );
+    // The device comes to rest: the pose is held; pushed 2 mm away, it pulls back with K.
+    for _ in 0..300 {
+        rig.step(q, Vector2::zeros(), Request::None, false, false);
+    }
+    let held = rig.step(q, Vector2::zeros(), Request::None, false, false);
+    assert_eq!(held.hold, Hold::Pose);
+    let off = Vector2::new(0.0, 0.002);
+    let mut out = held;
+    for _ in 0..300 {
+        out = rig.step(q + off, Vector2::zeros(), Request::None, false, false);
+    }
+    let pull = -(off * stop.stiffness);
+    assert!(
+        (out.exerted - pull).norm() < 0.05 * pull.norm() + 0.02,
+        "hold {} vs -K·e = {pull}",
+        out.exerted
+    );
+}
+
+#[test]
+fn failed_sensing_holds_the_last_tensions_ramps_to_the_load_and_feeds_nothing_back() {
+    // Stale readings: the encoder sequence stops (5 periods, see `config`).
+    let mut rig = Rig::new();
+    let q = Vector2::new(0.05, 0.02);
+    rig.walk_to(q);
+    // Assisting with 8 N along x.
+    let mut last = None;
+    for _ in 0..50 {
+        last = Some(rig.step(q, Vector2::new(8.0, 0.0), Request::None, false, true));
+    }
+    let (before, estimate) = last.map(|o| (o.tensions, o.pose)).unwrap();
+    // The readings stop refreshing: after `stale_encoder_periods` the fault latches, and the
+    // stop still commands the last tensions commanded with valid sensing.
+    let mut input = Input {
+        encoder_counts: counts(&rig.robot, q),
+        encoder_seq: rig.enc_seq,
+        command: Command {
+            seq: 10_000,
+            wrench: Vector2::new(8.0, 0.0),
+        },
+        estop: false,
+        request: Request::None,
+    };
+    let mut out = rig.low.step(&input);
+    let mut last_valid = out.tensions;
+    while out.state == State::Running {
+        last_valid = out.tensions;
+        input.command.seq += 1;
+        out = rig.low.step(&input);
+    }
+    assert_eq!(out.fault, Some(Fault::StaleEncoders));
+    assert_eq!(out.hold, Hold::Open);
+    assert!(
+        (out.tensions - last_valid).norm() < 1e-9,
+        "{} vs {last_valid}",
+        out.tensions
+    );
+    assert!(
+        (last_valid - before).norm() < 1.0,
+        "assisting as before: {last_valid} vs {before}"
+    );
+    // Ramp to the load-holding distribution (a flat table: the zero wrench), whatever the
+    // encoders say now (a device moved 3 cm away reads the same tensions).
+    let ramp = rig.low.config().stop.ramp_time;
+    let steps = (ramp / 1e-3).round() as u32 + 5;
+    let mut outs = Vec::new();
+    for k in 0..steps {
+        rig.enc_seq += 1;
+        input.encoder_seq = rig.enc_seq;
+        input.command.seq += 1;
+        input.encoder_counts = counts(
+            &rig.robot,
+            q + Vector2::new(0.03 * k as f64 / steps as f64, 0.0),
+        );
+        outs.push(rig.low.step(&input));
+    }
+    for w in outs.windows(2) {
+        let (a, b) = (w[0].tensions, w[1].tensions);
+        assert!(
+            (b - a).norm() < 1.5 * (before.norm() + 1.0) * 1e-3 / ramp,
+            "a smooth ramp"
+        );
+    }
+    let end = outs.last().unwrap();
+    assert_eq!(end.hold, Hold::Open);
+    assert!(
+        end.exerted.norm() < 1e-6,
+        "holds the load only: {}",
+        end.exerted
+    );
+    assert!(
+        (end.pose - estimate).norm() < 1e-9,
+        "the pose estimate is the last valid one"
+    );
+}
+
+#[test]
+fn a_braking_stop_opens_when_its_sensing_fails() {
+    let mut rig = Rig::new();
+    let q = Vector2::new(0.0, 0.05);
+    rig.walk_to(q);
+    let out = rig.step(q, Vector2::zeros(), Request::None, true, true);
+    assert_eq!(out.fault, Some(Fault::EmergencyStop));
+    assert_ne!(out.hold, Hold::Open);
+    // The encoders stop refreshing: the stop stops feeding them back.
+    let input = Input {
+        encoder_counts: counts(&rig.robot, q),
+        encoder_seq: rig.enc_seq,
+        command: Command {
+            seq: 1,
+            wrench: Vector2::zeros(),
+        },
+        estop: true,
+        request: Request::None,
+    };
+    let mut hold = out.hold;
+    for k in 0..10 {
+        let mut i = input;
+        i.command.seq += k;
+        let out = rig.low.step(&i);
+        assert_eq!(
+            out.fault,
+            Some(Fault::EmergencyStop),
+            "the first fault stays latched"
+        );
+        hold = out.hold;
+    }
+    assert_eq!(hold, Hold::Open);
+}
+
+#[test]
+fn the_papers_scaling_and_clamping_are_options() {
+    let q = Vector2::new(0.0, 0.1);
+    let want = Vector2::new(0.0, 400.0);
+    let mut outs = Vec::new();
+    for sat in [
+        Saturation::ScaleAssistance,
+        Saturation::ScaleAll,
+        Saturation::Clamp,
+    ] {
+        let robot = sophia4();
+        let mut cfg = config();
+        cfg.saturation = sat;
+        let mut rig = Rig {
+            robot,
+            low: LowLevel::new(robot, cfg),
+            enc_seq: 0,
+            cmd_seq: 0,
+            at: Vector2::zeros(),
+        };
+        rig.step(
+            Vector2::zeros(),
+            Vector2::zeros(),
+            Request::Arm,
+            false,
+            true,
+        );
+        rig.walk_to(q);
+        let out = rig.step(q, want, Request::None, false, true);
+        assert_eq!(out.state, State::Running, "{sat:?}: {:?}", out.fault);
+        assert!(
+            (out.tensions.max() - 87.0).abs() < 1e-9,
+            "{sat:?}: a cable at f_max"
+        );
+        outs.push(out);
+    }
+    // Both scalings keep the direction; the default exerts more (its f_max is in the
+    // distribution, the paper's scales a solution that ignored it).
+    for o in &outs[..2] {
+        assert!(o.exerted.x.abs() < 1e-6 * o.exerted.norm(), "{}", o.exerted);
+        assert!(o.scale > 0.0 && o.scale < 1.0);
+    }
+    assert!(outs[0].exerted.y >= outs[1].exerted.y - 1e-9);
+    // Clamping does not scale.
+    assert_eq!(outs[2].scale, 1.0);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
     /// Forward kinematics recovers the pose to within the encoder resolution.
@@ -331,8 +588,16 @@ fn shoulder_forward_kinematics_converges() {
         fk_iterations: 10,
         fk_tolerance: 1e-5,
         gravity_compensation: true,
-        force_scaling: true,
+        saturation: Saturation::ScaleAssistance,
         objective: Objective::MinNorm,
+        axial_force_limit: f64::INFINITY,
+        stop: StopConfig {
+            damping: 60.0,
+            stiffness: 600.0,
+            rest_speed: 0.005,
+            ramp_time: 0.2,
+            max_wrench: 40.0,
+        },
     };
     let mut low = LowLevel::new(robot, cfg);
     let l0 = robot.kinematics(&home).unwrap().lengths;

@@ -6,17 +6,25 @@
 //! the target appears to the target, over `reach_time`. The generalized force is
 //!
 //! ```text
-//! F = s · sat( K (q_mj − q) + B (q̇_mj − q̇), max_force ) − B_p q̇ + tremor(t) + noise(t)
+//! F = s · sat( K (q_mj − q) + B (q̇_mj − q̇), max_force ) − B_p q̇ − B_s q̇ + tremor(t) + noise(t)
 //! ```
 //!
 //! * `K`, `B`: the hand/arm impedance about the point the patient intends (`q_mj`);
 //! * `s = 1 − impairment`: the voluntary strength (impairment 0 is a healthy subject who
 //!   follows the minimum-jerk reach, 1 produces no voluntary force at all);
 //! * `B_p`: passive damping of the relaxed limb (present whatever the impairment);
+//! * `B_s`: spasticity, a velocity-dependent resistance the impaired limb opposes to any
+//!   movement (part of the impairment, absent in a healthy subject);
 //! * tremor: `A sin(2π f t + φ_k)` per coordinate, phases from the seed, evaluated at the
 //!   middle of each control step and held over it;
 //! * noise: first-order low-pass filtered Gaussian noise (std `noise_std`, corner
 //!   `noise_bandwidth`), sampled once per control step from the seed and held over it.
+//!
+//! The patient's **force deficit** is what the impaired patient lacks against the same
+//! patient healthy (strength 1, no spasticity) in the same state:
+//! `D = (1 − s) · sat(K e + B ė, max_force) + B_s q̇` ([`Patient::deficit`]); the plants
+//! report it in `TrueState::patient_deficit`, so tests can check what an adaptive
+//! controller learned against what the patient really lacks.
 //!
 //! Targets come from the scenario's exercise: each is shown for `reach_time + dwell`, and
 //! the last one is held. [`Patient::set_target`] switches to targets given at run time
@@ -37,6 +45,9 @@ pub struct PatientParams {
     pub damping: f64,
     /// Passive damping of the relaxed limb (N·s/m or N·m·s/rad).
     pub passive_damping: f64,
+    /// Spasticity: velocity-dependent resistance of the impaired limb (N·s/m or
+    /// N·m·s/rad), part of the force deficit; 0 in a healthy subject.
+    pub spasticity: f64,
     /// Largest voluntary force of a healthy subject (N or N·m).
     pub max_force: f64,
     /// Duration of each minimum-jerk reach (s).
@@ -66,6 +77,7 @@ impl PatientParams {
             stiffness: 300.0,
             damping: 25.0,
             passive_damping: 2.0,
+            spasticity: 0.0,
             max_force: 30.0,
             reach_time: 1.0,
             dwell: 0.5,
@@ -89,6 +101,7 @@ impl PatientParams {
             1e4,
             "[0, 1e4]",
         )?;
+        check("patient.spasticity", self.spasticity, 0.0, 1e4, "[0, 1e4]")?;
         check("patient.max_force", self.max_force, 0.0, 1e4, "[0, 1e4]")?;
         check(
             "patient.reach_time",
@@ -271,6 +284,14 @@ impl<const N: usize> Patient<N> {
         }
     }
 
+    /// The reach the patient intends at time `t`: its start, its target, and the
+    /// minimum-jerk progress `s ∈ [0, 1]` and its rate `ṡ` (1/s). Plants whose pose is not
+    /// a vector space (the shoulder) interpolate the rotation along its geodesic with it.
+    pub fn intended_progress(&self, t: f64) -> ([f64; N], [f64; N], f64, f64) {
+        let (p, v) = min_jerk(&[0.0], &[1.0], self.params.reach_time, t - self.t0);
+        (self.start, self.target, p[0], v[0])
+    }
+
     /// The point (and velocity) the patient intends at time `t`.
     pub fn intended(&self, t: f64) -> ([f64; N], [f64; N]) {
         min_jerk(
@@ -281,9 +302,8 @@ impl<const N: usize> Patient<N> {
         )
     }
 
-    /// Generalized force for the impedance error `err = q_mj − q`, its rate `derr` and the
-    /// velocity `vel` (the tremor and noise of the current step are held).
-    pub fn force(&self, err: &[f64; N], derr: &[f64; N], vel: &[f64; N]) -> [f64; N] {
+    /// The healthy voluntary force `sat(K err + B derr, max_force)`.
+    fn voluntary(&self, err: &[f64; N], derr: &[f64; N]) -> [f64; N] {
         let p = &self.params;
         let mut vol = [0.0; N];
         let mut n2 = 0.0;
@@ -292,16 +312,39 @@ impl<const N: usize> Patient<N> {
             n2 += vol[i] * vol[i];
         }
         let n = n2.sqrt();
-        let scale = if n > p.max_force {
-            p.max_force / n
-        } else {
-            1.0
-        } * p.strength();
+        if n > p.max_force {
+            for v in vol.iter_mut() {
+                *v *= p.max_force / n;
+            }
+        }
+        vol
+    }
+
+    /// Generalized force for the impedance error `err = q_mj − q`, its rate `derr` and the
+    /// velocity `vel` (the tremor and noise of the current step are held).
+    pub fn force(&self, err: &[f64; N], derr: &[f64; N], vel: &[f64; N]) -> [f64; N] {
+        let p = &self.params;
+        let vol = self.voluntary(err, derr);
+        let s = p.strength();
         let mut f = [0.0; N];
         for i in 0..N {
-            f[i] = scale * vol[i] - p.passive_damping * vel[i] + self.tremor[i] + self.noise[i];
+            f[i] = s * vol[i] - (p.passive_damping + p.spasticity) * vel[i]
+                + self.tremor[i]
+                + self.noise[i];
         }
         f
+    }
+
+    /// The force deficit in the same state: what this patient lacks against the same
+    /// patient healthy, `(1 − s) · sat(K err + B derr) + B_s vel` (see the module docs).
+    pub fn deficit(&self, err: &[f64; N], derr: &[f64; N], vel: &[f64; N]) -> [f64; N] {
+        let p = &self.params;
+        let vol = self.voluntary(err, derr);
+        let mut d = [0.0; N];
+        for i in 0..N {
+            d[i] = p.impairment * vol[i] + p.spasticity * vel[i];
+        }
+        d
     }
 }
 

@@ -76,6 +76,7 @@ struct Aux<const M: usize> {
     slack: [bool; M],
     length: [f64; M],
     patient: [f64; 2],
+    deficit: [f64; 2],
     intended: [f64; 2],
 }
 
@@ -263,6 +264,7 @@ impl<const M: usize> PlanarPlant<M> {
             slack: [false; M],
             length: [0.0; M],
             patient: [0.0; 2],
+            deficit: [0.0; 2],
             intended: [f64::NAN; 2],
         };
         let mut block_cable = 0.0;
@@ -299,10 +301,12 @@ impl<const M: usize> PlanarPlant<M> {
         f[1] -= fr * vy;
         if let Some(p) = &self.patient {
             let (qi, vi) = p.intended(t);
-            let fp = p.force(&[qi[0] - px, qi[1] - py], &[vi[0] - vx, vi[1] - vy], &x.v);
+            let (e, de) = ([qi[0] - px, qi[1] - py], [vi[0] - vx, vi[1] - vy]);
+            let fp = p.force(&e, &de, &x.v);
             f[0] += fp[0];
             f[1] += fp[1];
             aux.patient = fp;
+            aux.deficit = p.deficit(&e, &de, &x.v);
             aux.intended = qi;
         }
         let (dxb, dvb) = match self.slider {
@@ -428,6 +432,7 @@ impl<const M: usize> Plant<2, M> for PlanarPlant<M> {
             slider_position: self.x.xb,
             slider_velocity: self.x.vb,
             patient_force: aux.patient,
+            patient_deficit: aux.deficit,
             patient_target: self.patient.as_ref().map_or([f64::NAN; 2], |p| p.target()),
             patient_intended: aux.intended,
             energy: self.mechanical_energy(),

@@ -19,6 +19,7 @@
 //! stiffness = 300.0
 //! damping = 25.0
 //! passive_damping = 2.0                # optional, default 0
+//! spasticity = 0.0                     # optional velocity-dependent resistance, default 0
 //! max_force = 30.0
 //! reach_time_s = 1.5
 //! dwell_s = 1.5
@@ -32,6 +33,7 @@
 //! centre_m = [0.0, 0.0]                # centre_deg for the angular devices
 //! radius_m = 0.10
 //! count = 8
+//! repetitions = 1                      # optional: the whole exercise this many times
 //!
 //! [plant]                              # optional, see PlantOptions
 //! substeps = 10
@@ -147,6 +149,8 @@ struct PatientFile {
     damping: f64,
     #[serde(default)]
     passive_damping: f64,
+    #[serde(default)]
+    spasticity: f64,
     max_force: f64,
     reach_time_s: f64,
     dwell_s: f64,
@@ -175,6 +179,8 @@ struct ExerciseFile {
     count: Option<i64>,
     #[serde(default)]
     return_to_centre: Option<bool>,
+    #[serde(default)]
+    repetitions: Option<i64>,
     targets_m: Option<Vec<Vec<f64>>>,
     targets_deg: Option<Vec<Vec<f64>>>,
     start_m: Option<Vec<f64>>,
@@ -301,6 +307,7 @@ impl V<'_> {
                 p.passive_damping,
                 closed(0.0, 1e4, b),
             )?,
+            spasticity: self.num("patient.spasticity", p.spasticity, closed(0.0, 1e4, b))?,
             max_force: self.num("patient.max_force", p.max_force, closed(0.0, 1e4, f))?,
             reach_time: self.num(
                 "patient.reach_time_s",
@@ -649,7 +656,25 @@ impl Scenario {
         } else {
             v.patient(&f.patient, "N·m", "N·m/rad", "N·m·s/rad")?
         };
-        let (start, targets) = v.exercise(&f.exercise, &device)?;
+        let (start, once) = v.exercise(&f.exercise, &device)?;
+        let reps = v.int(
+            "exercise.repetitions",
+            f.exercise.repetitions.unwrap_or(1),
+            1,
+            1000,
+        )? as usize;
+        if once.len() * reps > 100_000 {
+            return Err(v.range(
+                "exercise.repetitions",
+                reps,
+                format!(
+                    "at most {} for {} targets (100000 in all)",
+                    100_000 / once.len().max(1),
+                    once.len()
+                ),
+            ));
+        }
+        let targets: Vec<Vec<f64>> = (0..reps).flat_map(|_| once.iter().cloned()).collect();
         let options = v.plant(&f.plant.unwrap_or_default(), seed)?;
         Ok(Self {
             name: f.name,

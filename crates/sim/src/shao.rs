@@ -10,8 +10,10 @@
 //!   m h² + ¼ m r²)` in the arm frame (x along the arm).
 //! * The reported pose (α, β, γ) inverts [`cdpr_core::shao::ee_rotation`]
 //!   ([`pose_from_rotation`]), choosing the branch nearest the previous pose.
-//! * The patient's impedance error is the rotation vector `log(R_mj R_Pᵀ)` (global frame)
-//!   and its velocity error `E(q_mj) q̇_mj − ω`; the patient's force is a torque (N·m).
+//! * The patient intends the geodesic from the rotation where a reach starts to the
+//!   target's, `R_mj(t) = exp(s(t)·Ξ)·R₀` with `Ξ = log(R₁R₀ᵀ)` and `s` the minimum-jerk
+//!   progress; the impedance error is the rotation vector `log(R_mj R_Pᵀ)` (global frame)
+//!   and its velocity error `ṡ·Ξ − ω`; the patient's force is a torque (N·m).
 
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::{Matrix3, SVector, Vector3};
@@ -25,90 +27,7 @@ use crate::patient::Patient;
 use crate::plant::{Plant, PlantInfo, PlantOptions};
 use crate::types::{Command, Initial, Sensors, TrueState};
 
-/// Below this |sin α| the pose is treated as the singular α = 0 (or π) of the
-/// parametrisation, where only γ (resp. γ − 2β) is defined and β keeps its previous value.
-pub const SINGULAR_SIN_ALPHA: f64 = 1e-12;
-
-fn wrap_near(a: f64, hint: f64) -> f64 {
-    let k = ((hint - a) / core::f64::consts::TAU).round();
-    a + k * core::f64::consts::TAU
-}
-
-/// The pose (α, β, γ) with `ee_rotation(α, β, γ) = r_bp` (the arm's rotation relative to
-/// the base, `ᴮR_P`) that is nearest to `hint` (angles may differ from `hint` by any multiple
-/// of 2π; of the two solutions ±α the nearer is taken).
-///
-/// `ee_rotation = R(x,β)·R(y,α)·R(x,γ−β)` is an x-y-x Euler sequence, so
-/// `cos α = R₀₀`, `β = atan2(±R₁₀, ∓R₂₀)` and `γ − β = atan2(±R₀₁, ±R₀₂)`.
-pub fn pose_from_rotation(r_bp: &Matrix3<f64>, hint: &[f64; 3]) -> [f64; 3] {
-    let r = r_bp;
-    let sa = (0.5
-        * (r[(0, 1)].powi(2) + r[(0, 2)].powi(2) + r[(1, 0)].powi(2) + r[(2, 0)].powi(2)))
-    .sqrt();
-    if sa < SINGULAR_SIN_ALPHA {
-        let beta = hint[1];
-        if r[(0, 0)] > 0.0 {
-            // R = R(x, γ)
-            let gamma = wrap_near(r[(2, 1)].atan2(r[(1, 1)]), hint[2]);
-            return [wrap_near(0.0, hint[0]), beta, gamma];
-        }
-        // R = R(y, π)·R(x, γ − 2β)
-        let phi = (-r[(2, 1)]).atan2(r[(1, 1)]);
-        let gamma = wrap_near(phi + 2.0 * beta, hint[2]);
-        return [wrap_near(core::f64::consts::PI, hint[0]), beta, gamma];
-    }
-    let mut best = [0.0; 3];
-    let mut best_d = f64::INFINITY;
-    for s in [1.0, -1.0] {
-        let alpha = wrap_near((s * sa).atan2(r[(0, 0)]), hint[0]);
-        let a = (s * r[(1, 0)]).atan2(-s * r[(2, 0)]);
-        let c = (s * r[(0, 1)]).atan2(s * r[(0, 2)]);
-        let beta = wrap_near(a, hint[1]);
-        let gamma = wrap_near(a + c, hint[2]);
-        let q = [alpha, beta, gamma];
-        let d: f64 = q
-            .iter()
-            .zip(hint.iter())
-            .map(|(x, h)| (x - h) * (x - h))
-            .sum();
-        if d < best_d {
-            best_d = d;
-            best = q;
-        }
-    }
-    best
-}
-
-/// The rotation vector (axis · angle, rad) of a rotation matrix: the logarithm map.
-pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
-    let w = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    );
-    let c = (0.5 * (r.trace() - 1.0)).clamp(-1.0, 1.0);
-    let s = 0.5 * w.norm();
-    let angle = s.atan2(c);
-    if angle < 1e-8 {
-        return 0.5 * w;
-    }
-    if c > -0.9 {
-        return w * (angle / (2.0 * s));
-    }
-    // Near π: the axis from the symmetric part, R + Rᵀ = 2 cos θ I + 2 (1 − cos θ) n nᵀ.
-    let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * c;
-    let k = (0..3).fold(0, |k, i| if b[(i, i)] > b[(k, k)] { i } else { k });
-    let col = b.column(k).into_owned();
-    let n = col.norm();
-    if n < 1e-300 {
-        return Vector3::zeros();
-    }
-    let mut axis = col / n;
-    if axis.dot(&w) < 0.0 {
-        axis = -axis;
-    }
-    axis * angle
-}
+pub use cdpr_core::shao::{SINGULAR_SIN_ALPHA, exp_rotation, pose_from_rotation, rotation_vector};
 
 fn quat_to_matrix(q: &[f64; 4]) -> Matrix3<f64> {
     let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
@@ -204,7 +123,7 @@ struct Aux {
     slack: [bool; 4],
     length: [f64; 4],
     patient: [f64; 3],
-    intended: [f64; 3],
+    deficit: [f64; 3],
 }
 
 /// The shoulder-exoskeleton plant.
@@ -356,7 +275,7 @@ impl ShaoPlant {
             slack: [false; 4],
             length: [0.0; 4],
             patient: [0.0; 3],
-            intended: [f64::NAN; 3],
+            deficit: [0.0; 3],
         };
         for i in 0..4 {
             let p = r * self.local[i];
@@ -379,23 +298,24 @@ impl ShaoPlant {
         tau += (r * self.cuff).cross(&Vector3::new(0.0, 0.0, -self.load));
         tau -= wg * self.options.joint_damping;
         if let Some(pt) = &self.patient {
-            let (qi, vi) = pt.intended(t);
-            let r_mj = self.rb * ee_rotation(qi[0], qi[1], qi[2]);
+            // The intended reach is the geodesic from the start rotation to the target's
+            // (free of the (α, β) singularity at α = 0), timed by the minimum-jerk progress.
+            let (start, target, s, sd) = pt.intended_progress(t);
+            let r0 = self.rb * ee_rotation(start[0], start[1], start[2]);
+            let r1 = self.rb * ee_rotation(target[0], target[1], target[2]);
+            let xi = rotation_vector(&(r1 * r0.transpose()));
+            let r_mj = exp_rotation(&(xi * s)) * r0;
             let err = rotation_vector(&(r_mj * r.transpose()));
-            let w_mj = self
-                .exo
-                .rate_map(&SVector::<f64, 3>::from(qi))
-                .map(|e| e * SVector::<f64, 3>::from(vi))
-                .unwrap_or_else(|_| SVector::<f64, 3>::zeros());
-            let derr = w_mj - wg;
-            let f = pt.force(
-                &[err.x, err.y, err.z],
-                &[derr.x, derr.y, derr.z],
-                &[wg.x, wg.y, wg.z],
+            let derr = xi * sd - wg;
+            let (e, de, v) = (
+                [err.x, err.y, err.z],
+                [derr.x, derr.y, derr.z],
+                [wg.x, wg.y, wg.z],
             );
+            let f = pt.force(&e, &de, &v);
             tau += Vector3::from(f);
             aux.patient = f;
-            aux.intended = qi;
+            aux.deficit = pt.deficit(&e, &de, &v);
         }
         let tb = r.transpose() * tau;
         let i = &self.inertia;
@@ -435,6 +355,19 @@ impl ShaoPlant {
             r.decay += (pp.damping + pp.passive_damping) / i_min;
         }
         r
+    }
+
+    /// The pose the patient intends now (on the geodesic of the current reach); NaN without
+    /// a patient.
+    fn intended_pose(&self) -> [f64; 3] {
+        let Some(pt) = &self.patient else {
+            return [f64::NAN; 3];
+        };
+        let (start, target, s, _) = pt.intended_progress(self.time);
+        let r0 = ee_rotation(start[0], start[1], start[2]);
+        let r1 = ee_rotation(target[0], target[1], target[2]);
+        let xi = rotation_vector(&(r1 * r0.transpose()));
+        pose_from_rotation(&(exp_rotation(&(xi * s)) * r0), &self.hint)
     }
 
     /// Mechanical energy of the arm: `½ ω_bᵀ I ω_b + load · z_cuff` (J).
@@ -511,8 +444,9 @@ impl Plant<3, 4> for ShaoPlant {
             slider_position: f64::NAN,
             slider_velocity: f64::NAN,
             patient_force: aux.patient,
+            patient_deficit: aux.deficit,
             patient_target: self.patient.as_ref().map_or([f64::NAN; 3], |p| p.target()),
-            patient_intended: aux.intended,
+            patient_intended: self.intended_pose(),
             energy: self.mechanical_energy(),
             substeps: self.last_substeps,
         }

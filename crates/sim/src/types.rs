@@ -87,6 +87,9 @@ pub struct TrueState<const N: usize, const M: usize> {
     pub slider_velocity: f64,
     /// Generalized force the patient exerts (W's units); zero without a patient.
     pub patient_force: [f64; N],
+    /// The patient's force deficit in this state (W's units; zero without a patient): what
+    /// the impaired patient lacks against the same patient healthy (`Patient::deficit`).
+    pub patient_deficit: [f64; N],
     /// The patient's current target pose (NaN without a patient).
     pub patient_target: [f64; N],
     /// The point the patient intends to be at now (minimum-jerk path; NaN without a patient).

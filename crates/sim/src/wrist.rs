@@ -52,6 +52,7 @@ struct Aux {
     slack: [bool; 3],
     length: [f64; 3],
     patient: [f64; 2],
+    deficit: [f64; 2],
     intended: [f64; 2],
 }
 
@@ -188,6 +189,7 @@ impl WristPlant {
             slack: [false; 3],
             length: [0.0; 3],
             patient: [0.0; 2],
+            deficit: [0.0; 2],
             intended: [f64::NAN; 2],
         };
         for i in 0..3 {
@@ -214,14 +216,12 @@ impl WristPlant {
         q_gen[1] -= self.options.joint_damping * dty;
         if let Some(p) = &self.patient {
             let (qi, vi) = p.intended(t);
-            let f = p.force(
-                &[qi[0] - tx, qi[1] - ty],
-                &[vi[0] - dtx, vi[1] - dty],
-                &x.qd,
-            );
+            let (e, de) = ([qi[0] - tx, qi[1] - ty], [vi[0] - dtx, vi[1] - dty]);
+            let f = p.force(&e, &de, &x.qd);
             q_gen[0] += f[0];
             q_gen[1] += f[1];
             aux.patient = f;
+            aux.deficit = p.deficit(&e, &de, &x.qd);
             aux.intended = qi;
         }
         let iw = self.world_inertia(&r);
@@ -327,6 +327,7 @@ impl Plant<2, 3> for WristPlant {
             slider_position: f64::NAN,
             slider_velocity: f64::NAN,
             patient_force: aux.patient,
+            patient_deficit: aux.deficit,
             patient_target: self.patient.as_ref().map_or([f64::NAN; 2], |p| p.target()),
             patient_intended: aux.intended,
             energy: self.mechanical_energy(),

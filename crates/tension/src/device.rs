@@ -16,6 +16,10 @@ use cdpr_core::wrist::{Wrist, WristParams};
 use cdpr_core::{CableRobot, Kinematics, ModelError};
 use serde::{Deserialize, Serialize};
 
+mod control;
+
+pub use control::{AdaptiveGains, Control, Saturation, StopGains, TunnelGains};
+
 /// Why a device file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum DeviceError {
@@ -187,6 +191,9 @@ pub struct Device {
     pub slider_drive: Option<SliderDrive>,
     /// The working region.
     pub workspace: Workspace,
+    /// How the controller drives the device (the `[control]` section, with the family's
+    /// defaults for what it leaves out).
+    pub control: Control,
 }
 
 /// Family-independent kinematics (run-time dimensions), for printing and tools.
@@ -640,6 +647,8 @@ struct Common<G, W> {
     workspace: W,
     #[serde(default)]
     slider_drive: Option<SliderDriveFile>,
+    #[serde(default)]
+    control: Option<control::ControlFile>,
 }
 
 #[derive(Deserialize)]
@@ -932,6 +941,7 @@ impl Validator<'_> {
             x: self.interval("workspace.x_m", f.workspace.x_m, coord)?,
             y: self.interval("workspace.y_m", f.workspace.y_m, coord)?,
         };
+        let control = self.control(f.control.as_ref(), &model)?;
         Ok(Device {
             name: f.name,
             description: f.description,
@@ -942,6 +952,7 @@ impl Validator<'_> {
             cable,
             slider_drive,
             workspace: ws,
+            control,
         })
     }
 
@@ -995,6 +1006,7 @@ impl Validator<'_> {
                 )?
                 .to_radians(),
         };
+        let control = self.control(f.control.as_ref(), &model)?;
         Ok(Device {
             name: f.name,
             description: f.description,
@@ -1005,6 +1017,7 @@ impl Validator<'_> {
             cable,
             slider_drive: None,
             workspace: ws,
+            control,
         })
     }
 
@@ -1040,6 +1053,7 @@ impl Validator<'_> {
                 .interval("workspace.theta_y_deg", f.workspace.theta_y_deg, ang)?
                 .map(f64::to_radians),
         };
+        let control = self.control(f.control.as_ref(), &model)?;
         Ok(Device {
             name: f.name,
             description: f.description,
@@ -1050,6 +1064,7 @@ impl Validator<'_> {
             cable,
             slider_drive: None,
             workspace: ws,
+            control,
         })
     }
 }

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Result, bail};
 use cdpr::rig::{self, K, P};
 use cdpr_core::CableRobot;
-use controller::high::HighLevel;
+use controller::high::{Chart, HighLevel};
 use controller::low::{self, Command, Fault, Input, LowLevel, Request};
 use nalgebra::SVector;
 use tension::device::Model;
@@ -67,7 +67,8 @@ where
     let cfg = rig::low_config::<N, M>(scenario, args.rate).map_err(|e| anyhow::anyhow!(e))?;
     let hcfg = rig::high_config::<N>(scenario, assist);
     let mut lowl = LowLevel::new(robot, cfg);
-    let mut highl: HighLevel<N, K, P> = HighLevel::new(hcfg);
+    let mut highl: HighLevel<N, K, P, Chart<R, M>> =
+        HighLevel::with_geometry(hcfg, Chart::new(robot));
 
     let bus = Bus::new(&args.prefix, "controller")?;
     let sensors = bus.subscriber::<SensorMsg>(TOPICS[0])?;
@@ -222,7 +223,7 @@ where
                     movement = t.movement;
                     target = tq;
                     let from = lowl.pose();
-                    highl.set_target(assist.slot(movement as usize), from, target);
+                    highl.set_target(from, target);
                 }
             } else {
                 keep.push(t);
@@ -282,7 +283,7 @@ where
         );
         let h = if hmi_alive && running {
             if std::mem::take(&mut resume) {
-                highl.set_target(assist.slot(movement as usize), pose, target);
+                highl.set_target(pose, target);
             }
             Some(highl.step(&pose, &vel, dt))
         } else {
@@ -292,8 +293,12 @@ where
             high_cmd = h.command;
         }
         let (desired, phase, learned, assistance) = h.map_or((pose, 1.0, 0.0, 0.0), |h| {
-            (h.desired, h.phase, h.learned, h.assistance)
+            (h.desired, h.phase, h.learned.norm(), h.assistance)
         });
+        // Geodesic (the rotation angle on the shoulder), as the high level measures it.
+        let target_error = robot
+            .difference(&out.pose, &target)
+            .map_or(f64::NAN, |d| d.norm());
         send(
             &status_pub,
             StatusMsg {
@@ -314,10 +319,13 @@ where
                 target: pad::<MAX_DOF>(target.as_slice()),
                 movement,
                 phase,
-                target_error: (out.pose - target).norm(),
+                target_error,
                 assistance,
                 learned,
                 fk_residual: out.fk_residual,
+                arm_force: out.axial_force.unwrap_or(0.0),
+                arm_force_limited: out.axial_limited,
+                hold: out.hold.code(),
             },
         )?;
         if finish {

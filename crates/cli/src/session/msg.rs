@@ -101,6 +101,13 @@ pub struct StatusMsg {
     pub learned: f64,
     /// RMS residual of the forward kinematics (m).
     pub fk_residual: f64,
+    /// The force the cables press along the arm (Shao's LAFI, N); 0 on devices without it.
+    pub arm_force: f64,
+    /// Whether the assistance was scaled down to keep `arm_force` within its limit.
+    pub arm_force_limited: bool,
+    /// The protective stop's phase (`controller::low::Hold::code`: 0 none, 1 brake, 2 pose
+    /// hold, 3 open hold).
+    pub hold: u8,
 }
 
 /// HMI → controller, plant: the exercise.
@@ -202,6 +209,17 @@ pub fn fault_name(code: u8) -> &'static str {
         8 => "distribution",
         9 => "tension-bounds",
         10 => "watchdog",
+        _ => "unknown",
+    }
+}
+
+/// Protective-stop phases by code, as in [`StatusMsg::hold`].
+pub fn hold_name(code: u8) -> &'static str {
+    match code {
+        0 => "none",
+        1 => "brake",
+        2 => "pose",
+        3 => "open",
         _ => "unknown",
     }
 }
@@ -334,6 +352,9 @@ impl StatusMsg {
         if self.state > 4 {
             return Err(Invalid::Range("state", self.state.to_string()));
         }
+        if self.hold > 3 {
+            return Err(Invalid::Range("hold", self.hold.to_string()));
+        }
         Ok(())
     }
 }
@@ -403,6 +424,8 @@ impl Loggable for StatusMsg {
             "desired": s(&self.desired, self.dof), "target": s(&self.target, self.dof),
             "movement": self.movement, "phase": self.phase, "target_error": self.target_error,
             "assistance": self.assistance, "learned": self.learned, "fk_residual": self.fk_residual,
+            "arm_force": self.arm_force, "arm_force_limited": self.arm_force_limited,
+            "hold": hold_name(self.hold), "hold_code": self.hold,
         })
     }
     fn schema() -> Value {
@@ -416,7 +439,11 @@ impl Loggable for StatusMsg {
             "desired": num_array("nominal position"), "target": num_array("target"),
             "movement": {"type": "integer"}, "phase": {"type": "number"}, "target_error": {"type": "number"},
             "assistance": {"type": "number"}, "learned": {"type": "number"},
-            "fk_residual": {"type": ["number", "null"], "description": "forward-kinematics residual (m); null when it failed"}}})
+            "fk_residual": {"type": ["number", "null"], "description": "forward-kinematics residual (m); null when it failed"},
+            "arm_force": {"type": "number", "description": "force the cables press along the arm (Shao's LAFI, N); 0 on devices without it"},
+            "arm_force_limited": {"type": "boolean", "description": "the assistance was scaled down to keep arm_force within the device's limit"},
+            "hold": {"type": "string", "description": "protective stop: none, brake, pose (holding the pose reached) or open (sensing failed: load held, nothing fed back)"},
+            "hold_code": {"type": "integer"}}})
     }
 }
 

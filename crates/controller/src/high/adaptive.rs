@@ -2,10 +2,15 @@
 //! described in Rosati et al. eq 5), with the two variants of Rosati, Bobrow and
 //! Reinkensmeyer (2008): movement-specific parameter vectors and time-based basis functions.
 //!
-//! `F = Y(x)·â − Kp·e − Kd·ė`, with `e = x − x_d`. Each row of `Y` holds Gaussian radial
-//! basis functions `g_k`, so `Y·â = A·g` with `A` the N × K matrix of parameters. The update
-//! is the sliding-surface law with forgetting: `Ȧ = −ρ·A − γ·s·gᵀ`, `s = ė + λ·e`. Without
-//! error the parameters decay as `e^{−ρt}`: assistance fades when it is no longer needed.
+//! `F = Y(x)·â − Kp·e − Kd·ė`, with `e = x ⊖ x_d` (the twist from the desired pose to the
+//! current one: `x − x_d` for vector poses, the rotation vector of `R Rᵈᵀ` on the shoulder).
+//! Each row of `Y` holds Gaussian radial basis functions `g_k`, so `Y·â = A·g` with `A` the
+//! N × K matrix of parameters. The update is the sliding-surface law with forgetting:
+//! `Ȧ = −ρ·A − γ·s·gᵀ`, `s = ė + λ·e`. Without error the parameters decay as `e^{−ρt}`:
+//! assistance fades when it is no longer needed.
+//!
+//! With `P > 1` models, each serves one movement (the high level keys them by the
+//! movement's start and end targets, so that repetitions of a movement share one model).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -23,9 +28,13 @@ pub enum Basis {
 pub struct AdaptiveConfig<const N: usize, const K: usize> {
     /// Basis type.
     pub basis: Basis,
-    /// Centres of the Gaussians: positions (for [`Basis::Position`]) or, in the first
-    /// coordinate, normalised times in [0, 1] (for [`Basis::Time`]).
+    /// Centres of the Gaussians: positions in the chart about `origin` (for
+    /// [`Basis::Position`]) or, in the first coordinate, normalised times in [0, 1] (for
+    /// [`Basis::Time`]).
     pub centres: [SVector<f64, N>; K],
+    /// The pose whose chart the position basis lives in (`difference(origin, x)` is the
+    /// basis coordinate of pose `x`): the zero pose for vector poses, home for the shoulder.
+    pub origin: SVector<f64, N>,
     /// Standard deviation of each Gaussian (m, or fraction of the movement time).
     pub width: f64,
     /// Proportional gain Kp (N/m).
@@ -44,7 +53,7 @@ pub struct AdaptiveConfig<const N: usize, const K: usize> {
 }
 
 /// The adaptive controller with `P` parameter sets (`P = 1`: one shared model;
-/// `P > 1`: movement-specific models, one per movement index modulo `P`).
+/// `P > 1`: movement-specific models, one per slot, `slot` modulo `P`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Adaptive<const N: usize, const K: usize, const P: usize> {
     cfg: AdaptiveConfig<N, K>,
@@ -74,12 +83,12 @@ impl<const N: usize, const K: usize, const P: usize> Adaptive<N, K, P> {
         &self.cfg
     }
 
-    /// Parameters of the model used for `movement` (`None` only when `P = 0`).
-    pub fn params(&self, movement: usize) -> Option<&SMatrix<f64, N, K>> {
-        self.params.get(movement.checked_rem(P).unwrap_or(0))
+    /// Parameters of the model in `slot` (`None` only when `P = 0`).
+    pub fn params(&self, slot: usize) -> Option<&SMatrix<f64, N, K>> {
+        self.params.get(slot.checked_rem(P).unwrap_or(0))
     }
 
-    /// Basis values at position `x` and phase `phase` (t/T).
+    /// Basis values at position `x` (chart coordinates) and phase `phase` (t/T).
     pub fn basis(&self, x: &SVector<f64, N>, phase: f64) -> SVector<f64, K> {
         let two_s2 = 2.0 * self.cfg.width * self.cfg.width;
         let mut g = SVector::<f64, K>::zeros();
@@ -98,7 +107,7 @@ impl<const N: usize, const K: usize, const P: usize> Adaptive<N, K, P> {
     }
 
     /// Assistance at position `x`, velocity `v`, against the nominal `xd`, `vd` at `phase`,
-    /// for `movement`; then adapts the model over `dt`.
+    /// with the model in `slot`; then adapts that model over `dt` (vector poses).
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
@@ -107,20 +116,40 @@ impl<const N: usize, const K: usize, const P: usize> Adaptive<N, K, P> {
         xd: &SVector<f64, N>,
         vd: &SVector<f64, N>,
         phase: f64,
-        movement: usize,
+        slot: usize,
         dt: f64,
     ) -> AdaptiveForce<N> {
-        let g = self.basis(x, phase);
+        self.step_error(
+            &(x - self.cfg.origin),
+            &(x - xd),
+            &(v - vd),
+            phase,
+            slot,
+            dt,
+        )
+    }
+
+    /// Assistance for the basis coordinate `at` (chart about `origin`), the error twist `e`
+    /// and its rate `ed`, at `phase`, with the model in `slot`; then adapts that model over
+    /// `dt`.
+    pub fn step_error(
+        &mut self,
+        at: &SVector<f64, N>,
+        e: &SVector<f64, N>,
+        ed: &SVector<f64, N>,
+        phase: f64,
+        slot: usize,
+        dt: f64,
+    ) -> AdaptiveForce<N> {
+        let g = self.basis(at, phase);
         let cfg = self.cfg;
-        let i = movement.checked_rem(P).unwrap_or(0);
+        let i = slot.checked_rem(P).unwrap_or(0);
         let Some(a) = self.params.get_mut(i) else {
             return AdaptiveForce {
                 force: SVector::zeros(),
                 learned: SVector::zeros(),
             };
         };
-        let e = x - xd;
-        let ed = v - vd;
         let learned = *a * g;
         let force = learned - e * cfg.kp - ed * cfg.kd;
         let s = ed + e * cfg.lambda;
@@ -130,6 +159,13 @@ impl<const N: usize, const K: usize, const P: usize> Adaptive<N, K, P> {
             *a *= cfg.max_param / n;
         }
         AdaptiveForce { force, learned }
+    }
+
+    /// Resets the model in `slot` to zero (a slot given to a new movement).
+    pub fn reset_slot(&mut self, slot: usize) {
+        if let Some(a) = self.params.get_mut(slot.checked_rem(P).unwrap_or(0)) {
+            *a = SMatrix::zeros();
+        }
     }
 
     /// Resets every model to zero.

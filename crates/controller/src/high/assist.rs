@@ -3,6 +3,11 @@
 
 use nalgebra::SVector;
 
+use super::geometry::{Flat, Geometry};
+
+/// The fraction of the path, at its end, over which the help fades out.
+pub const HELP_TAPER: f64 = 0.3;
+
 /// Parameters of the tunnel-like force field (Rosati et al., III.B).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TunnelConfig {
@@ -10,18 +15,21 @@ pub struct TunnelConfig {
     pub half_width: f64,
     /// Stiffness of the elastic tunnel walls (N/m, or N·m/rad).
     pub stiffness: f64,
-    /// Damping applied to the lateral velocity while outside the tunnel (N·s/m).
+    /// Damping applied to the lateral velocity while outside the tunnel (N·s/m, or
+    /// N·m·s/rad).
     pub damping: f64,
-    /// Progress along the path (fraction of the segment) that counts as progress.
+    /// Progress along the path (fraction of the segment) that counts as progress within
+    /// `stall_time`: less is a lack of progress.
     pub progress_eps: f64,
     /// Time without progress after which the controller helps along the path (s).
     pub stall_time: f64,
-    /// How fast the help force grows once stalled (N/s).
+    /// How fast the help force grows once stalled (N/s, or N·m/s).
     pub help_rate: f64,
-    /// Largest help force (N).
+    /// Largest help force (N, or N·m).
     pub help_max: f64,
 }
 
+/// The planar defaults (N, m); angular devices need their own (see `tension::device::Control`).
 impl Default for TunnelConfig {
     fn default() -> Self {
         Self {
@@ -44,6 +52,7 @@ pub struct Tunnel<const N: usize> {
     end: SVector<f64, N>,
     best: f64,
     stalled_for: f64,
+    help: f64,
 }
 
 /// What the tunnel did this step.
@@ -55,7 +64,7 @@ pub struct TunnelForce<const N: usize> {
     pub lateral: f64,
     /// Progress along the segment, 0 at the start and 1 at the target.
     pub progress: f64,
-    /// Magnitude of the help along the path.
+    /// Magnitude of the help along the path (it fades within the half-width of the end).
     pub help: f64,
 }
 
@@ -68,23 +77,38 @@ impl<const N: usize> Tunnel<N> {
             end,
             best: 0.0,
             stalled_for: 0.0,
+            help: 0.0,
         }
     }
 
-    /// Force at position `x`, velocity `v`, after `dt` seconds.
+    /// Force at position `x`, velocity `v`, after `dt` seconds (vector poses).
     pub fn step(&mut self, x: &SVector<f64, N>, v: &SVector<f64, N>, dt: f64) -> TunnelForce<N> {
-        let d = self.end - self.start;
+        self.step_on(&Flat, x, v, dt)
+    }
+
+    /// Force in the pose space `g`, with `v` a twist: the nominal path is the geodesic from
+    /// the start to the end, progress is read in the chart about the start (where that
+    /// geodesic is a straight line), and the lateral offset is the twist from the nearest
+    /// path point to `x`, so the walls push along it.
+    pub fn step_on<G: Geometry<N>>(
+        &mut self,
+        g: &G,
+        x: &SVector<f64, N>,
+        v: &SVector<f64, N>,
+        dt: f64,
+    ) -> TunnelForce<N> {
+        let d = g.difference(&self.start, &self.end);
         let len2 = d.norm_squared();
         let (progress, dir) = if len2 > 1e-18 {
             (
-                ((x - self.start).dot(&d) / len2).clamp(0.0, 1.0),
+                (g.difference(&self.start, x).dot(&d) / len2).clamp(0.0, 1.0),
                 d / crate::sqrt(len2),
             )
         } else {
             (1.0, SVector::zeros())
         };
-        let closest = self.start + d * progress;
-        let off = x - closest;
+        let closest = g.retract(&self.start, &(d * progress));
+        let off = g.difference(&closest, x);
         let lateral = off.norm();
         let mut force = SVector::zeros();
         if lateral > self.cfg.half_width && lateral > 0.0 {
@@ -93,17 +117,34 @@ impl<const N: usize> Tunnel<N> {
                 * (self.cfg.stiffness * (lateral - self.cfg.half_width)
                     + self.cfg.damping * v.dot(&n));
         }
-        if progress > self.best + self.cfg.progress_eps || progress >= 1.0 {
-            self.best = progress.max(self.best);
+        if progress > self.best + self.cfg.progress_eps {
+            self.best = progress;
             self.stalled_for = 0.0;
         } else {
             self.stalled_for += dt;
         }
-        let help = if progress < 1.0 && self.stalled_for > self.cfg.stall_time {
-            (self.cfg.help_rate * (self.stalled_for - self.cfg.stall_time)).min(self.cfg.help_max)
+        // The help grows while the patient is stalled, is kept while they progress with it
+        // (so that a patient who needs it keeps it: the least help that keeps them moving),
+        // and fades out once the end of the path is reached.
+        let step = self.cfg.help_rate * dt;
+        self.help = if progress >= 1.0 {
+            (self.help - step).max(0.0)
+        } else if self.stalled_for > self.cfg.stall_time {
+            (self.help + step).min(self.cfg.help_max)
         } else {
-            0.0
+            self.help
         };
+        // Over the last `HELP_TAPER` of the path (at least the tunnel's half-width) the help
+        // fades to nothing, so that it brings the patient to the end of the tunnel without
+        // throwing them past it.
+        let len = crate::sqrt(len2);
+        let fade = (HELP_TAPER * len).max(self.cfg.half_width);
+        let taper = if fade > 0.0 {
+            ((1.0 - progress) * len / fade).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let help = self.help * taper;
         force += dir * help;
         TunnelForce {
             force,

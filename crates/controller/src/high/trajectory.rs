@@ -2,8 +2,25 @@
 
 use nalgebra::SVector;
 
+use super::geometry::{Flat, Geometry};
+
+/// The minimum-jerk progress along a move.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Profile {
+    /// Progress, 0 at the start and 1 at the end.
+    pub s: f64,
+    /// ṡ (1/s).
+    pub rate: f64,
+    /// s̈ (1/s²).
+    pub accel: f64,
+    /// t / T, clamped to [0, 1].
+    pub phase: f64,
+}
+
 /// A minimum-jerk move from `start` to `end` in `duration` seconds, with zero velocity and
-/// acceleration at both ends. The path is the straight segment between them.
+/// acceleration at both ends. The path is the geodesic between them: the straight segment
+/// for vector poses ([`MinJerk::sample`]), a rotation about one fixed axis for the shoulder
+/// ([`MinJerk::sample_on`] its chart).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MinJerk<const N: usize> {
     /// Where the move starts.
@@ -19,7 +36,7 @@ pub struct MinJerk<const N: usize> {
 pub struct Sample<const N: usize> {
     /// Position.
     pub pos: SVector<f64, N>,
-    /// Velocity (per second).
+    /// Velocity (per second; a twist on a curved pose space).
     pub vel: SVector<f64, N>,
     /// Acceleration (per second squared).
     pub acc: SVector<f64, N>,
@@ -43,19 +60,34 @@ impl<const N: usize> MinJerk<N> {
         }
     }
 
-    /// The trajectory at time `t` (s) since the start; constant at `end` after `duration`.
-    pub fn sample(&self, t: f64) -> Sample<N> {
+    /// The progress along the move at time `t` (s) since the start: `s ∈ [0, 1]`, its
+    /// first and second derivatives (1/s, 1/s²) and the phase `t/T` clamped to [0, 1].
+    pub fn profile(&self, t: f64) -> Profile {
         let tau = (t / self.duration).clamp(0.0, 1.0);
         let (t2, t3) = (tau * tau, tau * tau * tau);
-        let s = t3 * (10.0 - 15.0 * tau + 6.0 * t2);
-        let ds = 30.0 * t2 * (1.0 - tau) * (1.0 - tau) / self.duration;
-        let dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (self.duration * self.duration);
-        let d = self.end - self.start;
-        Sample {
-            pos: self.start + d * s,
-            vel: d * ds,
-            acc: d * dds,
+        Profile {
+            s: t3 * (10.0 - 15.0 * tau + 6.0 * t2),
+            rate: 30.0 * t2 * (1.0 - tau) * (1.0 - tau) / self.duration,
+            accel: 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (self.duration * self.duration),
             phase: tau,
+        }
+    }
+
+    /// The trajectory at time `t` (s) since the start; constant at `end` after `duration`.
+    pub fn sample(&self, t: f64) -> Sample<N> {
+        self.sample_on(&Flat, t)
+    }
+
+    /// The trajectory in the pose space `g`: the geodesic `retract(start, s·d)` with
+    /// `d = difference(start, end)`, its twist `ṡ·d` and `s̈·d`.
+    pub fn sample_on<G: Geometry<N>>(&self, g: &G, t: f64) -> Sample<N> {
+        let p = self.profile(t);
+        let d = g.difference(&self.start, &self.end);
+        Sample {
+            pos: g.retract(&self.start, &(d * p.s)),
+            vel: d * p.rate,
+            acc: d * p.accel,
+            phase: p.phase,
         }
     }
 }
