@@ -957,24 +957,27 @@ fn injected_fault(name: &str, inject: &str, at: f64, fault: &str, bound: f64) ->
     );
     let latched = log.first_state("fault", at).expect("no fault state");
     assert_eq!(latched.v["fault"], fault, "fault code at {} s", latched.t);
-    let (lo, r) = (log.meta_f64("f_min_n"), log.drum_radius());
+    // The protective stop (controller::low): with the sensing failed (stale readings) the
+    // open hold, which feeds nothing back; with one encoder jumping, the brake and the pose
+    // hold on the other encoders. The tensions stay in bounds (rule 1, checked above).
+    let holds: &[&str] = if fault == "stale-encoders" {
+        &["open"]
+    } else {
+        &["brake", "pose"]
+    };
     for m in log.topic("/controller/status").filter(|m| m.t >= latched.t) {
         assert_eq!(m.v["state"], "fault", "the fault is latched");
-        for f in m.v["tension"].as_array().unwrap() {
-            assert_eq!(f.as_f64(), Some(lo), "every cable at f_min after the fault");
-        }
-    }
-    for m in log
-        .topic("/controller/command")
-        .filter(|m| m.t >= latched.t)
-    {
-        for tau in m.v["motor_torque"].as_array().unwrap() {
-            assert!((tau.as_f64().unwrap() / r - lo).abs() < 1e-9);
-        }
+        let hold = m.v["hold"].as_str().unwrap_or("");
+        assert!(
+            holds.contains(&hold),
+            "protective stop {hold} at {} s, expected one of {holds:?}",
+            m.t
+        );
     }
     let to_safe = latched.t - at;
     report(&format!(
-        "{name}: injected at {at:.3} s, controller in fault ({fault}, f_min) at {:.3} s: {:.1} ms",
+        "{name}: injected at {at:.3} s, controller in fault ({fault}, {} stop) at {:.3} s: {:.1} ms",
+        holds.join("/"),
         latched.t,
         to_safe * 1e3
     ));

@@ -554,13 +554,11 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
 
     /// Bounded Gauss–Newton fit of the pose to the measured lengths, from the last estimate,
     /// in twist steps (`∂L/∂δ = −Wᵀ`, then [`CableRobot::retract`]), so that it is as well
-    /// conditioned as W itself whatever the pose coordinates. Returns the pose, the RMS
-    /// residual, and the lengths and W there.
-    fn forward_kinematics(
-        &self,
-        measured: &SVector<T, M>,
-        clock: &mut impl StageClock,
-    ) -> Result<Fit<T, N, M>, Fault> {
+    /// conditioned as W itself whatever the pose coordinates. Returns the pose and the RMS
+    /// residual of the last iteration.
+    /// (Not generic over the clock, so that a board build keeps one copy of it.)
+    #[cfg_attr(target_os = "none", inline(never))]
+    fn gauss_newton(&self, measured: &SVector<T, M>) -> Result<(SVector<T, N>, T), Fault> {
         let fault = |rms: T| Fault::Kinematics {
             residual: rms.to_f64(),
         };
@@ -604,10 +602,24 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
                 break;
             }
         }
-        clock.mark(Stage::GaussNewton);
-        // Residual at the final estimate.
+        Ok((q, rms))
+    }
+
+    /// The kinematics at the fitted pose `q` (`rms` the fit's last residual): the residual
+    /// there, checked against the tolerance, and the lengths and W.
+    #[cfg_attr(target_os = "none", inline(never))]
+    fn fit_at(
+        &self,
+        q: SVector<T, N>,
+        rms: T,
+        measured: &SVector<T, M>,
+    ) -> Result<Fit<T, N, M>, Fault> {
+        let fault = |rms: T| Fault::Kinematics {
+            residual: rms.to_f64(),
+        };
+        let m = T::of(M as f64);
         let k = self.robot.kinematics(&q).map_err(|_| fault(rms))?;
-        rms = sqrt(self.masked(k.lengths - measured).norm_squared() / m);
+        let rms = sqrt(self.masked(k.lengths - measured).norm_squared() / m);
         if !rms.is_finite() || rms > self.cfg.fk_tolerance || q.iter().any(|v| !v.is_finite()) {
             return Err(fault(rms));
         }
@@ -636,6 +648,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
 
     /// The distribution that holds `base` alone (zero assistance); the zero wrench's if
     /// the base cannot be held; `None` if neither can or W is unknown.
+    #[cfg_attr(target_os = "none", inline(never))]
     fn holding(&self, base: &SVector<T, N>) -> Option<SVector<T, M>> {
         let w = self.structure()?;
         let (b, obj) = (&self.cfg.bounds, self.cfg.objective);
@@ -647,6 +660,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
 
     /// Tensions for `base + assist` under `saturation`, with the factor `s` of what was
     /// scaled (see [`Saturation`]); exact in every case (no bisection).
+    #[cfg_attr(target_os = "none", inline(never))]
     fn distribute(
         &self,
         base: &SVector<T, N>,
@@ -737,6 +751,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
 
     /// Starts the protective stop: braking if the sensing is intact, else the open hold
     /// from the last valid tensions to the load-holding ones at the last valid pose.
+    #[cfg_attr(target_os = "none", inline(never))]
     fn begin_stop(&mut self, sensing_ok: bool) {
         self.stop_elapsed = T::zero();
         if sensing_ok {
@@ -747,6 +762,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         }
     }
 
+    #[cfg_attr(target_os = "none", inline(never))]
     fn begin_open(&mut self) {
         let from = self.last_tensions;
         let to = self.holding(&self.base_wrench()).unwrap_or(from);
@@ -760,6 +776,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
     }
 
     /// The brake and hold wrench of this period (advances Brake to Pose).
+    #[cfg_attr(target_os = "none", inline(never))]
     fn stop_wrench(&mut self) -> SVector<T, N> {
         let c = self.cfg.stop;
         if self.hold == Hold::Brake
@@ -782,6 +799,115 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
             w
         } else {
             SVector::zeros()
+        }
+    }
+
+    /// Freshness and plausibility of this period's encoder reading: latches StaleEncoders
+    /// or EncoderJump (leaving one jumping cable out of the fit); whether the sensing can
+    /// still be trusted.
+    #[cfg_attr(target_os = "none", inline(never))]
+    fn check_encoders(
+        &mut self,
+        input: &Input<N, M, T>,
+        transition: &mut Option<Transition>,
+    ) -> bool {
+        let mut sensing_ok = true;
+        let fresh_enc = self.last_encoder_seq != Some(input.encoder_seq);
+        self.encoder_silent = if fresh_enc {
+            0
+        } else {
+            self.encoder_silent.saturating_add(1)
+        };
+        self.last_encoder_seq = Some(input.encoder_seq);
+        let live = matches!(
+            self.state,
+            State::Armed | State::Running | State::SafeHold | State::Fault
+        );
+        if self.encoder_silent >= self.cfg.stale_encoder_periods && live {
+            sensing_ok = false;
+            if self.state != State::Fault {
+                note(self.latch(Fault::StaleEncoders), transition);
+            }
+        }
+        if let Some(prev) = self.last_counts
+            && live
+        {
+            let limit = self.cfg.max_encoder_step.unsigned_abs();
+            let skip = self.excluded.unwrap_or(M);
+            let (mut first, mut jumps) = (M, 0u32);
+            for (i, (a, b)) in prev.iter().zip(input.encoder_counts.iter()).enumerate() {
+                if i != skip && a.abs_diff(*b) > limit {
+                    first = first.min(i);
+                    jumps += 1;
+                }
+            }
+            if jumps > 0 {
+                let cable = first;
+                if jumps == 1 && self.excluded.is_none() && M > N {
+                    // One encoder: leave its cable out; the others still give the pose.
+                    self.excluded = Some(cable);
+                } else {
+                    sensing_ok = false;
+                }
+                if self.state != State::Fault {
+                    note(self.latch(Fault::EncoderJump { cable }), transition);
+                }
+            }
+        }
+        self.last_counts = Some(input.encoder_counts);
+        sensing_ok
+    }
+
+    /// Begins the protective stop on entering SafeHold or Fault, and opens it when the
+    /// sensing fails; no stop elsewhere.
+    #[cfg_attr(target_os = "none", inline(never))]
+    fn update_stop(&mut self, sensing_ok: bool) {
+        if matches!(self.state, State::SafeHold | State::Fault) {
+            let sensing = sensing_ok && !self.fault.is_some_and(|f| f.is_sensing());
+            match self.hold {
+                Hold::None => self.begin_stop(sensing && self.calibrated),
+                Hold::Brake | Hold::Pose if !sensing => self.begin_open(),
+                _ => {}
+            }
+        } else {
+            self.hold = Hold::None;
+        }
+    }
+
+    /// The protective stop's tensions of this period, with the scale, the requested
+    /// wrench, the axial force and whether its limit bound.
+    #[cfg_attr(target_os = "none", inline(never))]
+    fn stop_distribution(&mut self) -> (SVector<T, M>, T, SVector<T, N>, Option<T>, bool) {
+        if self.hold == Hold::Open {
+            let r = &mut self.ramp;
+            let ramp = self.cfg.stop.ramp_time;
+            let k = if ramp > T::zero() {
+                (r.elapsed / ramp).fmin(T::one())
+            } else {
+                T::one()
+            };
+            let tensions = r.from + (r.to - r.from) * k;
+            r.elapsed += self.cfg.dt;
+            return (tensions, T::one(), self.base_wrench(), None, false);
+        }
+        let extra = self.stop_wrench();
+        let base = self.base_wrench();
+        let zero = SVector::zeros();
+        self.stop_elapsed += self.cfg.dt;
+        // The load held and the brake on top; if the load cannot be held, the brake alone;
+        // if not even that, the last tensions (they held a moment ago).
+        match self
+            .distribute(&base, &extra, Saturation::ScaleAssistance)
+            .map(|(t, s)| (base, t, s))
+            .or_else(|_| {
+                self.distribute(&zero, &extra, Saturation::ScaleAssistance)
+                    .map(|(t, s)| (zero, t, s))
+            }) {
+            Ok((held, t, s)) => {
+                let (t, s, a, l) = self.limit_axial(&held, &extra, t, s);
+                (t, s, held + extra, a, l)
+            }
+            Err(_) => (self.last_tensions, T::one(), base + extra, None, false),
         }
     }
 
@@ -818,48 +944,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
 
         // Encoder freshness and plausibility. A failure latches a fault, or, in Fault,
         // turns a braking stop into the open hold (`sensing_ok` below).
-        let mut sensing_ok = true;
-        let fresh_enc = self.last_encoder_seq != Some(input.encoder_seq);
-        self.encoder_silent = if fresh_enc {
-            0
-        } else {
-            self.encoder_silent.saturating_add(1)
-        };
-        self.last_encoder_seq = Some(input.encoder_seq);
-        let live = matches!(
-            self.state,
-            State::Armed | State::Running | State::SafeHold | State::Fault
-        );
-        if self.encoder_silent >= self.cfg.stale_encoder_periods && live {
-            sensing_ok = false;
-            if self.state != State::Fault {
-                note(self.latch(Fault::StaleEncoders), &mut transition);
-            }
-        }
-        if let Some(prev) = self.last_counts
-            && live
-        {
-            let limit = self.cfg.max_encoder_step.unsigned_abs();
-            let excluded = self.excluded;
-            let mut jumped = prev
-                .iter()
-                .zip(input.encoder_counts.iter())
-                .enumerate()
-                .filter(|(i, (a, b))| Some(*i) != excluded && a.abs_diff(**b) > limit)
-                .map(|(i, _)| i);
-            if let Some(cable) = jumped.next() {
-                if jumped.next().is_none() && excluded.is_none() && M > N {
-                    // One encoder: leave its cable out; the others still give the pose.
-                    self.excluded = Some(cable);
-                } else {
-                    sensing_ok = false;
-                }
-                if self.state != State::Fault {
-                    note(self.latch(Fault::EncoderJump { cable }), &mut transition);
-                }
-            }
-        }
-        self.last_counts = Some(input.encoder_counts);
+        let mut sensing_ok = self.check_encoders(input, &mut transition);
 
         // Arming calibrates the encoders at the home pose.
         if input.request == Request::Arm && self.state == State::Idle {
@@ -891,7 +976,9 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         let mut fk_residual = T::zero();
         if self.calibrated && self.state != State::Idle && sensing_ok && self.hold != Hold::Open {
             let measured = self.lengths(&input.encoder_counts);
-            match self.forward_kinematics(&measured, clock) {
+            let fit = self.gauss_newton(&measured);
+            clock.mark(Stage::GaussNewton);
+            match fit.and_then(|(q, rms)| self.fit_at(q, rms, &measured)) {
                 Ok((q, res, at)) => {
                     self.at_pose = Some(at);
                     let raw = self
@@ -958,16 +1045,7 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         }
 
         // The protective stop: begins on entering SafeHold or Fault, opens when sensing fails.
-        if matches!(self.state, State::SafeHold | State::Fault) {
-            let sensing = sensing_ok && !self.fault.is_some_and(|f| f.is_sensing());
-            match self.hold {
-                Hold::None => self.begin_stop(sensing && self.calibrated),
-                Hold::Brake | Hold::Pose if !sensing => self.begin_open(),
-                _ => {}
-            }
-        } else {
-            self.hold = Hold::None;
-        }
+        self.update_stop(sensing_ok);
 
         clock.mark(Stage::Surveillance);
 
@@ -1004,39 +1082,8 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
                     }
                 }
             }
-            (_, Hold::Open) => {
-                let r = &mut self.ramp;
-                let ramp = self.cfg.stop.ramp_time;
-                let k = if ramp > T::zero() {
-                    (r.elapsed / ramp).fmin(T::one())
-                } else {
-                    T::one()
-                };
-                tensions = r.from + (r.to - r.from) * k;
-                r.elapsed += self.cfg.dt;
-                requested = self.base_wrench();
-            }
             (_, _) => {
-                let extra = self.stop_wrench();
-                let base = self.base_wrench();
-                let zero = SVector::zeros();
-                requested = base + extra;
-                // The load held and the brake on top; if the load cannot be held, the brake
-                // alone; if not even that, the last tensions (they held a moment ago).
-                match self
-                    .distribute(&base, &extra, Saturation::ScaleAssistance)
-                    .map(|(t, s)| (base, t, s))
-                    .or_else(|_| {
-                        self.distribute(&zero, &extra, Saturation::ScaleAssistance)
-                            .map(|(t, s)| (zero, t, s))
-                    }) {
-                    Ok((held, t, s)) => {
-                        (tensions, scale, axial_force, axial_limited) =
-                            self.limit_axial(&held, &extra, t, s);
-                    }
-                    Err(_) => tensions = self.last_tensions,
-                }
-                self.stop_elapsed += self.cfg.dt;
+                (tensions, scale, requested, axial_force, axial_limited) = self.stop_distribution();
             }
         }
         if self.state == State::Idle {
