@@ -50,5 +50,3 @@ fuzz_target!(|data: &[u8]| {
         let _ = scanned.metadata().len();
     }
 });
-    let _ = scanned.metadata().len();
-});

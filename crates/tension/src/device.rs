@@ -18,6 +18,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
 
+mod control;
+
+pub use control::{AdaptiveGains, Control, Saturation, StopGains, TunnelGains};
+
 /// Why a device file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum DeviceError {
@@ -192,6 +196,9 @@ pub struct Device {
     pub slider_drive: Option<SliderDrive>,
     /// The working region.
     pub workspace: Workspace,
+    /// How the controller drives the device (the `[control]` section, with the family's
+    /// defaults for what it leaves out).
+    pub control: Control,
 }
 
 /// Family-independent kinematics (run-time dimensions), for printing and tools.
@@ -716,6 +723,8 @@ struct Common<G, W> {
     workspace: W,
     #[serde(default)]
     slider_drive: Option<SliderDriveFile>,
+    #[serde(default)]
+    control: Option<control::ControlFile>,
 }
 
 #[derive(Deserialize)]
@@ -1063,6 +1072,7 @@ impl Validator<'_> {
             x: self.interval("workspace.x_m", &f.workspace.x_m, coord)?,
             y: self.interval("workspace.y_m", &f.workspace.y_m, coord)?,
         };
+        let control = self.control(f.control.as_ref(), &model)?;
         Ok(Device {
             name: f.name,
             description: f.description,
@@ -1073,6 +1083,7 @@ impl Validator<'_> {
             cable,
             slider_drive,
             workspace: ws,
+            control,
         })
     }
 
@@ -1126,6 +1137,7 @@ impl Validator<'_> {
                 )?
                 .to_radians(),
         };
+        let control = self.control(f.control.as_ref(), &model)?;
         Ok(Device {
             name: f.name,
             description: f.description,
@@ -1136,6 +1148,7 @@ impl Validator<'_> {
             cable,
             slider_drive: None,
             workspace: ws,
+            control,
         })
     }
 
@@ -1172,6 +1185,7 @@ impl Validator<'_> {
                 .interval("workspace.theta_y_deg", &f.workspace.theta_y_deg, ang)?
                 .map(f64::to_radians),
         };
+        let control = self.control(f.control.as_ref(), &model)?;
         Ok(Device {
             name: f.name,
             description: f.description,
@@ -1182,6 +1196,7 @@ impl Validator<'_> {
             cable,
             slider_drive: None,
             workspace: ws,
+            control,
         })
     }
 }
