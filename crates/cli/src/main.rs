@@ -59,6 +59,15 @@ enum Command {
     /// (strength 30 %) and the adaptive controller, in realtime at 1 kHz (about 50 s).
     /// `--lockstep` runs deterministically as fast as possible: the same seed gives the
     /// same log, message for message.
+    ///
+    /// Ctrl-C, SIGTERM, SIGHUP and SIGQUIT stop it in order: the plant's drives go to their
+    /// safe state (every cable at f_min), the log is finished, the summary and
+    /// `outcome.json` (outcome `interrupted`, with the signal) are written, and `cdpr` exits
+    /// with 128 + the signal's number (130, 143, 129, 131). However the session ends, even
+    /// by SIGKILL, its processes end with it; if it is stopped (SIGSTOP), they stop on
+    /// their own after 50 ms without its heartbeat (1 s in lockstep). Exit status 0: the
+    /// session succeeded; 2: it failed or could not start (the reasons are on stderr and in
+    /// `outcome.json`).
     Session(session::run::SessionArgs),
     /// The report of a recorded session, from its MCAP log alone (any device, mode or
     /// controller): prints a summary table and writes `summary.json` and the plots
@@ -231,14 +240,16 @@ fn main() -> ExitCode {
         Command::Plant(a) => session::plant::run(&a),
         Command::Controller(a) => session::ctl::run(&a),
         Command::Hmi(a) => session::hmi::run(&a),
-        Command::Logger(a) => session::logger::session_metadata(&a.role).and_then(|metadata| {
-            session::logger::run(&session::logger::LoggerArgs {
-                prefix: a.role.prefix.clone(),
-                metadata,
-                out: a.out.clone(),
-                idle_timeout: a.idle_timeout,
-            })
-        }),
+        Command::Logger(a) => session::supervise::adopt(&a.role)
+            .and_then(|()| session::logger::session_metadata(&a.role))
+            .and_then(|metadata| {
+                session::logger::run(&session::logger::LoggerArgs {
+                    role: a.role.clone(),
+                    metadata,
+                    out: a.out.clone(),
+                    idle_timeout: a.idle_timeout,
+                })
+            }),
         Command::Workspace(a) => design::workspace(&a),
         Command::Index(c) => design::index(&c),
         Command::Atlas(a) => design::atlas(&a),
@@ -247,6 +258,12 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // A session ended by a signal exits as the shell reports a process killed by
+            // it (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP, 131 for SIGQUIT).
+            if let Some(i) = e.downcast_ref::<session::run::Interrupted>() {
+                eprintln!("session: {e:#}");
+                return ExitCode::from(u8::try_from(128 + i.signal).unwrap_or(2));
+            }
             eprintln!("error: {e:#}");
             ExitCode::from(2)
         }

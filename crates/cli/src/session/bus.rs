@@ -32,10 +32,6 @@ pub const BUFFER: usize = 8192;
 pub struct Bus {
     /// The node (owns the shared-memory resources of this process).
     pub node: Node<ipc::Service>,
-    /// When `alive` last asked iceoryx2.
-    checked: std::cell::Cell<Option<std::time::Instant>>,
-    /// Its answer then.
-    alive: std::cell::Cell<bool>,
     prefix: String,
 }
 
@@ -117,8 +113,6 @@ impl Bus {
             .map_err(|e| anyhow!("cannot create the iceoryx2 node for {role}: {e:?}"))?;
         Ok(Self {
             node,
-            checked: std::cell::Cell::new(None),
-            alive: std::cell::Cell::new(true),
             prefix: prefix.to_string(),
         })
     }
@@ -251,21 +245,14 @@ impl Bus {
             .map_err(|e| anyhow!("cannot create a listener on `{topic}`: {e:?}"))
     }
 
-    /// False when the process was told to stop (SIGINT or SIGTERM, latched by iceoryx2).
-    ///
-    /// iceoryx2's check is `Node::wait`, a `nanosleep` even for a zero time, which costs a
-    /// trip through the scheduler (tens of µs) in every loop iteration. A signal stays
-    /// latched, so asking every 10 ms is enough.
-    pub fn alive(&self) -> bool {
-        let due = self
-            .checked
-            .get()
-            .is_none_or(|t| t.elapsed() >= Duration::from_millis(10));
-        if due {
-            self.checked.set(Some(std::time::Instant::now()));
-            self.alive.set(self.node.wait(Duration::ZERO).is_ok());
-        }
-        self.alive.get()
+    /// How many publishers `topic` has now (each process drops its own when it ends; a
+    /// killed process's stays registered until its node is cleaned).
+    pub fn publisher_count<T: std::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<impl Fn() -> usize + use<T>> {
+        let service = self.service::<T>(topic)?;
+        Ok(move || service.dynamic_config().number_of_publishers())
     }
 }
 

@@ -1,5 +1,8 @@
 //! The controller process: the PC/104 emulation. It runs the controller crate's low level
 //! and high level on every sensor message, and answers with motor commands.
+//!
+//! Asked to stop, it goes on answering until the plant has gone (the plant's last period
+//! is its safe one, and it must be answered and logged), then waits for the logger.
 
 use std::time::{Duration, Instant};
 
@@ -16,6 +19,7 @@ use super::msg::{
     CommandMsg, ControlMsg, Invalid, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, StatusMsg,
     TargetMsg, pad,
 };
+use super::supervise::Supervision;
 use super::{Mode, RoleArgs};
 
 /// HMI silence after which the high level stops assisting, so that the low level's watchdog
@@ -39,8 +43,19 @@ fn fault_code(f: Option<Fault>) -> u8 {
     }
 }
 
+/// Sensor silence after a stop after which the plant counts as gone even though its
+/// publisher is still registered (a killed plant's stays until its node is cleaned): in
+/// realtime 100 periods at 1 kHz; in lockstep the plant may wait that long for the logger.
+fn plant_gone_after(mode: Mode) -> Duration {
+    match mode {
+        Mode::Realtime => Duration::from_millis(100),
+        Mode::Lockstep => Duration::from_secs(2),
+    }
+}
+
 /// Runs the controller role until told to stop.
 pub fn run(args: &RoleArgs) -> Result<()> {
+    super::supervise::adopt(args)?;
     super::tight_timer_slack();
     let scenario = super::load_scenario(args)?;
     let d = scenario.device.clone();
@@ -73,6 +88,9 @@ where
     let sensors = bus.subscriber::<SensorMsg>(TOPICS[0])?;
     let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let mut sup = Supervision::new(args, &bus.node)?;
+    let plant_publishers = bus.publisher_count::<SensorMsg>(TOPICS[0])?;
+    let mut stopping: Option<Instant> = None;
     let cmd_pub = bus.publisher::<CommandMsg>(TOPICS[2])?;
     let status_pub = bus.publisher::<StatusMsg>(TOPICS[3])?;
     let sensors_wake = bus.listener(TOPICS[0])?;
@@ -102,9 +120,11 @@ where
     let mut request = Request::None;
     let mut resume = false;
 
-    'run: while bus.alive() {
-        if drain(&control)?.iter().any(|c| c.stop) {
-            break;
+    loop {
+        if stopping.is_none() && sup.poll(&control)?.is_some() {
+            stopping = Some(Instant::now());
+            // No more waiting for the HMI: it stops too.
+            hmi_done = true;
         }
         for t in drain(&targets)? {
             match t.validate(N, last_target_seq) {
@@ -120,6 +140,14 @@ where
             }
         }
         let Some(s) = super::bus::next(&sensors)? else {
+            if let Some(since) = stopping {
+                // The plant runs one more (safe) period after a stop; it has gone when its
+                // publisher has, or when it has been silent for a while since the stop.
+                let silent = since.max(last_msg).elapsed();
+                if plant_publishers() == 0 || silent > plant_gone_after(args.mode) {
+                    break;
+                }
+            }
             if last_msg.elapsed() > Duration::from_secs_f64(args.peer_timeout())
                 && last_sensor.is_some()
             {
@@ -179,8 +207,9 @@ where
                         pending_targets.push(t);
                     }
                 }
-                if drain(&control)?.iter().any(|c| c.stop) {
-                    break 'run;
+                if sup.poll(&control)?.is_some() {
+                    stopping.get_or_insert_with(Instant::now);
+                    hmi_done = true;
                 }
                 if wait_start.elapsed() > Duration::from_secs_f64(args.peer_timeout()) {
                     eprintln!("controller: the HMI is silent; assistance stops");
@@ -349,5 +378,8 @@ where
             args.logger_silence(),
         )?;
     }
-    Ok(())
+    match sup.stop() {
+        Some(why) if why.session_gone() => bail!("controller: stopped because {why}"),
+        _ => Ok(()),
+    }
 }

@@ -13,6 +13,7 @@ use iceoryx2::port::update_connections::UpdateConnections;
 
 use super::bus::{Bus, TOPICS, drain, send};
 use super::msg::{ControlMsg, MAX_DOF, StatusMsg, TargetMsg, pad, state_name};
+use super::supervise::Supervision;
 use super::{InjectKind, Mode, RoleArgs};
 use tension::device::Workspace;
 
@@ -32,6 +33,7 @@ pub struct ReachResult {
 
 /// Runs the HMI role.
 pub fn run(args: &RoleArgs) -> Result<()> {
+    super::supervise::adopt(args)?;
     let scenario = super::load_scenario(args)?;
     let d = &scenario.device;
     let dof = d.model.dof();
@@ -47,6 +49,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     let bus = Bus::new(&args.prefix, "hmi")?;
     let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let mut sup = Supervision::new(args, &bus.node)?;
     let out = bus.publisher::<TargetMsg>(TOPICS[4])?;
     let out_conn = &out;
     let tty = std::io::stdout().is_terminal();
@@ -137,8 +140,8 @@ pub fn run(args: &RoleArgs) -> Result<()> {
         args.rate,
         strength * 100.0
     );
-    while bus.alive() && !done {
-        if drain(&control)?.iter().any(|c| c.stop) {
+    while !done {
+        if sup.poll(&control)?.is_some() {
             break;
         }
         let msgs = drain(&status)?;
@@ -244,7 +247,10 @@ pub fn run(args: &RoleArgs) -> Result<()> {
         }
     );
     std::io::stdout().flush().ok();
-    Ok(())
+    match sup.stop() {
+        Some(why) if why.session_gone() => anyhow::bail!("hmi: stopped because {why}"),
+        _ => Ok(()),
+    }
 }
 
 /// A terminal view of the workspace: target `T`, end effector `o`, nominal point `+`.

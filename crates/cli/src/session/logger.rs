@@ -2,6 +2,11 @@
 //! Foxglove can plot every field, plus `foxglove.SceneUpdate` for the 3-D panel).
 //!
 //! It is off the real-time path: nobody waits for it, and if it dies control goes on.
+//!
+//! It writes its file's header before it subscribes (the session starts the plant only
+//! once the logger has subscribed, so no session runs unlogged), never overwrites a log,
+//! and, asked to stop, takes every message until the writers have gone before it finishes
+//! the file. A crash at any moment leaves a file that reads up to its last whole chunk.
 //! Records are written in a deterministic order — by simulated time, then topic, then
 //! sequence — once they are older than a lag window, so that a lockstep run with the same
 //! seed gives the same file message for message.
@@ -20,6 +25,7 @@ use super::bus::{Bus, TOPICS, drain, send};
 use super::msg::{
     CommandMsg, ControlMsg, Loggable, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg,
 };
+use super::supervise::Supervision;
 
 /// Topics with their log names; index = order within one timestamp.
 const LOG_TOPICS: [&str; 6] = [
@@ -74,15 +80,37 @@ fn scene_schema() -> Value {
 }
 
 impl McapLog {
-    /// Creates the file and its channels.
+    /// Creates the file and its channels. The file may exist only if it is an empty regular
+    /// file (the session creates it, to claim the name): a log is never overwritten.
     pub fn create(path: &Path) -> Result<Self> {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create {}", dir.display()))?;
         }
-        let file =
-            File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        let mut writer = mcap::Writer::new(BufWriter::new(file))
+        if let Ok(m) = std::fs::symlink_metadata(path) {
+            if !m.file_type().is_file() {
+                anyhow::bail!("{} exists and is not a regular file", path.display());
+            }
+            if m.len() > 0 {
+                anyhow::bail!(
+                    "{} already holds {} bytes: a log is never overwritten",
+                    path.display(),
+                    m.len()
+                );
+            }
+        }
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        // Compression in this thread, not in zstd's pool of worker threads: the pool's
+        // threads kept the logger's low priority when it raised it to finish the file,
+        // and on a loaded machine the summary then waited for them (50-250 ms measured).
+        let mut writer = mcap::WriteOptions::new()
+            .compression_threads(0)
+            .create(BufWriter::new(file))
             .map_err(|e| anyhow::Error::new(e).context("mcap"))?;
         let schemas: [(&str, Value); 6] = [
             ("cdpr.SensorMsg", SensorMsg::schema()),
@@ -139,6 +167,14 @@ impl McapLog {
                 metadata: map,
             })
             .map_err(|e| anyhow::Error::new(e).context("mcap metadata"))
+    }
+
+    /// Ends the current chunk and writes everything to the file (so that it reads up to
+    /// here whatever happens next).
+    pub fn flush(&mut self) -> Result<()> {
+        self.writer
+            .flush()
+            .map_err(|e| anyhow::Error::new(e).context("mcap flush"))
     }
 
     /// Writes the summary and closes the file.
@@ -227,8 +263,8 @@ pub fn session_metadata(role: &super::RoleArgs) -> Result<BTreeMap<String, Strin
 
 /// Options of the logger process.
 pub struct LoggerArgs {
-    /// Session prefix.
-    pub prefix: String,
+    /// The role options (prefix, mode, the session's pid).
+    pub role: super::RoleArgs,
     /// The session's metadata (written as one MCAP metadata record).
     pub metadata: BTreeMap<String, String>,
     /// MCAP file.
@@ -239,7 +275,12 @@ pub struct LoggerArgs {
 
 /// Runs the logger until told to stop (or until the session goes silent).
 pub fn run(args: &LoggerArgs) -> Result<()> {
-    let bus = Bus::new(&args.prefix, "logger")?;
+    // The file first: a logger that cannot write it never subscribes.
+    let mut log = McapLog::create(&args.out).map_err(|e| write_failed(e, &args.out, 0, 0))?;
+    log.metadata(METADATA_NAME, args.metadata.clone())
+        .and_then(|()| log.flush())
+        .map_err(|e| write_failed(e, &args.out, 0, 0))?;
+    let bus = Bus::new(&args.role.prefix, "logger")?;
     // The progress publisher first, with a first (empty) report in its history: the session
     // starts the plant once the logger's subscribers exist, so a lockstep plant then always
     // knows there is a logger to wait for, even when the logger is slow to get going (a
@@ -258,13 +299,21 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
     let target = bus.subscriber::<TargetMsg>(TOPICS[4])?;
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let mut sup = Supervision::new(&args.role, &bus.node)?;
+    // The writers: plant (sensors, truth), controller (command, status), HMI (target).
+    let writer_counts = [
+        Box::new(bus.publisher_count::<SensorMsg>(TOPICS[0])?) as Box<dyn Fn() -> usize>,
+        Box::new(bus.publisher_count::<TruthMsg>(TOPICS[1])?),
+        Box::new(bus.publisher_count::<CommandMsg>(TOPICS[2])?),
+        Box::new(bus.publisher_count::<StatusMsg>(TOPICS[3])?),
+        Box::new(bus.publisher_count::<TargetMsg>(TOPICS[4])?),
+    ];
+    let writers = || writer_counts.iter().map(|c| c()).sum::<usize>();
+    let mut stopping: Option<Instant> = None;
     let mut received = [0u64; 5];
     let mut published = [0u64; 5];
     let mut progress_seq = 1u64;
     let mut last_progress = Instant::now();
-    let mut log = McapLog::create(&args.out).map_err(|e| write_failed(e, &args.out, 0, 0))?;
-    log.metadata(METADATA_NAME, args.metadata.clone())
-        .map_err(|e| write_failed(e, &args.out, 0, 0))?;
     let mut pending: BTreeMap<(u64, usize, u64), Vec<u8>> = BTreeMap::new();
     let mut newest: u64 = 0;
     // The per-period topics count from step 1: a first message after 1 is a loss too.
@@ -274,9 +323,11 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let mut gap_reports = 0u32;
     let mut last_activity = Instant::now();
     let scene_every = 1_000_000_000 / SCENE_HZ;
+    let period_ns = (1e9 / args.role.rate).round() as u64;
+    // The newest time received on each per-period topic (each arrives in step order).
+    let mut latest = [0u64; 4];
     let mut next_scene = 0u64;
-    let mut stop = false;
-    while !stop && bus.alive() {
+    loop {
         let mut got = 0usize;
         let mut push = |topic: usize,
                         t: u64,
@@ -310,6 +361,9 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             if let Some(r) = received.get_mut(topic) {
                 *r = (*r).max(seq);
             }
+            if let Some(l) = latest.get_mut(topic) {
+                *l = (*l).max(t);
+            }
             pending.insert((t, topic, seq), serde_json::to_vec(&v)?);
             Ok(())
         };
@@ -338,22 +392,16 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             push(4, m.t_ns, m.seq, m.json(), &mut pending)?;
             got += 1;
         }
-        if drain(&control)?.iter().any(|c| c.stop) {
-            stop = true;
+        if stopping.is_none() && sup.poll(&control)?.is_some() {
+            stopping = Some(Instant::now());
         }
-        // Write what is old enough, in (time, topic, seq) order.
-        let cut = newest.saturating_sub(LAG_NS);
-        while let Some(entry) = pending.first_entry() {
-            if entry.key().0 >= cut && !stop {
-                break;
-            }
-            let ((t, topic, _), body) = entry.remove_entry();
-            log.write(topic, t, &body)
-                .map_err(|e| write_failed(e, &args.out, t, log.written))?;
-        }
-        // Report progress when it changed (at most every 2 ms while busy), so writers that
-        // wait for the logger before exiting see their last message acknowledged.
-        if received != published && (got == 0 || last_progress.elapsed() > Duration::from_millis(2))
+        // Report progress when it changed (at most every 2 ms while busy; after a stop at
+        // once), before writing, so that writers that wait for the logger before exiting
+        // see their last message acknowledged without waiting for the file.
+        if received != published
+            && (got == 0
+                || stopping.is_some()
+                || last_progress.elapsed() > Duration::from_millis(2))
         {
             last_progress = Instant::now();
             progress_seq += 1;
@@ -366,9 +414,44 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
                 },
             )?;
         }
+        // Write what is old enough, in (time, topic, seq) order. After a stop, the
+        // writers' last messages are on their way, and each per-period topic arrives in
+        // step order: nothing older than the oldest of their newest times can still come
+        // but an HMI target (stamped an HMI period ahead of the status it answers), so
+        // all but the last HMI period is written while the writers end, a few hundred
+        // records per turn so that their last messages are taken (and acknowledged) as
+        // they come, and finishing the file after them is quick.
+        let lagged = newest.saturating_sub(LAG_NS);
+        let cut = match stopping {
+            None => lagged,
+            Some(_) => latest
+                .iter()
+                .min()
+                .map_or(0, |t| t.saturating_sub(args.role.hmi_div * period_ns))
+                .max(lagged),
+        };
+        let mut budget = if stopping.is_some() { 256 } else { usize::MAX };
+        while let Some(entry) = pending.first_entry() {
+            if entry.key().0 >= cut || budget == 0 {
+                break;
+            }
+            budget -= 1;
+            let ((t, topic, _), body) = entry.remove_entry();
+            log.write(topic, t, &body)
+                .map_err(|e| write_failed(e, &args.out, t, log.written))?;
+        }
         if got > 0 {
             last_activity = Instant::now();
         } else {
+            // After a stop the writers end one by one, each once its last message is
+            // acknowledged; the file is finished when all have gone (or, where a killed
+            // writer's publisher stays registered, once they have been quiet for a while).
+            if let Some(since) = stopping {
+                let quiet = since.max(last_activity).elapsed();
+                if writers() == 0 || quiet > writers_gone_after(args.role.mode) {
+                    break;
+                }
+            }
             if last_activity.elapsed().as_secs_f64() > args.idle_timeout {
                 eprintln!(
                     "logger: nothing received for {:.0} s; closing the log",
@@ -378,9 +461,12 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             }
             // Deliver the first report (history) to a plant that subscribed after it.
             let _ = progress.update_connections();
-            std::thread::sleep(Duration::from_micros(500));
+            if budget > 0 {
+                std::thread::sleep(Duration::from_micros(500));
+            }
         }
     }
+    let closing = Instant::now();
     for ((t, topic, _), body) in std::mem::take(&mut pending) {
         log.write(topic, t, &body)
             .map_err(|e| write_failed(e, &args.out, t, log.written))?;
@@ -397,15 +483,35 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
         .and_then(|()| log.finish())
         .map_err(|e| write_failed(e, &args.out, end, written))?;
     eprintln!(
-        "logger: wrote {written} messages to {} ({gaps} lost to buffer overflow)",
-        args.out.display()
+        "logger: wrote {written} messages to {} ({gaps} lost to buffer overflow){}",
+        args.out.display(),
+        stopping.map_or(String::new(), |t| format!(
+            "; finished {:.1} ms after the stop ({:.1} ms of it writing the last records and the summary)",
+            t.elapsed().as_secs_f64() * 1e3,
+            closing.elapsed().as_secs_f64() * 1e3
+        ))
     );
     if gaps > 0 {
         anyhow::bail!(
             "logger: {gaps} messages were lost to subscriber buffer overflow (the logger fell behind); the log has gaps"
         );
     }
-    Ok(())
+    match sup.stop() {
+        Some(why) if why.session_gone() => {
+            anyhow::bail!("logger: stopped because {why}; the log is finished")
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Silence of every writer after a stop after which the logger finishes its file although
+/// some writer's publisher is still registered (a killed process's stays): 200 ms in
+/// realtime, where a live writer sends every period; 2 s in lockstep.
+fn writers_gone_after(mode: super::Mode) -> Duration {
+    match mode {
+        super::Mode::Realtime => Duration::from_millis(200),
+        super::Mode::Lockstep => Duration::from_secs(2),
+    }
 }
 
 /// Name of the MCAP metadata record in which the logger states its own losses.

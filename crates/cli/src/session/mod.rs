@@ -10,8 +10,10 @@ pub mod ctl;
 pub mod hmi;
 pub mod logger;
 pub use cli::msg;
+pub mod outdir;
 pub mod plant;
 pub mod run;
+pub mod supervise;
 
 use std::path::{Path, PathBuf};
 
@@ -99,6 +101,11 @@ pub struct RoleArgs {
     /// `target-outside`. Repeatable; the session passes it to every role.
     #[arg(long = "inject", hide = true, value_parser = parse_injection)]
     pub inject: Vec<Injection>,
+    /// The pid of the session that started this role process (set by `cdpr session`;
+    /// hidden): the process then ends when the session dies or its heartbeat stops
+    /// (`supervise.rs`).
+    #[arg(long, hide = true)]
+    pub session_pid: Option<u32>,
 }
 
 /// A fault to inject (see `--inject`); each role applies the kinds it owns.

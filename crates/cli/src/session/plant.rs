@@ -5,6 +5,10 @@
 //! by the end of its period is a deadline miss (the last command is held). Lockstep: the
 //! plant waits for every command, so runs are deterministic and as fast as the machine.
 //! If the controller falls silent, the drives hold every cable at `f_min` (the safe state).
+//!
+//! Asked to stop (by the session, a signal, or the loss of the session: `supervise.rs`),
+//! the plant runs one last period with the drives in the safe state, so that the log ends
+//! on it, and says when it got there on the machine's monotonic clock.
 
 use std::time::{Duration, Instant};
 
@@ -18,6 +22,7 @@ use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
 use super::msg::{
     CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad,
 };
+use super::supervise::{Supervision, monotonic_stamp};
 use super::{InjectKind, Injection, Mode, RoleArgs};
 
 /// Silence after which the plant declares the controller lost and its drives hold the safe
@@ -117,8 +122,13 @@ fn inject(faults: &[Injection], t: f64, m: &mut SensorMsg, started: &mut [bool])
     }
 }
 
+/// How long the last (safe) period waits for the controller's answer in lockstep, where a
+/// period otherwise waits up to the peer time-out (realtime: until the period's deadline).
+const LAST_ANSWER_S: f64 = 1.0;
+
 /// Runs the plant role.
 pub fn run(args: &RoleArgs) -> Result<()> {
+    super::supervise::adopt(args)?;
     super::tight_timer_slack();
     let scenario = super::load_scenario(args)?;
     let plant = AnyPlant::from_scenario(&scenario)?;
@@ -154,6 +164,7 @@ where
     let commands = bus.subscriber::<CommandMsg>(TOPICS[2])?;
     let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
     let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let mut sup = Supervision::new(args, &bus.node)?;
     let sensors_wake = bus.notifier(TOPICS[0])?;
     let progress = bus.subscriber::<ProgressMsg>(TOPICS[6])?;
     let mut logged: Option<ProgressMsg> = None;
@@ -202,10 +213,9 @@ where
         }
     }
 
-    'run: while k < steps && bus.alive() {
-        if drain(&control)?.iter().any(|c| c.stop) {
-            break;
-        }
+    while k < steps {
+        // Set once stopping: this period, run with the drives in the safe state, is the last.
+        let last_period = sup.poll(&control)?;
         let period_start = epoch + slip + Duration::from_nanos(k * dt_ns);
         // HMI messages: the patient's target and strength.
         for t in drain(&targets)? {
@@ -217,7 +227,11 @@ where
             }
         }
         let step_no = k + 1;
-        if args.mode == Mode::Lockstep && step_no.is_multiple_of(args.hmi_div) && !hmi_done {
+        if args.mode == Mode::Lockstep
+            && step_no.is_multiple_of(args.hmi_div)
+            && !hmi_done
+            && last_period.is_none()
+        {
             let wait = Instant::now();
             while !pending.iter().any(|t| t.for_step >= step_no) && !hmi_done {
                 for t in drain(&targets)? {
@@ -226,8 +240,9 @@ where
                         pending.push(t);
                     }
                 }
-                if drain(&control)?.iter().any(|c| c.stop) {
-                    break 'run;
+                if sup.poll(&control)?.is_some() {
+                    // The next period is the last; the HMI stops too.
+                    break;
                 }
                 if wait.elapsed().as_secs_f64() > args.peer_timeout() {
                     eprintln!("plant: the HMI is silent; the patient keeps its last target");
@@ -262,7 +277,19 @@ where
         pending = keep;
 
         // Physics over one period with the command in force.
-        let applied = if lost { safe } else { cmd };
+        let applied = if lost || last_period.is_some() {
+            safe
+        } else {
+            cmd
+        };
+        if let Some(why) = last_period {
+            eprintln!(
+                "plant: t = {:.3} s: stopping ({why}): the drives hold every cable at f_min = {} N (safe state) from {}",
+                step_no as f64 * dt,
+                d.tension.f_min,
+                monotonic_stamp()
+            );
+        }
         let s = plant
             .step(&applied, dt)
             .map_err(|e| anyhow!("plant step {step_no}: {e}"))?;
@@ -319,13 +346,18 @@ where
             if got {
                 break;
             }
+            // A stop ends the run after the next period (or this one, if it is the last):
+            // the controller still answers until the plant has gone.
+            let stopping = sup.poll(&control)?.is_some();
+            let patience = match (stopping, lost) {
+                (false, _) => args.peer_timeout(),
+                (true, false) => LAST_ANSWER_S.min(args.peer_timeout()),
+                (true, true) => 0.0,
+            };
             match args.mode {
                 Mode::Realtime if Instant::now() >= deadline => break,
-                Mode::Lockstep if sent.elapsed().as_secs_f64() > args.peer_timeout() => break,
+                Mode::Lockstep if sent.elapsed().as_secs_f64() > patience => break,
                 _ => {}
-            }
-            if drain(&control)?.iter().any(|c| c.stop) {
-                break 'run;
             }
             let left = match args.mode {
                 Mode::Realtime => deadline.saturating_duration_since(Instant::now()),
@@ -412,6 +444,9 @@ where
             },
         )?;
         k += 1;
+        if last_period.is_some() {
+            break;
+        }
         // Lockstep may outrun the logger; keep it within 2 s of simulated time (this changes
         // timing only, never content).
         if args.mode == Mode::Lockstep && k.is_multiple_of(500) && !logger_gone {
@@ -425,8 +460,8 @@ where
                     if let Some(p) = drain(&progress)?.pop() {
                         logged = Some(p);
                     }
-                    if drain(&control)?.iter().any(|c| c.stop) {
-                        break 'run;
+                    if sup.poll(&control)?.is_some() {
+                        break;
                     }
                     std::thread::sleep(Duration::from_micros(200));
                 }
@@ -514,5 +549,16 @@ where
         rtt.quantile_us(0.999),
         rtt.max_us()
     );
-    Ok(())
+    if sup.supervised() {
+        eprintln!(
+            "plant: the session's heartbeat came at most {:.1} ms apart",
+            sup.longest_gap().as_secs_f64() * 1e3
+        );
+    }
+    match sup.stop() {
+        Some(why) if why.session_gone() => Err(anyhow!(
+            "plant: stopped because {why}; it ended in the safe state"
+        )),
+        _ => Ok(()),
+    }
 }

@@ -1,18 +1,25 @@
 //! `cdpr session`: starts the four role processes under a fresh service prefix, watches
 //! them, stops them, and summarises the run from the MCAP it wrote.
+//!
+//! However the session ends, its processes end with it: SIGINT, SIGTERM, SIGHUP and SIGQUIT
+//! stop it in order (safe state, log finished, summary and outcome written; exit status
+//! 128 + the signal's number); its own death (SIGKILL, a crash) reaches every child as a
+//! parent-death SIGTERM, and a stopped session's silent heartbeat makes them stop on their
+//! own (`supervise.rs`). A start-up that fails stops what it started.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
+use iceoryx2::port::publisher::Publisher;
 use iceoryx2::prelude::*;
 
 use super::bus::{Bus, TOPICS, clean_dead_nodes, send};
 use super::msg::{ControlMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+use super::outdir::OutDir;
+use super::supervise::{self, HEARTBEAT_PERIOD, signal_name};
 use super::{Mode, RoleArgs};
 
 /// Options of `cdpr session`.
@@ -26,9 +33,17 @@ pub struct SessionArgs {
     /// On the wall clock at the control rate (the default; same as `--mode realtime`).
     #[arg(long)]
     pub realtime: bool,
-    /// Output folder; default `runs/<UTC timestamp>/`. The log is `<out>/session.mcap`.
+    /// Output folder; default `runs/<UTC timestamp>/` (with `-2`, `-3`, … appended when
+    /// that name is taken). The log is `<out>/session.mcap`, beside it `summary.json`,
+    /// `outcome.json` and the plots. The folder is locked while the session runs: a second
+    /// session on it is refused, naming the first one's pid. An existing `session.mcap` is
+    /// never overwritten: the session refuses to start (see `--force`).
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
+    /// Replace an existing `<out>/session.mcap` (a regular file only) and the report files
+    /// beside it, instead of refusing to start.
+    #[arg(long)]
+    pub force: bool,
     /// How the real-time pair (plant and controller) is scheduled in realtime mode:
     /// `fifo` = SCHED_FIFO (chrt; controller 10, plant 11) with both pinned to the last CPU (taskset),
     /// falling back to `nice` where that is not permitted; `nice` = nice -10 only.
@@ -78,6 +93,20 @@ impl Launch {
             Launch::Nice(n) => Launch::Nice(n),
         }
     }
+
+    /// The launch of the logger and the HMI beside this real-time pair: beside a
+    /// SCHED_FIFO pair, SCHED_FIFO priority 1 on any CPU (below the pair, which preempts
+    /// them at once), so that other work on the machine does not starve them (measured:
+    /// at nice 0, and even at nice -10, since Linux shares the CPU between sessions
+    /// (autogroups) before nice applies, a 20 ms burst of work took 35-60 ms on two loaded
+    /// cores; a starved logger held up the session's end, and a starved HMI sends the
+    /// controller to safe-hold); else `niceness`, below the pair.
+    fn beside(&self, niceness: i32) -> Launch {
+        match self {
+            Launch::Fifo { .. } => Launch::Fifo { prio: 1, cpu: None },
+            Launch::Nice(_) => Launch::Nice(niceness),
+        }
+    }
 }
 
 /// The launch of the real-time pair: SCHED_FIFO when asked for and permitted (probed by
@@ -107,7 +136,7 @@ fn realtime_launch(sched: Sched, mode: Mode, rate: f64) -> Launch {
         .then_some(cpus - 1)
         .filter(|c| ok("taskset", &["-c", &c.to_string(), "true"]));
     eprintln!(
-        "session: plant and controller run SCHED_FIFO (priorities 11 and 10){}",
+        "session: plant and controller run SCHED_FIFO (priorities 11 and 10){}; logger and HMI SCHED_FIFO 1",
         cpu.map_or(String::new(), |c| format!(", pinned to CPU {c}"))
     );
     Launch::Fifo { prio: 10, cpu }
@@ -202,6 +231,10 @@ fn role_args(r: &RoleArgs) -> Vec<String> {
         v.push("--inject".into());
         v.push(f.to_string());
     }
+    if let Some(pid) = r.session_pid {
+        v.push("--session-pid".into());
+        v.push(pid.to_string());
+    }
     v
 }
 
@@ -212,6 +245,138 @@ struct Proc {
     /// The session killed it (hung): its exit by signal is expected, and already reported.
     killed: bool,
 }
+
+/// The role processes of a session. Dropped with some still running (a start-up abort, an
+/// error, a panic), it stops them: SIGTERM (their orderly stop), SIGKILL after 2 s.
+#[derive(Default)]
+struct Children(Vec<Proc>);
+
+impl std::ops::Deref for Children {
+    type Target = Vec<Proc>;
+    fn deref(&self) -> &Vec<Proc> {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Children {
+    fn deref_mut(&mut self) -> &mut Vec<Proc> {
+        &mut self.0
+    }
+}
+
+impl Children {
+    /// Raises the running children to nice -10 once the session stops (each also does so
+    /// itself when it sees the stop, but a starved process sees it late): their orderly
+    /// end must not wait for a loaded machine. Best effort.
+    fn hurry(&self) {
+        for p in self.0.iter().filter(|p| p.status.is_none()) {
+            if let Some(pid) = rustix::process::Pid::from_raw(p.child.id() as i32) {
+                let _ = rustix::process::setpriority_process(Some(pid), -10);
+            }
+        }
+    }
+}
+
+impl Drop for Children {
+    fn drop(&mut self) {
+        let mut running: Vec<&mut Proc> = self
+            .0
+            .iter_mut()
+            .filter_map(|p| {
+                (p.status.is_none() && p.child.try_wait().ok().flatten().is_none()).then_some(p)
+            })
+            .collect();
+        if running.is_empty() {
+            return;
+        }
+        let names: Vec<&str> = running.iter().map(|p| p.name).collect();
+        eprintln!("session: stopping the {} process(es)", names.join(", "));
+        for p in &running {
+            if let Some(pid) = rustix::process::Pid::from_raw(p.child.id() as i32) {
+                let _ = rustix::process::kill_process(pid, rustix::process::Signal::TERM);
+            }
+        }
+        let since = Instant::now();
+        while !running.is_empty() && since.elapsed() < Duration::from_secs(2) {
+            running.retain_mut(|p| p.child.try_wait().ok().flatten().is_none());
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        for p in running {
+            eprintln!("session: killing the {} process (it did not stop)", p.name);
+            let _ = p.child.kill();
+            let _ = p.child.wait();
+        }
+    }
+}
+
+/// The session's side of the control topic: the stop message and the heartbeat.
+struct Control {
+    publisher: Publisher<ipc::Service, ControlMsg, ()>,
+    seq: u64,
+    sent: Option<Instant>,
+}
+
+impl Control {
+    /// Sends the stop message (which is a heartbeat too).
+    fn stop(&mut self) -> Result<()> {
+        self.send(true)
+    }
+
+    /// Sends a heartbeat if the last message is [`HEARTBEAT_PERIOD`] old.
+    fn beat(&mut self) -> Result<()> {
+        if self.sent.is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD) {
+            self.send(false)?;
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, stop: bool) -> Result<()> {
+        self.seq += 1;
+        self.sent = Some(Instant::now());
+        send(
+            &self.publisher,
+            ControlMsg {
+                seq: self.seq,
+                stop,
+            },
+        )
+    }
+}
+
+/// The error of a session ended by a signal: `cdpr` exits with 128 + its number.
+#[derive(Debug)]
+pub struct Interrupted {
+    /// The signal's number.
+    pub signal: i32,
+    /// Whether it came before the plant started (nothing ran, nothing was logged).
+    pub during_start_up: bool,
+    /// What else went wrong.
+    pub failures: Vec<String>,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.during_start_up {
+            write!(
+                f,
+                "interrupted by {} during start-up: no session ran",
+                signal_name(self.signal)
+            )?;
+        } else {
+            write!(
+                f,
+                "interrupted by {}: stopped in order (outcome `interrupted`)",
+                signal_name(self.signal)
+            )?;
+        }
+        if !self.failures.is_empty() {
+            write!(f, "; also: {}", self.failures.join("; "))?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for Interrupted {}
 
 /// Starts a role process. `Nice(n)`: n < 0 raises its priority (the real-time pair), n > 0
 /// lowers it (logger, HMI), through `nice(1)`; where raising is not permitted, `nice`
@@ -279,13 +444,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 .map_or(0, |d| d.as_micros())
         );
     }
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("runs").join(timestamp()));
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
-    let mcap = out.join("session.mcap");
+    role.session_pid = Some(std::process::id());
+    let lost_after = supervise::heartbeat_timeout(role.mode);
 
     // iceoryx2 warns about its default configuration at its first use; keep it quiet.
     set_log_level(LogLevel::Error);
@@ -294,8 +454,20 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         eprintln!("session: removed {cleaned} stale iceoryx2 node(s) left by killed processes");
     }
     let bus = Bus::new(&role.prefix, "session")?;
+    // Caught before anything is started, so that no signal ends the session out of order.
+    let signals = supervise::catch_signals(&bus.node)?;
     let services = bus.create_all()?;
-    let control = bus.publisher::<ControlMsg>(TOPICS[5])?;
+    // (Declared before the children, so dropped after them: an empty log of a start-up
+    // abort is removed once its logger has gone.)
+    let mut outdir = OutDir::prepare(a.out.as_deref(), a.force, &timestamp())?;
+    let out = outdir.dir.clone();
+    let mcap = outdir.log.clone();
+    let mut control = Control {
+        publisher: bus.publisher::<ControlMsg>(TOPICS[5])?,
+        seq: 0,
+        sent: None,
+    };
+    control.beat()?;
     let sensors_svc = bus
         .node
         .service_builder(
@@ -342,13 +514,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
     let mut last_target: Option<Instant> = None;
     let mut hmi_done = false;
-    let stop_flag = Arc::new(AtomicBool::new(false));
-    {
-        let f = stop_flag.clone();
-        let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
-    }
     let args = role_args(&role);
-    let mut procs = Vec::new();
+    let mut procs = Children::default();
     let mut logger_args = args.clone();
     logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
     let rt = realtime_launch(a.sched, role.mode, role.rate);
@@ -356,27 +523,53 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let _idle_latency = (role.mode == Mode::Realtime && !a.allow_deep_idle)
         .then(shallow_idle)
         .flatten();
-    procs.push(spawn("logger", logger_args, false, Launch::Nice(10))?);
+    // The logger alone inherits the folder's lock: it keeps the folder locked until its
+    // file is finished, even if this process dies first.
+    outdir.inherit_lock(true)?;
+    let logger = spawn("logger", logger_args, false, rt.beside(10));
+    outdir.inherit_lock(false)?;
+    procs.push(logger?);
     procs.push(spawn("controller", args.clone(), false, rt.clone())?);
-    procs.push(spawn("hmi", args.clone(), false, Launch::Nice(5))?);
-    // The plant starts once the logger and the controller listen, so nothing is lost.
+    procs.push(spawn("hmi", args.clone(), false, rt.beside(5))?);
+    // The plant starts once the logger and the controller listen, so nothing is lost. The
+    // logger subscribes only after its file's header is on disk: no session runs unlogged.
     let ready = Instant::now();
     while sensors_svc.dynamic_config().number_of_subscribers() < 2
         || status_svc.dynamic_config().number_of_subscribers() < 2
     {
-        if ready.elapsed() > Duration::from_secs(30) {
-            for p in &mut procs {
-                let _ = p.child.kill();
+        control.beat()?;
+        if let Some(signal) = signals.received() {
+            return Err(Interrupted {
+                signal,
+                during_start_up: true,
+                failures: Vec::new(),
             }
+            .into());
+        }
+        if ready.elapsed() > Duration::from_secs(30) {
             bail!("the logger, controller and HMI did not subscribe within 30 s");
         }
-        for p in &mut procs {
+        for p in procs.iter_mut() {
             if let Some(st) = p.child.try_wait()? {
+                p.status = Some(st);
+                if p.name == "logger" {
+                    bail!(
+                        "the logger cannot write {} ({st}; its error is above): the session does not start unlogged",
+                        mcap.display()
+                    );
+                }
                 bail!("the {} process exited during start-up ({st})", p.name);
             }
         }
         std::thread::sleep(Duration::from_millis(5));
     }
+    if !std::fs::metadata(&mcap).is_ok_and(|m| m.is_file() && m.len() > 0) {
+        bail!(
+            "the logger subscribed but {} is empty: the session does not start unlogged",
+            mcap.display()
+        );
+    }
+    outdir.keep_log();
     // The controller's status (created after the readiness check, which counts the status
     // subscribers): a latched fault ends the session; it is also the controller's heartbeat
     // when the HMI goes quiet.
@@ -389,7 +582,6 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     procs.push(spawn("plant", args, false, rt.above())?);
 
     let started = Instant::now();
-    let mut seq = 0u64;
     let mut stopping: Option<Instant> = None;
     let mut failures: Vec<String> = Vec::new();
     let mut hmi_end: Option<Instant> = None;
@@ -401,24 +593,35 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let sim_now = |last: &Option<(Instant, TruthMsg)>| {
         last.as_ref().map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9)
     };
-    let stop_all = |seq: &mut u64| -> Result<()> {
-        *seq += 1;
-        send(
-            &control,
-            ControlMsg {
-                seq: *seq,
-                stop: true,
-            },
-        )
-    };
+    // A signal that ended the session, and whether this process was itself held up
+    // (stopped or starved) for longer than its children tolerate.
+    let mut interrupted: Option<i32> = None;
+    let mut held_up = false;
+    let mut hurried = false;
+    let mut last_turn = Instant::now();
     loop {
+        control.beat()?;
+        let gap = last_turn.elapsed();
+        last_turn = Instant::now();
+        if gap > lost_after {
+            held_up = true;
+            let msg = format!(
+                "the session process itself was held up for {:.0} ms (stopped or starved; its processes stop on their own after {:.0} ms without its heartbeat)",
+                gap.as_secs_f64() * 1e3,
+                lost_after.as_secs_f64() * 1e3
+            );
+            eprintln!("session: {msg}");
+            incidents.push(msg);
+        }
         for p in procs.iter_mut().filter(|p| p.status.is_none()) {
             if let Some(st) = p.child.try_wait()? {
                 p.status = Some(st);
                 if !st.success() && !p.killed {
                     let when = started.elapsed().as_secs_f64();
                     let sim = sim_now(&last_truth);
-                    let how = if stopping.is_some() {
+                    let how = if held_up {
+                        "ended on its own after losing the session's heartbeat"
+                    } else if stopping.is_some() {
                         "failed while stopping"
                     } else {
                         "ended unexpectedly"
@@ -435,12 +638,12 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                         // plant needs 50 ms of silence; a second covers a loaded machine,
                         // where 500 ms once ended a session before its log showed it).
                         std::thread::sleep(Duration::from_millis(1000));
-                        stop_all(&mut seq)?;
+                        control.stop()?;
                         stopping = Some(Instant::now());
                     }
                 } else if p.name == "plant" && stopping.is_none() {
                     // The last step is done: let the logger close the file.
-                    stop_all(&mut seq)?;
+                    control.stop()?;
                     stopping = Some(Instant::now());
                 }
             }
@@ -546,7 +749,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             && stopping.is_none()
             && f.elapsed() > Duration::from_millis(500)
         {
-            stop_all(&mut seq)?;
+            control.stop()?;
             stopping = Some(Instant::now());
         }
         // A hung HMI: silent for 0.5 s in realtime before saying the exercise is over. (The
@@ -563,7 +766,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             let msg = format!("the hmi stopped publishing (hung) around t = {sim:.3} s simulated");
             eprintln!("session: {msg}");
             failures.push(msg);
-            stop_all(&mut seq)?;
+            control.stop()?;
             stopping = Some(Instant::now());
         }
         // A hung plant: no truth for a second in realtime (lockstep waits for the others).
@@ -590,7 +793,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 p.killed = true;
                 let _ = p.child.kill();
             }
-            stop_all(&mut seq)?;
+            control.stop()?;
             stopping = Some(Instant::now());
         }
         // After a lost controller, let the safe state be logged for a moment, then stop.
@@ -606,7 +809,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 p.killed = true;
                 let _ = p.child.kill();
             }
-            stop_all(&mut seq)?;
+            control.stop()?;
             stopping = Some(Instant::now());
         }
         // After the HMI has finished, the plant runs its last step and exits; if it does not
@@ -615,18 +818,30 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         if hmi_ended && stopping.is_none() {
             let since = *hmi_end.get_or_insert_with(Instant::now);
             if since.elapsed() > Duration::from_secs(5) {
-                stop_all(&mut seq)?;
+                control.stop()?;
                 stopping = Some(Instant::now());
             }
         }
-        if stop_flag.load(Ordering::SeqCst) && stopping.is_none() {
-            eprintln!("session: interrupted; stopping");
-            stop_all(&mut seq)?;
-            stopping = Some(Instant::now());
+        if let Some(signal) = signals.received()
+            && interrupted.is_none()
+        {
+            interrupted = Some(signal);
+            if signal == signal_hook::consts::SIGHUP {
+                supervise::detach_from_hung_up_terminal();
+            }
+            eprintln!(
+                "session: {} received {:.3} s after the start: stopping in order (the plant's safe state, then the log is finished)",
+                signal_name(signal),
+                started.elapsed().as_secs_f64()
+            );
+            if stopping.is_none() {
+                control.stop()?;
+                stopping = Some(Instant::now());
+            }
         }
         if let Some(t) = stopping {
             if t.elapsed() > Duration::from_secs(1) && t.elapsed() < Duration::from_millis(1100) {
-                stop_all(&mut seq)?;
+                control.stop()?;
             }
             if t.elapsed() > Duration::from_secs(15) {
                 for p in procs.iter_mut().filter(|p| p.status.is_none()) {
@@ -643,17 +858,20 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         };
         if stopping.is_none() && started.elapsed().as_secs_f64() > limit {
             failures.push(format!("the session did not finish within {limit:.0} s"));
-            stop_all(&mut seq)?;
+            control.stop()?;
             stopping = Some(Instant::now());
         }
-        std::thread::sleep(Duration::from_millis(20));
+        if stopping.is_some() && !hurried {
+            hurried = true;
+            procs.hurry();
+        }
+        std::thread::sleep(HEARTBEAT_PERIOD);
     }
     drop(services);
     // Only a regular file is read back (a log path that is a device or a pipe would never end).
     if !std::fs::metadata(&mcap).is_ok_and(|m| m.is_file()) {
         failures.push(format!("no log: {} is not a regular file", mcap.display()));
-        write_outcome(&out, &failures, &incidents);
-        bail!("session finished with errors: {}", failures.join("; "));
+        return finish(&out, failures, &incidents, interrupted, mcap);
     }
     // The log must hold every period (lockstep: by construction; realtime: the plant
     // publishes every step and the controller answers each). A gap is a failure, never a
@@ -697,9 +915,29 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         }
         Err(e) => failures.push(format!("the log cannot be analysed: {e:#}")),
     }
-    write_outcome(&out, &failures, &incidents);
     for i in &incidents {
         eprintln!("session: incident: {i}");
+    }
+    finish(&out, failures, &incidents, interrupted, mcap)
+}
+
+/// Writes the outcome and turns it into the result: an [`Interrupted`] error after a
+/// signal, an error listing the failures, or the log's path.
+fn finish(
+    out: &Path,
+    failures: Vec<String>,
+    incidents: &[String],
+    interrupted: Option<i32>,
+    mcap: PathBuf,
+) -> Result<PathBuf> {
+    write_outcome(out, &failures, incidents, interrupted);
+    if let Some(signal) = interrupted {
+        return Err(Interrupted {
+            signal,
+            during_start_up: false,
+            failures,
+        }
+        .into());
     }
     if !failures.is_empty() {
         bail!("session finished with errors: {}", failures.join("; "));
@@ -707,18 +945,31 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     Ok(mcap)
 }
 
-/// Writes the session's outcome beside its report, `<out>/outcome.json`: `ok`, `failures`
-/// (each one fails the session) and `incidents` (faults recovered from, e.g. a stalled
-/// process). (`summary.json` stays what `cdpr report` draws from the log alone.) Best
-/// effort: on a full disk it cannot be written, and the failures are still on stderr and
-/// in the exit status.
-fn write_outcome(out: &Path, failures: &[String], incidents: &[String]) {
+/// Writes the session's outcome beside its report, `<out>/outcome.json`: `ok`, `outcome`
+/// (`ok`, `failed` or `interrupted`), `failures` (each one fails the session), `incidents`
+/// (faults recovered from, e.g. a stalled process) and, after a signal, `interrupted`
+/// (`{"signal": "SIGTERM", "number": 15}`). (`summary.json` stays what `cdpr report`
+/// draws from the log alone.) Best effort: on a full disk it cannot be written, and the
+/// failures are still on stderr and in the exit status.
+fn write_outcome(out: &Path, failures: &[String], incidents: &[String], interrupted: Option<i32>) {
     let path = out.join("outcome.json");
-    let v = serde_json::json!({
-        "ok": failures.is_empty(),
+    let outcome = match (interrupted, failures.is_empty()) {
+        (Some(_), _) => "interrupted",
+        (None, true) => "ok",
+        (None, false) => "failed",
+    };
+    let mut v = serde_json::json!({
+        "ok": outcome == "ok",
+        "outcome": outcome,
         "failures": failures,
         "incidents": incidents,
     });
+    if let (Some(signal), Some(map)) = (interrupted, v.as_object_mut()) {
+        map.insert(
+            "interrupted".into(),
+            serde_json::json!({"signal": signal_name(signal), "number": signal}),
+        );
+    }
     let written = serde_json::to_string_pretty(&v)
         .map_err(anyhow::Error::from)
         .and_then(|t| std::fs::write(&path, t).map_err(anyhow::Error::from));
