@@ -36,13 +36,15 @@ pub struct Bus {
 }
 
 /// Removes the resources of nodes whose processes died (a killed earlier run).
-/// Returns how many dead nodes were cleaned.
+/// Returns how many dead nodes were cleaned, and how many could not be (left as they are).
 ///
 /// A node that another session is creating at this very moment can look dead for an
 /// instant (its monitor exists but is not locked yet); cleaning it would tear down that
 /// session's live connections (seen with two sessions started together). So a node is
-/// cleaned only if it is still dead, under the same id, after a settle time.
-pub fn clean_dead_nodes() -> usize {
+/// cleaned only if it is still dead, under the same id, after a settle time. A dead node
+/// whose removal fails (seen: one with no details left) is not looked at again, so that
+/// it does not cost every later session the settle time of every round.
+pub fn clean_dead_nodes() -> (usize, usize) {
     let dead_ids = || {
         let mut ids = Vec::new();
         let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
@@ -54,10 +56,14 @@ pub fn clean_dead_nodes() -> usize {
         ids
     };
     let mut cleaned = 0;
+    let mut stuck = Vec::new();
     // Processes killed a moment ago may still be dying at the first look: look again
-    // after every round that found something (at most a few rounds).
+    // after every round that found something new (at most a few rounds).
     for _ in 0..4 {
-        let first = dead_ids();
+        let first: Vec<_> = dead_ids()
+            .into_iter()
+            .filter(|id| !stuck.contains(id))
+            .collect();
         if first.is_empty() {
             break;
         }
@@ -65,14 +71,17 @@ pub fn clean_dead_nodes() -> usize {
         let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
             if let NodeState::Dead(view) = state
                 && first.contains(view.id())
-                && view.try_remove_stale_resources().is_ok()
             {
-                cleaned += 1;
+                let id = *view.id();
+                match view.try_remove_stale_resources() {
+                    Ok(_) => cleaned += 1,
+                    Err(_) => stuck.push(id),
+                }
             }
             CallbackProgression::Continue
         });
     }
-    cleaned
+    (cleaned, stuck.len())
 }
 
 /// Whether a string is usable as a session prefix.

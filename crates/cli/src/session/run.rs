@@ -142,6 +142,23 @@ fn realtime_launch(sched: Sched, mode: Mode, rate: f64) -> Launch {
     Launch::Fifo { prio: 10, cpu }
 }
 
+/// Puts this process's main thread under SCHED_FIFO priority 1 (`on`, with reset-on-fork)
+/// or back under SCHED_OTHER, through `chrt -p`; whether it worked.
+fn own_scheduling(on: bool) -> bool {
+    let pid = std::process::id().to_string();
+    let args: &[&str] = if on {
+        &["-f", "-R", "-p", "1", &pid]
+    } else {
+        &["-o", "-p", "0", &pid]
+    };
+    Command::new("chrt")
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
 /// Asks Linux to keep every CPU out of deep idle states (PM QoS: writing a 0 µs latency
 /// bound to `/dev/cpu_dma_latency`) for as long as the returned file stays open. `None`
 /// (with a note on stderr) where that is not permitted.
@@ -449,9 +466,14 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
 
     // iceoryx2 warns about its default configuration at its first use; keep it quiet.
     set_log_level(LogLevel::Error);
-    let cleaned = clean_dead_nodes();
+    let (cleaned, stuck) = clean_dead_nodes();
     if cleaned > 0 {
         eprintln!("session: removed {cleaned} stale iceoryx2 node(s) left by killed processes");
+    }
+    if stuck > 0 {
+        eprintln!(
+            "session: {stuck} dead iceoryx2 node(s) cannot be removed (damaged); they are left alone"
+        );
     }
     let bus = Bus::new(&role.prefix, "session")?;
     // Caught before anything is started, so that no signal ends the session out of order.
@@ -519,6 +541,12 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut logger_args = args.clone();
     logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
     let rt = realtime_launch(a.sched, role.mode, role.rate);
+    // Beside a SCHED_FIFO pair the session's own thread, whose heartbeat the children
+    // watch, is real-time scheduled too while it supervises: otherwise a busy machine (other
+    // sessions' lockstep pairs at nice -10 among them) starves it past the children's 50 ms
+    // (seen). Back to normal scheduling for the report. `chrt -R`: not inherited by the
+    // processes it starts, which get their own scheduling.
+    let supervising_rt = matches!(rt, Launch::Fifo { .. }) && own_scheduling(true);
     // Held until the session ends (closing the file lifts the request).
     let _idle_latency = (role.mode == Mode::Realtime && !a.allow_deep_idle)
         .then(shallow_idle)
@@ -598,6 +626,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut interrupted: Option<i32> = None;
     let mut held_up = false;
     let mut hurried = false;
+    // When to stop after a process ended unexpectedly.
+    let mut stop_at: Option<Instant> = None;
     let mut last_turn = Instant::now();
     loop {
         control.beat()?;
@@ -636,10 +666,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                     if stopping.is_none() && p.name != "logger" {
                         // Give the others a moment to reach and log their safe state (the
                         // plant needs 50 ms of silence; a second covers a loaded machine,
-                        // where 500 ms once ended a session before its log showed it).
-                        std::thread::sleep(Duration::from_millis(1000));
-                        control.stop()?;
-                        stopping = Some(Instant::now());
+                        // where 500 ms once ended a session before its log showed it),
+                        // with the heartbeat going on.
+                        stop_at.get_or_insert(Instant::now() + Duration::from_secs(1));
                     }
                 } else if p.name == "plant" && stopping.is_none() {
                     // The last step is done: let the logger close the file.
@@ -650,6 +679,13 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         }
         if procs.iter().all(|p| p.status.is_some()) {
             break;
+        }
+        if let Some(t) = stop_at
+            && stopping.is_none()
+            && Instant::now() >= t
+        {
+            control.stop()?;
+            stopping = Some(Instant::now());
         }
         let fresh_truth = super::bus::drain(&truth)?;
         // A plant that was silent for more than 50 ms in realtime stalled (the 1 s rule
@@ -868,6 +904,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         std::thread::sleep(HEARTBEAT_PERIOD);
     }
     drop(services);
+    if supervising_rt {
+        own_scheduling(false);
+    }
     // Only a regular file is read back (a log path that is a device or a pipe would never end).
     if !std::fs::metadata(&mcap).is_ok_and(|m| m.is_file()) {
         failures.push(format!("no log: {} is not a regular file", mcap.display()));
