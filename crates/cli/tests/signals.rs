@@ -277,9 +277,6 @@ fn exited(pid: i32) -> bool {
 
 /// Polls until every process has exited (or `timeout`); each one's exit time (monotonic ns).
 fn watch_exits(pids: &[(String, i32)], timeout: Duration) -> Vec<(String, u64)> {
-    // The instrument runs at a high priority (where permitted), so that a loaded machine
-    // does not delay its polls: this thread only.
-    let _ = rustix::process::setpriority_process(None, -15);
     let mut left: Vec<(String, i32)> = pids.to_vec();
     let mut done = Vec::new();
     let t = Instant::now();
@@ -339,9 +336,15 @@ fn running_session(name: &str) -> Run {
 /// Sends `sig` to the session process and measures what follows.
 fn signal_session(r: &Run, sig: Signal) -> Measured {
     let kids = r.roles();
+    // The instrument (this thread only) runs SCHED_FIFO above the session where permitted,
+    // so that a loaded machine delays neither the signal nor the polls.
+    let tid = rustix::thread::gettid().as_raw_nonzero().to_string();
+    let _ = Command::new("chrt").args(["-f", "-p", "50", &tid]).status();
     let t0 = mono();
     rustix::process::kill_process(r.pid(), sig).unwrap();
     let exits = watch_exits(&kids, Duration::from_secs(10));
+    let tid = rustix::thread::gettid().as_raw_nonzero().to_string();
+    let _ = Command::new("chrt").args(["-o", "-p", "0", &tid]).status();
     let line = r.wait_for("(safe state) from CLOCK_MONOTONIC", Duration::from_secs(1));
     let stamp: f64 = line
         .rsplit("CLOCK_MONOTONIC ")
@@ -938,6 +941,12 @@ fn kill_logger_and_read(test: &str, when: &str) -> String {
     // The file is an MCAP (magic, header) and every record up to where it ends reads.
     let bytes = std::fs::read(e.dir.join("session.mcap")).unwrap();
     assert!(bytes.starts_with(b"\x89MCAP0\r\n"), "{when}: no MCAP magic");
+    // Written (and flushed) before the logger subscribed: the session's description.
+    let described = mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .map_while(Result::ok)
+        .any(|r| matches!(r, mcap::records::Record::Metadata(m) if m.name == "cdpr.session"));
+    assert!(described, "{when}: no session metadata in the log");
     let steps = log.assert_consistent();
     let last_t = log.msgs.last().map_or(0.0, |(_, t, _)| *t as f64 * 1e-9);
     format!(
