@@ -98,6 +98,13 @@ fn collect(
 /// `cdpr session ARGS --prefix P --out DIR`, through `wrap` (a program and its arguments,
 /// before the session's command line) when given.
 fn start_wrapped(name: &str, dir: &Path, args: &[&str], wrap: &[String]) -> Run {
+    start_with(name, dir, args, wrap, false)
+}
+
+/// As [`start_wrapped`]; with `own_group`, the session leads a process group of its own
+/// (as a shell's foreground job does), so that a signal can go to the whole group as the
+/// terminal's Ctrl-C sends it.
+fn start_with(name: &str, dir: &Path, args: &[&str], wrap: &[String], own_group: bool) -> Run {
     let prefix = prefix(name);
     let exe = env!("CARGO_BIN_EXE_cdpr");
     let mut cmd: Vec<String> = wrap.to_vec();
@@ -109,7 +116,11 @@ fn start_wrapped(name: &str, dir: &Path, args: &[&str], wrap: &[String]) -> Run 
         "--out".into(),
         dir.display().to_string(),
     ]);
-    let mut child = Command::new(&cmd[0])
+    let mut command = Command::new(&cmd[0]);
+    if own_group {
+        std::os::unix::process::CommandExt::process_group(&mut command, 0);
+    }
+    let mut child = command
         .args(&cmd[1..])
         .current_dir(root())
         .stdin(Stdio::null())
@@ -335,13 +346,24 @@ fn running_session(name: &str) -> Run {
 
 /// Sends `sig` to the session process and measures what follows.
 fn signal_session(r: &Run, sig: Signal) -> Measured {
+    signal_and_measure(r, sig, false)
+}
+
+/// Sends `sig` to the session process, or with `group` to its whole process group (the
+/// session and every role process at once, as the terminal's Ctrl-C does), and measures
+/// what follows.
+fn signal_and_measure(r: &Run, sig: Signal, group: bool) -> Measured {
     let kids = r.roles();
     // The instrument (this thread only) runs SCHED_FIFO above the session where permitted,
     // so that a loaded machine delays neither the signal nor the polls.
     let tid = rustix::thread::gettid().as_raw_nonzero().to_string();
     let _ = Command::new("chrt").args(["-f", "-p", "50", &tid]).status();
     let t0 = mono();
-    rustix::process::kill_process(r.pid(), sig).unwrap();
+    if group {
+        rustix::process::kill_process_group(r.pid(), sig).unwrap();
+    } else {
+        rustix::process::kill_process(r.pid(), sig).unwrap();
+    }
     let exits = watch_exits(&kids, Duration::from_secs(10));
     let tid = rustix::thread::gettid().as_raw_nonzero().to_string();
     let _ = Command::new("chrt").args(["-o", "-p", "0", &tid]).status();
@@ -431,6 +453,29 @@ impl Log {
                 "{topic}: log time {t} goes back from {last_time}"
             );
             last_time = *t;
+        }
+        steps
+    }
+
+    /// Every period the log holds is whole: each per-period topic ends at the same step as
+    /// `/plant/sensors` (a reading whose truth, command or status is missing is a period
+    /// that was abandoned half-way). Returns that step.
+    fn assert_whole_periods(&self) -> u64 {
+        let last = |topic: &str| {
+            self.msgs
+                .iter()
+                .rev()
+                .find(|(t, _, _)| t == topic)
+                .map_or(0, |(_, _, v)| v["seq"].as_u64().unwrap())
+        };
+        let steps = last(PER_PERIOD[0]);
+        for topic in &PER_PERIOD[1..] {
+            assert_eq!(
+                last(topic),
+                steps,
+                "{topic} ends at step {}, /plant/sensors at step {steps}: the last period is not whole",
+                last(topic)
+            );
         }
         steps
     }
@@ -569,6 +614,87 @@ fn sigquit_stops_the_session_in_order_within_100_ms() {
 #[test]
 fn sigint_to_the_session_alone_stops_it_in_order_within_100_ms() {
     caught("sigint", Signal::INT, "SIGINT");
+}
+
+#[test]
+fn ctrl_c_on_the_terminal_stops_every_process_in_order_with_whole_periods() {
+    // SIGINT to the session's process group: every role process gets it too, at the same
+    // moment as the session, and each stops in order on its own signal (the plant runs a
+    // last, safe period; the controller answers it; the logger takes it). Several stops at
+    // different moments of the period, since where the signal falls in it varies.
+    let _g = alone();
+    let mut lines = Vec::new();
+    for (i, wait_ms) in [1500u64, 1733, 2017].into_iter().enumerate() {
+        let test = format!("ctrl-c-{}", i + 1);
+        let r = start_with(&test, &out(&test), &["--duration", "20"], &[], true);
+        r.wait_for("armed -> running", Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(wait_ms));
+        let prefix = r.prefix.clone();
+        let m = signal_and_measure(&r, Signal::INT, true);
+        let e = r.finish();
+        assert_eq!(
+            e.status.code(),
+            Some(130),
+            "{test}: exit status\n{}",
+            e.text
+        );
+        let o = e.outcome();
+        assert_eq!(o["outcome"], "interrupted", "{test}: {o}");
+        assert_eq!(o["interrupted"]["signal"], "SIGINT", "{test}: {o}");
+        assert_eq!(
+            o["failures"].as_array().map(Vec::len),
+            Some(0),
+            "{test}: {o}"
+        );
+        assert!(
+            e.text.contains("plant: t = ") && e.text.contains("stopping (SIGINT received)"),
+            "{test}: the plant's stop:\n{}",
+            e.text
+        );
+        assert!(
+            left_behind(&prefix).is_empty(),
+            "{:?}",
+            left_behind(&prefix)
+        );
+        let mcap = e.dir.join("session.mcap");
+        let (ok, v) = validate(&mcap);
+        assert!(ok, "{test}: the log does not validate: {v}\n{}", e.text);
+        let log = read_log(&mcap);
+        assert!(
+            log.finished && log.truncated.is_none(),
+            "{test}: log not finished"
+        );
+        let steps = log.assert_consistent();
+        assert_eq!(log.assert_whole_periods(), steps);
+        // The summary counts what the log holds: one reading per whole period.
+        let summary: Value = serde_json::from_str(
+            &std::fs::read_to_string(e.dir.join("summary.json")).expect("no summary.json"),
+        )
+        .unwrap();
+        for topic in PER_PERIOD {
+            assert_eq!(
+                summary["messages"][topic].as_u64(),
+                Some(steps),
+                "{test}: summary.json's count of {topic}"
+            );
+        }
+        let safe = log.assert_ends_in_the_safe_state();
+        assert!(
+            m.safe_ms <= 100.0,
+            "{test}: safe state after {:.1} ms",
+            m.safe_ms
+        );
+        assert!(
+            m.last_exit_ms() <= 100.0,
+            "{test}: last child's exit after {:.1} ms",
+            m.last_exit_ms()
+        );
+        lines.push(format!(
+            "SIGINT to the session's process group ({test}, {wait_ms} ms after `running`): {}; exit status 130; outcome `interrupted` (SIGINT); log finished and valid, {steps} whole periods, summary.json counts {steps} of each per-period topic; {safe}",
+            m.describe()
+        ));
+    }
+    record("ctrl-c", &lines.join("\n"));
 }
 
 #[test]
