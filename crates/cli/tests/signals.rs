@@ -777,10 +777,10 @@ fn a_stopped_session_makes_its_children_stop_on_their_own() {
             m.describe()
         ),
     );
-    // 50 ms of silence, then one period.
+    // 50 ms of silence, then one period; then the orderly end of every child.
     assert!(m.safe_ms <= 100.0, "safe state after {:.1} ms", m.safe_ms);
     assert!(
-        m.last_exit_ms() <= 150.0,
+        m.last_exit_ms() <= 100.0,
         "last child's exit after {:.1} ms",
         m.last_exit_ms()
     );
@@ -794,6 +794,7 @@ fn a_role_process_whose_session_is_gone_at_its_start_exits_at_once() {
     let _g = alone();
     let me = std::process::id();
     let not_the_parent = if me == 1 { 2 } else { 1 };
+    let mut took = Vec::new();
     for role in ["plant", "controller", "hmi", "logger"] {
         let dir = out(&format!("orphan-{role}"));
         let mut args = vec![
@@ -826,7 +827,15 @@ fn a_role_process_whose_session_is_gone_at_its_start_exits_at_once() {
             "{role}: {:?}",
             t.elapsed()
         );
+        took.push(format!("{role} {:.0} ms", t.elapsed().as_secs_f64() * 1e3));
     }
+    record(
+        "orphan",
+        &format!(
+            "a role process whose parent is not its session at its start: exit 2, nothing done, no log written ({}, each from exec to exit)",
+            took.join(", ")
+        ),
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -837,9 +846,11 @@ fn a_log_path_that_is_a_directory_is_refused_before_any_process_starts() {
     let _g = alone();
     let dir = out("log-is-dir");
     std::fs::create_dir_all(dir.join("session.mcap")).unwrap();
+    let t = Instant::now();
     let r = start("log-is-dir", &dir, &["--lockstep", "--duration", "1"]);
     let prefix = r.prefix.clone();
     let e = r.finish();
+    let refused = t.elapsed();
     assert_eq!(e.status.code(), Some(2), "{}", e.text);
     assert!(
         e.text.contains("session.mcap already exists (a directory)"),
@@ -853,19 +864,39 @@ fn a_log_path_that_is_a_directory_is_refused_before_any_process_starts() {
         left_behind(&prefix)
     );
     assert!(dir.join("session.mcap").is_dir());
+    let first = e.text.clone();
     // Not even with --force.
+    let t = Instant::now();
     let r = start(
         "log-is-dir",
         &dir,
         &["--lockstep", "--duration", "1", "--force"],
     );
     let e = r.finish();
+    let refused_forced = t.elapsed();
     assert_eq!(e.status.code(), Some(2), "{}", e.text);
     assert!(e.text.contains("not a regular file"), "{}", e.text);
+    assert!(!e.text.contains("plant:"), "a plant ran:\n{}", e.text);
     assert!(
         left_behind(&prefix).is_empty(),
         "{:?}",
         left_behind(&prefix)
+    );
+    let line = |text: &str, needle: &str| {
+        text.lines()
+            .find(|l| l.contains(needle))
+            .unwrap_or("")
+            .to_string()
+    };
+    record(
+        "log-is-dir",
+        &format!(
+            "session.mcap is a directory: exit 2 after {:.0} ms, no role process started or left (`{}`); with --force: exit 2 after {:.0} ms (`{}`)",
+            refused.as_secs_f64() * 1e3,
+            line(&first, "already exists (a directory)"),
+            refused_forced.as_secs_f64() * 1e3,
+            line(&e.text, "not a regular file")
+        ),
     );
 }
 
@@ -976,8 +1007,17 @@ fn an_existing_log_is_never_overwritten_unless_forced() {
     assert!(e.status.success(), "{}", e.text);
     let log = std::fs::read(dir.join("session.mcap")).unwrap();
     let outcome = std::fs::read(dir.join("outcome.json")).unwrap();
+    let t = Instant::now();
     let e = run(&["--lockstep", "--duration", "1", "--seed", "2"]);
+    let refused = t.elapsed();
     assert_eq!(e.status.code(), Some(2), "{}", e.text);
+    assert!(!e.text.contains("plant:"), "a plant ran:\n{}", e.text);
+    let refusal = e
+        .text
+        .lines()
+        .find(|l| l.contains("is never overwritten"))
+        .unwrap_or("")
+        .to_string();
     assert!(
         e.text.contains("session.mcap already exists (a file of")
             && e.text.contains(
@@ -997,6 +1037,18 @@ fn an_existing_log_is_never_overwritten_unless_forced() {
     let new = std::fs::read(dir.join("session.mcap")).unwrap();
     assert!(new != log, "--force did not replace the log");
     assert!(validate(&dir.join("session.mcap")).0);
+    record(
+        "no-overwrite",
+        &format!(
+            "an existing session.mcap ({} bytes): a second session exits 2 after {:.0} ms before any role process starts, the log and outcome.json byte for byte unchanged (`{refusal}`); with --force: `{}`, the new log validates",
+            log.len(),
+            refused.as_secs_f64() * 1e3,
+            e.text
+                .lines()
+                .find(|l| l.contains("--force: replacing the log"))
+                .unwrap_or("")
+        ),
+    );
 }
 
 #[test]
