@@ -1083,7 +1083,17 @@ fn the_default_folder_is_always_a_fresh_one() {
             d.display()
         );
     }
-    println!("default folders: {dirs:?}");
+    let names: Vec<String> = dirs
+        .iter()
+        .map(|d| format!("runs/{}", d.file_name().unwrap().to_string_lossy()))
+        .collect();
+    record(
+        "default-folder",
+        &format!(
+            "two sessions started at once in one folder: {}, both logs valid, no session.pid left",
+            names.join(" and ")
+        ),
+    );
 }
 
 // ---------------------------------------------------------------------------------------
