@@ -3,7 +3,8 @@
 //! kernel, real MCAP files read back with the `mcap` crate and `cdpr report --validate`.
 //!
 //! * Every way the session process can end (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGKILL) ends
-//!   every child; a stopped session (SIGSTOP) makes them stop on their own. Each test
+//!   every child; a stopped session (SIGSTOP) makes them stop on their own; Ctrl-C (SIGINT
+//!   to the whole process group) leaves only whole periods in the log. Each test
 //!   measures, from real processes, the time from the signal to the plant's safe state
 //!   (the plant's own `CLOCK_MONOTONIC` stamp, compared with the test's clock at the
 //!   `kill`) and to the last child's exit (`/proc/<pid>` gone or a zombie, polled every
