@@ -32,21 +32,19 @@ pub const BUFFER: usize = 8192;
 pub struct Bus {
     /// The node (owns the shared-memory resources of this process).
     pub node: Node<ipc::Service>,
-    /// When `alive` last asked iceoryx2.
-    checked: std::cell::Cell<Option<std::time::Instant>>,
-    /// Its answer then.
-    alive: std::cell::Cell<bool>,
     prefix: String,
 }
 
 /// Removes the resources of nodes whose processes died (a killed earlier run).
-/// Returns how many dead nodes were cleaned.
+/// Returns how many dead nodes were cleaned, and how many could not be (left as they are).
 ///
 /// A node that another session is creating at this very moment can look dead for an
 /// instant (its monitor exists but is not locked yet); cleaning it would tear down that
 /// session's live connections (seen with two sessions started together). So a node is
-/// cleaned only if it is still dead, under the same id, after a settle time.
-pub fn clean_dead_nodes() -> usize {
+/// cleaned only if it is still dead, under the same id, after a settle time. A dead node
+/// whose removal fails (seen: one with no details left) is not looked at again, so that
+/// it does not cost every later session the settle time of every round.
+pub fn clean_dead_nodes() -> (usize, usize) {
     let dead_ids = || {
         let mut ids = Vec::new();
         let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
@@ -58,10 +56,14 @@ pub fn clean_dead_nodes() -> usize {
         ids
     };
     let mut cleaned = 0;
+    let mut stuck = Vec::new();
     // Processes killed a moment ago may still be dying at the first look: look again
-    // after every round that found something (at most a few rounds).
+    // after every round that found something new (at most a few rounds).
     for _ in 0..4 {
-        let first = dead_ids();
+        let first: Vec<_> = dead_ids()
+            .into_iter()
+            .filter(|id| !stuck.contains(id))
+            .collect();
         if first.is_empty() {
             break;
         }
@@ -69,14 +71,17 @@ pub fn clean_dead_nodes() -> usize {
         let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
             if let NodeState::Dead(view) = state
                 && first.contains(view.id())
-                && view.try_remove_stale_resources().is_ok()
             {
-                cleaned += 1;
+                let id = *view.id();
+                match view.try_remove_stale_resources() {
+                    Ok(_) => cleaned += 1,
+                    Err(_) => stuck.push(id),
+                }
             }
             CallbackProgression::Continue
         });
     }
-    cleaned
+    (cleaned, stuck.len())
 }
 
 /// Whether a string is usable as a session prefix.
@@ -117,8 +122,6 @@ impl Bus {
             .map_err(|e| anyhow!("cannot create the iceoryx2 node for {role}: {e:?}"))?;
         Ok(Self {
             node,
-            checked: std::cell::Cell::new(None),
-            alive: std::cell::Cell::new(true),
             prefix: prefix.to_string(),
         })
     }
@@ -251,21 +254,14 @@ impl Bus {
             .map_err(|e| anyhow!("cannot create a listener on `{topic}`: {e:?}"))
     }
 
-    /// False when the process was told to stop (SIGINT or SIGTERM, latched by iceoryx2).
-    ///
-    /// iceoryx2's check is `Node::wait`, a `nanosleep` even for a zero time, which costs a
-    /// trip through the scheduler (tens of µs) in every loop iteration. A signal stays
-    /// latched, so asking every 10 ms is enough.
-    pub fn alive(&self) -> bool {
-        let due = self
-            .checked
-            .get()
-            .is_none_or(|t| t.elapsed() >= Duration::from_millis(10));
-        if due {
-            self.checked.set(Some(std::time::Instant::now()));
-            self.alive.set(self.node.wait(Duration::ZERO).is_ok());
-        }
-        self.alive.get()
+    /// How many publishers `topic` has now (each process drops its own when it ends; a
+    /// killed process's stays registered until its node is cleaned).
+    pub fn publisher_count<T: std::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<impl Fn() -> usize + use<T>> {
+        let service = self.service::<T>(topic)?;
+        Ok(move || service.dynamic_config().number_of_publishers())
     }
 }
 
