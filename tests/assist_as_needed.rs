@@ -18,6 +18,7 @@
 //! `cargo test --test assist_as_needed -- --nocapture` prints the tables (docs/CONTROL.md).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x < tol)` fails on NaN too
 
 use cdpr::rig::Assist;
 use cdpr::rig::exercise::{ExerciseRun as Run, exercise, repetitions};

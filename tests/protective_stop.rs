@@ -17,6 +17,7 @@
 //! `cargo test --test protective_stop -- --nocapture` prints the table of docs/RELIABILITY.md.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x <= max)` fails on NaN too
 
 use cdpr::rig::{AnyRig, Assist, Injection, LowOverrides, Period};
 use controller::low::{Hold, State};

@@ -113,7 +113,7 @@ pub fn repetitions(s: &Scenario) -> usize {
     (1..=n)
         .rev()
         .find(|&r| {
-            n % r == 0 && {
+            n.is_multiple_of(r) && {
                 let m = n / r;
                 (0..n).all(|i| s.targets[i] == s.targets[i % m])
             }

@@ -233,13 +233,14 @@ pub fn exp_rotation(v: &Vector3<f64>) -> Matrix3<f64> {
 
 /// The rotation vector (axis · angle, rad, angle in [0, π]) of a rotation matrix: the
 /// logarithm map of SO(3), the inverse of [`exp_rotation`].
+// max/min rather than clamp (clamp carries a panic path); `!(n > ε)` is true for NaN too.
+#[allow(clippy::manual_clamp, clippy::neg_cmp_op_on_partial_ord)]
 pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
     let w = Vector3::new(
         r[(2, 1)] - r[(1, 2)],
         r[(0, 2)] - r[(2, 0)],
         r[(1, 0)] - r[(0, 1)],
     );
-    // max/min, not clamp: clamp carries a panic path.
     let c = (0.5 * (r.trace() - 1.0)).max(-1.0).min(1.0);
     let s = 0.5 * sqrt(w.dot(&w));
     let angle = libm::atan2(s, c);

@@ -51,6 +51,9 @@
 //! jumping encoders, a failed fit). Idle (after a reset or a disarm) holds every cable at
 //! `f_min` with the motors disabled.
 
+// `!(x > limit)` is meant: it is true for NaN, which must take the safe branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use cdpr_core::CableRobot;
 use cdpr_core::math::{Real, sqrt};
 use cdpr_core::solve::{Bounds, Objective, SolveError, solve, solve_scaled, solve_scaled_on};
