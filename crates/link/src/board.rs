@@ -7,7 +7,7 @@ use crate::adapter::{self, Low};
 use crate::codec::{self, EncodeError};
 use crate::frame::{
     BoardBody, Configured, Envelope, HelloAck, HostBody, LinkFault, LinkStats, MAGIC, Reject,
-    Sensor, VERSION, WireState,
+    Report, Sensor, VERSION, WireState,
 };
 
 /// What the board tells the host about itself in its handshake answer.
@@ -21,6 +21,8 @@ pub struct BoardInfo {
     pub cal_ticks: u32,
     /// Ticks per received byte outside the measured exchange, times 1000.
     pub rx_byte_milliticks: u32,
+    /// The deepest the stack has been (bytes; 0: not measured).
+    pub stack_high_water: u32,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,7 +43,7 @@ pub struct Board {
     last_host: Option<u32>,
     low: Option<Low>,
     link_watchdog: u32,
-    watchdog: u32,
+    last_report: Option<Report>,
     dt: Option<f32>,
     stats: LinkStats,
     periods: u32,
@@ -62,7 +64,7 @@ impl Board {
             last_host: None,
             low: None,
             link_watchdog: u32::MAX,
-            watchdog: 1,
+            last_report: None,
             dt: None,
             stats: LinkStats::default(),
             periods: 0,
@@ -87,6 +89,11 @@ impl Board {
     /// Low-level periods run since the last configuration.
     pub fn periods(&self) -> u32 {
         self.periods
+    }
+
+    /// Records the stack's high-water mark, for the next handshake answer.
+    pub fn set_stack_high_water(&mut self, bytes: u32) {
+        self.info.stack_high_water = bytes;
     }
 
     /// Records the ticks of the exchange just finished (reported with the next report).
@@ -131,11 +138,13 @@ impl Board {
         self.reject(Reject::TooLong)
     }
 
-    /// One period of the board's timer elapsed. After the configured number of periods
-    /// without a valid frame, the link watchdog runs the low level on its last readings
-    /// (no fresh encoder reading, no fresh command) until it leaves Running, at most its
-    /// own watchdog's number of periods (so a running low level reaches SafeHold), holds
-    /// that output and says so, once per stall.
+    /// One period of the board's timer elapsed. From the `link_watchdog_periods`-th period
+    /// without a valid frame on, the board runs its low level itself, one step per period,
+    /// on the last frame's readings with no fresh encoder reading and no fresh command (what
+    /// the host's low level sees from a silent peer), until it leaves Running (SafeHold
+    /// after the low level's own `watchdog_periods`); then it holds that output. It says so
+    /// with [`LinkFault::Stalled`]: at the first such period and when the low level leaves
+    /// Running. At most one step per call.
     pub fn tick(&mut self) -> Option<BoardBody> {
         if self.phase != Phase::Open {
             return None;
@@ -146,25 +155,34 @@ impl Board {
         if self.silent < self.link_watchdog || self.stalled {
             return None;
         }
-        self.stalled = true;
-        self.stats.watchdog_trips = self.stats.watchdog_trips.saturating_add(1);
-        let stale = adapter::stale_input(&last);
-        let mut out = low.step(&stale);
-        self.periods = self.periods.wrapping_add(1);
-        for _ in 1..self.watchdog {
-            if !adapter::running(low) {
-                break;
-            }
-            out = low.step(&stale);
-            self.periods = self.periods.wrapping_add(1);
+        let first = self.silent == self.link_watchdog;
+        if first {
+            self.stats.watchdog_trips = self.stats.watchdog_trips.saturating_add(1);
         }
-        let report = adapter::report(
-            &out,
-            self.last_answered,
-            self.periods,
-            self.prev_ticks,
-            self.stats,
-        );
+        let report = if adapter::running(low) {
+            let out = low.step(&adapter::stale_input(&last));
+            self.periods = self.periods.wrapping_add(1);
+            let report = adapter::report(
+                &out,
+                self.last_answered,
+                self.periods,
+                self.prev_ticks,
+                self.stats,
+            );
+            self.last_report = Some(report);
+            if adapter::running(low) {
+                return first.then_some(BoardBody::Fault(LinkFault::Stalled {
+                    silent_periods: self.silent,
+                    report,
+                }));
+            }
+            report
+        } else {
+            let mut report = self.last_report?;
+            report.link = self.stats;
+            report
+        };
+        self.stalled = true;
         Some(BoardBody::Fault(LinkFault::Stalled {
             silent_periods: self.silent,
             report,
@@ -189,6 +207,7 @@ impl Board {
             cal_instructions: self.info.cal_instructions,
             cal_ticks: self.info.cal_ticks,
             rx_byte_milliticks: self.info.rx_byte_milliticks,
+            stack_high_water: self.info.stack_high_water,
         })
     }
 
@@ -240,7 +259,7 @@ impl Board {
                     self.low = Some(low);
                     self.dt = Some(c.dt);
                     self.link_watchdog = c.link_watchdog_periods;
-                    self.watchdog = c.watchdog_periods;
+                    self.last_report = None;
                     self.periods = 0;
                     self.last_sensor = None;
                     self.stalled = false;
@@ -264,13 +283,10 @@ impl Board {
                 self.last_sensor = Some(s);
                 self.last_answered = answers;
                 self.stalled = false;
-                BoardBody::Report(adapter::report(
-                    &out,
-                    answers,
-                    self.periods,
-                    self.prev_ticks,
-                    self.stats,
-                ))
+                let report =
+                    adapter::report(&out, answers, self.periods, self.prev_ticks, self.stats);
+                self.last_report = Some(report);
+                BoardBody::Report(report)
             }
         }
     }

@@ -84,6 +84,8 @@ pub struct HelloAck {
     /// Ticks the board spends per received byte outside [`Report::prev_ticks`] (the
     /// receive interrupt's queue and the framer), times 1000.
     pub rx_byte_milliticks: u32,
+    /// The deepest the board's stack has been since it started (bytes; 0: not measured).
+    pub stack_high_water: u32,
 }
 
 /// Why the host refuses the board.
@@ -160,9 +162,11 @@ pub struct Configure {
     pub force_scaling: bool,
     /// Distribution objective.
     pub objective: WireObjective,
-    /// Periods (of `dt`, wall time on the board) without a valid frame before the board's
-    /// link watchdog takes the low level to SafeHold. 3 in real time; a lockstep host, whose
-    /// periods are not wall time, gives more.
+    /// Periods (of `dt`, wall time on the board) without a valid frame from which on the
+    /// board steps its low level itself, once a period, on stale readings (so SafeHold
+    /// follows after `watchdog_periods` of them, as on the host for a silent peer). 1 in
+    /// real time (SafeHold after 3 silent periods with `watchdog_periods` = 3); a lockstep
+    /// host, whose periods are not wall time, gives more.
     pub link_watchdog_periods: u32,
 }
 
@@ -348,10 +352,10 @@ pub enum LinkFault {
         /// The host sequence number this answers.
         answers: u32,
     },
-    /// No valid frame for [`Configure::link_watchdog_periods`]: the board has run its low
-    /// level without fresh data (the high level and the encoders silent) until it left
-    /// Running, and holds that output. Sent once per stall, and again when the state
-    /// changes; the next valid sensor frame resumes.
+    /// No valid frame for [`Configure::link_watchdog_periods`]: the board steps its low
+    /// level itself on stale readings, once a period, until it leaves Running, then holds
+    /// that output. Sent at the first such period and when the low level leaves Running;
+    /// the next valid sensor frame resumes.
     Stalled {
         /// Periods without a valid frame.
         silent_periods: u32,

@@ -211,6 +211,7 @@ fn board_body() -> impl Strategy<Value = BoardBody> {
                 cal_instructions: n[2],
                 cal_ticks: n[3],
                 rx_byte_milliticks: n[4],
+                stack_high_water: n[5],
             })),
         (any::<u32>(), state())
             .prop_map(|(answers, state)| BoardBody::Configured(Configured { answers, state })),

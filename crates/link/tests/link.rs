@@ -397,40 +397,64 @@ fn a_stalled_link_drives_the_low_level_to_safe_hold_and_says_so() {
     let plant = scenario::robot::<f64>(0).unwrap();
     let (mut link, _keep, _h) = pair();
     link.handshake().unwrap();
-    // 20 ms periods: the stall (3 periods) is well above the host's scheduling jitter.
-    let mut cfg = configure(0, 3);
+    // Real-time watchdog (the board steps on its own from the first silent period), 20 ms
+    // periods: well above the host's scheduling jitter.
+    let mut cfg = configure(0, 1);
     cfg.dt = 0.02;
     link.configure(&cfg).unwrap();
+    let robot = scenario::robot::<f32>(0).unwrap();
+    let mut host = LowLevel::new(robot, cfg.parts().unwrap().1);
     let mut last = None;
     for k in 0..30 {
-        let a = link
-            .exchange(&sensor(&scenario::generate(&plant, k), k))
-            .unwrap();
-        last = Some(a.report);
+        let r = scenario::generate(&plant, k);
+        let a = link.exchange(&sensor(&r, k)).unwrap();
+        assert!(a.notices.is_empty(), "period {k}: {:?}", a.notices);
+        host.step(&r.input::<f32>());
+        last = Some((a.report, sensor(&r, k)));
     }
-    let last = last.unwrap();
+    let (last, last_sensor) = last.unwrap();
     assert_eq!(last.state, WireState::Running);
+    // What the host's low level does with a silent peer: stale readings, 3 periods.
+    let stale = cdpr_link::adapter::stale_input(&last_sensor);
+    let want: Vec<_> = (0..3).map(|_| host_report(&host.step(&stale))).collect();
     let t0 = Instant::now();
-    let env = link.receive(Duration::from_secs(5)).unwrap();
+    let mut notices = Vec::new();
+    while notices.len() < 2 {
+        match link.receive(Duration::from_secs(5)).unwrap().body {
+            BoardBody::Fault(LinkFault::Stalled {
+                silent_periods,
+                report,
+            }) => notices.push((silent_periods, report)),
+            other => panic!("expected a stall frame, got {other:?}"),
+        }
+    }
     let waited = t0.elapsed();
-    let BoardBody::Fault(LinkFault::Stalled {
-        silent_periods,
-        report,
-    }) = env.body
-    else {
-        panic!("expected a stall frame, got {:?}", env.body)
-    };
-    assert_eq!(silent_periods, 3);
+    // First silent period: the board runs on its own (still Running).
+    assert_eq!(notices[0].0, 1);
+    assert_eq!(notices[0].1.state, WireState::Running);
+    assert_eq!(controller_bytes(&notices[0].1), controller_bytes(&want[0]));
+    // Third: SafeHold, bit for bit what the host's low level gives.
+    let (silent, report) = notices[1];
+    assert_eq!(silent, 3);
     assert_eq!(report.state, WireState::SafeHold);
     assert_eq!(report.fault.map(|f| f.code), Some(10), "the watchdog cause");
+    assert_eq!(controller_bytes(&report), controller_bytes(&want[2]));
     assert_eq!(report.answers, last.answers);
     assert_eq!(report.link.watchdog_trips, 1);
-    assert!(waited >= Duration::from_millis(30), "{waited:?}");
+    assert!(waited >= Duration::from_millis(50), "{waited:?}");
+    // Nothing more while silent: the board holds.
+    assert!(matches!(
+        link.receive(Duration::from_millis(200)),
+        Err(LinkError::Timeout { .. })
+    ));
     // The next valid frame is answered (the low level resumes from SafeHold).
-    let a = link
-        .exchange(&sensor(&scenario::generate(&plant, 30), 30))
-        .unwrap();
-    assert_eq!(a.report.link.watchdog_trips, 1);
+    let r = scenario::generate(&plant, 30);
+    let a = link.exchange(&sensor(&r, 30)).unwrap();
+    assert_eq!(
+        controller_bytes(&a.report),
+        controller_bytes(&host_report(&host.step(&r.input::<f32>())))
+    );
+    assert_eq!(a.report.state, WireState::Running);
 }
 
 #[test]
