@@ -41,7 +41,7 @@ secs="${1:-20}"
 if [ "$secs" = ci ]; then mode=ci; fi
 shift || true
 seed="${FUZZ_SEED:-1}"
-all=(device_file scenario_file cli_vectors ipc_messages core_solvers)
+all=(device_file scenario_file cli_vectors ipc_messages core_solvers link_board link_host)
 if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
 sanitizer="${FUZZ_SANITIZER:-none}"
 toolchain="${FUZZ_TOOLCHAIN:-nightly}"
@@ -89,6 +89,16 @@ options_of() {
     cli_vectors) echo "-dict=dict/vector.dict -max_len=256" ;;
     ipc_messages) echo "-max_len=4096" ;;
     core_solvers) echo "-max_len=512" ;;
+    link_board | link_host) echo "-max_len=2048" ;;
+    *) echo "" ;;
+  esac
+}
+# CI mode only: link_host's BoardLink compares clock readings (its answer deadlines), which
+# libFuzzer's table of compared values would record and mutate with; without it the run is
+# reproducible (the timed runs keep it).
+ci_options_of() {
+  case "$1" in
+    link_host) echo "-use_cmp=0" ;;
     *) echo "" ;;
   esac
 }
@@ -100,6 +110,8 @@ runs_of() {
     cli_vectors) echo 1000000 ;;
     ipc_messages) echo 120000 ;;
     core_solvers) echo 1000000 ;;
+    link_board) echo 20000 ;;
+    link_host) echo 100000 ;;
     *) echo 100000 ;;
   esac
 }
@@ -125,7 +137,7 @@ for t in "${targets[@]}"; do
   if [ "$mode" = ci ]; then
     corpus="corpus-ci/$t"
     rm -rf "$corpus"
-    budget="-runs=$(runs_of "$t") -seed=$seed -reload=0"
+    budget="-runs=$(runs_of "$t") -seed=$seed -reload=0 $(ci_options_of "$t")"
     echo "== fuzz: $t, $(runs_of "$t") inputs, seed $seed"
   else
     corpus="corpus/$t"

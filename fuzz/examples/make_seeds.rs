@@ -4,7 +4,8 @@
 //! (`device_file` and `scenario_file` are seeded with `devices/` and `scenarios/`
 //! themselves.)
 //!
-//! `cd fuzz && cargo +nightly run --release --example make_seeds`
+//! `cd fuzz && cargo +nightly run --release --example make_seeds` (the link targets' seeds:
+//! `cargo run -p cdpr-link --example fuzz_seeds` from the root)
 
 use std::path::Path;
 
