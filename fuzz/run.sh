@@ -42,7 +42,7 @@ secs="${1:-20}"
 if [ "$secs" = ci ]; then mode=ci; fi
 shift || true
 seed="${FUZZ_SEED:-1}"
-all=(device_file scenario_file cli_vectors ipc_messages core_solvers session_log)
+all=(device_file scenario_file cli_vectors ipc_messages core_solvers session_log link_board link_host)
 if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
 sanitizer="${FUZZ_SANITIZER:-none}"
 toolchain="${FUZZ_TOOLCHAIN:-nightly}"
@@ -93,6 +93,16 @@ options_of() {
     # The seeds are real logs of about 30 KiB; libFuzzer's malloc limit (= the RSS limit)
     # catches a reservation beyond 2 GiB as a finding.
     session_log) echo "-max_len=65536" ;;
+    link_board | link_host) echo "-max_len=2048" ;;
+    *) echo "" ;;
+  esac
+}
+# CI mode only: link_host's BoardLink compares clock readings (its answer deadlines), which
+# libFuzzer's table of compared values would record and mutate with; without it the run is
+# reproducible (the timed runs keep it).
+ci_options_of() {
+  case "$1" in
+    link_host) echo "-use_cmp=0" ;;
     *) echo "" ;;
   esac
 }
@@ -105,6 +115,8 @@ runs_of() {
     ipc_messages) echo 120000 ;;
     core_solvers) echo 1000000 ;;
     session_log) echo 20000 ;;
+    link_board) echo 20000 ;;
+    link_host) echo 100000 ;;
     *) echo 100000 ;;
   esac
 }
@@ -130,7 +142,7 @@ for t in "${targets[@]}"; do
   if [ "$mode" = ci ]; then
     corpus="corpus-ci/$t"
     rm -rf "$corpus"
-    budget="-runs=$(runs_of "$t") -seed=$seed -reload=0"
+    budget="-runs=$(runs_of "$t") -seed=$seed -reload=0 $(ci_options_of "$t")"
     echo "== fuzz: $t, $(runs_of "$t") inputs, seed $seed"
   else
     corpus="corpus/$t"
