@@ -16,7 +16,9 @@ use std::time::Duration;
 
 use cdpr_link::codec::{self, CRC32C, Framer, Push};
 use cdpr_link::host::{BoardLink, Stream};
-use cdpr_link::{CABLES, Configure, DOF, HostBody, MAX_FRAME, Sensor, WireObjective, WireRequest};
+use cdpr_link::{
+    CABLES, Configure, DOF, HostBody, MAX_FRAME, Sensor, WireObjective, WireRequest, WireSaturation, WireStop,
+};
 use libfuzzer_sys::fuzz_target;
 
 struct Feed {
@@ -80,7 +82,15 @@ fn configure() -> Configure {
         fk_iterations: 4,
         fk_tolerance: 1e-4,
         gravity_compensation: true,
-        force_scaling: true,
+        saturation: WireSaturation::ScaleAssistance,
+        axial_force_limit: f32::INFINITY,
+        stop: WireStop {
+            damping: 20.0,
+            stiffness: 100.0,
+            rest_speed: 0.005,
+            ramp_time: 0.2,
+            max_wrench: 40.0,
+        },
         objective: WireObjective::MinNorm,
         link_watchdog_periods: 3,
     }

@@ -175,7 +175,15 @@ fn host_configure() -> Configure {
         fk_iterations: 4,
         fk_tolerance: 1e-4,
         gravity_compensation: true,
-        force_scaling: true,
+        saturation: WireSaturation::ScaleAssistance,
+        axial_force_limit: f32::INFINITY,
+        stop: WireStop {
+            damping: 20.0,
+            stiffness: 100.0,
+            rest_speed: 0.005,
+            ramp_time: 0.2,
+            max_wrench: 40.0,
+        },
         objective: WireObjective::MinNorm,
         link_watchdog_periods: 3,
     }

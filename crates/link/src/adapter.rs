@@ -4,13 +4,15 @@
 
 use crate::frame::{
     CABLES, ConfigField, Configure, DOF, LinkStats, Report, Sensor, WireFault, WireObjective,
-    WireRequest, WireState, WireTransition,
+    WireRequest, WireSaturation, WireState, WireStop, WireTransition,
 };
 use cdpr_core::math::Real;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::{Exit, PlanarRobot};
 use cdpr_core::solve::{Bounds, Objective};
-use controller::low::{Command, Config, Fault, Input, LowLevel, Output, Request, State};
+use controller::low::{
+    Command, Config, Fault, Input, LowLevel, Output, Request, Saturation, State, StopConfig,
+};
 
 /// The device model the board runs.
 pub type Robot = PlanarRobot<CABLES, f32>;
@@ -145,6 +147,12 @@ impl Configure {
         check_count(F::FkIterations, self.fk_iterations)?;
         check(F::FkTolerance, &[self.fk_tolerance])?;
         check_count(F::LinkWatchdogPeriods, self.link_watchdog_periods)?;
+        check(F::AxialForceLimit, &[self.axial_force_limit])?;
+        check(F::StopDamping, &[self.stop.damping])?;
+        check(F::StopStiffness, &[self.stop.stiffness])?;
+        check(F::StopRestSpeed, &[self.stop.rest_speed])?;
+        check(F::StopRampTime, &[self.stop.ramp_time])?;
+        check(F::StopMaxWrench, &[self.stop.max_wrench])?;
         Ok(())
     }
 
@@ -182,10 +190,22 @@ impl Configure {
             fk_iterations: self.fk_iterations,
             fk_tolerance: self.fk_tolerance,
             gravity_compensation: self.gravity_compensation,
-            force_scaling: self.force_scaling,
+            saturation: match self.saturation {
+                WireSaturation::ScaleAssistance => Saturation::ScaleAssistance,
+                WireSaturation::ScaleAll => Saturation::ScaleAll,
+                WireSaturation::Clamp => Saturation::Clamp,
+            },
             objective: match self.objective {
                 WireObjective::MinNorm => Objective::MinNorm,
                 WireObjective::MinSum => Objective::MinSum,
+            },
+            axial_force_limit: self.axial_force_limit,
+            stop: StopConfig {
+                damping: self.stop.damping,
+                stiffness: self.stop.stiffness,
+                rest_speed: self.stop.rest_speed,
+                ramp_time: self.stop.ramp_time,
+                max_wrench: self.stop.max_wrench,
             },
         };
         Ok((robot, cfg))
@@ -246,7 +266,19 @@ impl Configure {
             fk_iterations: cfg.fk_iterations,
             fk_tolerance: f(cfg.fk_tolerance),
             gravity_compensation: cfg.gravity_compensation,
-            force_scaling: cfg.force_scaling,
+            saturation: match cfg.saturation {
+                Saturation::ScaleAssistance => WireSaturation::ScaleAssistance,
+                Saturation::ScaleAll => WireSaturation::ScaleAll,
+                Saturation::Clamp => WireSaturation::Clamp,
+            },
+            axial_force_limit: f(cfg.axial_force_limit),
+            stop: WireStop {
+                damping: f(cfg.stop.damping),
+                stiffness: f(cfg.stop.stiffness),
+                rest_speed: f(cfg.stop.rest_speed),
+                ramp_time: f(cfg.stop.ramp_time),
+                max_wrench: f(cfg.stop.max_wrench),
+            },
             objective: match cfg.objective {
                 Objective::MinNorm => WireObjective::MinNorm,
                 Objective::MinSum => WireObjective::MinSum,

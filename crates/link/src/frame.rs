@@ -111,6 +111,33 @@ pub enum WireObjective {
     MinSum,
 }
 
+/// What the low level does when the cables cannot exert the whole request within `f_max`
+/// (`controller::low::Saturation`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WireSaturation {
+    /// The load held in full, the largest feasible multiple of the assistance on top.
+    ScaleAssistance,
+    /// The Sophia paper's force scaling of the whole tension vector.
+    ScaleAll,
+    /// Each cable clamped at `f_max` on its own.
+    Clamp,
+}
+
+/// The protective stop's gains (`controller::low::StopConfig`), planar units.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WireStop {
+    /// Brake damping (N·s/m).
+    pub damping: f32,
+    /// Stiffness of the pose hold (N/m).
+    pub stiffness: f32,
+    /// Speed below which the pose is held (m/s).
+    pub rest_speed: f32,
+    /// With failed sensing, the ramp to the load-holding tensions (s).
+    pub ramp_time: f32,
+    /// Largest brake or hold wrench (N).
+    pub max_wrench: f32,
+}
+
 /// The device (a planar point mass with [`CABLES`] fixed exits) and the low level's
 /// configuration, SI, in the board's precision (f32). Each field's range is
 /// [`ConfigField::range`].
@@ -158,8 +185,14 @@ pub struct Configure {
     pub fk_tolerance: f32,
     /// Add the holding wrench to every request.
     pub gravity_compensation: bool,
-    /// Scale the assistance down when f_max is not enough (else saturate).
-    pub force_scaling: bool,
+    /// What the low level does when f_max is not enough for the request.
+    pub saturation: WireSaturation,
+    /// Largest force the cables may press along the limb (N; `INFINITY`: no limit). The
+    /// planar devices have no such index, so the board ignores it; it travels so that the
+    /// board's configuration is the host's, field for field.
+    pub axial_force_limit: f32,
+    /// The protective stop's gains.
+    pub stop: WireStop,
     /// Distribution objective.
     pub objective: WireObjective,
     /// Periods (of `dt`, wall time on the board) without a valid frame from which on the
@@ -409,6 +442,18 @@ pub enum ConfigField {
     FkTolerance,
     /// [`Configure::link_watchdog_periods`].
     LinkWatchdogPeriods,
+    /// [`Configure::axial_force_limit`] (`INFINITY` allowed).
+    AxialForceLimit,
+    /// [`WireStop::damping`].
+    StopDamping,
+    /// [`WireStop::stiffness`].
+    StopStiffness,
+    /// [`WireStop::rest_speed`].
+    StopRestSpeed,
+    /// [`WireStop::ramp_time`].
+    StopRampTime,
+    /// [`WireStop::max_wrench`].
+    StopMaxWrench,
     /// The exits and mass do not make a robot (collinear exits).
     Geometry,
 }
@@ -438,6 +483,12 @@ impl ConfigField {
             ConfigField::FkIterations => "fk_iterations",
             ConfigField::FkTolerance => "fk_tolerance",
             ConfigField::LinkWatchdogPeriods => "link_watchdog_periods",
+            ConfigField::AxialForceLimit => "axial_force_limit",
+            ConfigField::StopDamping => "stop.damping",
+            ConfigField::StopStiffness => "stop.stiffness",
+            ConfigField::StopRestSpeed => "stop.rest_speed",
+            ConfigField::StopRampTime => "stop.ramp_time",
+            ConfigField::StopMaxWrench => "stop.max_wrench",
             ConfigField::Geometry => "exits (geometry)",
         }
     }
@@ -464,6 +515,12 @@ impl ConfigField {
             ConfigField::FkIterations => (1.0, 12.0),
             ConfigField::FkTolerance => (1e-7, 1.0),
             ConfigField::LinkWatchdogPeriods => (1.0, 1e7),
+            ConfigField::AxialForceLimit => (0.0, f32::INFINITY),
+            ConfigField::StopDamping => (0.0, 1e5),
+            ConfigField::StopStiffness => (0.0, 1e6),
+            ConfigField::StopRestSpeed => (1e-6, 10.0),
+            ConfigField::StopRampTime => (1e-4, 10.0),
+            ConfigField::StopMaxWrench => (0.0, 1e5),
             ConfigField::Geometry => (0.0, 0.0),
         }
     }

@@ -114,7 +114,19 @@ fn configure() -> impl Strategy<Value = Configure> {
             fk_iterations: b.4,
             fk_tolerance: b.3[3],
             gravity_compensation: b.5[0],
-            force_scaling: b.5[1],
+            saturation: if b.5[1] {
+                WireSaturation::ScaleAssistance
+            } else {
+                WireSaturation::Clamp
+            },
+            axial_force_limit: b.3[1],
+            stop: WireStop {
+                damping: b.3[0],
+                stiffness: b.3[2],
+                rest_speed: b.3[3],
+                ramp_time: b.3[1],
+                max_wrench: b.3[2],
+            },
             objective: if b.6 {
                 WireObjective::MinNorm
             } else {
@@ -429,7 +441,15 @@ fn the_longest_frames_fit_max_frame() {
             fk_iterations: u32::MAX,
             fk_tolerance: f,
             gravity_compensation: true,
-            force_scaling: true,
+            saturation: WireSaturation::ScaleAssistance,
+            axial_force_limit: f,
+            stop: WireStop {
+                damping: f,
+                stiffness: f,
+                rest_speed: f,
+                ramp_time: f,
+                max_wrench: f,
+            },
             objective: WireObjective::MinSum,
             link_watchdog_periods: u32::MAX,
         }),
