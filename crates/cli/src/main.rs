@@ -197,6 +197,9 @@ struct LoggerArgs {
     /// Close the log when nothing arrives for this long (s).
     #[arg(long, default_value_t = 30.0)]
     idle_timeout: f64,
+    /// Serve the live view (Foxglove WebSocket protocol) on this address.
+    #[arg(long)]
+    live: Option<std::net::SocketAddr>,
 }
 
 #[derive(Args, Debug)]
@@ -231,14 +234,10 @@ fn main() -> ExitCode {
         Command::Plant(a) => session::plant::run(&a),
         Command::Controller(a) => session::ctl::run(&a),
         Command::Hmi(a) => session::hmi::run(&a),
-        Command::Logger(a) => session::logger::session_metadata(&a.role).and_then(|metadata| {
-            session::logger::run(&session::logger::LoggerArgs {
-                prefix: a.role.prefix.clone(),
-                metadata,
-                out: a.out.clone(),
-                idle_timeout: a.idle_timeout,
-            })
-        }),
+        Command::Logger(a) => {
+            session::logger::LoggerArgs::new(&a.role, a.out.clone(), a.idle_timeout, a.live)
+                .and_then(|l| session::logger::run(&l))
+        }
         Command::Workspace(a) => design::workspace(&a),
         Command::Index(c) => design::index(&c),
         Command::Atlas(a) => design::atlas(&a),

@@ -22,14 +22,7 @@ use serde_json::Value;
 use crate::session::logger::METADATA_NAME;
 
 /// The topics of a session log, in the logger's order.
-pub const TOPICS: [&str; 6] = [
-    "/plant/sensors",
-    "/plant/truth",
-    "/controller/command",
-    "/controller/status",
-    "/hmi/target",
-    "/scene",
-];
+pub const TOPICS: [&str; 7] = crate::session::logger::LOG_TOPICS;
 
 /// Topics with one message per control period.
 const PER_PERIOD: [&str; 4] = [
@@ -143,6 +136,14 @@ fn read_metadata(data: &[u8]) -> Option<BTreeMap<String, String>> {
         }
     }
     None
+}
+
+/// The session's UTC start (ns since the epoch) from the metadata: log time = start +
+/// simulated time. 0 for a log that records none (written before the start was recorded).
+fn start_of(meta: Option<&BTreeMap<String, String>>) -> u64 {
+    meta.and_then(|m| m.get("start_ns"))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0)
 }
 
 /// What the metadata record says about the session.
@@ -465,6 +466,7 @@ pub fn analyze(path: &Path) -> Result<Report> {
     let mut notes = Vec::new();
     let meta = read_metadata(&data);
     let info = SessionInfo::from_metadata(meta.as_ref(), &mut notes);
+    let start = start_of(meta.as_ref());
     let units = Units {
         angular: info.angular,
     };
@@ -499,7 +501,8 @@ pub fn analyze(path: &Path) -> Result<Report> {
             }
         };
         let topic = m.channel.topic.as_str();
-        simulated = simulated.max(m.log_time as f64 * 1e-9);
+        let since_start = m.log_time.saturating_sub(start) as f64 * 1e-9;
+        simulated = simulated.max(since_start);
         *messages.entry(topic.to_string()).or_default() += 1;
         let wanted = matches!(topic, "/controller/status" | "/plant/truth" | "/hmi/target");
         if !wanted {
@@ -509,7 +512,7 @@ pub fn analyze(path: &Path) -> Result<Report> {
             notes.push(format!("a {topic} message is not JSON"));
             continue;
         };
-        let t = v["t"].as_f64().unwrap_or(m.log_time as f64 * 1e-9);
+        let t = v["t"].as_f64().unwrap_or(since_start);
         match topic {
             "/controller/status" => {
                 periods += 1;
@@ -1345,15 +1348,21 @@ pub struct Validation {
 }
 
 /// Schema keywords the validator understands (annotations included).
-const KEYWORDS: [&str; 8] = [
+const KEYWORDS: [&str; 14] = [
     "type",
     "properties",
     "items",
     "required",
+    "oneOf",
+    "const",
+    "minimum",
+    "maximum",
     "description",
     "title",
     "$schema",
     "$id",
+    "$comment",
+    "contentEncoding",
 ];
 
 /// Collects the keywords of `schema` that [`check_schema`] does not understand.
@@ -1376,6 +1385,14 @@ fn unsupported(schema: &Value, at: &str, out: &mut Vec<String>) {
                 None => out.push(format!("{at}: `properties` must be an object")),
             },
             "items" => unsupported(v, &format!("{at}[]"), out),
+            "oneOf" => match v.as_array() {
+                Some(alternatives) => {
+                    for (i, a) in alternatives.iter().enumerate() {
+                        unsupported(a, &format!("{at}.oneOf[{i}]"), out);
+                    }
+                }
+                None => out.push(format!("{at}: `oneOf` must be an array")),
+            },
             _ => {}
         }
     }
@@ -1421,6 +1438,38 @@ fn check_schema(schema: &Value, v: &Value, at: &str, out: &mut Vec<String>) {
             return;
         }
     }
+    if let Some(c) = schema.get("const")
+        && !same_value(c, v)
+    {
+        out.push(format!("{at}: expected {c}, found {v}"));
+        return;
+    }
+    if let Some(Value::Array(alternatives)) = schema.get("oneOf") {
+        let matching = alternatives
+            .iter()
+            .filter(|a| {
+                let mut e = Vec::new();
+                check_schema(a, v, at, &mut e);
+                e.is_empty()
+            })
+            .count();
+        if matching != 1 {
+            out.push(format!(
+                "{at}: {v} matches {matching} of the `oneOf` alternatives (one expected)"
+            ));
+            return;
+        }
+    }
+    if let (Some(lo), Some(x)) = (schema.get("minimum").and_then(Value::as_f64), v.as_f64())
+        && x < lo
+    {
+        out.push(format!("{at}: {x} is below the minimum {lo}"));
+    }
+    if let (Some(hi), Some(x)) = (schema.get("maximum").and_then(Value::as_f64), v.as_f64())
+        && x > hi
+    {
+        out.push(format!("{at}: {x} is above the maximum {hi}"));
+    }
     if let (Some(Value::Array(req)), Value::Object(obj)) = (schema.get("required"), v) {
         for k in req.iter().filter_map(Value::as_str) {
             if !obj.contains_key(k) {
@@ -1439,6 +1488,14 @@ fn check_schema(schema: &Value, v: &Value, at: &str, out: &mut Vec<String>) {
         for (i, x) in arr.iter().enumerate() {
             check_schema(items, x, &format!("{at}[{i}]"), out);
         }
+    }
+}
+
+/// JSON equality with numbers compared by value (`1` equals `1.0`).
+fn same_value(a: &Value, b: &Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
     }
 }
 
@@ -1484,6 +1541,10 @@ pub fn validate(path: &Path) -> Result<Validation> {
             .and_then(|s| s.parse::<f64>().ok())
     };
     let (rate, duration) = (num("rate_hz"), num("duration_s"));
+    let start = start_of(meta.as_ref());
+    if meta.as_ref().is_some_and(|m| !m.contains_key("start_ns")) {
+        bad.push("the metadata record has no `start_ns` (the session's UTC start)".to_string());
+    }
 
     let mut topics: BTreeMap<String, TopicCheck> = TOPICS
         .iter()
@@ -1512,7 +1573,14 @@ pub fn validate(path: &Path) -> Result<Validation> {
         let topic = ch.topic.clone();
         let tc = topics.entry(topic.clone()).or_default();
         tc.messages += 1;
-        let ts = m.log_time as f64 * 1e-9;
+        if m.log_time < start {
+            bad.push(format!(
+                "{topic}: log time {} ns is before the session's start {start} ns",
+                m.log_time
+            ));
+        }
+        // Simulated time (s): log time less the session's start.
+        let ts = m.log_time.saturating_sub(start) as f64 * 1e-9;
         tc.first_s.get_or_insert(ts);
         tc.last_s = Some(ts);
         *per_channel_count.entry(ch.id).or_default() += 1;
@@ -1553,6 +1621,9 @@ pub fn validate(path: &Path) -> Result<Validation> {
                 Ok(v) => {
                     let mut un = Vec::new();
                     unsupported(&v, &format!("schema {}", s.name), &mut un);
+                    for l in crate::session::schema::lint(&v) {
+                        un.push(format!("Foxglove cannot import the schema {}: {l}", s.name));
+                    }
                     for u in un {
                         bad.push(format!("{topic}: {u}"));
                     }
@@ -1581,7 +1652,7 @@ pub fn validate(path: &Path) -> Result<Validation> {
         }
         // The body's own time is the log time.
         if let Some(t) = body.get("t").and_then(Value::as_f64)
-            && (t * 1e9 - m.log_time as f64).abs() > 1e3
+            && (t * 1e9 - m.log_time.saturating_sub(start) as f64).abs() > 1e3
         {
             bad.push(format!(
                 "{topic}: body time {t} s differs from the log time {ts} s"
@@ -1597,7 +1668,7 @@ pub fn validate(path: &Path) -> Result<Validation> {
             }
             if topic == "/plant/sensors" {
                 steps = steps.max(seq);
-                sensors_last = m.log_time;
+                sensors_last = m.log_time.saturating_sub(start);
             }
         }
     }

@@ -558,23 +558,37 @@ fn nan_tension_readings_are_refused_and_latch_stale_encoders_within_50_ms() {
         "{}",
         o.text
     );
-    // The log records what arrived: NaN has no JSON form, so the bad readings are `null`,
-    // which the schema allows for a received tension (and only there) — at and after the
-    // injection only.
+    // The log records what arrived: NaN has no JSON form and Foxglove imports no type
+    // unions, so a bad reading is logged as 0 and named in the message's `non_finite` list
+    // (`tension[i]=NaN`) — at and after the injection only.
     let v = validate(&o.dir);
     assert_eq!(v["ok"], true, "the log must validate: {v}");
     let log = o.log();
-    let first_null = log
-        .topic("/plant/sensors")
-        .find(|m| {
-            m.v["tension"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .any(Value::is_null)
+    let flagged = |m: &&common::Msg| {
+        m.v["non_finite"].as_array().unwrap().iter().any(|f| {
+            f.as_str()
+                .is_some_and(|f| f.starts_with("tension[") && f.ends_with("]=NaN"))
         })
+    };
+    let first = log
+        .topic("/plant/sensors")
+        .find(flagged)
         .expect("the NaN readings are not in the log");
-    assert!(first_null.t >= 1.0, "a null reading at {} s", first_null.t);
+    assert!(first.t >= 1.0, "a NaN reading at {} s", first.t);
+    // The flagged entries are 0 in `tension`, and no message before the injection is flagged.
+    let i: usize = first.v["non_finite"][0].as_str().unwrap()["tension[".len()..]
+        .split(']')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(first.v["tension"][i].as_f64(), Some(0.0));
+    assert!(
+        log.topic("/plant/sensors")
+            .filter(|m| m.t < 1.0)
+            .all(|m| !flagged(&m)),
+        "a reading flagged before the injection"
+    );
 }
 
 #[test]

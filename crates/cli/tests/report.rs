@@ -11,13 +11,14 @@ use std::process::{Command, Output};
 use common::{PER_PERIOD, numbers, root};
 use serde_json::Value;
 
-const TOPICS: [&str; 6] = [
+const TOPICS: [&str; 7] = [
     "/plant/sensors",
     "/plant/truth",
     "/controller/command",
     "/controller/status",
     "/hmi/target",
     "/scene",
+    "/tf",
 ];
 const PLOTS: [&str; 3] = ["path", "tensions", "assistance"];
 

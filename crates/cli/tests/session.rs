@@ -67,6 +67,7 @@ fn lockstep_with_the_same_seed_gives_the_same_mcap_message_for_message() {
         "/controller/status",
         "/hmi/target",
         "/scene",
+        "/tf",
     ] {
         assert!(
             s["messages"][topic].as_u64().unwrap_or(0) > 0,

@@ -14,21 +14,24 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use iceoryx2::port::update_connections::UpdateConnections;
-use serde_json::{Value, json};
+use serde_json::Value;
 
 use super::bus::{Bus, TOPICS, drain, send};
 use super::msg::{
     CommandMsg, ControlMsg, Loggable, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg,
 };
+use super::scene::Scene;
+use super::schema;
 
 /// Topics with their log names; index = order within one timestamp.
-const LOG_TOPICS: [&str; 6] = [
+pub const LOG_TOPICS: [&str; 7] = [
     "/plant/sensors",
     "/plant/truth",
     "/controller/command",
     "/controller/status",
     "/hmi/target",
     "/scene",
+    "/tf",
 ];
 
 /// How far behind the newest sensor time a record must be before it is written (ns).
@@ -37,45 +40,41 @@ const LAG_NS: u64 = 500_000_000;
 /// Scene messages per simulated second.
 const SCENE_HZ: u64 = 30;
 
-/// An MCAP file with one JSON channel per topic.
+/// The schema name and JSON schema of every logged topic, in [`LOG_TOPICS`] order.
+pub fn embedded_schemas() -> Vec<(&'static str, Value)> {
+    vec![
+        ("cdpr.SensorMsg", SensorMsg::schema()),
+        ("cdpr.TruthMsg", TruthMsg::schema()),
+        ("cdpr.CommandMsg", CommandMsg::schema()),
+        ("cdpr.StatusMsg", StatusMsg::schema()),
+        ("cdpr.TargetMsg", TargetMsg::schema()),
+        (
+            "foxglove.SceneUpdate",
+            schema::vendored(schema::SCENE_UPDATE),
+        ),
+        (
+            "foxglove.FrameTransforms",
+            schema::vendored(schema::FRAME_TRANSFORMS),
+        ),
+    ]
+}
+
+/// An MCAP file with one JSON channel per topic. Log time = the session's UTC start plus
+/// the simulated time, so that Foxglove's timeline shows when the session ran.
 pub struct McapLog {
     writer: mcap::Writer<BufWriter<File>>,
     channels: Vec<u16>,
     seqs: Vec<u32>,
+    start_ns: u64,
     /// Messages written.
     pub written: u64,
 }
 
-fn scene_schema() -> Value {
-    let vec3 = json!({"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}});
-    let quat = json!({"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}, "w": {"type": "number"}}});
-    let color = json!({"type": "object", "properties": {"r": {"type": "number"}, "g": {"type": "number"}, "b": {"type": "number"}, "a": {"type": "number"}}});
-    let pose = json!({"type": "object", "properties": {"position": vec3, "orientation": quat}});
-    let time = json!({"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}});
-    json!({
-        "title": "foxglove.SceneUpdate", "type": "object",
-        "properties": {
-            "deletions": {"type": "array", "items": {"type": "object"}},
-            "entities": {"type": "array", "items": {"type": "object", "properties": {
-                "timestamp": time, "frame_id": {"type": "string"}, "id": {"type": "string"},
-                "lifetime": time, "frame_locked": {"type": "boolean"},
-                "metadata": {"type": "array", "items": {"type": "object"}},
-                "arrows": {"type": "array"}, "cubes": {"type": "array"}, "cylinders": {"type": "array"},
-                "triangles": {"type": "array"}, "texts": {"type": "array"}, "models": {"type": "array"},
-                "spheres": {"type": "array", "items": {"type": "object", "properties": {"pose": pose, "size": vec3, "color": color}}},
-                "lines": {"type": "array", "items": {"type": "object", "properties": {
-                    "type": {"type": "integer"}, "pose": pose, "thickness": {"type": "number"},
-                    "scale_invariant": {"type": "boolean"},
-                    "points": {"type": "array", "items": vec3}, "color": color,
-                    "colors": {"type": "array"}, "indices": {"type": "array"}}}}
-            }}}
-        }
-    })
-}
-
 impl McapLog {
-    /// Creates the file and its channels.
-    pub fn create(path: &Path) -> Result<Self> {
+    /// Creates the file, writes the session's metadata record, then the channels. The
+    /// metadata goes first: written after the first schema it would close a chunk that holds
+    /// no message (an empty chunk, which Foxglove reads as a start at time 0).
+    pub fn create(path: &Path, start_ns: u64, metadata: BTreeMap<String, String>) -> Result<Self> {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create {}", dir.display()))?;
@@ -84,14 +83,13 @@ impl McapLog {
             File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
         let mut writer = mcap::Writer::new(BufWriter::new(file))
             .map_err(|e| anyhow::Error::new(e).context("mcap"))?;
-        let schemas: [(&str, Value); 6] = [
-            ("cdpr.SensorMsg", SensorMsg::schema()),
-            ("cdpr.TruthMsg", TruthMsg::schema()),
-            ("cdpr.CommandMsg", CommandMsg::schema()),
-            ("cdpr.StatusMsg", StatusMsg::schema()),
-            ("cdpr.TargetMsg", TargetMsg::schema()),
-            ("foxglove.SceneUpdate", scene_schema()),
-        ];
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: METADATA_NAME.to_string(),
+                metadata,
+            })
+            .map_err(|e| anyhow::Error::new(e).context("mcap metadata"))?;
+        let schemas = embedded_schemas();
         let mut channels = Vec::new();
         for ((name, schema), topic) in schemas.iter().zip(LOG_TOPICS) {
             let data = serde_json::to_vec(schema)?;
@@ -107,12 +105,14 @@ impl McapLog {
             writer,
             channels,
             seqs: vec![0; LOG_TOPICS.len()],
+            start_ns,
             written: 0,
         })
     }
 
-    /// Writes one record on topic index `topic`.
+    /// Writes one record on topic index `topic` at simulated time `t_ns`.
     pub fn write(&mut self, topic: usize, t_ns: u64, body: &[u8]) -> Result<()> {
+        let log_time = self.start_ns.saturating_add(t_ns);
         let (Some(&channel_id), Some(seq)) = (self.channels.get(topic), self.seqs.get_mut(topic))
         else {
             return Err(anyhow!("no channel {topic}"));
@@ -121,8 +121,8 @@ impl McapLog {
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: *seq,
-            log_time: t_ns,
-            publish_time: t_ns,
+            log_time,
+            publish_time: log_time,
         };
         self.writer
             .write_to_known_channel(&header, body)
@@ -150,50 +150,22 @@ impl McapLog {
     }
 }
 
-/// A `foxglove.SceneUpdate` with the cables, the exits and the end effector.
-fn scene(t: &TruthMsg) -> Value {
-    let p = |v: &[f64; 3]| json!({"x": v[0], "y": v[1], "z": v[2]});
-    let ident = json!({"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}});
-    let n = t.cables as usize;
-    let mut lines = Vec::new();
-    let mut spheres = Vec::new();
-    for i in 0..n {
-        let slack = t.slack.get(i).copied().unwrap_or(false);
-        let colour = if slack {
-            json!({"r": 1.0, "g": 0.2, "b": 0.2, "a": 1.0})
-        } else {
-            json!({"r": 0.9, "g": 0.9, "b": 0.2, "a": 1.0})
-        };
-        if let (Some(b), Some(q)) = (t.base_points.get(i), t.platform_points.get(i)) {
-            lines.push(
-                json!({"type": 0, "pose": ident, "thickness": 0.004, "scale_invariant": false,
-                "points": [p(b), p(q)], "color": colour, "colors": [], "indices": []}),
-            );
-            spheres.push(json!({"pose": {"position": p(b), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
-                "size": {"x": 0.03, "y": 0.03, "z": 0.03}, "color": {"r": 0.3, "g": 0.5, "b": 1.0, "a": 1.0}}));
-        }
-    }
-    if let Some(q) = t.platform_points.first() {
-        spheres.push(json!({"pose": {"position": p(q), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
-            "size": {"x": 0.04, "y": 0.04, "z": 0.04}, "color": {"r": 0.2, "g": 1.0, "b": 0.4, "a": 1.0}}));
-    }
-    let ts = json!({"sec": t.t_ns / 1_000_000_000, "nsec": t.t_ns % 1_000_000_000});
-    json!({"deletions": [], "entities": [{
-        "timestamp": ts, "frame_id": "world", "id": "robot", "lifetime": {"sec": 0, "nsec": 0},
-        "frame_locked": false, "metadata": [], "arrows": [], "cubes": [], "cylinders": [],
-        "triangles": [], "texts": [], "models": [], "spheres": spheres, "lines": lines}]})
-}
-
 /// Name of the MCAP metadata record that describes the session.
 pub const METADATA_NAME: &str = "cdpr.session";
 
 /// The session's description for the log: the device and scenario files as text, and the
 /// options, so that a log can be understood (and `cdpr report` drawn) on its own.
-pub fn session_metadata(role: &super::RoleArgs) -> Result<BTreeMap<String, String>> {
-    let s = super::load_scenario(role)?;
+/// `start_ns` is the session's UTC start ([`start_ns`]).
+pub fn session_metadata(
+    role: &super::RoleArgs,
+    s: &sim::scenario::Scenario,
+    start_ns: u64,
+) -> Result<BTreeMap<String, String>> {
     let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_default();
     let mut m = BTreeMap::new();
     m.insert("version".into(), env!("CARGO_PKG_VERSION").into());
+    m.insert("start_time".into(), super::format_start_time(start_ns));
+    m.insert("start_ns".into(), start_ns.to_string());
     // The device as loaded (the scenario's own path is relative to the scenario folder).
     let device_path = s
         .device
@@ -225,6 +197,19 @@ pub fn session_metadata(role: &super::RoleArgs) -> Result<BTreeMap<String, Strin
     Ok(m)
 }
 
+/// The session's UTC start (ns since the epoch): `--start-time` when given, else now in
+/// realtime and [`super::LOCKSTEP_START_NS`] in lockstep (a lockstep log depends only on
+/// its inputs).
+pub fn start_ns(role: &super::RoleArgs) -> u64 {
+    match (role.start_time, role.mode) {
+        (Some(t), _) => t,
+        (None, super::Mode::Lockstep) => super::LOCKSTEP_START_NS,
+        (None, super::Mode::Realtime) => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)),
+    }
+}
+
 /// Options of the logger process.
 pub struct LoggerArgs {
     /// Session prefix.
@@ -235,6 +220,34 @@ pub struct LoggerArgs {
     pub out: PathBuf,
     /// Give up when nothing arrives for this long (s).
     pub idle_timeout: f64,
+    /// The session's UTC start (ns since the epoch): log time = start + simulated time.
+    pub start_ns: u64,
+    /// The device, for the 3-D scene.
+    pub device: tension::device::Device,
+    /// Serve the live view (Foxglove WebSocket) on this address.
+    pub live: Option<std::net::SocketAddr>,
+}
+
+impl LoggerArgs {
+    /// The logger's options for the session `role` describes.
+    pub fn new(
+        role: &super::RoleArgs,
+        out: PathBuf,
+        idle_timeout: f64,
+        live: Option<std::net::SocketAddr>,
+    ) -> Result<Self> {
+        let s = super::load_scenario(role)?;
+        let start_ns = start_ns(role);
+        Ok(Self {
+            prefix: role.prefix.clone(),
+            metadata: session_metadata(role, &s, start_ns)?,
+            out,
+            idle_timeout,
+            start_ns,
+            device: s.device,
+            live,
+        })
+    }
 }
 
 /// Runs the logger until told to stop (or until the session goes silent).
@@ -262,9 +275,39 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let mut published = [0u64; 5];
     let mut progress_seq = 1u64;
     let mut last_progress = Instant::now();
-    let mut log = McapLog::create(&args.out).map_err(|e| write_failed(e, &args.out, 0, 0))?;
-    log.metadata(METADATA_NAME, args.metadata.clone())
+    let mut log = McapLog::create(&args.out, args.start_ns, args.metadata.clone())
         .map_err(|e| write_failed(e, &args.out, 0, 0))?;
+    let live = match args.live {
+        Some(addr) => {
+            let topics: Vec<(&str, &str, Value)> = LOG_TOPICS
+                .iter()
+                .zip(embedded_schemas())
+                .map(|(topic, (name, schema))| (*topic, name, schema))
+                .collect();
+            // Without its live view the session still logs: say so and go on.
+            match super::live::Live::start(addr, &topics) {
+                Ok(l) => {
+                    eprintln!(
+                        "logger: live view on ws://{} (in Foxglove: Open connection, Foxglove WebSocket)",
+                        l.addr
+                    );
+                    Some(l)
+                }
+                Err(e) => {
+                    eprintln!("logger: no live view: {e:#}; the session is logged as usual");
+                    None
+                }
+            }
+        }
+        None => None,
+    };
+    let mut out = Out {
+        log: &mut log,
+        live: live.as_ref(),
+        scene: Scene::new(args.device.clone(), args.start_ns),
+        scene_truth: BTreeMap::new(),
+        statuses: BTreeMap::new(),
+    };
     let mut pending: BTreeMap<(u64, usize, u64), Vec<u8>> = BTreeMap::new();
     let mut newest: u64 = 0;
     // The per-period topics count from step 1: a first message after 1 is a loss too.
@@ -320,8 +363,9 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
         }
         for m in drain(&truth)? {
             if m.t_ns >= next_scene {
+                // Drawn when this truth is written, with the status written before it.
                 next_scene = m.t_ns - m.t_ns % scene_every + scene_every;
-                pending.insert((m.t_ns, 5, m.seq), serde_json::to_vec(&scene(&m))?);
+                out.scene_truth.insert(m.seq, m);
             }
             push(1, m.t_ns, m.seq, m.json(), &mut pending)?;
             got += 1;
@@ -331,6 +375,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             got += 1;
         }
         for m in drain(&status)? {
+            out.statuses.insert(m.seq, m);
             push(3, m.t_ns, m.seq, m.json(), &mut pending)?;
             got += 1;
         }
@@ -347,9 +392,9 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             if entry.key().0 >= cut && !stop {
                 break;
             }
-            let ((t, topic, _), body) = entry.remove_entry();
-            log.write(topic, t, &body)
-                .map_err(|e| write_failed(e, &args.out, t, log.written))?;
+            let ((t, topic, seq), body) = entry.remove_entry();
+            out.write(topic, t, seq, &body)
+                .map_err(|e| write_failed(e, &args.out, t, out.log.written))?;
         }
         // Report progress when it changed (at most every 2 ms while busy), so writers that
         // wait for the logger before exiting see their last message acknowledged.
@@ -381,10 +426,11 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             std::thread::sleep(Duration::from_micros(500));
         }
     }
-    for ((t, topic, _), body) in std::mem::take(&mut pending) {
-        log.write(topic, t, &body)
-            .map_err(|e| write_failed(e, &args.out, t, log.written))?;
+    for ((t, topic, seq), body) in std::mem::take(&mut pending) {
+        out.write(topic, t, seq, &body)
+            .map_err(|e| write_failed(e, &args.out, t, out.log.written))?;
     }
+    drop(out);
     // What the logger itself lost, for anyone who reads the log later.
     let mut m = BTreeMap::new();
     m.insert("written".to_string(), log.written.to_string());
@@ -406,6 +452,47 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Where written records go: the MCAP, the live view, and the scene drawn from them.
+struct Out<'a> {
+    log: &'a mut McapLog,
+    live: Option<&'a super::live::Live>,
+    scene: Scene,
+    /// Truth messages to draw (scene rate), by step.
+    scene_truth: BTreeMap<u64, TruthMsg>,
+    /// Status messages not yet written, by step.
+    statuses: BTreeMap<u64, StatusMsg>,
+}
+
+impl Out<'_> {
+    /// Writes one record; after a truth of the scene rate, the transforms and the scene of
+    /// that step (drawn with the latest status up to that step, so a lockstep log depends
+    /// only on what was written before, never on arrival order).
+    fn write(&mut self, topic: usize, t: u64, seq: u64, body: &[u8]) -> Result<()> {
+        self.emit(topic, t, body)?;
+        if topic == 1
+            && let Some(truth) = self.scene_truth.remove(&seq)
+        {
+            // Statuses of later steps stay for later scenes.
+            let status = self.statuses.range(..=seq).next_back().map(|(_, s)| *s);
+            let keep = self.statuses.split_off(&seq);
+            self.statuses = keep;
+            let tf = serde_json::to_vec(&self.scene.transforms(&truth))?;
+            self.emit(6, t, &tf)?;
+            let scene = serde_json::to_vec(&self.scene.update(&truth, status.as_ref()))?;
+            self.emit(5, t, &scene)?;
+        }
+        Ok(())
+    }
+
+    fn emit(&mut self, topic: usize, t: u64, body: &[u8]) -> Result<()> {
+        self.log.write(topic, t, body)?;
+        if let Some(l) = self.live {
+            l.send(topic, self.log.start_ns.saturating_add(t), body);
+        }
+        Ok(())
+    }
 }
 
 /// Name of the MCAP metadata record in which the logger states its own losses.

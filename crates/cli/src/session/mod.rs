@@ -10,8 +10,11 @@ pub mod ctl;
 pub mod hmi;
 pub mod logger;
 pub use cli::msg;
+pub mod live;
 pub mod plant;
 pub mod run;
+pub mod scene;
+pub mod schema;
 
 use std::path::{Path, PathBuf};
 
@@ -99,6 +102,12 @@ pub struct RoleArgs {
     /// `target-outside`. Repeatable; the session passes it to every role.
     #[arg(long = "inject", hide = true, value_parser = parse_injection)]
     pub inject: Vec<Injection>,
+    /// The session's UTC start, RFC 3339 (e.g. `2025-03-01T09:30:00Z`): the log's time
+    /// axis is this start plus the simulated time, and it is recorded in the log's
+    /// metadata. Default: now in realtime; 2000-01-01T00:00:00Z in lockstep, so that a
+    /// lockstep log depends only on its inputs (the same seed gives the same file).
+    #[arg(long, value_parser = parse_start_time, value_name = "UTC")]
+    pub start_time: Option<u64>,
 }
 
 /// A fault to inject (see `--inject`); each role applies the kinds it owns.
@@ -210,6 +219,34 @@ impl RoleArgs {
             (None, Mode::Lockstep) => 30.0,
             (None, Mode::Realtime) => 2.0,
         }
+    }
+}
+
+/// The start of a lockstep session without `--start-time` (2000-01-01T00:00:00Z, ns).
+pub const LOCKSTEP_START_NS: u64 = 946_684_800_000_000_000;
+
+/// Parses `--start-time` (RFC 3339, UTC) into ns since the epoch.
+pub fn parse_start_time(s: &str) -> Result<u64, String> {
+    let t = humantime::parse_rfc3339_weak(s).map_err(|e| {
+        format!("--start-time `{s}` is not an RFC 3339 UTC time such as 2025-03-01T09:30:00Z ({e})")
+    })?;
+    t.duration_since(std::time::UNIX_EPOCH)
+        .ok()
+        .and_then(|d| u64::try_from(d.as_nanos()).ok())
+        .ok_or_else(|| {
+            format!(
+                "--start-time `{s}` is out of range; allowed: 1970-01-01T00:00:00Z to 2554-07-21T23:34:33Z"
+            )
+        })
+}
+
+/// Formats ns since the epoch as RFC 3339 UTC (`--start-time` reads it back).
+pub fn format_start_time(ns: u64) -> String {
+    let t = std::time::UNIX_EPOCH + std::time::Duration::from_nanos(ns);
+    if ns.is_multiple_of(1_000_000_000) {
+        humantime::format_rfc3339_seconds(t).to_string()
+    } else {
+        humantime::format_rfc3339_nanos(t).to_string()
     }
 }
 

@@ -341,8 +341,60 @@ impl StatusMsg {
 // ---------------------------------------------------------------------------------------
 // JSON for the MCAP log (jsonschema + json, so Foxglove can plot every field).
 
-fn s(v: &[f64], n: u32) -> Vec<f64> {
-    v.iter().take(n as usize).copied().collect()
+/// Numbers for the log. JSON has no NaN or infinity and Foxglove imports no type unions, so
+/// a non-finite value is logged as 0 and named, with the value received, in the message's
+/// `non_finite` list (e.g. `"tension[2]=NaN"`): the log stays importable and honest.
+#[derive(Default)]
+struct Nums {
+    non_finite: Vec<String>,
+}
+
+impl Nums {
+    /// One number.
+    fn f(&mut self, name: &str, v: f64) -> Value {
+        if v.is_finite() {
+            json!(v)
+        } else {
+            self.non_finite.push(format!("{name}={v}"));
+            json!(0.0)
+        }
+    }
+
+    /// The first `n` numbers of `v`.
+    fn a(&mut self, name: &str, v: &[f64], n: u32) -> Value {
+        let mut out = Vec::with_capacity(n as usize);
+        for (i, &x) in v.iter().take(n as usize).enumerate() {
+            if x.is_finite() {
+                out.push(json!(x));
+            } else {
+                self.non_finite.push(format!("{name}[{i}]={x}"));
+                out.push(json!(0.0));
+            }
+        }
+        Value::Array(out)
+    }
+
+    /// Adds the `non_finite` list to the body.
+    fn finish(self, mut body: Value) -> Value {
+        if let Some(o) = body.as_object_mut() {
+            o.insert("non_finite".into(), json!(self.non_finite));
+        }
+        body
+    }
+}
+
+/// The schema of the `non_finite` list of every body.
+fn non_finite_schema() -> Value {
+    json!({"type": "array", "items": {"type": "string"},
+        "description": "the non-finite numbers received, as `field[i]=value` (they are logged as 0)"})
+}
+
+/// Adds `non_finite` to an object schema.
+fn with_non_finite(mut schema: Value) -> Value {
+    if let Some(p) = schema.get_mut("properties").and_then(Value::as_object_mut) {
+        p.insert("non_finite".into(), non_finite_schema());
+    }
+    schema
 }
 
 /// A log record: topic, simulated time, sequence and JSON body.
@@ -359,54 +411,76 @@ fn num_array(desc: &str) -> Value {
 
 impl Loggable for SensorMsg {
     fn json(&self) -> Value {
-        json!({
+        let mut n = Nums::default();
+        let tension = n.a(
+            "tension",
+            &self.tension,
+            if self.tension_valid { self.cables } else { 0 },
+        );
+        n.finish(json!({
             "seq": self.seq, "t": self.t_ns as f64 * 1e-9,
             "encoder_counts": self.encoder_counts.iter().take(self.cables as usize).collect::<Vec<_>>(),
-            "tension": s(&self.tension, if self.tension_valid { self.cables } else { 0 }),
+            "tension": tension,
             "slider_counts": self.slider_counts,
-        })
+        }))
     }
     fn schema() -> Value {
-        json!({"type": "object", "properties": {
+        with_non_finite(json!({"type": "object", "properties": {
             "seq": {"type": "integer"}, "t": {"type": "number", "description": "simulated time (s)"},
             "encoder_counts": {"type": "array", "items": {"type": "integer"}},
-            // Logged as received: a non-finite reading (refused by the controller) is `null`.
-            "tension": {"type": "array", "items": {"type": ["number", "null"]},
-                "description": "measured tensions (N); null: a non-finite reading, as received"},
-            "slider_counts": {"type": "integer"}}})
+            "tension": num_array("measured tensions (N), as received; empty without tension sensors"),
+            "slider_counts": {"type": "integer"}}}))
     }
 }
 
 impl Loggable for CommandMsg {
     fn json(&self) -> Value {
-        json!({"seq": self.seq, "t": self.t_ns as f64 * 1e-9, "motor_torque": s(&self.motor_torque, self.cables),
-            "slider_position": self.slider_position, "enabled": self.enabled})
+        let mut n = Nums::default();
+        let motor_torque = n.a("motor_torque", &self.motor_torque, self.cables);
+        let slider_position = n.f("slider_position", self.slider_position);
+        n.finish(
+            json!({"seq": self.seq, "t": self.t_ns as f64 * 1e-9, "motor_torque": motor_torque,
+            "slider_position": slider_position, "enabled": self.enabled}),
+        )
     }
     fn schema() -> Value {
-        json!({"type": "object", "properties": {
+        with_non_finite(json!({"type": "object", "properties": {
             "seq": {"type": "integer"}, "t": {"type": "number"},
             "motor_torque": num_array("drum torques (N·m), positive pulling"),
             "slider_position": {"type": "number", "description": "block set-point (m)"},
-            "enabled": {"type": "boolean"}}})
+            "enabled": {"type": "boolean"}}}))
     }
 }
 
 impl Loggable for StatusMsg {
     fn json(&self) -> Value {
-        json!({
+        let mut n = Nums::default();
+        let (dof, cables) = (self.dof, self.cables);
+        let pose = n.a("pose", &self.pose, dof);
+        let velocity = n.a("velocity", &self.velocity, dof);
+        let tension = n.a("tension", &self.tension, cables);
+        let scale = n.f("scale", self.scale);
+        let requested = n.a("requested", &self.requested, dof);
+        let exerted = n.a("exerted", &self.exerted, dof);
+        let desired = n.a("desired", &self.desired, dof);
+        let target = n.a("target", &self.target, dof);
+        let phase = n.f("phase", self.phase);
+        let target_error = n.f("target_error", self.target_error);
+        let assistance = n.f("assistance", self.assistance);
+        let learned = n.f("learned", self.learned);
+        let fk_residual = n.f("fk_residual", self.fk_residual);
+        n.finish(json!({
             "seq": self.seq, "t": self.t_ns as f64 * 1e-9,
             "state": state_name(self.state), "state_code": self.state,
             "fault": fault_name(self.fault), "fault_code": self.fault, "transitions": self.transitions,
-            "pose": s(&self.pose, self.dof), "velocity": s(&self.velocity, self.dof),
-            "tension": s(&self.tension, self.cables), "scale": self.scale,
-            "requested": s(&self.requested, self.dof), "exerted": s(&self.exerted, self.dof),
-            "desired": s(&self.desired, self.dof), "target": s(&self.target, self.dof),
-            "movement": self.movement, "phase": self.phase, "target_error": self.target_error,
-            "assistance": self.assistance, "learned": self.learned, "fk_residual": self.fk_residual,
-        })
+            "pose": pose, "velocity": velocity, "tension": tension, "scale": scale,
+            "requested": requested, "exerted": exerted, "desired": desired, "target": target,
+            "movement": self.movement, "phase": phase, "target_error": target_error,
+            "assistance": assistance, "learned": learned, "fk_residual": fk_residual,
+        }))
     }
     fn schema() -> Value {
-        json!({"type": "object", "properties": {
+        with_non_finite(json!({"type": "object", "properties": {
             "seq": {"type": "integer"}, "t": {"type": "number"},
             "state": {"type": "string"}, "state_code": {"type": "integer"},
             "fault": {"type": "string"}, "fault_code": {"type": "integer"}, "transitions": {"type": "integer"},
@@ -416,46 +490,55 @@ impl Loggable for StatusMsg {
             "desired": num_array("nominal position"), "target": num_array("target"),
             "movement": {"type": "integer"}, "phase": {"type": "number"}, "target_error": {"type": "number"},
             "assistance": {"type": "number"}, "learned": {"type": "number"},
-            "fk_residual": {"type": ["number", "null"], "description": "forward-kinematics residual (m); null when it failed"}}})
+            "fk_residual": {"type": "number", "description": "forward-kinematics residual (m); 0 and listed in non_finite when it failed"}}}))
     }
 }
 
 impl Loggable for TargetMsg {
     fn json(&self) -> Value {
-        json!({"seq": self.seq, "for_step": self.for_step, "t": self.t_ns as f64 * 1e-9, "movement": self.movement,
-            "target": s(&self.target, self.dof), "request": self.request, "done": self.done, "strength": self.strength})
+        let mut n = Nums::default();
+        let target = n.a("target", &self.target, self.dof);
+        let strength = n.f("strength", self.strength);
+        n.finish(json!({"seq": self.seq, "for_step": self.for_step, "t": self.t_ns as f64 * 1e-9, "movement": self.movement,
+            "target": target, "request": self.request, "done": self.done, "strength": strength}))
     }
     fn schema() -> Value {
-        json!({"type": "object", "properties": {
+        with_non_finite(json!({"type": "object", "properties": {
             "seq": {"type": "integer"}, "for_step": {"type": "integer"}, "t": {"type": "number"}, "movement": {"type": "integer"},
             "target": num_array("target pose"), "request": {"type": "integer"}, "done": {"type": "boolean"},
-            "strength": {"type": "number"}}})
+            "strength": {"type": "number"}}}))
     }
 }
 
 impl Loggable for TruthMsg {
     fn json(&self) -> Value {
-        json!({
+        let mut n = Nums::default();
+        let (dof, cables) = (self.dof, self.cables);
+        let pose = n.a("pose", &self.pose, dof);
+        let velocity = n.a("velocity", &self.velocity, dof);
+        let tension = n.a("tension", &self.tension, cables);
+        let motor_torque = n.a("motor_torque", &self.motor_torque, cables);
+        let patient_force = n.a("patient_force", &self.patient_force, dof);
+        let slider_position = n.f("slider_position", self.slider_position);
+        n.finish(json!({
             "seq": self.seq, "t": self.t_ns as f64 * 1e-9,
-            "pose": s(&self.pose, self.dof), "velocity": s(&self.velocity, self.dof),
-            "tension": s(&self.tension, self.cables),
-            "slack": self.slack.iter().take(self.cables as usize).collect::<Vec<_>>(),
-            "motor_torque": s(&self.motor_torque, self.cables),
-            "patient_force": s(&self.patient_force, self.dof),
-            "slider_position": self.slider_position,
+            "pose": pose, "velocity": velocity, "tension": tension,
+            "slack": self.slack.iter().take(cables as usize).collect::<Vec<_>>(),
+            "motor_torque": motor_torque, "patient_force": patient_force,
+            "slider_position": slider_position,
             "deadline_misses": self.deadline_misses,
             "round_trip_us": self.round_trip_ns as f64 * 1e-3,
             "controller_lost": self.controller_lost,
-        })
+        }))
     }
     fn schema() -> Value {
-        json!({"type": "object", "properties": {
+        with_non_finite(json!({"type": "object", "properties": {
             "seq": {"type": "integer"}, "t": {"type": "number"},
             "pose": num_array("true pose"), "velocity": num_array("true twist"),
             "tension": num_array("true tensions (N)"), "slack": {"type": "array", "items": {"type": "boolean"}},
             "motor_torque": num_array("motor torques (N·m)"), "patient_force": num_array("patient force"),
             "slider_position": {"type": "number"}, "deadline_misses": {"type": "integer"},
-            "round_trip_us": {"type": "number"}, "controller_lost": {"type": "boolean"}}})
+            "round_trip_us": {"type": "number"}, "controller_lost": {"type": "boolean"}}}))
     }
 }
 
@@ -499,6 +582,31 @@ mod tests {
         assert!(command(0.15).validate(4, None, 0.3).is_ok());
         assert!(command(0.31).validate(4, None, 0.3).is_err());
         assert!(command(f64::NAN).validate(4, None, 0.3).is_err());
+    }
+
+    #[test]
+    fn a_non_finite_reading_is_logged_as_zero_and_named() {
+        let m = SensorMsg {
+            seq: 1,
+            t_ns: 0,
+            sent_ns: 0,
+            cables: 3,
+            encoder_counts: [0; MAX_CABLES],
+            tension: [10.0, f64::NAN, f64::NEG_INFINITY, 5.0],
+            tension_valid: true,
+            slider_counts: 0,
+        };
+        let v = m.json();
+        assert_eq!(v["tension"], json!([10.0, 0.0, 0.0]));
+        assert_eq!(
+            v["non_finite"],
+            json!(["tension[1]=NaN", "tension[2]=-inf"])
+        );
+        let ok = SensorMsg {
+            tension: [1.0; MAX_CABLES],
+            ..m
+        };
+        assert_eq!(ok.json()["non_finite"], json!([]));
     }
 
     #[test]

@@ -42,6 +42,11 @@ pub struct SessionArgs {
     /// halt (measured: round-trip p99 about 200 µs → about 60 µs, docs/PERFORMANCE.md).
     #[arg(long)]
     pub allow_deep_idle: bool,
+    /// Serve the session live to Foxglove (its WebSocket protocol, Foxglove's own SDK) on
+    /// ADDR while it runs: in Foxglove, open a connection to `ws://ADDR`. The logger process
+    /// serves it, off the real-time path.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    pub live: Option<std::net::SocketAddr>,
 }
 
 /// Scheduling of the real-time pair in realtime mode.
@@ -202,6 +207,10 @@ fn role_args(r: &RoleArgs) -> Vec<String> {
         v.push("--inject".into());
         v.push(f.to_string());
     }
+    if let Some(t) = r.start_time {
+        v.push("--start-time".into());
+        v.push(super::format_start_time(t));
+    }
     v
 }
 
@@ -268,6 +277,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     } else if a.realtime {
         role.mode = Mode::Realtime;
     }
+    // One start for every role (the logger records it).
+    role.start_time = Some(super::logger::start_ns(&role));
     // Validate everything before starting a process.
     let scenario = super::load_scenario(&role)?;
     if role.prefix == "cdpr/default" {
@@ -351,6 +362,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut procs = Vec::new();
     let mut logger_args = args.clone();
     logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
+    if let Some(addr) = a.live {
+        logger_args.extend(["--live".to_string(), addr.to_string()]);
+    }
     let rt = realtime_launch(a.sched, role.mode, role.rate);
     // Held until the session ends (closing the file lifts the request).
     let _idle_latency = (role.mode == Mode::Realtime && !a.allow_deep_idle)

@@ -447,7 +447,7 @@ pub fn number_after(line: &str, key: &str) -> f64 {
 pub struct Msg {
     /// Its topic.
     pub topic: String,
-    /// Log time (s).
+    /// Simulated time (s): log time less the session's start.
     pub t: f64,
     /// Its JSON body.
     pub v: Value,
@@ -479,17 +479,17 @@ impl Log {
     /// Reads `path`.
     pub fn read(path: &Path) -> Log {
         let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mut msgs = Vec::new();
+        let mut raw: Vec<(String, u64, Value)> = Vec::new();
         let mut truncated = None;
         match mcap::MessageStream::new(&bytes) {
             Ok(stream) => {
                 for m in stream {
                     match m {
-                        Ok(m) => msgs.push(Msg {
-                            topic: m.channel.topic.clone(),
-                            t: m.log_time as f64 * 1e-9,
-                            v: serde_json::from_slice(&m.data).expect("a body is not JSON"),
-                        }),
+                        Ok(m) => raw.push((
+                            m.channel.topic.clone(),
+                            m.log_time,
+                            serde_json::from_slice(&m.data).expect("a body is not JSON"),
+                        )),
                         Err(e) => {
                             truncated = Some(e.to_string());
                             break;
@@ -516,6 +516,22 @@ impl Log {
             }
         }
         let closed = matches!(mcap::Summary::read(&bytes), Ok(Some(_)));
+        // Log time = the session's UTC start + simulated time.
+        let start: u64 = meta
+            .get("start_ns")
+            .and_then(|s| s.parse().ok())
+            .expect("no start_ns in the log's metadata");
+        let msgs = raw
+            .into_iter()
+            .map(|(topic, log_time, v)| {
+                assert!(log_time >= start, "{topic}: log time before the start");
+                Msg {
+                    topic,
+                    t: (log_time - start) as f64 * 1e-9,
+                    v,
+                }
+            })
+            .collect();
         Log {
             msgs,
             truncated,

@@ -1,0 +1,80 @@
+//! The live view: the logged channels served over the Foxglove WebSocket protocol while the
+//! session runs, by Foxglove's own SDK (crate `foxglove`), so that Foxglove can connect to a
+//! running session (`ws://ADDR`).
+//!
+//! It runs inside the logger process, off the real-time path: the SDK's server lives on its
+//! own tokio runtime threads, and the logger hands it each record as it writes it to the
+//! MCAP (same channels, schemas and log times; so the live view is as far behind the
+//! session as the logger's ordering window). A message with no client subscribed to its
+//! channel costs nothing beyond the call.
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+
+use anyhow::{Result, anyhow};
+use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
+use serde_json::Value;
+
+/// The WebSocket server and one channel per logged topic.
+pub struct Live {
+    server: Option<foxglove::WebSocketServerHandle>,
+    channels: Vec<Arc<RawChannel>>,
+    /// The address it listens on.
+    pub addr: SocketAddr,
+}
+
+impl Live {
+    /// Starts the server on `addr` with one channel per `(topic, schema name, schema)`.
+    pub fn start(addr: SocketAddr, topics: &[(&str, &str, Value)]) -> Result<Self> {
+        let ctx = Context::new();
+        let mut channels = Vec::new();
+        for (topic, name, schema) in topics {
+            let data = serde_json::to_vec(schema)?;
+            let ch = ChannelBuilder::new(*topic)
+                .context(&ctx)
+                .message_encoding("json")
+                .schema(Schema::new(*name, "jsonschema", data))
+                .build_raw()
+                .map_err(|e| anyhow!("live view: channel {topic}: {e}"))?;
+            channels.push(ch);
+        }
+        let server = WebSocketServer::new()
+            .name(format!("cdpr {}", env!("CARGO_PKG_VERSION")))
+            .bind(addr.ip().to_string(), addr.port())
+            .context(&ctx)
+            .start_blocking()
+            .map_err(|e| anyhow!("live view: cannot serve on {addr}: {e}"))?;
+        let addr = SocketAddr::new(addr.ip(), server.port());
+        Ok(Self {
+            server: Some(server),
+            channels,
+            addr,
+        })
+    }
+
+    /// Sends one record on topic index `topic` with its log time (ns since the epoch).
+    pub fn send(&self, topic: usize, log_time: u64, body: &[u8]) {
+        if let Some(ch) = self.channels.get(topic) {
+            ch.log_with_meta(
+                body,
+                PartialMetadata {
+                    log_time: Some(log_time),
+                },
+            );
+        }
+    }
+
+    /// Clients connected now.
+    pub fn clients(&self) -> usize {
+        self.server.as_ref().map_or(0, |s| s.client_count())
+    }
+}
+
+impl Drop for Live {
+    fn drop(&mut self) {
+        if let Some(s) = self.server.take() {
+            // Closes the clients' connections; their tasks end with the process.
+            s.stop().detach_all();
+        }
+    }
+}
