@@ -11,10 +11,12 @@
 // with increasing timestamps per topic. Exits 0 (printing one JSON line) once every topic
 // has at least `--min` messages; 1 on an error or at the timeout.
 
-import { FoxgloveClient } from "@foxglove/ws-protocol";
+import { createRequire } from "node:module";
 import WebSocket from "ws";
 import Ajv from "ajv";
 import { loadImporter } from "./importer.mjs";
+
+const { FoxgloveClient } = createRequire(import.meta.url)("@foxglove/ws-protocol");
 
 const args = process.argv.slice(2);
 const url = args.find((a) => a.startsWith("ws://"));
@@ -47,7 +49,9 @@ setTimeout(() => {
 }, timeoutS * 1000);
 
 function connect() {
-  const ws = new WebSocket(url, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
+  // The SDK's server speaks the protocol as `foxglove.sdk.v1` (the same messages as
+  // FoxgloveClient's `foxglove.websocket.v1`, with inline schemas); offer both.
+  const ws = new WebSocket(url, ["foxglove.sdk.v1", FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
   const client = new FoxgloveClient({ ws });
   let opened = false;
   client.on("open", () => {

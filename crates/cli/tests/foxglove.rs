@@ -138,7 +138,7 @@ fn bad_log(path: &Path) {
     .unwrap();
     for (i, (c, body)) in [
         (c1, &br#"{"fk_residual":null}"#[..]),
-        (c2, br#"{"deletions":[{}]}"#),
+        (c2, br#"{"deletions":"x"}"#),
     ]
     .into_iter()
     .enumerate()
@@ -167,7 +167,7 @@ fn the_checker_rejects_what_foxglove_rejects() {
         "Foxglove's importer rejects the schema x.Bare",
         "empty chunk",
         "no cdpr.session metadata record",
-        "fk_residual must be number",
+        "deletions must be array",
     ] {
         assert!(all.contains(expected), "no `{expected}` in:\n{all}");
     }
@@ -183,7 +183,7 @@ fn the_live_view_serves_scene_and_status_to_foxglove_during_a_realtime_run() {
         .port();
     let addr = format!("127.0.0.1:{port}");
     let dir = FOXGLOVE.out("live");
-    let mut session = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+    let session = Command::new(env!("CARGO_BIN_EXE_cdpr"))
         .args(["session", "--duration", "10", "--live", &addr])
         .args(["--prefix", &FOXGLOVE.prefix("live")])
         .arg("--out")

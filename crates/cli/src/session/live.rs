@@ -17,6 +17,9 @@ use serde_json::Value;
 
 /// The WebSocket server and one channel per logged topic.
 pub struct Live {
+    /// The SDK's context: it owns the channels' registration with the server (the server
+    /// and the channels hold it weakly), so it lives as long as the view.
+    _ctx: Arc<Context>,
     server: Option<foxglove::WebSocketServerHandle>,
     channels: Vec<Arc<RawChannel>>,
     /// The address it listens on.
@@ -46,6 +49,7 @@ impl Live {
             .map_err(|e| anyhow!("live view: cannot serve on {addr}: {e}"))?;
         let addr = SocketAddr::new(addr.ip(), server.port());
         Ok(Self {
+            _ctx: ctx,
             server: Some(server),
             channels,
             addr,
@@ -62,11 +66,6 @@ impl Live {
                 },
             );
         }
-    }
-
-    /// Clients connected now.
-    pub fn clients(&self) -> usize {
-        self.server.as_ref().map_or(0, |s| s.client_count())
     }
 }
 
