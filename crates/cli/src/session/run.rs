@@ -57,6 +57,11 @@ pub struct SessionArgs {
     /// halt (measured: round-trip p99 about 200 µs → about 60 µs, docs/PERFORMANCE.md).
     #[arg(long)]
     pub allow_deep_idle: bool,
+    /// Serve the session live to Foxglove (its WebSocket protocol, Foxglove's own SDK) on
+    /// ADDR while it runs: in Foxglove, open a connection to `ws://ADDR`. The logger process
+    /// serves it, off the real-time path.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    pub live: Option<std::net::SocketAddr>,
 }
 
 /// Scheduling of the real-time pair in realtime mode.
@@ -251,6 +256,10 @@ fn role_args(r: &RoleArgs) -> Vec<String> {
     if let Some(pid) = r.session_pid {
         v.push("--session-pid".into());
         v.push(pid.to_string());
+    }
+    if let Some(t) = r.start_time {
+        v.push("--start-time".into());
+        v.push(super::format_start_time(t));
     }
     v
 }
@@ -450,6 +459,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     } else if a.realtime {
         role.mode = Mode::Realtime;
     }
+    // One start for every role (the logger records it).
+    role.start_time = Some(super::logger::start_ns(&role));
     // Validate everything before starting a process.
     let scenario = super::load_scenario(&role)?;
     if role.prefix == "cdpr/default" {
@@ -540,6 +551,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut procs = Children::default();
     let mut logger_args = args.clone();
     logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
+    if let Some(addr) = a.live {
+        logger_args.extend(["--live".to_string(), addr.to_string()]);
+    }
     let rt = realtime_launch(a.sched, role.mode, role.rate);
     // Beside a SCHED_FIFO pair the session's own thread, whose heartbeat the children
     // watch, is real-time scheduled too while it supervises: otherwise a busy machine (other
