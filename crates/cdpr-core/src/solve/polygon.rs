@@ -28,11 +28,10 @@
 //!   (`f = f_b + s·f_p + N z`, [`super::solve_scaled_on`]).
 
 // Inlining: on hosted targets the hot path is inlined into `solve` whole
-// (`inline(always)`). Out of line, the Result/Option values passed between its pieces went
+// (`inline(always)`). Out of line, the Result/Option values passed between its pieces go
 // through memory, written as 8-byte halves and read back as 16-byte vectors, which stalls
-// store forwarding: that was a fifth of the 2 × 4 solve's time on x86-64. On the motor board
-// (`target_os = "none"`, in-order, no such stall) the compiler decides, to keep the flash
-// small.
+// store forwarding on x86-64. On the motor board (`target_os = "none"`, in-order, no such
+// stall) the compiler decides, to keep the flash small.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -229,8 +228,8 @@ fn min_sum_dual<T: Real, const N: usize, const M: usize>(
     let term = |r: T, k: usize| if r >= zero { r * lo(k) } else { r * hi(k) };
     // g at the meeting point λ of lines i and j (`p = p_ij`, `q = p_ij²`), with the other
     // two cables k, l and their reduced costs; −∞ for parallel columns (no such point).
-    // Everything the answer needs is kept with g: recomputing it for the winner was slower
-    // (a chain after the comparison), though fewer instructions.
+    // Everything the answer needs is kept with g: recomputing it for the winner is slower
+    // (a dependency chain after the comparison), though fewer instructions.
     let vertex = |i: usize, j: usize, k: usize, l: usize, p: T, q: T| {
         let (ci, cj) = (col(i), col(j));
         let inv = one / p;
@@ -995,7 +994,8 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     fn inside(&self, z: &[T; 2]) -> bool {
         let tol = self.tol;
         let [b0, b1] = &self.kp.basis;
-        // Every cable, without an early exit (`all` was left out of line, and M is small).
+        // Every cable, without an early exit (the compiler leaves `all` out of line, and M is
+        // small).
         let mut ok = true;
         for (((p, _, _), (x, y)), (lo, hi)) in self
             .cables
@@ -1146,9 +1146,8 @@ impl<'a, const M: usize, T: Real> Poly<'a, M, T> {
     /// An optimal vertex has multipliers `μ ≥ 0` with `c + μ_p a_p + μ_q a_q = 0`: those are
     /// tested first (cheap), and only such vertices are tested for being inside. Among them
     /// (several only when c is normal to an edge: a tie) the nearest the origin wins. (The
-    /// clean 2 × 4 case never gets here: [`min_sum_dual`] answers it by LP duality, and a
-    /// scan of the cable pairs by duality here as well no longer fitted the motor board's
-    /// flash for the little it still saved.)
+    /// clean 2 × 4 case never gets here: [`min_sum_dual`] answers it by LP duality; a second
+    /// scan of the cable pairs by duality here would not fit the motor board's flash.)
     #[cfg_attr(not(target_os = "none"), inline(always))]
     fn lowest(&self, c: &[T; 2]) -> Option<[T; 2]> {
         // Relative multiplier tolerance: |c| ≤ √M and the normals have |a| ≤ 1.
