@@ -53,8 +53,8 @@ pub struct SessionArgs {
     /// Let idle CPUs enter their power-saving idle states during a realtime session. By
     /// default the session holds `/dev/cpu_dma_latency` at 0 µs (Linux PM QoS, as
     /// `cyclictest` does) while it runs, where permitted: an idle CPU then polls instead of
-    /// halting, and waking the plant or the controller no longer costs a vCPU's exit from
-    /// halt (measured: round-trip p99 about 200 µs → about 60 µs, docs/PERFORMANCE.md).
+    /// halting, and waking the plant or the controller does not cost a vCPU's exit from
+    /// halt (round-trip figures with and without it: docs/PERFORMANCE.md).
     #[arg(long)]
     pub allow_deep_idle: bool,
 }
@@ -63,7 +63,7 @@ pub struct SessionArgs {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Sched {
     /// SCHED_FIFO, pinned to one CPU (a woken task preempts at once and never waits for
-    /// a cross-CPU wake-up; both measured in docs/PERFORMANCE.md).
+    /// a cross-CPU wake-up; figures in docs/PERFORMANCE.md).
     Fifo,
     /// Ordinary time sharing at nice -10.
     Nice,
