@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The soak run of issue 9 (docs/RELIABILITY.md): a realtime `cdpr session` at 1 kHz for
+# The soak run (docs/RELIABILITY.md, "Soak"): a realtime `cdpr session` at 1 kHz for
 # DURATION seconds (default 600) on the `fault-soak` scenario (the default session's robot
 # and patient, with enough reaches for 10 minutes), the resident memory of all five
 # processes (session, plant, controller, hmi, logger) sampled every second from
