@@ -42,6 +42,50 @@ pub struct Kinematics<const N: usize, const M: usize, T: Real = f64> {
 /// The virtual-work identity links W to the cable lengths: `∂L/∂q = −Wᵀ · E(q)`, where
 /// `E` is [`CableRobot::rate_map`] (identity unless W is expressed in a frame other than
 /// the pose rates).
+///
+/// Every device model implements it; code written against the trait works for all of
+/// them. The static equilibrium at a pose, for Sophia-4:
+///
+/// ```
+/// use cdpr_core::nalgebra::Vector2;
+/// use cdpr_core::planar::{Exit, Sophia4};
+/// use cdpr_core::{CableRobot, ModelError};
+///
+/// /// Cable lengths and the wrench the cables must hold, for any `N`-DOF, `M`-cable device.
+/// fn describe<R: CableRobot<N, M>, const N: usize, const M: usize>(
+///     robot: &R,
+///     q: &cdpr_core::nalgebra::SVector<f64, N>,
+/// ) -> Result<(f64, f64), ModelError> {
+///     let k = robot.kinematics(q)?;
+///     let hold = robot.holding_wrench(q)?;
+///     Ok((k.lengths.sum(), hold.norm()))
+/// }
+///
+/// # fn main() -> Result<(), ModelError> {
+/// let exits = [
+///     Exit::Fixed { x: -0.20, y: -0.30 },
+///     Exit::Fixed { x: 0.20, y: -0.30 },
+///     Exit::Fixed { x: 0.45, y: 0.30 },
+///     Exit::Fixed { x: -0.45, y: 0.30 },
+/// ];
+/// let robot = Sophia4::new(exits, 0.8, 0.0)?; // 0.8 kg on a level table
+/// assert_eq!(<Sophia4 as CableRobot<2, 4>>::CABLES, 4);
+///
+/// let q = Vector2::new(0.0, 0.0);
+/// let k = robot.kinematics(&q)?;
+/// // Each length is the distance from the exit to the handle.
+/// assert!((k.lengths[0] - (0.20f64.powi(2) + 0.30f64.powi(2)).sqrt()).abs() < 1e-12);
+/// // Directions are unit vectors from the handle toward the frame.
+/// assert!(k.directions.iter().all(|u| (u.norm() - 1.0).abs() < 1e-12));
+/// // A level table: gravity has no in-plane component to hold.
+/// let (_, hold) = describe(&robot, &q)?;
+/// assert_eq!(hold, 0.0);
+///
+/// // A pose the model cannot take is an error, not a panic.
+/// assert!(robot.kinematics(&Vector2::new(f64::NAN, 0.0)).is_err());
+/// # Ok(())
+/// # }
+/// ```
 pub trait CableRobot<const N: usize, const M: usize, T: Real = f64> {
     /// Degrees of freedom: the length of the pose vector and the rows of W.
     const DOF: usize = N;

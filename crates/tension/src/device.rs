@@ -624,6 +624,31 @@ pub const MESSAGE_LINE: usize = 160;
 impl Device {
     /// Reads and validates a device file (a regular file of at most
     /// [`TOML_LIMIT`](crate::input::TOML_LIMIT) bytes).
+    ///
+    /// ```
+    /// use tension::device::{Device, DeviceError, Model};
+    ///
+    /// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+    /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../devices/sophia4.toml");
+    /// let device = Device::load(path)?;
+    /// assert_eq!(device.name, "Sophia-4");
+    /// assert!(matches!(device.model, Model::Planar4(_)));
+    /// assert_eq!((device.model.dof(), device.model.cables()), (2, 4));
+    /// assert_eq!((device.tension.f_min, device.tension.f_max), (5.0, 87.0));
+    ///
+    /// // Poses are given in the file's units (here m) and come back in SI.
+    /// let q = device.model.parse_pose("x_m=0.1,y_m=-0.05")?;
+    /// assert_eq!(q, [0.1, -0.05]);
+    /// let k = device.model.kinematics(&q)?;
+    /// assert_eq!(k.lengths.len(), 4);
+    ///
+    /// // A missing file is an error that names the path.
+    /// let err = Device::load("no/such/device.toml").unwrap_err();
+    /// assert!(matches!(err, DeviceError::Read { .. }));
+    /// assert!(err.to_string().contains("no/such/device.toml"));
+    /// # Ok(())
+    /// # }
+    /// ```
     pub fn load(path: impl AsRef<Path>) -> Result<Self, DeviceError> {
         let path = path.as_ref();
         let text =

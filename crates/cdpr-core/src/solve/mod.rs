@@ -595,6 +595,43 @@ pub(crate) fn check_inputs<T: Real, const N: usize, const M: usize>(
 /// Solves the tension problem for the full wrench (`s = 1`), dispatching on the shape at
 /// compile time: m = n + 1 to [`line::solve`], m = n + 2 to [`polygon::solve`], any other
 /// `n < m` to [`general::solve`].
+///
+/// The tensions that hold Sophia-4's handle against a 10 N push along x, each cable
+/// between 5 N and 87 N, with the smallest norm:
+///
+/// ```
+/// use cdpr_core::CableRobot;
+/// use cdpr_core::nalgebra::{Vector2, Vector4};
+/// use cdpr_core::planar::{Exit, Sophia4};
+/// use cdpr_core::solve::{solve, Bounds, Objective, SolveError};
+///
+/// # fn main() -> Result<(), SolveError> {
+/// let exits = [
+///     Exit::Fixed { x: -0.20, y: -0.30 },
+///     Exit::Fixed { x: 0.20, y: -0.30 },
+///     Exit::Fixed { x: 0.45, y: 0.30 },
+///     Exit::Fixed { x: -0.45, y: 0.30 },
+/// ];
+/// let robot = Sophia4::new(exits, 0.8, 0.0)?;
+/// let w = robot.kinematics(&Vector2::new(0.05, 0.0))?.structure;
+/// let wrench = Vector2::new(10.0, 0.0);
+/// let bounds = Bounds::uniform(5.0, 87.0)?;
+///
+/// let answer = solve(&w, &wrench, &bounds, Objective::MinNorm)?;
+/// assert!(answer.residual(&w, &wrench) < 1e-9); // W f = w
+/// assert!(answer.tensions.iter().all(|f| (5.0..=87.0).contains(f)));
+/// assert_eq!(answer.scale, 1.0); // the full wrench, not a scaled one
+///
+/// // Beyond f_max the problem is infeasible, and the error says why.
+/// let too_much = Vector2::new(1e4, 0.0);
+/// assert!(matches!(
+///     solve(&w, &too_much, &bounds, Objective::MinNorm),
+///     Err(SolveError::Infeasible(_))
+/// ));
+/// # let _: Vector4<f64> = answer.tensions;
+/// # Ok(())
+/// # }
+/// ```
 pub fn solve<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
     wrench: &SVector<T, N>,
