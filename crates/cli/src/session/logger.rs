@@ -276,7 +276,7 @@ impl LoggerArgs {
         let s = super::load_scenario(role)?;
         let start_ns = start_ns(role);
         Ok(Self {
-            prefix: role.prefix.clone(),
+            role: role.clone(),
             metadata: session_metadata(role, &s, start_ns)?,
             out,
             idle_timeout,
