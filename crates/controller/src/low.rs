@@ -678,12 +678,10 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         let zero = T::zero();
         if saturation != Saturation::ScaleAssistance {
             let total = base + assist;
-            if let Ok(s) = solve(w, &total, b, obj) {
-                return Ok((s.tensions, T::one()));
-            }
-            // Without the upper bound (the paper's eq 2 without f_max), then either each cable
-            // clamped at f_max (fig. 7), or the whole vector scaled until the most loaded
-            // cable is at f_max (fig. 8), holding f_min.
+            // The paper's distribution: without the upper bound (eq 2 without f_max), then
+            // either each cable clamped at f_max (fig. 7), or the whole vector scaled until the
+            // most loaded cable is at f_max (fig. 8), holding f_min. Where no cable exceeds
+            // f_max this is the bounded optimum; beyond, it is not redistributed.
             let open = Bounds {
                 min: b.min,
                 max: SVector::repeat(T::INFINITY),

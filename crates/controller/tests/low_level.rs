@@ -288,6 +288,7 @@ fn encoder_jump_stale_encoders_and_nan_commands_fault() {
     // period, and the fault latches at exactly `stale_encoder_periods` of them, not before.
     let periods = rig.low.config().stale_encoder_periods;
     assert!(periods > 1, "the check needs periods before the fault");
+    let mut last = None;
     for k in 1..=periods {
         let mut i = input;
         i.command.seq += k;
@@ -298,14 +299,28 @@ fn encoder_jump_stale_encoders_and_nan_commands_fault() {
                 (State::Running, None),
                 "{k} stale period(s) of {periods}"
             );
+            last = Some(out.tensions);
         } else {
             assert_eq!(
                 (out.state, out.fault),
                 (State::Fault, Some(Fault::StaleEncoders)),
                 "after {periods} stale periods"
             );
-            assert_eq!(out.tensions, rig.low.config().bounds.min);
             assert!(out.transition.is_some());
+            // Sensing has failed: the stop starts from the last valid tensions and ramps
+            // (no step to f_min), within the bounds.
+            let cfg = rig.low.config();
+            assert_eq!(out.hold, Hold::Open);
+            let (lo, hi) = (cfg.bounds.min, cfg.bounds.max);
+            let ramp = (hi - lo).max() * cfg.dt / cfg.stop.ramp_time;
+            let step = (out.tensions - last.unwrap()).amax();
+            assert!(
+                step <= ramp + 1e-9,
+                "a step of {step} N (ramp {ramp} N/period)"
+            );
+            for ((t, l), h) in out.tensions.iter().zip(lo.iter()).zip(hi.iter()) {
+                assert!(*t >= *l && *t <= *h, "{t} outside [{l}, {h}]");
+            }
         }
     }
 }
@@ -652,4 +667,93 @@ fn shoulder_forward_kinematics_converges() {
         "pose error {}",
         (out.pose - goal).norm()
     );
+}
+
+/// Between the first cable of the unbounded distribution at f_max and the end of the bounded
+/// distribution's feasibility, the paper's options scale (or clamp) the unbounded solution and
+/// the default redistributes: the band where the two methods differ.
+#[test]
+fn the_papers_scaling_starts_at_the_first_saturated_cable() {
+    use cdpr_core::solve::solve;
+    let open = Bounds {
+        min: SVector::repeat(5.0),
+        max: SVector::repeat(f64::INFINITY),
+    };
+    let bounded = Bounds::uniform(5.0, 87.0).unwrap();
+    // A pose and the smallest load along a direction whose unbounded solution is 5 % past
+    // f_max while a bounded distribution still exists (a pull toward one frame corner).
+    let (q, want) = [
+        (0.1, 0.1),
+        (-0.1, 0.1),
+        (0.15, 0.0),
+        (0.0, 0.1),
+        (0.1, -0.1),
+    ]
+    .into_iter()
+    .flat_map(|(x, y)| (0..16).map(move |a| (Vector2::new(x, y), a)))
+    .find_map(|(q, a)| {
+        let w = sophia4().kinematics(&q).unwrap().structure;
+        let angle = (a as f64 * 22.5).to_radians();
+        let d = Vector2::new(angle.cos(), angle.sin());
+        (1..1000)
+            .map(|k| d * k as f64)
+            .find(|f| {
+                let o = solve(&w, f, &open, Objective::MinNorm).unwrap().tensions;
+                o.max() > 1.05 * 87.0 && solve(&w, f, &bounded, Objective::MinNorm).is_ok()
+            })
+            .map(|f| (q, f))
+    })
+    .expect("a load in the band");
+    for sat in [
+        Saturation::ScaleAssistance,
+        Saturation::ScaleAll,
+        Saturation::Clamp,
+    ] {
+        let robot = sophia4();
+        let mut cfg = config();
+        cfg.saturation = sat;
+        let mut rig = Rig {
+            robot,
+            low: LowLevel::new(robot, cfg),
+            enc_seq: 0,
+            cmd_seq: 0,
+            at: Vector2::zeros(),
+        };
+        rig.step(
+            Vector2::zeros(),
+            Vector2::zeros(),
+            Request::Arm,
+            false,
+            true,
+        );
+        rig.walk_to(q);
+        let out = rig.step(q, want, Request::None, false, true);
+        assert_eq!(out.state, State::Running, "{sat:?}: {:?}", out.fault);
+        // The distribution at the low level's own estimate of the pose.
+        let w = robot.kinematics(&out.pose).unwrap().structure;
+        let f = solve(&w, &out.requested, &open, Objective::MinNorm)
+            .unwrap()
+            .tensions;
+        let b = solve(&w, &out.requested, &bounded, Objective::MinNorm)
+            .unwrap()
+            .tensions;
+        let close = |a: &SVector<f64, 4>, e: &SVector<f64, 4>| (a - e).amax() < 1e-6;
+        match sat {
+            Saturation::ScaleAssistance => {
+                assert_eq!(out.scale, 1.0, "the default exerts the whole request");
+                assert!(close(&out.tensions, &b), "{} vs {b}", out.tensions);
+            }
+            Saturation::ScaleAll => {
+                let s = 87.0 / f.max();
+                assert!((out.scale - s).abs() < 1e-9, "scale {} vs {s}", out.scale);
+                let e = f.map(|t| (t * s).max(5.0));
+                assert!(close(&out.tensions, &e), "{} vs {e}", out.tensions);
+            }
+            Saturation::Clamp => {
+                assert_eq!(out.scale, 1.0);
+                let e = f.map(|t| t.min(87.0));
+                assert!(close(&out.tensions, &e), "{} vs {e}", out.tensions);
+            }
+        }
+    }
 }
