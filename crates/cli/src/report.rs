@@ -449,6 +449,19 @@ fn f64s(v: &Value) -> Vec<f64> {
         .unwrap_or_default()
 }
 
+/// The tracking error between a pose and the desired one: on the shoulder the geodesic angle
+/// between the two arm rotations (its (α, β, γ) coordinates are polar-like: β is undefined at
+/// α = 0, where coordinate differences mean nothing), elsewhere the Euclidean distance.
+fn tracking_error(family: Option<&str>, pose: &[f64], desired: &[f64]) -> f64 {
+    match (family, pose, desired) {
+        (Some("shao"), &[a0, a1, a2], &[b0, b1, b2]) => cdpr_core::shao::geodesic_angle(
+            &nalgebra::Vector3::new(a0, a1, a2),
+            &nalgebra::Vector3::new(b0, b1, b2),
+        ),
+        _ => distance(pose, desired),
+    }
+}
+
 fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -542,7 +555,7 @@ pub fn analyze(path: &Path) -> Result<Report> {
                 let desired = f64s(&v["desired"]);
                 let tension = f64s(&v["tension"]);
                 if state == "running" && !desired.is_empty() {
-                    let e = distance(&pose, &desired);
+                    let e = tracking_error(info.family.as_deref(), &pose, &desired);
                     if e.is_finite() {
                         track_sq += e * e;
                         track_max = track_max.max(e);
