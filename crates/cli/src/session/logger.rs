@@ -118,6 +118,12 @@ impl McapLog {
                 metadata,
             })
             .map_err(|e| anyhow::Error::new(e).context("mcap metadata"))?;
+        // Header and metadata to the file now, so that a file that cannot be written fails
+        // here; no chunk is open yet, so this writes none (a flush after the schemas would
+        // close a chunk without messages).
+        writer
+            .flush()
+            .map_err(|e| anyhow::Error::new(e).context("mcap flush"))?;
         let schemas = embedded_schemas();
         let mut channels = Vec::new();
         for ((name, schema), topic) in schemas.iter().zip(LOG_TOPICS) {
@@ -168,14 +174,6 @@ impl McapLog {
                 metadata: map,
             })
             .map_err(|e| anyhow::Error::new(e).context("mcap metadata"))
-    }
-
-    /// Ends the current chunk and writes everything to the file (so that it reads up to
-    /// here whatever happens next).
-    pub fn flush(&mut self) -> Result<()> {
-        self.writer
-            .flush()
-            .map_err(|e| anyhow::Error::new(e).context("mcap flush"))
     }
 
     /// Writes the summary and closes the file.
@@ -291,7 +289,6 @@ impl LoggerArgs {
 pub fn run(args: &LoggerArgs) -> Result<()> {
     // The file first: a logger that cannot write it never subscribes.
     let mut log = McapLog::create(&args.out, args.start_ns, args.metadata.clone())
-        .and_then(|mut log| log.flush().map(|()| log))
         .map_err(|e| write_failed(e, &args.out, 0, 0))?;
     let bus = Bus::new(&args.role.prefix, "logger")?;
     // The progress publisher first, with a first (empty) report in its history: the session
