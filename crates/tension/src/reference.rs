@@ -376,14 +376,15 @@ impl ReferenceSolver {
             }
         }
         let scaled = self.problem == Problem::MaxScale;
-        // MaxScale is solved for σ = s·c, c = ‖w‖∞ (N or N·m): the s column is −w/c and
-        // σ ≤ min(c, 2·(reach + ‖base‖∞)), reach = Σ_j ‖W_j‖∞·max(|f_min,j|, |f_max,j|) ≥
-        // ‖W f‖∞, since σ = ‖W f − base‖∞ at most. So
-        // every entry is of the device's size whatever the wrench's. Unscaled, a 1e9 N
-        // wrench made the column 1e9 times the rest, and Clarabel's relative tolerances
-        // accepted s = 2.9e-9 (gap 2.6e-11 < 1e-10) where the optimum is 9.67e-8.
-        let c = wrench.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
-        let c = if c > 0.0 { c } else { 1.0 };
+        // MaxScale is solved for σ = s·c, c = max(‖w‖∞, 1) (N or N·m): the s column is −w/c
+        // and σ ≤ min(c, 2·(reach + ‖base‖∞)·c/‖w‖∞), reach = Σ_j ‖W_j‖∞·max(|f_min,j|,
+        // |f_max,j|) ≥ ‖W f‖∞, since s·‖w‖∞ = ‖W f − base‖∞ at most. So every entry is of
+        // the device's size whatever the wrench's. Unscaled, a 1e9 N wrench made the column
+        // 1e9 times the rest, and Clarabel's relative tolerances accepted s = 2.9e-9 (gap
+        // 2.6e-11 < 1e-10) where the optimum is 9.67e-8; with c = ‖w‖∞ alone, a 1e-7 N·m
+        // wrench shrank σ to Clarabel's absolute tolerance (s = 0.99997 where it is 1).
+        let size = wrench.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+        let c = size.max(1.0);
         if scaled {
             let start = m * stride;
             for (v, wi) in self.a_nz.iter_mut().skip(start).take(n).zip(wrench) {
@@ -401,7 +402,13 @@ impl ReferenceSolver {
             };
             let base_size = base.map_or(0.0, |b| b.iter().fold(0.0_f64, |a, x| a.max(x.abs())));
             if let Some(v) = self.b.last_mut() {
-                *v = c.min(2.0 * (reach + base_size));
+                // σ = s·c with s·‖w‖∞ ≤ reach + ‖base‖∞.
+                let bound = if size > 0.0 {
+                    2.0 * (reach + base_size) * (c / size)
+                } else {
+                    c
+                };
+                *v = c.min(bound);
             }
         }
         // b: [w (or the base, 0 without one, when scaled); −f_min; f_max; 0; 1].
