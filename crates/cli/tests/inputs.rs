@@ -65,6 +65,43 @@ fn wait_limited(mut child: Child, limit: Duration) -> (Option<ExitStatus>, Strin
     (status, out, err)
 }
 
+type Shared = std::sync::Arc<std::sync::Mutex<String>>;
+
+/// A pipe's text as it arrives, read on a thread of its own.
+fn collect(mut r: impl Read + Send + 'static) -> Shared {
+    let buf = Shared::default();
+    let b = std::sync::Arc::clone(&buf);
+    std::thread::spawn(move || {
+        let mut chunk = [0u8; 4096];
+        while let Ok(n) = r.read(&mut chunk) {
+            if n == 0 {
+                break;
+            }
+            b.lock()
+                .unwrap()
+                .push_str(&String::from_utf8_lossy(&chunk[..n]));
+        }
+    });
+    buf
+}
+
+fn text_of(s: &Shared) -> String {
+    s.lock().unwrap().clone()
+}
+
+/// Waits until `needle` has arrived in `s`; fails after `limit`.
+fn wait_text(s: &Shared, needle: &str, limit: Duration) {
+    let t = Instant::now();
+    while !text_of(s).contains(needle) {
+        assert!(
+            t.elapsed() < limit,
+            "no {needle:?} in {limit:?}: {}",
+            text_of(s)
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// Runs `cdpr args` for at most `secs` s under a 4 GiB address-space limit (so a build
 /// that reads `/dev/zero` fails instead of taking the machine's memory).
 fn run(args: &[&str], secs: u64) -> (Option<ExitStatus>, String, String) {
@@ -739,18 +776,34 @@ fn ctrl_c_on_a_large_atlas_still_writes_valid_outputs() {
         out.to_str().unwrap(),
     ]);
     c.stdout(Stdio::piped()).stderr(Stdio::piped());
-    let child = c.spawn().unwrap();
-    // Ctrl-C, and again while the outputs are being written (they take seconds here).
-    for wait in [3000, 1500] {
-        std::thread::sleep(Duration::from_millis(wait));
+    let mut child = c.spawn().unwrap();
+    let (out_text, err_text) = (
+        collect(child.stdout.take().unwrap()),
+        collect(child.stderr.take().unwrap()),
+    );
+    let ctrl_c = |child: &Child| {
         let k = Command::new("kill")
             .args(["-INT", &child.id().to_string()])
             .status()
             .unwrap();
         assert!(k.success());
-    }
-    let (status, o, e) = wait_limited(child, Duration::from_secs(120));
+    };
+    // Ctrl-C while the cells are being evaluated (the atlas takes minutes; its handler is
+    // installed before the first cell), then again once the outputs are being written: the
+    // stdout line that counts the finished cells comes after that phase has begun, and the
+    // outputs take seconds to write.
+    std::thread::sleep(Duration::from_millis(3000));
+    ctrl_c(&child);
+    wait_text(&err_text, "cancelling:", Duration::from_secs(60));
+    wait_text(
+        &out_text,
+        "cancelled: the finished cells are kept",
+        Duration::from_secs(120),
+    );
+    ctrl_c(&child);
+    let (status, _, _) = wait_limited(child, Duration::from_secs(120));
     let status = status.expect("the cancelled atlas did not finish writing in 120 s");
+    let (o, e) = (text_of(&out_text), text_of(&err_text));
     assert!(status.success(), "{o}{e}");
     assert!(o.contains("cancelled: the finished cells are kept"), "{o}");
     assert!(
