@@ -381,9 +381,10 @@ impl Nums {
         }
     }
 
-    /// The first `n` numbers of `v`.
+    /// The first `n` numbers of `v` (all of them if `n` is larger: `n` comes from the
+    /// message and is not trusted).
     fn a(&mut self, name: &str, v: &[f64], n: u32) -> Value {
-        let mut out = Vec::with_capacity(n as usize);
+        let mut out = Vec::with_capacity(v.len().min(n as usize));
         for (i, &x) in v.iter().take(n as usize).enumerate() {
             if x.is_finite() {
                 out.push(json!(x));
@@ -610,6 +611,25 @@ mod tests {
         assert!(command(0.15).validate(4, None, 0.3).is_ok());
         assert!(command(0.31).validate(4, None, 0.3).is_err());
         assert!(command(f64::NAN).validate(4, None, 0.3).is_err());
+    }
+
+    /// Regression (fuzz finding 13): the count of a received message sized the logged
+    /// list's allocation (136 GB for a sensor frame claiming 2^32 − 1 cables).
+    #[test]
+    fn a_message_claiming_too_many_cables_logs_what_it_holds() {
+        let m = SensorMsg {
+            seq: 1,
+            t_ns: 0,
+            sent_ns: 0,
+            cables: u32::MAX,
+            encoder_counts: [7; MAX_CABLES],
+            tension: [2.0; MAX_CABLES],
+            tension_valid: true,
+            slider_counts: 0,
+        };
+        let v = m.json();
+        assert_eq!(v["tension"], json!([2.0_f64; MAX_CABLES].to_vec()));
+        assert_eq!(v["encoder_counts"], json!([7_i64; MAX_CABLES].to_vec()));
     }
 
     #[test]
