@@ -8,8 +8,10 @@
 // It retries the connection until the server is up; subscribes to the topics; checks that
 // each advertised channel's jsonschema is accepted by Foxglove's importer (importer.mjs),
 // and that every message received deserialises and validates (ajv) against that schema
-// with increasing timestamps per topic. Exits 0 (printing one JSON line) once every topic
-// has at least `--min` messages; 1 on an error or at the timeout.
+// with increasing timestamps per topic. Exits 0 (printing one JSON line: the counts, and the
+// rate of each topic in messages per second of log time) once every topic has at least
+// `--min` messages; 1 on an error or at the timeout. On SIGTERM it prints the same line and
+// exits 0 unless something was wrong.
 
 import { createRequire } from "node:module";
 import WebSocket from "ws";
@@ -39,14 +41,27 @@ const subs = new Map(); // subscription id -> { topic, parsed, validate, last }
 const errors = [];
 let connects = 0;
 
+// Per topic: the first and last log time received (ns), for the rate served.
+const times = {};
 function finish(ok) {
-  console.log(JSON.stringify({ url, ok, counts, connects, errors: errors.slice(0, 20) }));
+  // Messages per second of log time, per topic (null with fewer than two).
+  const rates = Object.fromEntries(
+    topics.map((t) => {
+      const x = times[t];
+      const span = x ? Number(x.last - x.first) / 1e9 : 0;
+      return [t, counts[t] > 1 && span > 0 ? (counts[t] - 1) / span : null];
+    }),
+  );
+  console.log(JSON.stringify({ url, ok, counts, rates, connects, errors: errors.slice(0, 20) }));
   process.exit(ok ? 0 : 1);
 }
 setTimeout(() => {
   errors.push(`timeout after ${timeoutS} s`);
   finish(false);
 }, timeoutS * 1000);
+// Stopped from outside (a measurement that keeps the client for a whole run): report what
+// arrived; ok if nothing was wrong.
+process.on("SIGTERM", () => finish(errors.length === 0));
 
 function connect() {
   // The SDK's server speaks the protocol as `foxglove.sdk.v1` (the same messages as
@@ -102,6 +117,8 @@ function connect() {
       finish(false);
     }
     s.last = timestamp;
+    times[s.topic] ??= { first: timestamp, last: timestamp };
+    times[s.topic].last = timestamp;
     counts[s.topic] += 1;
     if (topics.every((t) => counts[t] >= min)) {
       client.close();

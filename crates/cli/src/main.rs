@@ -225,6 +225,14 @@ struct LoggerArgs {
     /// Serve the live view (Foxglove WebSocket protocol) on this address.
     #[arg(long)]
     live: Option<std::net::SocketAddr>,
+    /// The live view's rate per topic (Hz), up to 100000.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value_t = session::LIVE_RATE_HZ,
+        value_parser = session::parse_live_rate
+    )]
+    live_rate: f64,
 }
 
 #[derive(Args, Debug)]
@@ -260,8 +268,14 @@ fn main() -> ExitCode {
         Command::Controller(a) => session::ctl::run(&a),
         Command::Hmi(a) => session::hmi::run(&a),
         Command::Logger(a) => session::supervise::adopt(&a.role).and_then(|()| {
-            session::logger::LoggerArgs::new(&a.role, a.out.clone(), a.idle_timeout, a.live)
-                .and_then(|l| session::logger::run(&l))
+            session::logger::LoggerArgs::new(
+                &a.role,
+                a.out.clone(),
+                a.idle_timeout,
+                a.live,
+                a.live_rate,
+            )
+            .and_then(|l| session::logger::run(&l))
         }),
         Command::Workspace(a) => design::workspace(&a),
         Command::Index(c) => design::index(&c),

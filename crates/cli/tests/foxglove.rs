@@ -219,6 +219,13 @@ fn the_live_view_serves_scene_and_status_to_foxglove_during_a_realtime_run() {
     for topic in ["/scene", "/controller/status"] {
         assert!(r["counts"][topic].as_u64().unwrap() >= 100, "{r}");
     }
+    // The 1 kHz status is served at the view's default 100 Hz of log time: every tenth
+    // message, none in between (the log keeps all of them).
+    let rate = r["rates"]["/controller/status"].as_f64().unwrap();
+    assert!(
+        (rate - 100.0).abs() < 1.0,
+        "status served at {rate} Hz: {r}"
+    );
     assert!(client.status.success(), "{}", text(&client));
     assert!(out.status.success(), "{}", text(&out));
     assert!(

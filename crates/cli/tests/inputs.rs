@@ -545,6 +545,20 @@ fn non_finite_or_absurd_timeouts_are_refused_before_any_process_starts() {
             &["--duration", "out of range"],
         );
     }
+    for v in ["nan", "inf", "1e30", "-1", "0"] {
+        for cmd in ["session", "logger"] {
+            fails_with(
+                &[cmd, "--live-rate", v],
+                2,
+                &["--live-rate", "out of range", "(0, 100000] Hz"],
+            );
+        }
+    }
+    fails_with(
+        &["session", "--live-rate", "fast"],
+        2,
+        &["--live-rate", "not a number"],
+    );
 }
 
 #[test]

@@ -5,9 +5,13 @@
 //! It runs inside the logger process, off the real-time path: the SDK's server lives on its
 //! own tokio runtime threads, and the logger hands it each record as it writes it to the
 //! MCAP (same channels, schemas and log times; so the live view is as far behind the
-//! session as the logger's ordering window). A message with no client subscribed to its
-//! channel costs nothing beyond the call.
+//! session as the logger's ordering window). Each topic is served at most at the view's rate
+//! (`--live-rate`, 100 Hz by default: the 1 kHz topics are thinned to every tenth message,
+//! which is what a plot or a 3-D panel can show), so that a connected client costs the
+//! real-time pair as little as it can; the MCAP keeps every message. A message with no
+//! client subscribed to its channel costs nothing beyond the call.
 
+use std::cell::Cell;
 use std::net::SocketAddr;
 use std::sync::Arc;
 
@@ -22,13 +26,18 @@ pub struct Live {
     _ctx: Arc<Context>,
     server: Option<foxglove::WebSocketServerHandle>,
     channels: Vec<Arc<RawChannel>>,
+    /// Shortest log-time step between two messages served on one topic (ns).
+    min_step_ns: u64,
+    /// The log time of the last message served, per topic.
+    last: Vec<Cell<Option<u64>>>,
     /// The address it listens on.
     pub addr: SocketAddr,
 }
 
 impl Live {
-    /// Starts the server on `addr` with one channel per `(topic, schema name, schema)`.
-    pub fn start(addr: SocketAddr, topics: &[(&str, &str, Value)]) -> Result<Self> {
+    /// Starts the server on `addr` with one channel per `(topic, schema name, schema)`,
+    /// serving each topic at most `rate_hz` messages per second of log time.
+    pub fn start(addr: SocketAddr, topics: &[(&str, &str, Value)], rate_hz: f64) -> Result<Self> {
         let ctx = Context::new();
         let mut channels = Vec::new();
         for (topic, name, schema) in topics {
@@ -48,24 +57,38 @@ impl Live {
             .start_blocking()
             .map_err(|e| anyhow!("live view: cannot serve on {addr}: {e}"))?;
         let addr = SocketAddr::new(addr.ip(), server.port());
+        // 1 µs short of the period, so that messages exactly a period apart are all served
+        // (a 1 kHz topic at 100 Hz: every tenth message).
+        let min_step_ns = ((1e9 / rate_hz).round() as u64).saturating_sub(1_000);
         Ok(Self {
             _ctx: ctx,
             server: Some(server),
+            last: channels.iter().map(|_| Cell::new(None)).collect(),
             channels,
+            min_step_ns,
             addr,
         })
     }
 
-    /// Sends one record on topic index `topic` with its log time (ns since the epoch).
+    /// Sends one record on topic index `topic` with its log time (ns since the epoch), unless
+    /// one was served on that topic less than the view's period ago.
     pub fn send(&self, topic: usize, log_time: u64, body: &[u8]) {
-        if let Some(ch) = self.channels.get(topic) {
-            ch.log_with_meta(
-                body,
-                PartialMetadata {
-                    log_time: Some(log_time),
-                },
-            );
+        let (Some(ch), Some(last)) = (self.channels.get(topic), self.last.get(topic)) else {
+            return;
+        };
+        if last
+            .get()
+            .is_some_and(|l| log_time < l.saturating_add(self.min_step_ns))
+        {
+            return;
         }
+        last.set(Some(log_time));
+        ch.log_with_meta(
+            body,
+            PartialMetadata {
+                log_time: Some(log_time),
+            },
+        );
     }
 }
 

@@ -261,6 +261,8 @@ pub struct LoggerArgs {
     pub device: tension::device::Device,
     /// Serve the live view (Foxglove WebSocket) on this address.
     pub live: Option<std::net::SocketAddr>,
+    /// The live view's rate per topic (Hz).
+    pub live_rate: f64,
 }
 
 impl LoggerArgs {
@@ -270,6 +272,7 @@ impl LoggerArgs {
         out: PathBuf,
         idle_timeout: f64,
         live: Option<std::net::SocketAddr>,
+        live_rate: f64,
     ) -> Result<Self> {
         let s = super::load_scenario(role)?;
         let start_ns = start_ns(role);
@@ -281,6 +284,7 @@ impl LoggerArgs {
             start_ns,
             device: s.device,
             live,
+            live_rate,
         })
     }
 }
@@ -332,11 +336,11 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
                 .map(|(topic, (name, schema))| (*topic, name, schema))
                 .collect();
             // Without its live view the session still logs: say so and go on.
-            match super::live::Live::start(addr, &topics) {
+            match super::live::Live::start(addr, &topics, args.live_rate) {
                 Ok(l) => {
                     eprintln!(
-                        "logger: live view on ws://{} (in Foxglove: Open connection, Foxglove WebSocket)",
-                        l.addr
+                        "logger: live view on ws://{} at up to {} messages/s per topic (in Foxglove: Open connection, Foxglove WebSocket)",
+                        l.addr, args.live_rate
                     );
                     Some(l)
                 }

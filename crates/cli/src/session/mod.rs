@@ -293,6 +293,28 @@ pub fn parse_seconds(flag: &str, s: &str, max: f64) -> Result<f64, String> {
     }
 }
 
+/// `--live-rate`: (0, 100000] Hz.
+pub fn parse_live_rate(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| {
+        format!(
+            "--live-rate `{}` is not a number of messages per second",
+            tension::input::excerpt(s, 40)
+        )
+    })?;
+    if v.is_finite() && v > 0.0 && v <= 100_000.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "--live-rate {} Hz is out of range; allowed: (0, 100000] Hz",
+            Num(v)
+        ))
+    }
+}
+
+/// The live view's default rate per topic (Hz): smooth plots in Foxglove at a tenth of the
+/// 1 kHz topics' messages.
+pub const LIVE_RATE_HZ: f64 = 100.0;
+
 /// `--duration`: (0, 86400] s.
 pub fn parse_duration(s: &str) -> Result<f64, String> {
     parse_seconds("--duration", s, 86_400.0)

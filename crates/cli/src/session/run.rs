@@ -62,6 +62,18 @@ pub struct SessionArgs {
     /// serves it, off the real-time path.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
     pub live: Option<std::net::SocketAddr>,
+    /// The live view's rate per topic (messages per second of simulated time, up to
+    /// 100000): the 1 kHz topics are thinned to it for the live view (a plot shows no more),
+    /// so that a connected client costs the real-time loop as little as it can. The log
+    /// keeps every message.
+    #[arg(
+        long,
+        value_name = "HZ",
+        allow_hyphen_values = true,
+        default_value_t = super::LIVE_RATE_HZ,
+        value_parser = super::parse_live_rate
+    )]
+    pub live_rate: f64,
 }
 
 /// Scheduling of the real-time pair in realtime mode.
@@ -552,7 +564,12 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let mut logger_args = args.clone();
     logger_args.extend(["--out".to_string(), mcap.display().to_string()]);
     if let Some(addr) = a.live {
-        logger_args.extend(["--live".to_string(), addr.to_string()]);
+        logger_args.extend([
+            "--live".to_string(),
+            addr.to_string(),
+            "--live-rate".to_string(),
+            a.live_rate.to_string(),
+        ]);
     }
     let rt = realtime_launch(a.sched, role.mode, role.rate);
     // Beside a SCHED_FIFO pair the session's own thread, whose heartbeat the children
