@@ -22,6 +22,45 @@ use super::outdir::OutDir;
 use super::supervise::{self, HEARTBEAT_PERIOD, signal_name};
 use super::{Mode, RoleArgs};
 
+/// The session's named timeouts (wall time); the children's heartbeat timeout is
+/// [`supervise::heartbeat_timeout`].
+mod timeout {
+    use std::time::Duration;
+
+    /// After SIGTERM at an aborted start-up, how long the children have to exit before
+    /// they are killed.
+    pub const TERM_GRACE: Duration = Duration::from_secs(2);
+    /// How long the logger, the controller and the HMI have to subscribe.
+    pub const SUBSCRIBE: Duration = Duration::from_secs(30);
+    /// After a process ends unexpectedly, how long the others have to reach and log their
+    /// safe state (the plant needs 50 ms of silence; a second covers a loaded machine,
+    /// where 500 ms once ended a session before its log showed it).
+    pub const SAFE_STATE_LOGGED: Duration = Duration::from_secs(1);
+    /// A gap between two truth messages that is reported (realtime): the plant's own
+    /// safe-state timeout.
+    pub const TRUTH_GAP: Duration = Duration::from_millis(50);
+    /// A controller still silent this long after the plant noticed is hung (or dead).
+    pub const CONTROLLER_HUNG: Duration = Duration::from_secs(1);
+    /// After a latched fault, how long the safe state is logged before the session stops.
+    pub const FAULT_LOGGED: Duration = Duration::from_millis(500);
+    /// An HMI silent this long (realtime) while the controller's status flows is hung.
+    pub const HMI_HUNG: Duration = Duration::from_millis(500);
+    /// A status younger than this still flows.
+    pub const STATUS_FLOWING: Duration = Duration::from_millis(100);
+    /// A plant without a truth message this long (realtime) is hung.
+    pub const PLANT_HUNG: Duration = Duration::from_secs(1);
+    /// After a lost controller, how long the safe state is logged before the session stops.
+    pub const HUNG_LOGGED: Duration = Duration::from_millis(100);
+    /// After the HMI ended, how long the others have to stop on their own.
+    pub const HMI_ENDED: Duration = Duration::from_secs(5);
+    /// When the stop is sent a second time (for a process that missed the first), and the
+    /// end of that window.
+    pub const STOP_AGAIN: Duration = Duration::from_secs(1);
+    pub const STOP_AGAIN_UNTIL: Duration = Duration::from_millis(1100);
+    /// After the stop, how long a process may take to end before it is killed.
+    pub const STOP_KILL: Duration = Duration::from_secs(15);
+}
+
 /// Options of `cdpr session`.
 #[derive(Args, Debug, Clone)]
 pub struct SessionArgs {
@@ -335,7 +374,7 @@ impl Drop for Children {
             }
         }
         let since = Instant::now();
-        while !running.is_empty() && since.elapsed() < Duration::from_secs(2) {
+        while !running.is_empty() && since.elapsed() < timeout::TERM_GRACE {
             running.retain_mut(|p| p.child.try_wait().ok().flatten().is_none());
             std::thread::sleep(Duration::from_millis(2));
         }
@@ -605,8 +644,11 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             }
             .into());
         }
-        if ready.elapsed() > Duration::from_secs(30) {
-            bail!("the logger, controller and HMI did not subscribe within 30 s");
+        if ready.elapsed() > timeout::SUBSCRIBE {
+            bail!(
+                "the logger, controller and HMI did not subscribe within {} s",
+                timeout::SUBSCRIBE.as_secs()
+            );
         }
         for p in procs.iter_mut() {
             if let Some(st) = p.child.try_wait()? {
@@ -695,11 +737,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                     failures.push(msg);
                     // Nobody waits for the logger: without it control goes on to the end.
                     if stopping.is_none() && p.name != "logger" {
-                        // Give the others a moment to reach and log their safe state (the
-                        // plant needs 50 ms of silence; a second covers a loaded machine,
-                        // where 500 ms once ended a session before its log showed it),
-                        // with the heartbeat going on.
-                        stop_at.get_or_insert(Instant::now() + Duration::from_secs(1));
+                        // Give the others a moment to reach and log their safe state, with
+                        // the heartbeat going on.
+                        stop_at.get_or_insert(Instant::now() + timeout::SAFE_STATE_LOGGED);
                     }
                 } else if p.name == "plant" && stopping.is_none() {
                     // The last step is done: let the logger close the file.
@@ -725,7 +765,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             (&last_truth, fresh_truth.first(), role.mode)
         {
             let gap = at.elapsed();
-            if gap > Duration::from_millis(50) && stopping.is_none() {
+            if gap > timeout::TRUTH_GAP && stopping.is_none() {
                 let msg = format!(
                     "the plant stalled: no truth for {:.0} ms between t = {:.3} s and t = {:.3} s simulated",
                     gap.as_secs_f64() * 1e3,
@@ -741,7 +781,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             // still silent a second later is hung (or dead) and ends the session.
             if t.controller_lost && stopping.is_none() {
                 let since = *lost_since.get_or_insert((Instant::now(), t.t_ns));
-                if !controller_lost_reported && since.0.elapsed() > Duration::from_secs(1) {
+                if !controller_lost_reported && since.0.elapsed() > timeout::CONTROLLER_HUNG {
                     controller_lost_reported = true;
                     let msg = format!(
                         "the controller stopped answering (killed or hung): the plant holds its safe state since t = {:.3} s simulated, {:.3} s after the start",
@@ -814,7 +854,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         // After a latched fault, log the safe state for half a second, then stop.
         if let Some(f) = fault_at
             && stopping.is_none()
-            && f.elapsed() > Duration::from_millis(500)
+            && f.elapsed() > timeout::FAULT_LOGGED
         {
             control.stop()?;
             stopping = Some(Instant::now());
@@ -824,8 +864,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         if let (Some(at), Mode::Realtime) = (last_target, role.mode)
             && stopping.is_none()
             && !hmi_done
-            && at.elapsed() > Duration::from_millis(500)
-            && last_status.is_some_and(|s| s.elapsed() < Duration::from_millis(100))
+            && at.elapsed() > timeout::HMI_HUNG
+            && last_status.is_some_and(|s| s.elapsed() < timeout::STATUS_FLOWING)
             && procs.iter().any(|p| p.name == "hmi" && p.status.is_none())
         {
             // (The HMI answers the controller's status: it is hung only if that still flows.)
@@ -840,7 +880,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         if let (Some((at, t)), Mode::Realtime) = (&last_truth, role.mode)
             && stopping.is_none()
             && hmi_end.is_none()
-            && at.elapsed() > Duration::from_secs(1)
+            && at.elapsed() > timeout::PLANT_HUNG
             && procs
                 .iter()
                 .any(|p| p.name == "plant" && p.status.is_none())
@@ -866,7 +906,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         // After a lost controller, let the safe state be logged for a moment, then stop.
         if let Some(h) = hung_since
             && stopping.is_none()
-            && h.elapsed() > Duration::from_millis(100)
+            && h.elapsed() > timeout::HUNG_LOGGED
         {
             for p in procs
                 .iter_mut()
@@ -884,7 +924,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         let hmi_ended = procs.iter().any(|p| p.name == "hmi" && p.status.is_some());
         if hmi_ended && stopping.is_none() {
             let since = *hmi_end.get_or_insert_with(Instant::now);
-            if since.elapsed() > Duration::from_secs(5) {
+            if since.elapsed() > timeout::HMI_ENDED {
                 control.stop()?;
                 stopping = Some(Instant::now());
             }
@@ -907,10 +947,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             }
         }
         if let Some(t) = stopping {
-            if t.elapsed() > Duration::from_secs(1) && t.elapsed() < Duration::from_millis(1100) {
+            if t.elapsed() > timeout::STOP_AGAIN && t.elapsed() < timeout::STOP_AGAIN_UNTIL {
                 control.stop()?;
             }
-            if t.elapsed() > Duration::from_secs(15) {
+            if t.elapsed() > timeout::STOP_KILL {
                 for p in procs.iter_mut().filter(|p| p.status.is_none()) {
                     eprintln!("session: killing the {} process (it did not stop)", p.name);
                     let _ = p.child.kill();
