@@ -447,6 +447,11 @@ fn hung_plant_is_killed_and_reported_within_1_5_s() {
     let seen = o
         .at("the plant stopped publishing (hung)")
         .unwrap_or_else(|| panic!("{}", o.text));
+    assert!(
+        o.failure_kinds().iter().any(|k| k == "plant-hung"),
+        "{:?}",
+        o.failure_kinds()
+    );
     // From the earliest and the latest moment the STOP can have landed.
     let (latest, earliest) = (
         seen.duration_since(before).as_secs_f64(),
@@ -505,6 +510,7 @@ fn injected_fault(name: &str, inject: &str, at: f64, fault: &str, bound: f64) ->
         "the session must name the fault `{fault}`:\n{}",
         o.text
     );
+    assert_eq!(o.failure_kinds(), ["fault-latched"], "{}", o.text);
     let log = o.log();
     assert!(log.closed);
     assert_eq!(

@@ -377,6 +377,21 @@ fn killing_the_controller_mid_run_leads_to_the_safe_state_and_a_readable_log() {
         "the message must name the controller:\n{}",
         o.text
     );
+    // outcome.json records it by kind: first the controller's process ended; after it only
+    // its consequences (the controller lost, its topics missing from the log's check), no
+    // latched fault and no hung plant.
+    let kinds = o.failure_kinds();
+    assert_eq!(
+        kinds.first().map(String::as_str),
+        Some("process-ended"),
+        "{kinds:?}"
+    );
+    assert!(
+        kinds
+            .iter()
+            .all(|k| ["process-ended", "controller-lost", "log-invalid"].contains(&k.as_str())),
+        "{kinds:?}"
+    );
     // The log reads to its end and holds the safe state after the kill.
     let log = o.log();
     assert!(log.closed, "the logger survives and closes the log");

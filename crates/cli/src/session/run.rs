@@ -61,6 +61,86 @@ mod timeout {
     pub const STOP_KILL: Duration = Duration::from_secs(15);
 }
 
+/// Why a session failed: the kind `outcome.json` records beside each failure's message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FailureKind {
+    /// A role process ended unexpectedly, failed while stopping, or ended on its own after
+    /// losing the session's heartbeat.
+    ProcessEnded,
+    /// The controller stopped answering (killed or hung); the plant holds its safe state.
+    ControllerLost,
+    /// The HMI commanded a target outside the workspace (the controller refuses it).
+    TargetRefused,
+    /// The controller latched a fault.
+    FaultLatched,
+    /// The HMI stopped publishing (hung).
+    HmiHung,
+    /// The plant stopped publishing (hung).
+    PlantHung,
+    /// A process did not stop and was killed.
+    Killed,
+    /// The session outlived its time limit.
+    TimedOut,
+    /// There is no log file.
+    NoLog,
+    /// The log failed its check, or could not be checked.
+    LogInvalid,
+    /// The log could not be analysed, or its summary not written.
+    NoSummary,
+}
+
+impl FailureKind {
+    /// The name `outcome.json` records.
+    pub fn name(self) -> &'static str {
+        match self {
+            FailureKind::ProcessEnded => "process-ended",
+            FailureKind::ControllerLost => "controller-lost",
+            FailureKind::TargetRefused => "target-refused",
+            FailureKind::FaultLatched => "fault-latched",
+            FailureKind::HmiHung => "hmi-hung",
+            FailureKind::PlantHung => "plant-hung",
+            FailureKind::Killed => "killed",
+            FailureKind::TimedOut => "timed-out",
+            FailureKind::NoLog => "no-log",
+            FailureKind::LogInvalid => "log-invalid",
+            FailureKind::NoSummary => "no-summary",
+        }
+    }
+}
+
+/// One failure of a session: its kind and what the session said about it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Failure {
+    /// What kind of failure.
+    pub kind: FailureKind,
+    /// The message, as printed on stderr.
+    pub message: String,
+}
+
+impl Failure {
+    fn new(kind: FailureKind, message: impl Into<String>) -> Self {
+        Self {
+            kind,
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// The failures' messages, `; `-separated.
+fn joined(failures: &[Failure]) -> String {
+    failures
+        .iter()
+        .map(|f| f.message.as_str())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 /// Options of `cdpr session`.
 #[derive(Args, Debug, Clone)]
 pub struct SessionArgs {
@@ -428,7 +508,7 @@ pub struct Interrupted {
     /// Whether it came before the plant started (nothing ran, nothing was logged).
     pub during_start_up: bool,
     /// What else went wrong.
-    pub failures: Vec<String>,
+    pub failures: Vec<Failure>,
 }
 
 impl std::fmt::Display for Interrupted {
@@ -447,7 +527,7 @@ impl std::fmt::Display for Interrupted {
             )?;
         }
         if !self.failures.is_empty() {
-            write!(f, "; also: {}", self.failures.join("; "))?;
+            write!(f, "; also: {}", joined(&self.failures))?;
         }
         Ok(())
     }
@@ -684,7 +764,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
 
     let started = Instant::now();
     let mut stopping: Option<Instant> = None;
-    let mut failures: Vec<String> = Vec::new();
+    let mut failures: Vec<Failure> = Vec::new();
     let mut hmi_end: Option<Instant> = None;
     let mut hung_since: Option<Instant> = None;
     let mut lost_since: Option<(Instant, u64)> = None;
@@ -734,7 +814,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                         p.name
                     );
                     eprintln!("session: {msg}");
-                    failures.push(msg);
+                    failures.push(Failure::new(FailureKind::ProcessEnded, msg));
                     // Nobody waits for the logger: without it control goes on to the end.
                     if stopping.is_none() && p.name != "logger" {
                         // Give the others a moment to reach and log their safe state, with
@@ -789,7 +869,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                         started.elapsed().as_secs_f64() - 1.0
                     );
                     eprintln!("session: {msg}");
-                    failures.push(msg);
+                    failures.push(Failure::new(FailureKind::ControllerLost, msg));
                     hung_since.get_or_insert_with(Instant::now);
                 }
             } else if let Some((_, t0)) = lost_since.take() {
@@ -823,7 +903,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                     &t.target[..n]
                 );
                 eprintln!("session: {msg}");
-                failures.push(msg);
+                failures.push(Failure::new(FailureKind::TargetRefused, msg));
             }
         }
         for st in super::bus::drain(&status)? {
@@ -838,7 +918,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                         super::msg::fault_name(st.fault)
                     );
                     eprintln!("session: {msg}");
-                    failures.push(msg);
+                    failures.push(Failure::new(FailureKind::FaultLatched, msg));
                     fault_at.get_or_insert_with(Instant::now);
                 } else if st.state == 3 {
                     let msg = format!(
@@ -872,7 +952,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             let sim = sim_now(&last_truth);
             let msg = format!("the hmi stopped publishing (hung) around t = {sim:.3} s simulated");
             eprintln!("session: {msg}");
-            failures.push(msg);
+            failures.push(Failure::new(FailureKind::HmiHung, msg));
             control.stop()?;
             stopping = Some(Instant::now());
         }
@@ -890,7 +970,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 t.t_ns as f64 * 1e-9
             );
             eprintln!("session: {msg}");
-            failures.push(msg);
+            failures.push(Failure::new(FailureKind::PlantHung, msg));
             // A hung plant does not read the stop either.
             for p in procs
                 .iter_mut()
@@ -955,7 +1035,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                     eprintln!("session: killing the {} process (it did not stop)", p.name);
                     let _ = p.child.kill();
                     p.status = p.child.wait().ok();
-                    failures.push(format!("the {} process had to be killed", p.name));
+                    failures.push(Failure::new(
+                        FailureKind::Killed,
+                        format!("the {} process had to be killed", p.name),
+                    ));
                 }
             }
         }
@@ -964,7 +1047,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             Mode::Lockstep => scenario.duration * 20.0 + 120.0,
         };
         if stopping.is_none() && started.elapsed().as_secs_f64() > limit {
-            failures.push(format!("the session did not finish within {limit:.0} s"));
+            failures.push(Failure::new(
+                FailureKind::TimedOut,
+                format!("the session did not finish within {limit:.0} s"),
+            ));
             control.stop()?;
             stopping = Some(Instant::now());
         }
@@ -980,7 +1066,10 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     }
     // Only a regular file is read back (a log path that is a device or a pipe would never end).
     if !std::fs::metadata(&mcap).is_ok_and(|m| m.is_file()) {
-        failures.push(format!("no log: {} is not a regular file", mcap.display()));
+        failures.push(Failure::new(
+            FailureKind::NoLog,
+            format!("no log: {} is not a regular file", mcap.display()),
+        ));
         return finish(&out, failures, &incidents, interrupted, mcap);
     }
     // The log must hold every period (lockstep: by construction; realtime: the plant
@@ -992,7 +1081,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 eprintln!("session: log check: {b}");
             }
             let missing = v.violations.iter().any(|b| b.contains("follows step"));
-            failures.push(format!(
+            failures.push(Failure::new(FailureKind::LogInvalid, format!(
                 "the log failed its check ({} problem(s){}; `cdpr report {} --validate` lists them)",
                 v.violation_count,
                 if missing {
@@ -1001,10 +1090,13 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                     ""
                 },
                 mcap.display()
-            ));
+            )));
         }
         Ok(_) => {}
-        Err(e) => failures.push(format!("the log cannot be checked: {e:#}")),
+        Err(e) => failures.push(Failure::new(
+            FailureKind::LogInvalid,
+            format!("the log cannot be checked: {e:#}"),
+        )),
     }
     println!(
         "session finished in {:.1} s wall; log {} (written by the logger process, read back here)",
@@ -1020,10 +1112,16 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
                 eprintln!("session: no plots: {e:#}");
             }
             if let Err(e) = crate::report::write_summary(&report, &out) {
-                failures.push(format!("no summary.json: {e:#}"));
+                failures.push(Failure::new(
+                    FailureKind::NoSummary,
+                    format!("no summary.json: {e:#}"),
+                ));
             }
         }
-        Err(e) => failures.push(format!("the log cannot be analysed: {e:#}")),
+        Err(e) => failures.push(Failure::new(
+            FailureKind::NoSummary,
+            format!("the log cannot be analysed: {e:#}"),
+        )),
     }
     for i in &incidents {
         eprintln!("session: incident: {i}");
@@ -1035,7 +1133,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
 /// signal, an error listing the failures, or the log's path.
 fn finish(
     out: &Path,
-    failures: Vec<String>,
+    failures: Vec<Failure>,
     incidents: &[String],
     interrupted: Option<i32>,
     mcap: PathBuf,
@@ -1050,18 +1148,19 @@ fn finish(
         .into());
     }
     if !failures.is_empty() {
-        bail!("session finished with errors: {}", failures.join("; "));
+        bail!("session finished with errors: {}", joined(&failures));
     }
     Ok(mcap)
 }
 
 /// Writes the session's outcome beside its report, `<out>/outcome.json`: `ok`, `outcome`
-/// (`ok`, `failed` or `interrupted`), `failures` (each one fails the session), `incidents`
+/// (`ok`, `failed` or `interrupted`), `failures` (each one fails the session: its `kind`, a
+/// [`FailureKind::name`], and its `message`), `incidents`
 /// (faults recovered from, e.g. a stalled process) and, after a signal, `interrupted`
 /// (`{"signal": "SIGTERM", "number": 15}`). (`summary.json` stays what `cdpr report`
 /// draws from the log alone.) Best effort: on a full disk it cannot be written, and the
 /// failures are still on stderr and in the exit status.
-fn write_outcome(out: &Path, failures: &[String], incidents: &[String], interrupted: Option<i32>) {
+fn write_outcome(out: &Path, failures: &[Failure], incidents: &[String], interrupted: Option<i32>) {
     let path = out.join("outcome.json");
     let outcome = match (interrupted, failures.is_empty()) {
         (Some(_), _) => "interrupted",
@@ -1071,7 +1170,10 @@ fn write_outcome(out: &Path, failures: &[String], incidents: &[String], interrup
     let mut v = serde_json::json!({
         "ok": outcome == "ok",
         "outcome": outcome,
-        "failures": failures,
+        "failures": failures
+            .iter()
+            .map(|f| serde_json::json!({"kind": f.kind.name(), "message": f.message}))
+            .collect::<Vec<_>>(),
         "incidents": incidents,
     });
     if let (Some(signal), Some(map)) = (interrupted, v.as_object_mut()) {

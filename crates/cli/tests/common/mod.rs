@@ -170,6 +170,21 @@ impl Outcome {
         serde_json::from_str(&t).unwrap()
     }
 
+    /// The kinds of `outcome.json`'s failures, in order (`process-ended`, `fault-latched`, …).
+    pub fn failure_kinds(&self) -> Vec<String> {
+        self.outcome()["failures"]
+            .as_array()
+            .expect("outcome.json has no failures list")
+            .iter()
+            .map(|f| {
+                f["kind"]
+                    .as_str()
+                    .expect("a failure without a kind")
+                    .to_string()
+            })
+            .collect()
+    }
+
     /// The MCAP log.
     pub fn log(&self) -> Log {
         Log::read(&self.dir.join("session.mcap"))
