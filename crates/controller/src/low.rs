@@ -102,6 +102,18 @@ impl State {
             State::Fault => 4,
         }
     }
+
+    /// The state of a code ([`State::code`]), if it is one.
+    pub fn from_code(code: u8) -> Option<State> {
+        match code {
+            0 => Some(State::Idle),
+            1 => Some(State::Armed),
+            2 => Some(State::Running),
+            3 => Some(State::SafeHold),
+            4 => Some(State::Fault),
+            _ => None,
+        }
+    }
 }
 
 /// Why the controller faulted (latched) or entered SafeHold.
@@ -148,6 +160,40 @@ impl Fault {
     pub fn is_sensing(&self) -> bool {
         matches!(self, Fault::StaleEncoders | Fault::Kinematics { .. })
     }
+
+    /// The fault's code in status messages and logs (1–10; 0 is "no fault").
+    pub fn code(&self) -> u8 {
+        match self {
+            Fault::EmergencyStop => 1,
+            Fault::StaleEncoders => 2,
+            Fault::EncoderJump { .. } => 3,
+            Fault::NonFiniteCommand => 4,
+            Fault::Kinematics { .. } => 5,
+            Fault::Workspace { .. } => 6,
+            Fault::Overspeed => 7,
+            Fault::Distribution(_) => 8,
+            Fault::TensionBounds { .. } => 9,
+            Fault::Watchdog => 10,
+        }
+    }
+
+    /// The name of a fault code ([`Fault::code`]; 0 is `none`, any other `unknown`).
+    pub fn code_name(code: u8) -> &'static str {
+        match code {
+            0 => "none",
+            1 => "emergency-stop",
+            2 => "stale-encoders",
+            3 => "encoder-jump",
+            4 => "non-finite-command",
+            5 => "kinematics",
+            6 => "workspace",
+            7 => "overspeed",
+            8 => "distribution",
+            9 => "tension-bounds",
+            10 => "watchdog",
+            _ => "unknown",
+        }
+    }
 }
 
 /// What the protective stop is doing (see the module documentation).
@@ -181,6 +227,17 @@ impl Hold {
             Hold::Brake => 1,
             Hold::Pose => 2,
             Hold::Open => 3,
+        }
+    }
+
+    /// The phase of a code ([`Hold::code`]), if it is one.
+    pub fn from_code(code: u8) -> Option<Hold> {
+        match code {
+            0 => Some(Hold::None),
+            1 => Some(Hold::Brake),
+            2 => Some(Hold::Pose),
+            3 => Some(Hold::Open),
+            _ => None,
         }
     }
 }

@@ -757,3 +757,48 @@ fn the_papers_scaling_starts_at_the_first_saturated_cable() {
         }
     }
 }
+
+/// The codes of status messages and logs are the controller's own, one per kind, and name
+/// back to what they code.
+#[test]
+fn fault_state_and_hold_codes_round_trip() {
+    use cdpr_core::solve::SolveError;
+    let faults = [
+        (Fault::EmergencyStop, "emergency-stop"),
+        (Fault::StaleEncoders, "stale-encoders"),
+        (Fault::EncoderJump { cable: 2 }, "encoder-jump"),
+        (Fault::NonFiniteCommand, "non-finite-command"),
+        (Fault::Kinematics { residual: 0.1 }, "kinematics"),
+        (Fault::Workspace { coordinate: 1 }, "workspace"),
+        (Fault::Overspeed, "overspeed"),
+        (
+            Fault::Distribution(SolveError::RankDeficient),
+            "distribution",
+        ),
+        (Fault::TensionBounds { cable: 0 }, "tension-bounds"),
+        (Fault::Watchdog, "watchdog"),
+    ];
+    let mut codes: Vec<u8> = faults.iter().map(|(f, _)| f.code()).collect();
+    for (f, name) in &faults {
+        assert_eq!(Fault::code_name(f.code()), *name, "{f:?}");
+    }
+    codes.sort_unstable();
+    codes.dedup();
+    assert_eq!(codes, (1..=10).collect::<Vec<u8>>());
+    assert_eq!(Fault::code_name(0), "none");
+    assert_eq!(Fault::code_name(11), "unknown");
+    for s in [
+        State::Idle,
+        State::Armed,
+        State::Running,
+        State::SafeHold,
+        State::Fault,
+    ] {
+        assert_eq!(State::from_code(s.code()), Some(s));
+    }
+    assert_eq!(State::from_code(5), None);
+    for h in [Hold::None, Hold::Brake, Hold::Pose, Hold::Open] {
+        assert_eq!(Hold::from_code(h.code()), Some(h));
+    }
+    assert_eq!(Hold::from_code(4), None);
+}

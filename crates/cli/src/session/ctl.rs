@@ -26,21 +26,9 @@ use super::{Mode, RoleArgs};
 /// takes it to SafeHold (s). The HMI speaks every 20 ms at the default rates.
 const HMI_TIMEOUT: f64 = 0.05;
 
-/// Fault code for [`StatusMsg::fault`].
+/// Fault code for [`StatusMsg::fault`] (0: none).
 fn fault_code(f: Option<Fault>) -> u8 {
-    match f {
-        None => 0,
-        Some(Fault::EmergencyStop) => 1,
-        Some(Fault::StaleEncoders) => 2,
-        Some(Fault::EncoderJump { .. }) => 3,
-        Some(Fault::NonFiniteCommand) => 4,
-        Some(Fault::Kinematics { .. }) => 5,
-        Some(Fault::Workspace { .. }) => 6,
-        Some(Fault::Overspeed) => 7,
-        Some(Fault::Distribution(_)) => 8,
-        Some(Fault::TensionBounds { .. }) => 9,
-        Some(Fault::Watchdog) => 10,
-    }
+    f.map_or(0, |f| f.code())
 }
 
 /// Sensor silence after a stop after which the plant counts as gone even though its

@@ -197,43 +197,17 @@ pub struct ProgressMsg {
 
 /// Fault names by code, as in [`StatusMsg::fault`].
 pub fn fault_name(code: u8) -> &'static str {
-    match code {
-        0 => "none",
-        1 => "emergency-stop",
-        2 => "stale-encoders",
-        3 => "encoder-jump",
-        4 => "non-finite-command",
-        5 => "kinematics",
-        6 => "workspace",
-        7 => "overspeed",
-        8 => "distribution",
-        9 => "tension-bounds",
-        10 => "watchdog",
-        _ => "unknown",
-    }
+    controller::low::Fault::code_name(code)
 }
 
 /// Protective-stop phases by code, as in [`StatusMsg::hold`].
 pub fn hold_name(code: u8) -> &'static str {
-    match code {
-        0 => "none",
-        1 => "brake",
-        2 => "pose",
-        3 => "open",
-        _ => "unknown",
-    }
+    controller::low::Hold::from_code(code).map_or("unknown", controller::low::Hold::name)
 }
 
 /// State names by code.
 pub fn state_name(code: u8) -> &'static str {
-    match code {
-        0 => "idle",
-        1 => "armed",
-        2 => "running",
-        3 => "safe-hold",
-        4 => "fault",
-        _ => "unknown",
-    }
+    controller::low::State::from_code(code).map_or("unknown", controller::low::State::name)
 }
 
 /// Why a received message was refused.
