@@ -1,4 +1,4 @@
-//! Planar design parameters (issue 4): the Sophia layouts' dimensions as named design
+//! Planar design parameters: the Sophia layouts' dimensions as named design
 //! parameters for atlases and optimisation ([`tension::indices::PlanarDesign`]) and their
 //! i_F statistics ([`tension::indices::PlanarEvaluator`]), checked against an oracle that
 //! shares no code with the library (i_F by brute force over the tension box's corners,

@@ -1,4 +1,4 @@
-//! End-to-end tests of the device-designer commands (issue 4): `cdpr workspace`,
+//! End-to-end tests of the device-designer commands: `cdpr workspace`,
 //! `cdpr index`, `cdpr atlas` and `cdpr optimize`, on coarse grids.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly

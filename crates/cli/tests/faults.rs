@@ -1,4 +1,4 @@
-//! Fault injection in `cdpr session` (issue 9; the table is in docs/RELIABILITY.md): real
+//! Fault injection in `cdpr session` (the table is in docs/RELIABILITY.md): real
 //! processes, real shared memory, real MCAP logs. Each test injects one fault, checks its
 //! expected safe outcome, and measures the time to reach it from the log's timestamps (or,
 //! where the log cannot hold it, from the wall-clock times of the session's report lines).

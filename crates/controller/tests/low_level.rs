@@ -100,6 +100,28 @@ impl Rig {
         r
     }
 
+    /// Armed at home, with the saturation policy `sat`.
+    fn armed_with(sat: Saturation) -> Self {
+        let robot = sophia4();
+        let mut cfg = config();
+        cfg.saturation = sat;
+        let mut r = Rig {
+            robot,
+            low: LowLevel::new(robot, cfg),
+            enc_seq: 0,
+            cmd_seq: 0,
+            at: Vector2::zeros(),
+        };
+        r.step(
+            Vector2::zeros(),
+            Vector2::zeros(),
+            Request::Arm,
+            false,
+            true,
+        );
+        r
+    }
+
     fn step(
         &mut self,
         q: Vector2<f64>,
@@ -529,23 +551,7 @@ fn the_papers_scaling_and_clamping_are_options() {
         Saturation::ScaleAll,
         Saturation::Clamp,
     ] {
-        let robot = sophia4();
-        let mut cfg = config();
-        cfg.saturation = sat;
-        let mut rig = Rig {
-            robot,
-            low: LowLevel::new(robot, cfg),
-            enc_seq: 0,
-            cmd_seq: 0,
-            at: Vector2::zeros(),
-        };
-        rig.step(
-            Vector2::zeros(),
-            Vector2::zeros(),
-            Request::Arm,
-            false,
-            true,
-        );
+        let mut rig = Rig::armed_with(sat);
         rig.walk_to(q);
         let out = rig.step(q, want, Request::None, false, true);
         assert_eq!(out.state, State::Running, "{sat:?}: {:?}", out.fault);
@@ -709,28 +715,12 @@ fn the_papers_scaling_starts_at_the_first_saturated_cable() {
         Saturation::ScaleAll,
         Saturation::Clamp,
     ] {
-        let robot = sophia4();
-        let mut cfg = config();
-        cfg.saturation = sat;
-        let mut rig = Rig {
-            robot,
-            low: LowLevel::new(robot, cfg),
-            enc_seq: 0,
-            cmd_seq: 0,
-            at: Vector2::zeros(),
-        };
-        rig.step(
-            Vector2::zeros(),
-            Vector2::zeros(),
-            Request::Arm,
-            false,
-            true,
-        );
+        let mut rig = Rig::armed_with(sat);
         rig.walk_to(q);
         let out = rig.step(q, want, Request::None, false, true);
         assert_eq!(out.state, State::Running, "{sat:?}: {:?}", out.fault);
         // The distribution at the low level's own estimate of the pose.
-        let w = robot.kinematics(&out.pose).unwrap().structure;
+        let w = sophia4().kinematics(&out.pose).unwrap().structure;
         let f = solve(&w, &out.requested, &open, Objective::MinNorm)
             .unwrap()
             .tensions;
