@@ -384,13 +384,15 @@ fn killing_the_controller_mid_run_leads_to_the_safe_state_and_a_readable_log() {
     assert_eq!(
         kinds.first().map(String::as_str),
         Some("process-ended"),
-        "{kinds:?}"
+        "{kinds:?}\n{}",
+        o.text
     );
     assert!(
         kinds
             .iter()
             .all(|k| ["process-ended", "controller-lost", "log-invalid"].contains(&k.as_str())),
-        "{kinds:?}"
+        "{kinds:?}\n{}",
+        o.text
     );
     // The log reads to its end and holds the safe state after the kill.
     let log = o.log();

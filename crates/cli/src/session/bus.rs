@@ -275,10 +275,22 @@ pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(
         .map_err(|e| anyhow!("send failed: {e:?}"))
 }
 
-/// Blocks until `listener` is woken or `timeout` passes.
+/// Blocks until `listener` is woken or `timeout` passes; a timeout under 1 µs does not block.
+///
+/// iceoryx2 0.10's Unix-socket listener turns the timeout into `SO_RCVTIMEO` with µs
+/// resolution, and a zero `timeval` there means "block forever": a wait of a few hundred ns
+/// (a deadline that passed a moment ago) would hang until the next notification, which never
+/// comes once the notifier's process is dead.
 pub fn wait(listener: &iceoryx2::port::listener::Listener<ipc::Service>, timeout: Duration) {
-    let _ = listener.timed_wait(|_| {}, timeout);
+    if timeout >= MIN_WAIT {
+        let _ = listener.timed_wait(|_| {}, timeout);
+    } else {
+        let _ = listener.try_wait(|_| {});
+    }
 }
+
+/// The shortest timeout [`wait`] passes to iceoryx2 (see there).
+const MIN_WAIT: Duration = Duration::from_micros(1);
 
 /// Wakes the listeners (best effort: a missing listener is not an error).
 pub fn wake(notifier: &iceoryx2::port::notifier::Notifier<ipc::Service>) {
@@ -339,5 +351,35 @@ pub fn wait_for_logger(
             return Ok(false);
         }
         std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Waits of every length below and around 1 µs return, with no notifier alive.
+    #[test]
+    fn a_wait_shorter_than_a_microsecond_returns() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let prefix = format!("cdpr/bus-test-{}", std::process::id());
+            let bus = Bus::new(&prefix, "test").unwrap();
+            let listener = bus.listener("wake/test").unwrap();
+            for ns in [0, 1, 500, 999, 1_000, 1_500, 20_000] {
+                let t = std::time::Instant::now();
+                wait(&listener, Duration::from_nanos(ns));
+                tx.send((ns, t.elapsed())).unwrap();
+            }
+        });
+        for _ in 0..7 {
+            let (ns, took) = rx
+                .recv_timeout(Duration::from_secs(5))
+                .expect("a short wait blocked (iceoryx2's zero timeout means forever)");
+            assert!(
+                took < Duration::from_secs(1),
+                "a {ns} ns wait took {took:?}"
+            );
+        }
     }
 }
