@@ -84,6 +84,8 @@ const DEVICES: [(&str, &str); 4] = [
 #[derive(Clone, Debug)]
 struct Stop {
     fault: String,
+    /// The hold of the stop's first period and of its last.
+    began: Hold,
     hold: Hold,
     detected_after: f64,
     speed_at_stop: f64,
@@ -217,6 +219,7 @@ fn run(name: &str, provoke: Provoke, what: &str, quiet: bool, at_rest: bool) -> 
     let _ = angular;
     Stop {
         fault: format!("{:?}", first.fault),
+        began: first.hold,
         hold: last.hold,
         detected_after: match provoke {
             Provoke::Inject(_) => t0 - t_inject,
@@ -260,12 +263,18 @@ fn matrix(title: &str, quiet: bool, at_rest: bool, strict: bool) -> Vec<String> 
         // (below which the device counts as at rest).
         let rise_tol = s.device.control.stop.rest_speed;
         let drift_max = if angular { 1f64.to_radians() } else { 5e-3 };
+        // Whether the load-holding tensions at the target hold the device there without
+        // feedback (the model's prediction; the at-rest open holds below check it).
+        let stable = AnyRig::new(&s, Assist::None)
+            .unwrap()
+            .open_hold_stable(&s.targets[0]);
         for (what, provoke) in FAULTS {
             if at_rest && !matches!(provoke, Provoke::Inject(_)) {
                 continue;
             }
             let r = run(name, provoke, what, quiet, at_rest);
-            let sensing = r.hold == Hold::Open;
+            // Sensing failed at the fault: the stop was open from its first period.
+            let blind = r.began == Hold::Open;
             println!(
                 "| {device} | {what} | {} | {} | {} | {:.1} {vunit} | {:.2} {vunit} | {} | {:.2} {unit} | {:.3} {unit} | {:.2}–{:.2}{} |",
                 r.fault.trim_start_matches("Some(").trim_end_matches(')'),
@@ -289,33 +298,45 @@ fn matrix(title: &str, quiet: bool, at_rest: bool, strict: bool) -> Vec<String> 
             if !r.tensions_ok {
                 failures.push(format!("{tag}: a tension left its bounds"));
             }
-            if sensing {
-                // Nothing fed back: the load held, nothing else exerted.
-                if !(r.load_error < 1e-6) {
+            // After one jump the stop ends in the open hold where the model says constant
+            // tensions hold the device, else in the pose hold on the remaining encoders.
+            if matches!(provoke, Provoke::Inject(Injection::EncoderJump { .. })) {
+                let expected = if stable { Hold::Open } else { Hold::Pose };
+                if r.hold != expected {
                     failures.push(format!(
-                        "{tag}: the open hold exerts {:.2e} beyond the load",
-                        r.load_error
+                        "{tag}: the stop ends in {:?}, not {expected:?}",
+                        r.hold
                     ));
                 }
-                // At rest, a stale-sensing open hold must keep the device where it is — except
-                // on the wrist, whose equilibrium under constant tensions is unstable: without
-                // feedback its hand falls over (docs/RELIABILITY.md). A slipping cable
-                // corrupts the estimate before the fit's tolerance catches it, so what the
-                // open hold keeps is already off; it is reported, not asserted.
+            }
+            if r.hold == Hold::Open && !(r.load_error < 1e-6) {
+                // Nothing fed back: the load held, nothing else exerted.
+                failures.push(format!(
+                    "{tag}: the open hold exerts {:.2e} beyond the load",
+                    r.load_error
+                ));
+            }
+            if blind {
+                // At rest, a stale-sensing open hold keeps the device where it is exactly
+                // where the model says constant tensions hold it (the wrist's hand falls
+                // over: docs/RELIABILITY.md); both outcomes check the model. A slipping
+                // cable corrupts the estimate before the fit's tolerance catches it, so
+                // what the open hold keeps is already off; it is reported, not asserted.
                 let stale = matches!(provoke, Provoke::Inject(Injection::FrozenEncoders));
-                if !(at_rest && stale && device != "wrist") {
+                if at_rest && stale && !stable && r.drift <= drift_max {
+                    failures.push(format!(
+                        "{tag}: the model says constant tensions do not hold the device, yet it drifted only {:.3} {unit}",
+                        r.drift * k
+                    ));
+                }
+                if !(at_rest && stale && stable) {
                     continue;
                 }
             }
             if !(r.drift <= drift_max) {
                 failures.push(format!("{tag}: drift {:.3} {unit} at 2 s", r.drift * k));
             }
-            // Open defect: on the shoulder, the stop after an encoder jump (cable 0 left out
-            // of the fit) lets the speed rise by 1.21 °/s after 50 ms, above the 1 °/s rest
-            // speed; its drift (0.012°) and bounds are asserted above. Reported in the table.
-            let known = device == "shoulder (config I)"
-                && matches!(provoke, Provoke::Inject(Injection::EncoderJump { .. }));
-            if strict && !known && !(r.rise <= rise_tol) {
+            if strict && !(r.rise <= rise_tol) {
                 failures.push(format!(
                     "{tag}: the speed rose by {:.2} {vunit} after 50 ms",
                     r.rise * k

@@ -220,6 +220,15 @@ impl AnyRig {
         })
     }
 
+    /// Whether the low level's open hold at `pose` holds the device without feedback
+    /// (`LowLevel::open_hold_stable`).
+    pub fn open_hold_stable(&self, pose: &[f64]) -> bool {
+        each!(self, r => {
+            let q = SVector::from_iterator(pose.iter().copied().chain(std::iter::repeat(0.0)));
+            r.low.open_hold_stable(&q)
+        })
+    }
+
     /// Injects `what` from `at` s on.
     pub fn inject(&mut self, at: f64, what: Injection) {
         each!(self, r => r.injection = Some((at, what)))

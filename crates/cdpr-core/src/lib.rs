@@ -46,6 +46,7 @@ pub mod pulley;
 pub mod shao;
 pub mod solve;
 pub mod spatial_body;
+pub mod stiffness;
 pub mod wrist;
 
 pub use error::{DesignError, ModelError};

@@ -527,12 +527,13 @@ fn injected_fault(name: &str, inject: &str, at: f64, fault: &str, bound: f64) ->
     let latched = log.first_state("fault", at).expect("no fault state");
     assert_eq!(latched.v["fault"], fault, "fault code at {} s", latched.t);
     // The protective stop (controller::low): with the sensing failed (stale readings) the
-    // open hold, which feeds nothing back; with one encoder jumping, the brake and the pose
-    // hold on the other encoders. The tensions stay in bounds (rule 1, checked above).
+    // open hold, which feeds nothing back; with one encoder jumping, the brake on the other
+    // encoders and, at rest, the open hold (constant tensions hold Sophia-4 by themselves).
+    // The tensions stay in bounds (rule 1, checked above).
     let holds: &[&str] = if fault == "stale-encoders" {
         &["open"]
     } else {
-        &["brake", "pose"]
+        &["brake", "open"]
     };
     for m in log.topic("/controller/status").filter(|m| m.t >= latched.t) {
         assert_eq!(m.v["state"], "fault", "the fault is latched");

@@ -23,9 +23,12 @@
 //!   with force scaling, so every tension stays within the bounds.
 //! * **One encoder implausible** (a jump): that cable is left out of the fit from then on
 //!   (every device has at least N + 1 cables, so the others still determine the pose) and the
-//!   stop brakes and holds as above. Without that, a device whose constant-tension
-//!   equilibrium is unstable (the wrist, whose hand falls over under the open hold) could
-//!   not be held at all.
+//!   stop brakes as above. At rest it holds without feedback where the device's
+//!   load-holding tensions hold it by themselves ([`LowLevel::open_hold_stable`]: the
+//!   planar devices, the shoulder), since the fit on the remaining encoders has no
+//!   redundancy left and may observe a direction poorly (on the shoulder the arm's axial
+//!   rotation, whose estimate then shakes the pose hold); elsewhere (the wrist, whose hand
+//!   falls over under constant tensions) it holds the pose on the remaining encoders.
 //! * **Sensing failed** ([`Hold::Open`]: stale or inconsistent encoders, or a second
 //!   encoder jumping): nothing measured can be trusted, so nothing is fed back. The cables hold the last tensions
 //!   commanded with valid sensing and ramp them linearly, over `stop.ramp_time`, to the
@@ -44,7 +47,7 @@
 //! | [`Fault::Distribution`] (the load cannot be held) | Fault | brake on the zero wrench if the load cannot be held, else as above |
 //! | [`Fault::TensionBounds`] | Fault | brake, then hold the pose |
 //! | [`Fault::StaleEncoders`] | Fault | open: last valid tensions, ramped to the load-holding ones |
-//! | [`Fault::EncoderJump`] | Fault | brake, then hold the pose, on the other encoders; open if they fail too |
+//! | [`Fault::EncoderJump`] | Fault | brake on the other encoders, then the open hold where it is stable, else hold the pose on them; open if they fail too |
 //! | [`Fault::Kinematics`] (the fit failed) | Fault | open |
 //!
 //! A stop that brakes switches to the open hold as soon as its own sensing fails (stale or
@@ -57,6 +60,7 @@
 use cdpr_core::CableRobot;
 use cdpr_core::math::{Real, sqrt};
 use cdpr_core::solve::{Bounds, Objective, SolveError, solve, solve_scaled, solve_scaled_on};
+use cdpr_core::stiffness::holds_without_feedback;
 use nalgebra::{SMatrix, SVector};
 
 /// Longest time the stop brakes before it holds the pose reached, whatever the speed (s).
@@ -706,6 +710,24 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         }
     }
 
+    /// Whether the open hold's tensions at `q` (those that hold the device's load there, or
+    /// the zero wrench's) hold the device near `q` without feedback
+    /// ([`holds_without_feedback`]); false where they cannot be computed.
+    pub fn open_hold_stable(&self, q: &SVector<T, N>) -> bool {
+        let Ok(kin) = self.robot.kinematics(q) else {
+            return false;
+        };
+        let base = if self.cfg.gravity_compensation {
+            self.robot.holding_wrench(q).unwrap_or(SVector::zeros())
+        } else {
+            SVector::zeros()
+        };
+        let (w, b, obj) = (&kin.structure, &self.cfg.bounds, self.cfg.objective);
+        solve(w, &base, b, obj)
+            .or_else(|_| solve(w, &SVector::zeros(), b, obj))
+            .is_ok_and(|x| holds_without_feedback(&self.robot, q, &x.tensions).unwrap_or(false))
+    }
+
     /// The distribution that holds `base` alone (zero assistance); the zero wrench's if
     /// the base cannot be held; `None` if neither can or W is unknown.
     #[cfg_attr(target_os = "none", inline(never))]
@@ -837,12 +859,6 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
     #[cfg_attr(target_os = "none", inline(never))]
     fn stop_wrench(&mut self) -> SVector<T, N> {
         let c = self.cfg.stop;
-        if self.hold == Hold::Brake
-            && (self.velocity.norm() < c.rest_speed || self.stop_elapsed >= T::of(BRAKE_TIME))
-        {
-            self.hold = Hold::Pose;
-            self.hold_pose = self.pose;
-        }
         let mut w = -(self.velocity * c.damping);
         if self.hold == Hold::Pose
             && let Ok(e) = self.robot.difference(&self.hold_pose, &self.pose)
@@ -923,13 +939,42 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         if matches!(self.state, State::SafeHold | State::Fault) {
             let sensing = sensing_ok && !self.fault.is_some_and(|f| f.is_sensing());
             match self.hold {
-                Hold::None => self.begin_stop(sensing && self.calibrated),
+                Hold::None => {
+                    self.begin_stop(sensing && self.calibrated);
+                    if self.hold == Hold::Brake {
+                        self.end_braking();
+                    }
+                }
                 Hold::Brake | Hold::Pose if !sensing => self.begin_open(),
+                Hold::Brake => self.end_braking(),
                 _ => {}
             }
         } else {
             self.hold = Hold::None;
         }
+    }
+
+    /// Brake → hold once at rest (or after [`BRAKE_TIME`]). On the encoders left after a jump,
+    /// where the device's load-holding tensions hold it without feedback
+    /// ([`holds_without_feedback`]), the hold is the open one: the pose hold would feed back
+    /// a fit with no redundancy left, whose noise (on the shoulder, about a hundred times the
+    /// full fit's about the arm's axis) keeps the held device shaking.
+    #[cfg_attr(target_os = "none", inline(never))]
+    fn end_braking(&mut self) {
+        let c = self.cfg.stop;
+        if !(self.velocity.norm() < c.rest_speed || self.stop_elapsed >= T::of(BRAKE_TIME)) {
+            return;
+        }
+        // (`open_hold_stable` at the pose estimate, on the W computed this period.)
+        if self.excluded.is_some()
+            && let Some(t) = self.holding(&self.base_wrench())
+            && holds_without_feedback(&self.robot, &self.pose, &t).unwrap_or(false)
+        {
+            self.begin_open();
+            return;
+        }
+        self.hold = Hold::Pose;
+        self.hold_pose = self.pose;
     }
 
     /// The protective stop's tensions of this period, with the scale, the requested

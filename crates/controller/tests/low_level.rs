@@ -243,10 +243,40 @@ fn faults_latch_until_reset() {
 
 #[test]
 fn encoder_jump_stale_encoders_and_nan_commands_fault() {
+    // At rest, a jump leaves the stop nothing to brake: on a level table the load-holding
+    // tensions hold the handle by themselves, so the stop holds without feedback at once.
     let mut rig = Rig::new();
     let q = Vector2::new(0.0, 0.0);
     rig.step(q, Vector2::zeros(), Request::None, false, true);
-    // Jump: 1000 counts on one cable.
+    rig.enc_seq += 1;
+    let mut c = counts(&rig.robot, q);
+    c[2] += 1000;
+    let out = rig.low.step(&Input {
+        encoder_counts: c,
+        encoder_seq: rig.enc_seq,
+        command: Command {
+            seq: 99,
+            wrench: Vector2::zeros(),
+        },
+        estop: false,
+        request: Request::None,
+    });
+    assert_eq!(out.fault, Some(Fault::EncoderJump { cable: 2 }));
+    assert_eq!(
+        out.hold,
+        Hold::Open,
+        "at rest on a stable device: the open hold"
+    );
+    assert!(rig.low.open_hold_stable(&q));
+
+    // Moving at 0.1 m/s (20 times the rest speed) when one encoder jumps.
+    let mut rig = Rig::new();
+    let mut q = Vector2::new(0.0, 0.0);
+    for _ in 0..10 {
+        q.x += 1e-4;
+        rig.step(q, Vector2::zeros(), Request::None, false, true);
+    }
+    q.x += 1e-4;
     rig.enc_seq += 1;
     let mut c = counts(&rig.robot, q);
     c[2] += 1000;
@@ -262,10 +292,10 @@ fn encoder_jump_stale_encoders_and_nan_commands_fault() {
     };
     let out = rig.low.step(&input);
     assert_eq!(out.fault, Some(Fault::EncoderJump { cable: 2 }));
-    assert!(
-        matches!(out.hold, Hold::Brake | Hold::Pose),
-        "one jumping encoder: the stop brakes and holds on the others ({:?})",
-        out.hold
+    assert_eq!(
+        out.hold,
+        Hold::Brake,
+        "one jumping encoder: the stop brakes on the others"
     );
     // A second encoder jumps: nothing left to trust, the stop opens.
     rig.enc_seq += 1;
