@@ -9,6 +9,7 @@
 #       DURATION_S  simulated seconds per run (default 20)
 #       TOPICS      the client's topics, comma-separated (default: all seven)
 #   LIVE_RATE=HZ    the live view's rate per topic (default: the session's, 100 Hz)
+#   CLIENT_CPUS=L   run the client under `taskset -c L` (default: wherever Linux puts it)
 #
 # Uses the release build (cargo build --release -p cli). Run it on an otherwise idle
 # machine: every run shares the cores with whatever else runs.
@@ -32,12 +33,12 @@ for k in $(seq 1 "$pairs"); do
   "$bin" session --duration "$dur" --out "$work/on-$k" --prefix "livecost-on-$k-$$" \
     --live "127.0.0.1:$port" ${LIVE_RATE:+--live-rate "$LIVE_RATE"} >"$work/on-$k.log" 2>&1 &
   session=$!
-  node tools/foxglove-check/live.mjs "ws://127.0.0.1:$port" --topics "$topics" \
+  ${CLIENT_CPUS:+taskset -c "$CLIENT_CPUS"} node tools/foxglove-check/live.mjs "ws://127.0.0.1:$port" --topics "$topics" \
     --min 100000000 --timeout "$((dur + 30))" >"$work/client-$k.json" 2>&1 &
   client=$!
   wait "$session"
   kill -TERM "$client" 2>/dev/null || true
   wait "$client" 2>/dev/null || true
-  printf '%-6s %-28s %s\n' "$k" "with it and a client" "$(figures "$work/on-$k.log")"
+  printf '%-6s %-28s %s\n' "$k" "with it and a client${CLIENT_CPUS:+ on CPU $CLIENT_CPUS}" "$(figures "$work/on-$k.log")"
   printf '%-6s %-28s %s\n' "" "the client received" "$(head -c 400 "$work/client-$k.json")"
 done

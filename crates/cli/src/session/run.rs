@@ -210,8 +210,8 @@ pub enum Sched {
 enum Launch {
     /// `nice -n N` (0: plain).
     Nice(i32),
-    /// `taskset -c CPU` (when given) `chrt -f PRIO`.
-    Fifo { prio: u8, cpu: Option<usize> },
+    /// `taskset -c CPUS` (when given: a CPU list) `chrt -f PRIO`.
+    Fifo { prio: u8, cpus: Option<String> },
 }
 
 impl Launch {
@@ -221,12 +221,12 @@ impl Launch {
     /// preempts the controller the moment the command is sent (and the controller, woken
     /// by the sensors, runs as soon as the plant waits).
     fn above(&self) -> Launch {
-        match *self {
-            Launch::Fifo { prio, cpu } => Launch::Fifo {
+        match self {
+            Launch::Fifo { prio, cpus } => Launch::Fifo {
                 prio: prio.saturating_add(1),
-                cpu,
+                cpus: cpus.clone(),
             },
-            Launch::Nice(n) => Launch::Nice(n),
+            Launch::Nice(n) => Launch::Nice(*n),
         }
     }
 
@@ -237,11 +237,29 @@ impl Launch {
     /// (autogroups) before nice applies, a 20 ms burst of work took 35-60 ms on two loaded
     /// cores; a starved logger held up the session's end, and a starved HMI sends the
     /// controller to safe-hold); else `niceness`, below the pair.
+    ///
+    /// Where the pair is pinned to the last CPU, these run on the others: their threads
+    /// (the logger's compression and live-view server among them) would otherwise run on
+    /// the pair's CPU whenever it is idle, and a woken plant or controller then waits for
+    /// the kernel work they are in (a live view's loopback TCP runs the receiving side's
+    /// network stack on the sending CPU with preemption off).
     fn beside(&self, niceness: i32) -> Launch {
         match self {
-            Launch::Fifo { .. } => Launch::Fifo { prio: 1, cpu: None },
+            Launch::Fifo { cpus, .. } => Launch::Fifo {
+                prio: 1,
+                cpus: cpus.as_deref().and_then(other_cpus),
+            },
             Launch::Nice(_) => Launch::Nice(niceness),
         }
+    }
+}
+
+/// The CPU list of every CPU below `pinned` (the pair's, the last), `None` if there is none.
+fn other_cpus(pinned: &str) -> Option<String> {
+    match pinned.parse::<usize>().ok()? {
+        0 => None,
+        1 => Some("0".into()),
+        c => Some(format!("0-{}", c - 1)),
     }
 }
 
@@ -271,11 +289,16 @@ fn realtime_launch(sched: Sched, mode: Mode, rate: f64) -> Launch {
     let cpu = (cpus > 1 && rate <= 2000.0)
         .then_some(cpus - 1)
         .filter(|c| ok("taskset", &["-c", &c.to_string(), "true"]));
+    let others = cpu.and_then(|c| other_cpus(&c.to_string()));
     eprintln!(
-        "session: plant and controller run SCHED_FIFO (priorities 11 and 10){}; logger and HMI SCHED_FIFO 1",
-        cpu.map_or(String::new(), |c| format!(", pinned to CPU {c}"))
+        "session: plant and controller run SCHED_FIFO (priorities 11 and 10){}; logger and HMI SCHED_FIFO 1{}",
+        cpu.map_or(String::new(), |c| format!(", pinned to CPU {c}")),
+        others.map_or(String::new(), |c| format!(" on CPU {c}"))
     );
-    Launch::Fifo { prio: 10, cpu }
+    Launch::Fifo {
+        prio: 10,
+        cpus: cpu.map(|c| c.to_string()),
+    }
 }
 
 /// Puts this process's main thread under SCHED_FIFO priority 1 (`on`, with reset-on-fork)
@@ -554,14 +577,14 @@ fn spawn(
         Launch::Nice(_) => Command::new(exe),
         Launch::Fifo {
             prio,
-            cpu: Some(cpu),
+            cpus: Some(cpus),
         } => {
             let mut c = Command::new("taskset");
-            c.arg("-c").arg(cpu.to_string()).arg("chrt").arg("-f");
+            c.arg("-c").arg(cpus).arg("chrt").arg("-f");
             c.arg(prio.to_string()).arg(exe);
             c
         }
-        Launch::Fifo { prio, cpu: None } => {
+        Launch::Fifo { prio, cpus: None } => {
             let mut c = Command::new("chrt");
             c.arg("-f").arg(prio.to_string()).arg(exe);
             c
@@ -691,6 +714,13 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         ]);
     }
     let rt = realtime_launch(a.sched, role.mode, role.rate);
+    if let (Some(_), Launch::Fifo { cpus: Some(c), .. }) = (a.live, &rt)
+        && let Some(others) = other_cpus(c)
+    {
+        eprintln!(
+            "session: a live viewer on this machine belongs off CPU {c} (`taskset -c {others} …`, or another machine): on the pair's CPU it raises the round-trip p99 (docs/PERFORMANCE.md)"
+        );
+    }
     // Beside a SCHED_FIFO pair the session's own thread, whose heartbeat the children
     // watch, is real-time scheduled too while it supervises: otherwise a busy machine (other
     // sessions' lockstep pairs at nice -10 among them) starves it past the children's 50 ms
@@ -1187,5 +1217,33 @@ fn write_outcome(out: &Path, failures: &[Failure], incidents: &[String], interru
         .and_then(|t| std::fs::write(&path, t).map_err(anyhow::Error::from));
     if let Err(e) = written {
         eprintln!("session: cannot write {}: {e:#}", path.display());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The logger and the HMI keep off the pair's CPU, wherever another exists.
+    #[test]
+    fn the_roles_beside_the_pair_run_on_the_other_cpus() {
+        assert_eq!(other_cpus("0"), None);
+        assert_eq!(other_cpus("1").as_deref(), Some("0"));
+        assert_eq!(other_cpus("7").as_deref(), Some("0-6"));
+        assert_eq!(other_cpus("x"), None);
+        let pair = Launch::Fifo {
+            prio: 10,
+            cpus: Some("3".into()),
+        };
+        match pair.beside(5) {
+            Launch::Fifo { prio, cpus } => {
+                assert_eq!((prio, cpus.as_deref()), (1, Some("0-2")));
+            }
+            other => panic!("{other:?}"),
+        }
+        match pair.above() {
+            Launch::Fifo { prio, cpus } => assert_eq!((prio, cpus.as_deref()), (11, Some("3"))),
+            other => panic!("{other:?}"),
+        }
     }
 }
