@@ -8,3 +8,4 @@
 #[path = "session/msg.rs"]
 pub mod msg;
 pub mod session_log;
+pub mod topics;

@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use cli::session_log::{LogError, LogReader};
+use cli::topics::channel;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
@@ -26,15 +27,10 @@ use crate::out::outln;
 use crate::session::logger::METADATA_NAME;
 
 /// The topics of a session log, in the logger's order.
-pub const TOPICS: [&str; 7] = crate::session::logger::LOG_TOPICS;
+const TOPICS: [&str; 7] = channel::ALL_NAMES;
 
 /// Topics with one message per control period.
-const PER_PERIOD: [&str; 4] = [
-    "/plant/sensors",
-    "/plant/truth",
-    "/controller/command",
-    "/controller/status",
-];
+const PER_PERIOD: [&str; 4] = channel::PER_PERIOD_NAMES;
 
 /// Reach tolerance of the planar devices (m).
 const PLANAR_TOLERANCE_M: f64 = 0.005;
@@ -1726,7 +1722,7 @@ pub fn validate(path: &Path) -> Result<Validation> {
                     "{topic}: step {seq} follows step {prev} (every step must be logged once)"
                 ));
             }
-            if topic == "/plant/sensors" {
+            if topic == channel::SENSORS.name {
                 steps = steps.max(seq);
                 sensors_last = m.log_time.saturating_sub(start);
             }

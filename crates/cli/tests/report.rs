@@ -11,15 +11,7 @@ use std::process::{Command, Output};
 use common::{PER_PERIOD, numbers, root};
 use serde_json::Value;
 
-const TOPICS: [&str; 7] = [
-    "/plant/sensors",
-    "/plant/truth",
-    "/controller/command",
-    "/controller/status",
-    "/hmi/target",
-    "/scene",
-    "/tf",
-];
+const TOPICS: [&str; 7] = cli::topics::channel::ALL_NAMES;
 const PLOTS: [&str; 3] = ["path", "tensions", "assistance"];
 
 fn cdpr(args: &[&str]) -> Output {

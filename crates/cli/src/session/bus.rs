@@ -12,18 +12,9 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use super::msg::{CommandMsg, ControlMsg, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+use cli::topics::{self, Topic};
 
-/// The topics of a session, in log order.
-pub const TOPICS: [&str; 7] = [
-    "plant/sensors",
-    "plant/truth",
-    "controller/command",
-    "controller/status",
-    "hmi/target",
-    "session/control",
-    "logger/progress",
-];
+use super::msg::ProgressMsg;
 
 /// Subscriber buffer of the logger and of role processes (messages per topic).
 pub const BUFFER: usize = 8192;
@@ -142,48 +133,59 @@ impl Bus {
             .publish_subscribe::<T>()
             .subscriber_max_buffer_size(BUFFER)
             // The HMI's targets are few and must reach late joiners (the plant starts last).
-            .history_size(if topic == TOPICS[4] || topic == TOPICS[6] {
-                64
-            } else {
-                0
-            })
+            .history_size(
+                if topic == topics::TARGET.service || topic == topics::PROGRESS.service {
+                    64
+                } else {
+                    0
+                },
+            )
             .enable_safe_overflow(true)
             .max_subscribers(8)
             .max_publishers(2)
             .max_nodes(8))
     }
 
+    fn builder_of<T: std::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        topic: Topic<T>,
+    ) -> Result<iceoryx2::service::builder::publish_subscribe::Builder<T, (), ipc::Service>> {
+        self.builder::<T>(topic.service)
+    }
+
     /// Creates every service of the session; refuses when a live session holds the prefix.
     pub fn create_all(&self) -> Result<Vec<Box<dyn std::any::Any>>> {
         let mut keep: Vec<Box<dyn std::any::Any>> = Vec::new();
         macro_rules! create {
-            ($t:ty, $topic:expr) => {{
-                let s = self.builder::<$t>($topic)?.create().map_err(|e| {
+            ($topic:expr) => {{
+                let t = $topic;
+                let s = self.builder_of(t)?.create().map_err(|e| {
                     anyhow!(
                         "cannot create service `{}/{}` ({e:?}): another session with this prefix is running; pick another --prefix or stop it",
                         self.prefix,
-                        $topic
+                        t.service
                     )
                 })?;
                 keep.push(Box::new(s));
             }};
         }
-        create!(SensorMsg, TOPICS[0]);
-        create!(TruthMsg, TOPICS[1]);
-        create!(CommandMsg, TOPICS[2]);
-        create!(StatusMsg, TOPICS[3]);
-        create!(TargetMsg, TOPICS[4]);
-        create!(ControlMsg, TOPICS[5]);
-        create!(ProgressMsg, TOPICS[6]);
+        create!(topics::SENSORS);
+        create!(topics::TRUTH);
+        create!(topics::COMMAND);
+        create!(topics::STATUS);
+        create!(topics::TARGET);
+        create!(topics::CONTROL);
+        create!(topics::PROGRESS);
         Ok(keep)
     }
 
     /// Opens (or, when run on its own without an orchestrator, creates) a topic's service.
     fn service<T: std::fmt::Debug + ZeroCopySend + 'static>(
         &self,
-        topic: &str,
+        topic: Topic<T>,
     ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>>
     {
+        let topic = topic.service;
         self.builder::<T>(topic)?
             .open_or_create()
             .map_err(|e| anyhow!("cannot open service `{}/{topic}`: {e:?}", self.prefix))
@@ -192,24 +194,24 @@ impl Bus {
     /// A publisher on `topic`.
     pub fn publisher<T: std::fmt::Debug + ZeroCopySend + 'static>(
         &self,
-        topic: &str,
+        topic: Topic<T>,
     ) -> Result<Publisher<ipc::Service, T, ()>> {
-        self.service::<T>(topic)?
+        self.service(topic)?
             .publisher_builder()
             .create()
-            .map_err(|e| anyhow!("cannot create a publisher on `{topic}`: {e:?}"))
+            .map_err(|e| anyhow!("cannot create a publisher on `{}`: {e:?}", topic.service))
     }
 
     /// A subscriber on `topic`.
     pub fn subscriber<T: std::fmt::Debug + ZeroCopySend + 'static>(
         &self,
-        topic: &str,
+        topic: Topic<T>,
     ) -> Result<Subscriber<ipc::Service, T, ()>> {
-        self.service::<T>(topic)?
+        self.service(topic)?
             .subscriber_builder()
             .buffer_size(BUFFER)
             .create()
-            .map_err(|e| anyhow!("cannot create a subscriber on `{topic}`: {e:?}"))
+            .map_err(|e| anyhow!("cannot create a subscriber on `{}`: {e:?}", topic.service))
     }
 
     fn event(
@@ -233,10 +235,11 @@ impl Bus {
 
     /// A notifier that wakes the listeners of `topic` (sent after each message, so that the
     /// reader blocks instead of polling).
-    pub fn notifier(
+    pub fn notifier<T>(
         &self,
-        topic: &str,
+        topic: Topic<T>,
     ) -> Result<iceoryx2::port::notifier::Notifier<ipc::Service>> {
+        let topic = topic.service;
         self.event(topic)?
             .notifier_builder()
             .create()
@@ -244,10 +247,11 @@ impl Bus {
     }
 
     /// A listener for the wake-ups of `topic`.
-    pub fn listener(
+    pub fn listener<T>(
         &self,
-        topic: &str,
+        topic: Topic<T>,
     ) -> Result<iceoryx2::port::listener::Listener<ipc::Service>> {
+        let topic = topic.service;
         self.event(topic)?
             .listener_builder()
             .create()
@@ -258,9 +262,9 @@ impl Bus {
     /// killed process's stays registered until its node is cleaned).
     pub fn publisher_count<T: std::fmt::Debug + ZeroCopySend + 'static>(
         &self,
-        topic: &str,
+        topic: Topic<T>,
     ) -> Result<impl Fn() -> usize + use<T>> {
-        let service = self.service::<T>(topic)?;
+        let service = self.service(topic)?;
         Ok(move || service.dynamic_config().number_of_publishers())
     }
 }
@@ -365,7 +369,7 @@ mod tests {
         std::thread::spawn(move || {
             let prefix = format!("cdpr/bus-test-{}", std::process::id());
             let bus = Bus::new(&prefix, "test").unwrap();
-            let listener = bus.listener("wake/test").unwrap();
+            let listener = bus.listener(topics::SENSORS).unwrap();
             for ns in [0, 1, 500, 999, 1_000, 1_500, 20_000] {
                 let t = std::time::Instant::now();
                 wait(&listener, Duration::from_nanos(ns));

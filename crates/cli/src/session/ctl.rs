@@ -14,13 +14,13 @@ use controller::low::{self, Command, Fault, Input, LowLevel, Request};
 use nalgebra::SVector;
 use tension::device::Model;
 
-use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
+use super::bus::{Bus, drain, send, wait_for_logger};
 use super::msg::{
-    CommandMsg, ControlMsg, Invalid, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, StatusMsg,
-    TargetMsg, pad,
+    CommandMsg, Invalid, MAX_CABLES, MAX_DOF, ProgressMsg, StatusMsg, TargetMsg, pad,
 };
 use super::supervise::Supervision;
 use super::{Mode, RoleArgs};
+use cli::topics;
 
 /// HMI silence after which the high level stops assisting, so that the low level's watchdog
 /// takes it to SafeHold (s). The HMI speaks every 20 ms at the default rates.
@@ -74,17 +74,17 @@ where
         HighLevel::with_geometry(hcfg, Chart::new(robot));
 
     let bus = Bus::new(&args.prefix, "controller")?;
-    let sensors = bus.subscriber::<SensorMsg>(TOPICS[0])?;
-    let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
-    let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let sensors = bus.subscriber(topics::SENSORS)?;
+    let targets = bus.subscriber(topics::TARGET)?;
+    let control = bus.subscriber(topics::CONTROL)?;
     let mut sup = Supervision::new(args, &bus.node)?;
-    let plant_publishers = bus.publisher_count::<SensorMsg>(TOPICS[0])?;
+    let plant_publishers = bus.publisher_count(topics::SENSORS)?;
     let mut stopping: Option<Instant> = None;
-    let cmd_pub = bus.publisher::<CommandMsg>(TOPICS[2])?;
-    let status_pub = bus.publisher::<StatusMsg>(TOPICS[3])?;
-    let sensors_wake = bus.listener(TOPICS[0])?;
-    let command_wake = bus.notifier(TOPICS[2])?;
-    let progress = bus.subscriber::<ProgressMsg>(TOPICS[6])?;
+    let cmd_pub = bus.publisher(topics::COMMAND)?;
+    let status_pub = bus.publisher(topics::STATUS)?;
+    let sensors_wake = bus.listener(topics::SENSORS)?;
+    let command_wake = bus.notifier(topics::COMMAND)?;
+    let progress = bus.subscriber(topics::PROGRESS)?;
     let mut logged: Option<ProgressMsg> = None;
 
     let max_counts = (1e3 / d.winch.length_per_count()) as i64;

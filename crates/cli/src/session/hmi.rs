@@ -11,10 +11,11 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use iceoryx2::port::update_connections::UpdateConnections;
 
-use super::bus::{Bus, TOPICS, drain, send};
-use super::msg::{ControlMsg, MAX_DOF, StatusMsg, TargetMsg, pad, state_name};
+use super::bus::{Bus, drain, send};
+use super::msg::{MAX_DOF, StatusMsg, TargetMsg, pad, state_name};
 use super::supervise::Supervision;
 use super::{InjectKind, Mode, RoleArgs};
+use cli::topics;
 use tension::device::Workspace;
 
 /// Time a reach may take beyond the patient's reach and dwell times before it is skipped (s).
@@ -47,10 +48,10 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     let dt_ns = (1e9 / args.rate).round() as u64;
     let strength = scenario.patient.strength();
     let bus = Bus::new(&args.prefix, "hmi")?;
-    let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
-    let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let status = bus.subscriber(topics::STATUS)?;
+    let control = bus.subscriber(topics::CONTROL)?;
     let mut sup = Supervision::new(args, &bus.node)?;
-    let out = bus.publisher::<TargetMsg>(TOPICS[4])?;
+    let out = bus.publisher(topics::TARGET)?;
     let out_conn = &out;
     let tty = std::io::stdout().is_terminal();
     let targets = scenario.targets.clone();

@@ -21,24 +21,12 @@ use anyhow::{Context, Result, anyhow};
 use iceoryx2::port::update_connections::UpdateConnections;
 use serde_json::Value;
 
-use super::bus::{Bus, TOPICS, drain, send};
-use super::msg::{
-    CommandMsg, ControlMsg, Loggable, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg,
-};
+use super::bus::{Bus, drain, send};
+use super::msg::{CommandMsg, Loggable, ProgressMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
 use super::scene::Scene;
 use super::schema;
 use super::supervise::Supervision;
-
-/// Topics with their log names; index = order within one timestamp.
-pub const LOG_TOPICS: [&str; 7] = [
-    "/plant/sensors",
-    "/plant/truth",
-    "/controller/command",
-    "/controller/status",
-    "/hmi/target",
-    "/scene",
-    "/tf",
-];
+use cli::topics::{self, channel};
 
 /// How far behind the newest sensor time a record must be before it is written (ns).
 const LAG_NS: u64 = 500_000_000;
@@ -46,7 +34,7 @@ const LAG_NS: u64 = 500_000_000;
 /// Scene messages per simulated second.
 const SCENE_HZ: u64 = 30;
 
-/// The schema name and JSON schema of every logged topic, in [`LOG_TOPICS`] order.
+/// The schema name and JSON schema of every logged channel, in [`channel::ALL`] order.
 pub fn embedded_schemas() -> Vec<(&'static str, Value)> {
     vec![
         ("cdpr.SensorMsg", SensorMsg::schema()),
@@ -126,7 +114,7 @@ impl McapLog {
             .map_err(|e| anyhow::Error::new(e).context("mcap flush"))?;
         let schemas = embedded_schemas();
         let mut channels = Vec::new();
-        for ((name, schema), topic) in schemas.iter().zip(LOG_TOPICS) {
+        for ((name, schema), topic) in schemas.iter().zip(channel::ALL_NAMES) {
             let data = serde_json::to_vec(schema)?;
             let sid = writer
                 .add_schema(name, "jsonschema", &data)
@@ -139,7 +127,7 @@ impl McapLog {
         Ok(Self {
             writer,
             channels,
-            seqs: vec![0; LOG_TOPICS.len()],
+            seqs: vec![0; channel::ALL.len()],
             start_ns,
             written: 0,
         })
@@ -299,7 +287,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     // starts the plant once the logger's subscribers exist, so a lockstep plant then always
     // knows there is a logger to wait for, even when the logger is slow to get going (a
     // plant that has heard nothing runs free, and a starved logger then loses messages).
-    let progress = bus.publisher::<ProgressMsg>(TOPICS[6])?;
+    let progress = bus.publisher(topics::PROGRESS)?;
     send(
         &progress,
         ProgressMsg {
@@ -307,20 +295,20 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
             received: [0; 5],
         },
     )?;
-    let sensors = bus.subscriber::<SensorMsg>(TOPICS[0])?;
-    let truth = bus.subscriber::<TruthMsg>(TOPICS[1])?;
-    let command = bus.subscriber::<CommandMsg>(TOPICS[2])?;
-    let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
-    let target = bus.subscriber::<TargetMsg>(TOPICS[4])?;
-    let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let sensors = bus.subscriber(topics::SENSORS)?;
+    let truth = bus.subscriber(topics::TRUTH)?;
+    let command = bus.subscriber(topics::COMMAND)?;
+    let status = bus.subscriber(topics::STATUS)?;
+    let target = bus.subscriber(topics::TARGET)?;
+    let control = bus.subscriber(topics::CONTROL)?;
     let mut sup = Supervision::new(&args.role, &bus.node)?;
     // The writers: plant (sensors, truth), controller (command, status), HMI (target).
     let writer_counts = [
-        Box::new(bus.publisher_count::<SensorMsg>(TOPICS[0])?) as Box<dyn Fn() -> usize>,
-        Box::new(bus.publisher_count::<TruthMsg>(TOPICS[1])?),
-        Box::new(bus.publisher_count::<CommandMsg>(TOPICS[2])?),
-        Box::new(bus.publisher_count::<StatusMsg>(TOPICS[3])?),
-        Box::new(bus.publisher_count::<TargetMsg>(TOPICS[4])?),
+        Box::new(bus.publisher_count(topics::SENSORS)?) as Box<dyn Fn() -> usize>,
+        Box::new(bus.publisher_count(topics::TRUTH)?),
+        Box::new(bus.publisher_count(topics::COMMAND)?),
+        Box::new(bus.publisher_count(topics::STATUS)?),
+        Box::new(bus.publisher_count(topics::TARGET)?),
     ];
     let writers = || writer_counts.iter().map(|c| c()).sum::<usize>();
     let mut stopping: Option<Instant> = None;
@@ -330,7 +318,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let mut last_progress = Instant::now();
     let live = match args.live {
         Some(addr) => {
-            let topics: Vec<(&str, &str, Value)> = LOG_TOPICS
+            let topics: Vec<(&str, &str, Value)> = channel::ALL_NAMES
                 .iter()
                 .zip(embedded_schemas())
                 .map(|(topic, (name, schema))| (*topic, name, schema))
@@ -370,7 +358,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let scene_every = 1_000_000_000 / SCENE_HZ;
     let period_ns = (1e9 / args.role.rate).round() as u64;
     // The newest time received on each per-period topic (each arrives in step order).
-    let mut latest = [0u64; 4];
+    let mut latest = [0u64; channel::PER_PERIOD.len()];
     let mut next_scene = 0u64;
     loop {
         let mut got = 0usize;
@@ -382,7 +370,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
          -> Result<()> {
             if let Some(prev) = last_seq.insert(topic, seq)
                 && seq > prev + 1
-                && topic != 4
+                && topic != channel::TARGET.order
             {
                 // Safe overflow drops the oldest samples of a full subscriber buffer: the
                 // loss is counted, reported here and recorded in the log's metadata.
@@ -396,7 +384,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
                     eprintln!(
                         "logger: t = {:.3} s: {n} message(s) lost on {} (seq {} to {}): never received (its subscriber buffer of {} overflowed: the logger fell behind)",
                         t as f64 * 1e-9,
-                        LOG_TOPICS.get(topic).copied().unwrap_or("?"),
+                        channel::ALL.get(topic).map_or("?", |c| c.name),
                         prev + 1,
                         seq - 1,
                         super::bus::BUFFER
@@ -414,7 +402,13 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
         };
         for m in drain(&sensors)? {
             newest = newest.max(m.t_ns);
-            push(0, m.t_ns, m.seq, m.json(), &mut pending)?;
+            push(
+                channel::SENSORS.order,
+                m.t_ns,
+                m.seq,
+                m.json(),
+                &mut pending,
+            )?;
             got += 1;
         }
         for m in drain(&truth)? {
@@ -423,20 +417,26 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
                 next_scene = m.t_ns - m.t_ns % scene_every + scene_every;
                 out.scene_truth.insert(m.seq, m);
             }
-            push(1, m.t_ns, m.seq, m.json(), &mut pending)?;
+            push(channel::TRUTH.order, m.t_ns, m.seq, m.json(), &mut pending)?;
             got += 1;
         }
         for m in drain(&command)? {
-            push(2, m.t_ns, m.seq, m.json(), &mut pending)?;
+            push(
+                channel::COMMAND.order,
+                m.t_ns,
+                m.seq,
+                m.json(),
+                &mut pending,
+            )?;
             got += 1;
         }
         for m in drain(&status)? {
             out.statuses.insert(m.seq, m);
-            push(3, m.t_ns, m.seq, m.json(), &mut pending)?;
+            push(channel::STATUS.order, m.t_ns, m.seq, m.json(), &mut pending)?;
             got += 1;
         }
         for m in drain(&target)? {
-            push(4, m.t_ns, m.seq, m.json(), &mut pending)?;
+            push(channel::TARGET.order, m.t_ns, m.seq, m.json(), &mut pending)?;
             got += 1;
         }
         if stopping.is_none() && sup.poll(&control)?.is_some() {
@@ -523,7 +523,7 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
     let mut m = BTreeMap::new();
     m.insert("written".to_string(), log.written.to_string());
     m.insert("lost_to_overflow".to_string(), gaps.to_string());
-    for (topic, n) in LOG_TOPICS.iter().zip(lost) {
+    for (topic, n) in channel::ALL_NAMES.iter().zip(lost) {
         m.insert(format!("lost{topic}"), n.to_string());
     }
     let (written, end) = (log.written, newest);
@@ -579,7 +579,7 @@ impl Out<'_> {
     /// only on what was written before, never on arrival order).
     fn write(&mut self, topic: usize, t: u64, seq: u64, body: &[u8]) -> Result<()> {
         self.emit(topic, t, body)?;
-        if topic == 1
+        if topic == channel::TRUTH.order
             && let Some(truth) = self.scene_truth.remove(&seq)
         {
             // Statuses of later steps stay for later scenes.
@@ -587,9 +587,9 @@ impl Out<'_> {
             let keep = self.statuses.split_off(&seq);
             self.statuses = keep;
             let tf = serde_json::to_vec(&self.scene.transforms(&truth))?;
-            self.emit(6, t, &tf)?;
+            self.emit(channel::TF.order, t, &tf)?;
             let scene = serde_json::to_vec(&self.scene.update(&truth, status.as_ref()))?;
-            self.emit(5, t, &scene)?;
+            self.emit(channel::SCENE.order, t, &scene)?;
         }
         Ok(())
     }

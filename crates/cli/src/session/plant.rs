@@ -18,12 +18,11 @@ use iceoryx2::prelude::*;
 use sim::{AnyPlant, Plant};
 use tension::device::Model;
 
-use super::bus::{Bus, TOPICS, drain, send, wait_for_logger};
-use super::msg::{
-    CommandMsg, ControlMsg, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad,
-};
+use super::bus::{Bus, drain, send, wait_for_logger};
+use super::msg::{MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad};
 use super::supervise::{Supervision, monotonic_stamp};
 use super::{InjectKind, Injection, Mode, RoleArgs};
+use cli::topics;
 
 /// Silence after which the plant declares the controller lost and its drives hold the safe
 /// state (realtime): 50 ms, i.e. 50 periods at 1 kHz.
@@ -159,32 +158,33 @@ where
     let hold = sim::Command::<M>::torques([scenario.pretension * info.drum_radius; M]);
     let safe = sim::Command::<M>::torques([d.tension.f_min * info.drum_radius; M]);
     let bus = Bus::new(&args.prefix, "plant")?;
-    let sensors_pub = bus.publisher::<SensorMsg>(TOPICS[0])?;
-    let truth_pub = bus.publisher::<TruthMsg>(TOPICS[1])?;
-    let commands = bus.subscriber::<CommandMsg>(TOPICS[2])?;
-    let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
-    let control = bus.subscriber::<ControlMsg>(TOPICS[5])?;
+    let sensors_pub = bus.publisher(topics::SENSORS)?;
+    let truth_pub = bus.publisher(topics::TRUTH)?;
+    let commands = bus.subscriber(topics::COMMAND)?;
+    let targets = bus.subscriber(topics::TARGET)?;
+    let control = bus.subscriber(topics::CONTROL)?;
     let mut sup = Supervision::new(args, &bus.node)?;
-    let sensors_wake = bus.notifier(TOPICS[0])?;
-    let progress = bus.subscriber::<ProgressMsg>(TOPICS[6])?;
+    let sensors_wake = bus.notifier(topics::SENSORS)?;
+    let progress = bus.subscriber(topics::PROGRESS)?;
     let mut logged: Option<ProgressMsg> = None;
     let mut logger_gone = false;
     // Whether a logger is on the bus (its progress publisher exists).
-    let progress_service = ServiceName::new(&format!("{}/{}", args.prefix, TOPICS[6]))
-        .ok()
-        .and_then(|name| {
-            bus.node
-                .service_builder(&name)
-                .publish_subscribe::<ProgressMsg>()
-                .open()
-                .ok()
-        });
+    let progress_service =
+        ServiceName::new(&format!("{}/{}", args.prefix, topics::PROGRESS.service))
+            .ok()
+            .and_then(|name| {
+                bus.node
+                    .service_builder(&name)
+                    .publish_subscribe::<ProgressMsg>()
+                    .open()
+                    .ok()
+            });
     let logger_exists = || {
         progress_service
             .as_ref()
             .is_some_and(|s| s.dynamic_config().number_of_publishers() > 0)
     };
-    let command_wake = bus.listener(TOPICS[2])?;
+    let command_wake = bus.listener(topics::COMMAND)?;
     let steps = (scenario.duration / dt).ceil() as u64 + (2.0 / dt) as u64;
 
     let mut cmd = hold;

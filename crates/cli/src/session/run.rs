@@ -16,11 +16,12 @@ use clap::Args;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::prelude::*;
 
-use super::bus::{Bus, TOPICS, clean_dead_nodes, send};
-use super::msg::{ControlMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+use super::bus::{Bus, clean_dead_nodes, send};
+use super::msg::{ControlMsg, SensorMsg, StatusMsg, TruthMsg};
 use super::outdir::OutDir;
 use super::supervise::{self, HEARTBEAT_PERIOD, signal_name};
 use super::{Mode, RoleArgs};
+use cli::topics;
 
 /// The session's named timeouts (wall time); the children's heartbeat timeout is
 /// [`supervise::heartbeat_timeout`].
@@ -650,7 +651,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let out = outdir.dir.clone();
     let mcap = outdir.log.clone();
     let mut control = Control {
-        publisher: bus.publisher::<ControlMsg>(TOPICS[5])?,
+        publisher: bus.publisher(topics::CONTROL)?,
         seq: 0,
         sent: None,
     };
@@ -658,7 +659,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let sensors_svc = bus
         .node
         .service_builder(
-            &ServiceName::new(&format!("{}/{}", role.prefix, TOPICS[0]))
+            &ServiceName::new(&format!("{}/{}", role.prefix, topics::SENSORS.service))
                 .map_err(|e| anyhow!("{e:?}"))?,
         )
         .publish_subscribe::<SensorMsg>()
@@ -667,7 +668,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     let status_svc = bus
         .node
         .service_builder(
-            &ServiceName::new(&format!("{}/{}", role.prefix, TOPICS[3]))
+            &ServiceName::new(&format!("{}/{}", role.prefix, topics::STATUS.service))
                 .map_err(|e| anyhow!("{e:?}"))?,
         )
         .publish_subscribe::<StatusMsg>()
@@ -694,11 +695,11 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     }
     // The session watches the plant's truth: it carries the plant's verdict on the
     // controller (lost after 50 ms of silence) and is itself the plant's heartbeat.
-    let truth = bus.subscriber::<TruthMsg>(TOPICS[1])?;
+    let truth = bus.subscriber(topics::TRUTH)?;
     let mut last_truth: Option<(Instant, TruthMsg)> = None;
     let mut controller_lost_reported = false;
     // And the HMI's targets: its heartbeat (every HMI period).
-    let targets = bus.subscriber::<TargetMsg>(TOPICS[4])?;
+    let targets = bus.subscriber(topics::TARGET)?;
     let mut last_target: Option<Instant> = None;
     let mut hmi_done = false;
     let args = role_args(&role);
@@ -784,7 +785,7 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     // The controller's status (created after the readiness check, which counts the status
     // subscribers): a latched fault ends the session; it is also the controller's heartbeat
     // when the HMI goes quiet.
-    let status = bus.subscriber::<StatusMsg>(TOPICS[3])?;
+    let status = bus.subscriber(topics::STATUS)?;
     let mut last_status: Option<Instant> = None;
     let mut last_state: Option<u8> = None;
     let mut fault_at: Option<Instant> = None;

@@ -483,12 +483,7 @@ pub struct Log {
 }
 
 /// The topics with one message per control period.
-pub const PER_PERIOD: [&str; 4] = [
-    "/plant/sensors",
-    "/plant/truth",
-    "/controller/command",
-    "/controller/status",
-];
+pub const PER_PERIOD: [&str; 4] = cli::topics::channel::PER_PERIOD_NAMES;
 
 impl Log {
     /// Reads `path`.
