@@ -69,7 +69,6 @@ pub struct Kinematics<const N: usize, const M: usize, T: Real = f64> {
 ///     Exit::Fixed { x: -0.45, y: 0.30 },
 /// ];
 /// let robot = Sophia4::new(exits, 0.8, 0.0)?; // 0.8 kg on a level table
-/// assert_eq!(<Sophia4 as CableRobot<2, 4>>::CABLES, 4);
 ///
 /// let q = Vector2::new(0.0, 0.0);
 /// let k = robot.kinematics(&q)?;
@@ -87,11 +86,6 @@ pub struct Kinematics<const N: usize, const M: usize, T: Real = f64> {
 /// # }
 /// ```
 pub trait CableRobot<const N: usize, const M: usize, T: Real = f64> {
-    /// Degrees of freedom: the length of the pose vector and the rows of W.
-    const DOF: usize = N;
-    /// Number of cables: the columns of W.
-    const CABLES: usize = M;
-
     /// Inverse kinematics, directions and structure matrix at pose `q`.
     fn kinematics(&self, q: &SVector<T, N>) -> Result<Kinematics<N, M, T>, ModelError>;
 

@@ -252,13 +252,50 @@ pub enum Active {
     Upper,
 }
 
-/// A set of cables (bit `i` = cable `i`, 0-based; cables beyond 32 are not recorded).
+/// A set of cables (bit `i` = cable `i`, 0-based), of at most [`CableSet::CAPACITY`] cables.
+///
+/// Every solver and [`Solution`] of `M` cables checks `M ≤ CAPACITY` when it is compiled, so
+/// no set of theirs can lose a cable:
+///
+/// ```
+/// use cdpr_core::solve::{Active, Method, Solution};
+/// let s = Solution::<32, f64> {
+///     tensions: nalgebra::SVector::zeros(),
+///     active: [Active::Lower; 32],
+///     method: Method::LineMinNorm,
+///     scale: 1.0,
+/// };
+/// assert_eq!(s.at_lower().len(), 32);
+/// ```
+///
+/// ```compile_fail
+/// use cdpr_core::solve::{Active, Method, Solution};
+/// let s = Solution::<33, f64> {
+///     tensions: nalgebra::SVector::zeros(),
+///     active: [Active::Lower; 33],
+///     method: Method::LineMinNorm,
+///     scale: 1.0,
+/// };
+/// assert_eq!(s.at_lower().len(), 33); // error: a CableSet holds at most 32 cables
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct CableSet(pub u32);
+
+/// `M` cables fit in a [`CableSet`]: `let () = Fits::<M>::OK;` fails to compile otherwise.
+pub(crate) struct Fits<const M: usize>;
+
+impl<const M: usize> Fits<M> {
+    pub(crate) const OK: () = assert!(
+        M <= CableSet::CAPACITY,
+        "a CableSet holds at most 32 cables"
+    );
+}
 
 impl CableSet {
     /// The empty set.
     pub const EMPTY: CableSet = CableSet(0);
+    /// The most cables a set holds.
+    pub const CAPACITY: usize = 32;
 
     /// Adds cable `i`.
     #[inline]
@@ -503,6 +540,7 @@ impl<const M: usize, T: Real> Solution<M, T> {
     }
 
     fn set_of(&self, which: Active) -> CableSet {
+        let () = Fits::<M>::OK;
         self.active
             .iter()
             .enumerate()
@@ -570,6 +608,7 @@ pub(crate) fn check_inputs<T: Real, const N: usize, const M: usize>(
     wrench: &SVector<T, N>,
     bounds: &Bounds<M, T>,
 ) -> Result<(), SolveError> {
+    let () = Fits::<M>::OK;
     // Fast path, branch-free: x · 0 is 0 for every finite x and NaN otherwise.
     let zero = T::zero();
     let sum = structure.iter().fold(zero, |a, v| a + *v * zero)
