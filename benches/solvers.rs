@@ -23,7 +23,7 @@ mod general_cases;
 use std::hint::black_box;
 
 use cdpr_core::CableRobot;
-use cdpr_core::planar::{Exit, PlanarRobot};
+use cdpr_core::planar::{Exit, PlanarRobot, SOPHIA4_EXITS};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::solve::{self, Bounds, Objective};
 use cdpr_core::wrist::{Wrist, WristParams};
@@ -147,17 +147,7 @@ fn planar_cases<const M: usize>(r: &PlanarRobot<M>, force: f64) -> Vec<Case<2, M
 }
 
 fn sophia4(c: &mut Criterion) {
-    let r = PlanarRobot::new(
-        [
-            Exit::Fixed { x: -0.2, y: -0.3 },
-            Exit::Fixed { x: 0.2, y: -0.3 },
-            Exit::Fixed { x: 0.45, y: 0.3 },
-            Exit::Fixed { x: -0.45, y: 0.3 },
-        ],
-        1.0,
-        30f64.to_radians(),
-    )
-    .unwrap();
+    let r = PlanarRobot::new(SOPHIA4_EXITS, 1.0, 30f64.to_radians()).unwrap();
     let b = Bounds::<4>::uniform(1.0, 40.0).unwrap();
     let cases = select(planar_cases(&r, 10.0), &b, true);
     let scaled = select(planar_cases(&r, 80.0), &b, false);
@@ -196,19 +186,7 @@ fn sophia3(c: &mut Criterion) {
 
 fn shao(c: &mut Criterion) {
     let deg = std::f64::consts::PI / 180.0;
-    let exo = ShaoExo::new(ShaoParams {
-        base_radius: 1.0,
-        cuff_radius: 0.3,
-        cuff_distance: 1.0,
-        e1: 100.0 * deg,
-        e2: 0.0,
-        e3: 90.0 * deg,
-        e4: 90.0 * deg,
-        theta: 30.0 * deg,
-        phi: 30.0 * deg,
-        load: 1.0,
-    })
-    .unwrap();
+    let exo = ShaoExo::new(ShaoParams::config_i()).unwrap();
     let mk = |torque: f64| {
         let mut v = Vec::new();
         for i in 0..8 {

@@ -283,3 +283,26 @@ fn half_read_degenerate_and_special_inputs_are_refused() {
         );
     }
 }
+
+/// The named fixtures of the library are the shipped device files' geometries.
+#[test]
+fn the_named_fixtures_are_the_device_files() {
+    use cdpr_core::planar::SOPHIA4_EXITS;
+    use cdpr_core::shao::ShaoParams;
+    use tension::device::Model;
+    let d = Device::load(devices_dir().join("sophia4.toml")).unwrap();
+    let Model::Planar4(r) = d.model else {
+        panic!("not a 4-cable planar device")
+    };
+    assert_eq!(r.exits(), &SOPHIA4_EXITS);
+    for (file, params) in [
+        ("shao-config1.toml", ShaoParams::config_i()),
+        ("shao-config2.toml", ShaoParams::config_ii()),
+    ] {
+        let d = Device::load(devices_dir().join(file)).unwrap();
+        let Model::Shao(s) = d.model else {
+            panic!("{file}: not a Shao device")
+        };
+        assert_eq!(s.params(), &params, "{file}");
+    }
+}

@@ -17,7 +17,7 @@ mod common;
 
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::{Matrix3, SMatrix, SVector, Vector3};
-use cdpr_core::planar::{Exit, PlanarRobot};
+use cdpr_core::planar::{Exit, PlanarRobot, SOPHIA4_EXITS};
 use cdpr_core::shao::{ShaoExo, ShaoParams, base_rotation, ee_rotation, ee_rotation_eq2};
 use cdpr_core::wrist::{Wrist, WristParams};
 use proptest::prelude::*;
@@ -359,12 +359,7 @@ proptest! {
 
 #[test]
 fn zero_length_cable_is_an_error_not_a_panic() {
-    let exits = [
-        Exit::Fixed { x: -0.2, y: -0.3 },
-        Exit::Fixed { x: 0.2, y: -0.3 },
-        Exit::Fixed { x: 0.45, y: 0.3 },
-        Exit::Fixed { x: -0.45, y: 0.3 },
-    ];
+    let exits = SOPHIA4_EXITS;
     let r = PlanarRobot::new(exits, 1.0, 0.0).unwrap();
     let err = r
         .kinematics(&SVector::<f64, 2>::new(0.2, -0.3))

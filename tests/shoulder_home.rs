@@ -137,19 +137,7 @@ fn the_shoulders_default_objective_is_the_minimum_tension_sum() {
 }
 
 fn config_one() -> ShaoExo {
-    ShaoExo::new(ShaoParams {
-        base_radius: 1.0,
-        cuff_radius: 0.3,
-        cuff_distance: 1.0,
-        e1: 100f64.to_radians(),
-        e2: 0.0,
-        e3: 90f64.to_radians(),
-        e4: 90f64.to_radians(),
-        theta: 30f64.to_radians(),
-        phi: 30f64.to_radians(),
-        load: 1.0,
-    })
-    .unwrap()
+    ShaoExo::new(ShaoParams::config_i()).unwrap()
 }
 
 /// The low level of an ideal plant with 1 µm encoders, armed at `home`.

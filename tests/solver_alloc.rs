@@ -7,7 +7,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use cdpr_core::CableRobot;
-use cdpr_core::planar::{Exit, PlanarRobot};
+use cdpr_core::planar::{Exit, PlanarRobot, SOPHIA4_EXITS};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::solve::{self, Bounds, Objective, Scaling};
 use cdpr_core::wrist::{Wrist, WristParams};
@@ -86,17 +86,7 @@ fn the_counter_sees_allocations() {
 
 #[test]
 fn zero_allocations_over_100k_core_solves() {
-    let s4 = PlanarRobot::new(
-        [
-            Exit::Fixed { x: -0.2, y: -0.3 },
-            Exit::Fixed { x: 0.2, y: -0.3 },
-            Exit::Fixed { x: 0.45, y: 0.3 },
-            Exit::Fixed { x: -0.45, y: 0.3 },
-        ],
-        1.0,
-        0.5,
-    )
-    .unwrap();
+    let s4 = PlanarRobot::new(SOPHIA4_EXITS, 1.0, 0.5).unwrap();
     let s3 = PlanarRobot::new(
         [
             Exit::Fixed { x: -0.45, y: 0.25 },
@@ -112,19 +102,7 @@ fn zero_allocations_over_100k_core_solves() {
     )
     .unwrap();
     let deg = std::f64::consts::PI / 180.0;
-    let shao = ShaoExo::new(ShaoParams {
-        base_radius: 1.0,
-        cuff_radius: 0.3,
-        cuff_distance: 1.0,
-        e1: 100.0 * deg,
-        e2: 0.0,
-        e3: 90.0 * deg,
-        e4: 90.0 * deg,
-        theta: 30.0 * deg,
-        phi: 30.0 * deg,
-        load: 1.0,
-    })
-    .unwrap();
+    let shao = ShaoExo::new(ShaoParams::config_i()).unwrap();
     let wrist = Wrist::new(WristParams {
         ra: 0.030_705_59,
         rb: 0.040,

@@ -13,7 +13,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use cdpr_core::CableRobot;
-use cdpr_core::planar::{Exit, Sophia4};
+use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
 use cdpr_core::solve::{self, Active, Bounds, Objective};
 use nalgebra::{SVector, Vector2};
 
@@ -29,17 +29,7 @@ const FMAX_CORNERS: f64 = 16.0;
 const FMAX_LOW: f64 = 10.0;
 
 fn robot() -> Sophia4 {
-    Sophia4::new(
-        [
-            Exit::Fixed { x: -0.2, y: -0.3 },
-            Exit::Fixed { x: 0.2, y: -0.3 },
-            Exit::Fixed { x: 0.45, y: 0.3 },
-            Exit::Fixed { x: -0.45, y: 0.3 },
-        ],
-        1.0,
-        30f64.to_radians(),
-    )
-    .unwrap()
+    Sophia4::new(SOPHIA4_EXITS, 1.0, 30f64.to_radians()).unwrap()
 }
 
 /// A smooth assistive field: a spring toward the centre plus a swirl, on top of gravity.

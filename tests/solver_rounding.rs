@@ -11,22 +11,12 @@
 
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::{SMatrix, SVector, Vector2};
-use cdpr_core::planar::{Exit, Sophia4};
+use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
 use cdpr_core::solve::{self, Bounds, Infeasibility, Objective, SolveError};
 
 /// Sophia-4 as devices/sophia4.toml describes it.
 fn sophia4() -> Sophia4 {
-    Sophia4::new(
-        [
-            Exit::Fixed { x: -0.2, y: -0.3 },
-            Exit::Fixed { x: 0.2, y: -0.3 },
-            Exit::Fixed { x: 0.45, y: 0.3 },
-            Exit::Fixed { x: -0.45, y: 0.3 },
-        ],
-        0.8,
-        0.0,
-    )
-    .unwrap()
+    Sophia4::new(SOPHIA4_EXITS, 0.8, 0.0).unwrap()
 }
 
 /// `max_i |(W f − s·w)_i|`.

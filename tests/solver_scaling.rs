@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use cdpr_core::CableRobot;
-use cdpr_core::planar::{Exit, Sophia4};
+use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
 use cdpr_core::solve::{self, Bounds, Objective};
 use nalgebra::{SVector, Vector2};
 
@@ -14,17 +14,7 @@ const F_MIN: f64 = 1.0;
 const F_MAX: f64 = 30.0;
 
 fn robot() -> Sophia4 {
-    Sophia4::new(
-        [
-            Exit::Fixed { x: -0.2, y: -0.3 },
-            Exit::Fixed { x: 0.2, y: -0.3 },
-            Exit::Fixed { x: 0.45, y: 0.3 },
-            Exit::Fixed { x: -0.45, y: 0.3 },
-        ],
-        1.0,
-        0.0,
-    )
-    .unwrap()
+    Sophia4::new(SOPHIA4_EXITS, 1.0, 0.0).unwrap()
 }
 
 /// Elastic wall at y = 0.15 m, k = 3 N/mm, pushing back along −y; slightly off-axis path.

@@ -18,6 +18,15 @@ pub const MAX_TILT: f64 = core::f64::consts::FRAC_PI_3;
 /// Largest coordinate accepted for an exit (m); keeps the geometry physically sensible.
 pub const MAX_COORD: f64 = 100.0;
 
+/// Sophia-4's trapezoidal pulley layout (m; Rosati et al.), cables 1–4
+/// (`devices/sophia4.toml`).
+pub const SOPHIA4_EXITS: [Exit; 4] = [
+    Exit::Fixed { x: -0.20, y: -0.30 },
+    Exit::Fixed { x: 0.20, y: -0.30 },
+    Exit::Fixed { x: 0.45, y: 0.30 },
+    Exit::Fixed { x: -0.45, y: 0.30 },
+];
+
 /// Where a cable leaves the frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Exit<T: Real = f64> {

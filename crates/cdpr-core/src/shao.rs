@@ -53,6 +53,38 @@ pub struct ShaoParams {
     pub load: f64,
 }
 
+impl ShaoParams {
+    /// Shao, Tang and Yi (2014), optimal configuration I (reported MFI 1.527): R = 1, r = 0.3,
+    /// h = 1 (the paper's normalised lengths, here in metres), e = (100°, 0°, 90°, 90°), the
+    /// base turned by θ = φ = 30°, unit load (`devices/shao-config1.toml`).
+    pub fn config_i() -> Self {
+        Self::normalised([100.0, 0.0, 90.0, 90.0])
+    }
+
+    /// Shao, Tang and Yi (2014), optimal configuration II (reported MFI 1.168):
+    /// e = (120°, 25°, 0°, 180°), otherwise as [`ShaoParams::config_i`]
+    /// (`devices/shao-config2.toml`).
+    pub fn config_ii() -> Self {
+        Self::normalised([120.0, 25.0, 0.0, 180.0])
+    }
+
+    fn normalised(e_deg: [f64; 4]) -> Self {
+        let d = |x: f64| x * (core::f64::consts::PI / 180.0);
+        Self {
+            base_radius: 1.0,
+            cuff_radius: 0.3,
+            cuff_distance: 1.0,
+            e1: d(e_deg[0]),
+            e2: d(e_deg[1]),
+            e3: d(e_deg[2]),
+            e4: d(e_deg[3]),
+            theta: d(30.0),
+            phi: d(30.0),
+            load: 1.0,
+        }
+    }
+}
+
 /// The exoskeleton model, built from validated [`ShaoParams`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShaoExo {

@@ -66,16 +66,11 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planar::{Exit, Sophia4};
+    use crate::planar::{SOPHIA4_EXITS, Sophia4};
     use nalgebra::{Matrix2, Vector2, Vector4};
 
     fn sophia4(tilt: f64) -> Sophia4 {
-        let exits = [
-            Exit::Fixed { x: -0.20, y: -0.30 },
-            Exit::Fixed { x: 0.20, y: -0.30 },
-            Exit::Fixed { x: 0.45, y: 0.30 },
-            Exit::Fixed { x: -0.45, y: 0.30 },
-        ];
+        let exits = SOPHIA4_EXITS;
         Sophia4::new(exits, 0.8, tilt).unwrap()
     }
 

@@ -229,19 +229,7 @@ fn shao_and_wrist() {
     let mut rng = Lcg(2);
     let deg = std::f64::consts::PI / 180.0;
     family::<3, 4, _>("shao", &mut rng, 1.0, [false; 3], |r| {
-        let exo = ShaoExo::new(ShaoParams {
-            base_radius: 1.0,
-            cuff_radius: 0.3,
-            cuff_distance: 1.0,
-            e1: 100.0 * deg,
-            e2: 0.0,
-            e3: 90.0 * deg,
-            e4: 90.0 * deg,
-            theta: 30.0 * deg,
-            phi: 30.0 * deg,
-            load: 1.0,
-        })
-        .ok()?;
+        let exo = ShaoExo::new(ShaoParams::config_i()).ok()?;
         let q = SVector::<f64, 3>::new(
             r.range(-50.0, 50.0) * deg,
             r.range(-50.0, 50.0) * deg,

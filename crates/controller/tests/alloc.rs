@@ -10,7 +10,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use cdpr_core::CableRobot;
-use cdpr_core::planar::{Exit, Sophia4};
+use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
 use cdpr_core::solve::{Bounds, Objective};
 use controller::high::{
     self, AdaptiveConfig, Assistance, Basis, HighLevel, Models, TunnelConfig, VirtualWall,
@@ -45,17 +45,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn hundred_thousand_low_level_steps_allocate_nothing() {
-    let robot = Sophia4::new(
-        [
-            Exit::Fixed { x: -0.20, y: -0.30 },
-            Exit::Fixed { x: 0.20, y: -0.30 },
-            Exit::Fixed { x: 0.45, y: 0.30 },
-            Exit::Fixed { x: -0.45, y: 0.30 },
-        ],
-        0.8,
-        0.2,
-    )
-    .unwrap();
+    let robot = Sophia4::new(SOPHIA4_EXITS, 0.8, 0.2).unwrap();
     let lpc = 2.0 * std::f64::consts::PI * 0.016 / 4000.0;
     let cfg = Config {
         dt: 1e-3,

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use cdpr_core::CableRobot;
-use cdpr_core::planar::{Exit, Sophia4};
+use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::solve::{Bounds, Objective};
 use controller::low::{
@@ -19,17 +19,7 @@ mod seed;
 const LPC: f64 = 2.0 * std::f64::consts::PI * 0.016 / 4000.0;
 
 fn sophia4() -> Sophia4 {
-    Sophia4::new(
-        [
-            Exit::Fixed { x: -0.20, y: -0.30 },
-            Exit::Fixed { x: 0.20, y: -0.30 },
-            Exit::Fixed { x: 0.45, y: 0.30 },
-            Exit::Fixed { x: -0.45, y: 0.30 },
-        ],
-        0.8,
-        0.0,
-    )
-    .unwrap()
+    Sophia4::new(SOPHIA4_EXITS, 0.8, 0.0).unwrap()
 }
 
 fn config() -> Config<2, 4> {
@@ -623,19 +613,7 @@ proptest! {
 
 #[test]
 fn shoulder_forward_kinematics_converges() {
-    let robot = ShaoExo::new(ShaoParams {
-        base_radius: 1.0,
-        cuff_radius: 0.3,
-        cuff_distance: 1.0,
-        e1: 100f64.to_radians(),
-        e2: 0.0,
-        e3: 90f64.to_radians(),
-        e4: 90f64.to_radians(),
-        theta: 30f64.to_radians(),
-        phi: 30f64.to_radians(),
-        load: 1.0,
-    })
-    .unwrap();
+    let robot = ShaoExo::new(ShaoParams::config_i()).unwrap();
     let lpc = 1e-6;
     let home = SVector::<f64, 3>::new(0.2, 0.3, 0.0);
     let cfg = Config {

@@ -1300,25 +1300,9 @@ mod tests {
     use super::*;
     use crate::workspace::{ShaoReading, shao_grid};
 
-    fn config1() -> ShaoParams {
-        let d = f64::to_radians;
-        ShaoParams {
-            base_radius: 1.0,
-            cuff_radius: 0.3,
-            cuff_distance: 1.0,
-            e1: d(100.0),
-            e2: 0.0,
-            e3: d(90.0),
-            e4: d(90.0),
-            theta: d(30.0),
-            phi: d(30.0),
-            load: 1.0,
-        }
-    }
-
     #[test]
     fn fast_path_matches_generic_path() {
-        let p = config1();
+        let p = ShaoParams::config_i();
         let exo = ShaoExo::new(p).unwrap();
         let d = 120f64.to_radians();
         let grid = shao_grid(d, d, 9, 9, ShaoReading::ProjectionRectangle);
