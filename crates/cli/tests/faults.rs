@@ -1058,6 +1058,7 @@ fn a_full_disk_under_the_logger_is_reported_and_control_goes_on() {
 fn a_second_session_on_the_same_prefix_is_refused_and_the_first_is_unharmed() {
     let mut first = start("same-prefix-a", &["--duration", "4"]);
     first.running(Duration::from_millis(500));
+    let second = out("same-prefix-b");
     let t = Instant::now();
     let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
         .args([
@@ -1068,7 +1069,7 @@ fn a_second_session_on_the_same_prefix_is_refused_and_the_first_is_unharmed() {
             &first.prefix,
             "--out",
         ])
-        .arg(out("same-prefix-b"))
+        .arg(&second)
         .current_dir(root())
         .output()
         .unwrap();
@@ -1085,6 +1086,10 @@ fn a_second_session_on_the_same_prefix_is_refused_and_the_first_is_unharmed() {
     assert!(
         err.contains("another session with this prefix is running"),
         "{err}"
+    );
+    assert!(
+        !second.join("session.mcap").exists(),
+        "the refused session must not start a log"
     );
     let a = first.finish();
     assert!(

@@ -11,7 +11,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use common::{Launch, Log, SESSIONS, number_after, root, slot, validate};
+use common::{Launch, Log, SESSIONS, number_after, root, slot};
 use serde_json::Value;
 
 /// A fresh output folder `target/session-tests/<name>`, removed (the session creates it).
@@ -93,43 +93,6 @@ fn two_sessions_at_once_do_not_cross() {
         std::fs::read(a.join("session.mcap")).unwrap()
             == std::fs::read(b.join("session.mcap")).unwrap()
     );
-}
-
-#[test]
-fn a_prefix_in_use_is_refused_with_a_clear_message() {
-    // The first session runs in realtime for 3 s; the second starts once the first's
-    // controller runs, and the first must still be running when the second has been
-    // refused (checked: otherwise the prefix was not in use and nothing was tested).
-    let mut first = common::start(SESSIONS, "prefix-a", &["--duration", "3"]);
-    first.wait_for("armed -> running", Duration::from_secs(60));
-    let o = session(
-        &["--lockstep", "--duration", "1", "--prefix", &first.prefix],
-        &out("prefix-b"),
-    );
-    assert!(
-        first.alive(),
-        "the first session ended before the second was refused:\n{}",
-        first.text()
-    );
-    let a = first.finish();
-    assert!(
-        !o.status.success(),
-        "a second session on a live prefix must be refused"
-    );
-    assert!(
-        text(&o).contains("another session with this prefix is running"),
-        "{}",
-        text(&o)
-    );
-    assert!(
-        !root()
-            .join("target/session-tests/prefix-b/session.mcap")
-            .exists(),
-        "the refused session must not start a log"
-    );
-    // The first is unharmed.
-    assert!(a.status.success(), "{}", a.text);
-    assert_eq!(validate(&a.dir)["ok"], true, "the first session's log");
 }
 
 #[test]
