@@ -22,6 +22,8 @@ use cdpr_core::pulley::{Anchor, Pulley};
 use cdpr_core::spatial_body::SpatialBody;
 use proptest::prelude::*;
 
+mod common;
+
 const STEP: f64 = 1e-6;
 
 fn fd_lengths<const N: usize, const M: usize, R: CableRobot<N, M>>(
@@ -240,7 +242,7 @@ fn wrapped_numerically(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(common::seed::config(2000))]
 
     #[test]
     fn point_mass_structure_matches_length_gradient((r, q) in point_mass()) {
