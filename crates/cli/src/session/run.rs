@@ -14,10 +14,11 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use super::bus::{Bus, clean_dead_nodes, send};
-use super::msg::{ControlMsg, SensorMsg, StatusMsg, TruthMsg};
+use super::msg::{ControlMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
 use super::outdir::OutDir;
 use super::supervise::{self, HEARTBEAT_PERIOD, signal_name};
 use super::{Mode, RoleArgs};
@@ -696,12 +697,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     // The session watches the plant's truth: it carries the plant's verdict on the
     // controller (lost after 50 ms of silence) and is itself the plant's heartbeat.
     let truth = bus.subscriber(topics::TRUTH)?;
-    let mut last_truth: Option<(Instant, TruthMsg)> = None;
-    let mut controller_lost_reported = false;
     // And the HMI's targets: its heartbeat (every HMI period).
     let targets = bus.subscriber(topics::TARGET)?;
-    let mut last_target: Option<Instant> = None;
-    let mut hmi_done = false;
     let args = role_args(&role);
     let mut procs = Children::default();
     let mut logger_args = args.clone();
@@ -786,311 +783,51 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
     // subscribers): a latched fault ends the session; it is also the controller's heartbeat
     // when the HMI goes quiet.
     let status = bus.subscriber(topics::STATUS)?;
-    let mut last_status: Option<Instant> = None;
-    let mut last_state: Option<u8> = None;
-    let mut fault_at: Option<Instant> = None;
     let workspace = cdpr::rig::limits(&scenario.device);
-    let mut refused_target: Option<[f64; 3]> = None;
     procs.push(spawn("plant", args, false, rt.above())?);
 
-    let started = Instant::now();
-    let mut stopping: Option<Instant> = None;
-    let mut failures: Vec<Failure> = Vec::new();
-    let mut hmi_end: Option<Instant> = None;
-    let mut hung_since: Option<Instant> = None;
-    let mut lost_since: Option<(Instant, u64)> = None;
-    // Faults the session recovered from (a stalled process): reported on stderr and in
-    // outcome.json, but they do not fail the session.
-    let mut incidents: Vec<String> = Vec::new();
-    let sim_now = |last: &Option<(Instant, TruthMsg)>| {
-        last.as_ref().map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9)
+    let mut sup = Supervisor {
+        control,
+        procs,
+        truth: &truth,
+        targets: &targets,
+        status: &status,
+        signals: &signals,
+        workspace,
+        mode: role.mode,
+        duration: scenario.duration,
+        lost_after,
+        started: Instant::now(),
+        stopping: None,
+        failures: Vec::new(),
+        incidents: Vec::new(),
+        interrupted: None,
+        held_up: false,
+        hurried: false,
+        stop_at: None,
+        last_turn: Instant::now(),
+        last_truth: None,
+        hmi_end: None,
+        hung_since: None,
+        lost_since: None,
+        controller_lost_reported: false,
+        last_target: None,
+        hmi_done: false,
+        last_status: None,
+        last_state: None,
+        fault_at: None,
+        refused_target: None,
     };
-    // A signal that ended the session, and whether this process was itself held up
-    // (stopped or starved) for longer than its children tolerate.
-    let mut interrupted: Option<i32> = None;
-    let mut held_up = false;
-    let mut hurried = false;
-    // When to stop after a process ended unexpectedly.
-    let mut stop_at: Option<Instant> = None;
-    let mut last_turn = Instant::now();
-    loop {
-        control.beat()?;
-        let gap = last_turn.elapsed();
-        last_turn = Instant::now();
-        if gap > lost_after {
-            held_up = true;
-            let msg = format!(
-                "the session process itself was held up for {:.0} ms (stopped or starved; its processes stop on their own after {:.0} ms without its heartbeat)",
-                gap.as_secs_f64() * 1e3,
-                lost_after.as_secs_f64() * 1e3
-            );
-            eprintln!("session: {msg}");
-            incidents.push(msg);
-        }
-        for p in procs.iter_mut().filter(|p| p.status.is_none()) {
-            if let Some(st) = p.child.try_wait()? {
-                p.status = Some(st);
-                if !st.success() && !p.killed {
-                    let when = started.elapsed().as_secs_f64();
-                    let sim = sim_now(&last_truth);
-                    let how = if held_up {
-                        "ended on its own after losing the session's heartbeat"
-                    } else if stopping.is_some() {
-                        "failed while stopping"
-                    } else {
-                        "ended unexpectedly"
-                    };
-                    let msg = format!(
-                        "the {} process {how} ({st}) {when:.3} s after the start, at t = {sim:.3} s simulated",
-                        p.name
-                    );
-                    eprintln!("session: {msg}");
-                    failures.push(Failure::new(FailureKind::ProcessEnded, msg));
-                    // Nobody waits for the logger: without it control goes on to the end.
-                    if stopping.is_none() && p.name != "logger" {
-                        // Give the others a moment to reach and log their safe state, with
-                        // the heartbeat going on.
-                        stop_at.get_or_insert(Instant::now() + timeout::SAFE_STATE_LOGGED);
-                    }
-                } else if p.name == "plant" && stopping.is_none() {
-                    // The last step is done: let the logger close the file.
-                    control.stop()?;
-                    stopping = Some(Instant::now());
-                }
-            }
-        }
-        if procs.iter().all(|p| p.status.is_some()) {
-            break;
-        }
-        if let Some(t) = stop_at
-            && stopping.is_none()
-            && Instant::now() >= t
-        {
-            control.stop()?;
-            stopping = Some(Instant::now());
-        }
-        let fresh_truth = super::bus::drain(&truth)?;
-        // A plant that was silent for more than 50 ms in realtime stalled (the 1 s rule
-        // below ends the session if it does not come back).
-        if let (Some((at, prev)), Some(first), Mode::Realtime) =
-            (&last_truth, fresh_truth.first(), role.mode)
-        {
-            let gap = at.elapsed();
-            if gap > timeout::TRUTH_GAP && stopping.is_none() {
-                let msg = format!(
-                    "the plant stalled: no truth for {:.0} ms between t = {:.3} s and t = {:.3} s simulated",
-                    gap.as_secs_f64() * 1e3,
-                    prev.t_ns as f64 * 1e-9,
-                    first.t_ns as f64 * 1e-9
-                );
-                eprintln!("session: {msg}");
-                incidents.push(msg);
-            }
-        }
-        for t in fresh_truth {
-            // The plant holds its safe state after 50 ms of silence; a controller that is
-            // still silent a second later is hung (or dead) and ends the session.
-            if t.controller_lost && stopping.is_none() {
-                let since = *lost_since.get_or_insert((Instant::now(), t.t_ns));
-                if !controller_lost_reported && since.0.elapsed() > timeout::CONTROLLER_HUNG {
-                    controller_lost_reported = true;
-                    let msg = format!(
-                        "the controller stopped answering (killed or hung): the plant holds its safe state since t = {:.3} s simulated, {:.3} s after the start",
-                        since.1 as f64 * 1e-9,
-                        started.elapsed().as_secs_f64() - 1.0
-                    );
-                    eprintln!("session: {msg}");
-                    failures.push(Failure::new(FailureKind::ControllerLost, msg));
-                    hung_since.get_or_insert_with(Instant::now);
-                }
-            } else if let Some((_, t0)) = lost_since.take() {
-                let msg = format!(
-                    "the controller stalled: the plant held its safe state for {:.0} ms from t = {:.3} s simulated",
-                    (t.t_ns.saturating_sub(t0)) as f64 * 1e-6,
-                    t0 as f64 * 1e-9
-                );
-                eprintln!("session: {msg}");
-                incidents.push(msg);
-            }
-            last_truth = Some((Instant::now(), t));
-        }
-        for t in super::bus::drain(&targets)? {
-            hmi_done |= t.done;
-            last_target = Some(Instant::now());
-            // The controller refuses a target outside its workspace box; the session
-            // reports the faulty HMI (once per target) and fails.
-            let (lo, hi, _, _) = &workspace;
-            let outside = lo
-                .iter()
-                .zip(hi.iter())
-                .zip(t.target.iter())
-                .any(|((a, b), v)| !(a..=b).contains(&v));
-            if outside && refused_target != Some(t.target) {
-                refused_target = Some(t.target);
-                let n = lo.len().min(t.target.len());
-                let msg = format!(
-                    "the hmi commanded a target outside the workspace at t = {:.3} s simulated: {:?} (the controller refuses it)",
-                    t.t_ns as f64 * 1e-9,
-                    &t.target[..n]
-                );
-                eprintln!("session: {msg}");
-                failures.push(Failure::new(FailureKind::TargetRefused, msg));
-            }
-        }
-        for st in super::bus::drain(&status)? {
-            last_status = Some(Instant::now());
-            if last_state != Some(st.state) {
-                last_state = Some(st.state);
-                if st.state == 4 {
-                    // Latched: only a reset leaves it, and the HMI never sends one.
-                    let msg = format!(
-                        "the controller latched a fault at t = {:.3} s simulated: {} (every cable at f_min)",
-                        st.t_ns as f64 * 1e-9,
-                        super::msg::fault_name(st.fault)
-                    );
-                    eprintln!("session: {msg}");
-                    failures.push(Failure::new(FailureKind::FaultLatched, msg));
-                    fault_at.get_or_insert_with(Instant::now);
-                } else if st.state == 3 {
-                    let msg = format!(
-                        "the controller entered safe-hold at t = {:.3} s simulated ({})",
-                        st.t_ns as f64 * 1e-9,
-                        super::msg::fault_name(st.fault)
-                    );
-                    eprintln!("session: {msg}");
-                    incidents.push(msg);
-                }
-            }
-        }
-        // After a latched fault, log the safe state for half a second, then stop.
-        if let Some(f) = fault_at
-            && stopping.is_none()
-            && f.elapsed() > timeout::FAULT_LOGGED
-        {
-            control.stop()?;
-            stopping = Some(Instant::now());
-        }
-        // A hung HMI: silent for 0.5 s in realtime before saying the exercise is over. (The
-        // controller has stopped assisting after 50 ms already, so the patient is safe.)
-        if let (Some(at), Mode::Realtime) = (last_target, role.mode)
-            && stopping.is_none()
-            && !hmi_done
-            && at.elapsed() > timeout::HMI_HUNG
-            && last_status.is_some_and(|s| s.elapsed() < timeout::STATUS_FLOWING)
-            && procs.iter().any(|p| p.name == "hmi" && p.status.is_none())
-        {
-            // (The HMI answers the controller's status: it is hung only if that still flows.)
-            let sim = sim_now(&last_truth);
-            let msg = format!("the hmi stopped publishing (hung) around t = {sim:.3} s simulated");
-            eprintln!("session: {msg}");
-            failures.push(Failure::new(FailureKind::HmiHung, msg));
-            control.stop()?;
-            stopping = Some(Instant::now());
-        }
-        // A hung plant: no truth for a second in realtime (lockstep waits for the others).
-        if let (Some((at, t)), Mode::Realtime) = (&last_truth, role.mode)
-            && stopping.is_none()
-            && hmi_end.is_none()
-            && at.elapsed() > timeout::PLANT_HUNG
-            && procs
-                .iter()
-                .any(|p| p.name == "plant" && p.status.is_none())
-        {
-            let msg = format!(
-                "the plant stopped publishing (hung) after t = {:.3} s simulated",
-                t.t_ns as f64 * 1e-9
-            );
-            eprintln!("session: {msg}");
-            failures.push(Failure::new(FailureKind::PlantHung, msg));
-            // A hung plant does not read the stop either.
-            for p in procs
-                .iter_mut()
-                .filter(|p| p.name == "plant" && p.status.is_none())
-            {
-                eprintln!("session: killing the hung plant process");
-                p.killed = true;
-                let _ = p.child.kill();
-            }
-            control.stop()?;
-            stopping = Some(Instant::now());
-        }
-        // After a lost controller, let the safe state be logged for a moment, then stop.
-        if let Some(h) = hung_since
-            && stopping.is_none()
-            && h.elapsed() > timeout::HUNG_LOGGED
-        {
-            for p in procs
-                .iter_mut()
-                .filter(|p| p.name == "controller" && p.status.is_none())
-            {
-                eprintln!("session: killing the hung controller process");
-                p.killed = true;
-                let _ = p.child.kill();
-            }
-            control.stop()?;
-            stopping = Some(Instant::now());
-        }
-        // After the HMI has finished, the plant runs its last step and exits; if it does not
-        // within a few seconds, stop everyone.
-        let hmi_ended = procs.iter().any(|p| p.name == "hmi" && p.status.is_some());
-        if hmi_ended && stopping.is_none() {
-            let since = *hmi_end.get_or_insert_with(Instant::now);
-            if since.elapsed() > timeout::HMI_ENDED {
-                control.stop()?;
-                stopping = Some(Instant::now());
-            }
-        }
-        if let Some(signal) = signals.received()
-            && interrupted.is_none()
-        {
-            interrupted = Some(signal);
-            if signal == signal_hook::consts::SIGHUP {
-                supervise::detach_from_hung_up_terminal();
-            }
-            eprintln!(
-                "session: {} received {:.3} s after the start: stopping in order (the plant's safe state, then the log is finished)",
-                signal_name(signal),
-                started.elapsed().as_secs_f64()
-            );
-            if stopping.is_none() {
-                control.stop()?;
-                stopping = Some(Instant::now());
-            }
-        }
-        if let Some(t) = stopping {
-            if t.elapsed() > timeout::STOP_AGAIN && t.elapsed() < timeout::STOP_AGAIN_UNTIL {
-                control.stop()?;
-            }
-            if t.elapsed() > timeout::STOP_KILL {
-                for p in procs.iter_mut().filter(|p| p.status.is_none()) {
-                    eprintln!("session: killing the {} process (it did not stop)", p.name);
-                    let _ = p.child.kill();
-                    p.status = p.child.wait().ok();
-                    failures.push(Failure::new(
-                        FailureKind::Killed,
-                        format!("the {} process had to be killed", p.name),
-                    ));
-                }
-            }
-        }
-        let limit = match role.mode {
-            Mode::Realtime => scenario.duration * 1.5 + 30.0,
-            Mode::Lockstep => scenario.duration * 20.0 + 120.0,
-        };
-        if stopping.is_none() && started.elapsed().as_secs_f64() > limit {
-            failures.push(Failure::new(
-                FailureKind::TimedOut,
-                format!("the session did not finish within {limit:.0} s"),
-            ));
-            control.stop()?;
-            stopping = Some(Instant::now());
-        }
-        if stopping.is_some() && !hurried {
-            hurried = true;
-            procs.hurry();
-        }
+    while !sup.turn()? {
         std::thread::sleep(HEARTBEAT_PERIOD);
     }
+    let Supervisor {
+        mut failures,
+        incidents,
+        interrupted,
+        started,
+        ..
+    } = sup;
     drop(services);
     if supervising_rt {
         own_scheduling(false);
@@ -1158,6 +895,442 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         eprintln!("session: incident: {i}");
     }
     finish(&out, failures, &incidents, interrupted, mcap)
+}
+
+/// The session's supervision while it runs: one method per watchdog, each with its named
+/// timeout ([`timeout`]), called once per [`HEARTBEAT_PERIOD`] by [`Supervisor::turn`].
+struct Supervisor<'a> {
+    control: Control,
+    procs: Children,
+    truth: &'a Subscriber<ipc::Service, TruthMsg, ()>,
+    targets: &'a Subscriber<ipc::Service, TargetMsg, ()>,
+    status: &'a Subscriber<ipc::Service, StatusMsg, ()>,
+    signals: &'a supervise::Signals,
+    /// The controller's workspace box (`cdpr::rig::limits`).
+    workspace: (Vec<f64>, Vec<f64>, f64, f64),
+    mode: Mode,
+    /// Simulated duration (s).
+    duration: f64,
+    /// How long the children tolerate a silent heartbeat.
+    lost_after: Duration,
+    started: Instant,
+    stopping: Option<Instant>,
+    failures: Vec<Failure>,
+    /// Faults the session recovered from (a stalled process): reported on stderr and in
+    /// outcome.json, but they do not fail the session.
+    incidents: Vec<String>,
+    /// A signal that ended the session.
+    interrupted: Option<i32>,
+    /// Whether this process was itself held up for longer than its children tolerate.
+    held_up: bool,
+    hurried: bool,
+    /// When to stop after a process ended unexpectedly.
+    stop_at: Option<Instant>,
+    last_turn: Instant,
+    last_truth: Option<(Instant, TruthMsg)>,
+    hmi_end: Option<Instant>,
+    hung_since: Option<Instant>,
+    lost_since: Option<(Instant, u64)>,
+    controller_lost_reported: bool,
+    last_target: Option<Instant>,
+    hmi_done: bool,
+    last_status: Option<Instant>,
+    last_state: Option<u8>,
+    fault_at: Option<Instant>,
+    refused_target: Option<[f64; 3]>,
+}
+
+/// Simulated time of the last truth message (s).
+fn sim_now(last: &Option<(Instant, TruthMsg)>) -> f64 {
+    last.as_ref().map_or(0.0, |(_, t)| t.t_ns as f64 * 1e-9)
+}
+
+impl Supervisor<'_> {
+    /// One turn of supervision; `true` once every process has ended.
+    fn turn(&mut self) -> Result<bool> {
+        self.beat()?;
+        self.reap()?;
+        if self.procs.iter().all(|p| p.status.is_some()) {
+            return Ok(true);
+        }
+        self.stop_after_an_end()?;
+        self.watch_truth()?;
+        self.watch_targets()?;
+        self.watch_status()?;
+        self.stop_after_a_fault()?;
+        self.watch_hmi()?;
+        self.watch_plant()?;
+        self.stop_after_a_lost_controller()?;
+        self.stop_after_the_hmi()?;
+        self.watch_signals()?;
+        self.escalate_the_stop()?;
+        self.watch_the_time_limit()?;
+        self.hurry_once();
+        Ok(false)
+    }
+
+    /// The heartbeat, and whether this process was itself held up (stopped or starved) for longer than its children tolerate.
+    fn beat(&mut self) -> Result<()> {
+        self.control.beat()?;
+        let gap = self.last_turn.elapsed();
+        self.last_turn = Instant::now();
+        if gap > self.lost_after {
+            self.held_up = true;
+            let msg = format!(
+                "the session process itself was held up for {:.0} ms (stopped or starved; its processes stop on their own after {:.0} ms without its heartbeat)",
+                gap.as_secs_f64() * 1e3,
+                self.lost_after.as_secs_f64() * 1e3
+            );
+            eprintln!("session: {msg}");
+            self.incidents.push(msg);
+        }
+        Ok(())
+    }
+
+    /// Notes the processes that ended: an unexpected end stops the session after the others have logged their safe state; the plant's last step lets the logger close the file.
+    fn reap(&mut self) -> Result<()> {
+        for p in self.procs.iter_mut().filter(|p| p.status.is_none()) {
+            if let Some(st) = p.child.try_wait()? {
+                p.status = Some(st);
+                if !st.success() && !p.killed {
+                    let when = self.started.elapsed().as_secs_f64();
+                    let sim = sim_now(&self.last_truth);
+                    let how = if self.held_up {
+                        "ended on its own after losing the session's heartbeat"
+                    } else if self.stopping.is_some() {
+                        "failed while stopping"
+                    } else {
+                        "ended unexpectedly"
+                    };
+                    let msg = format!(
+                        "the {} process {how} ({st}) {when:.3} s after the start, at t = {sim:.3} s simulated",
+                        p.name
+                    );
+                    eprintln!("session: {msg}");
+                    self.failures
+                        .push(Failure::new(FailureKind::ProcessEnded, msg));
+                    // Nobody waits for the logger: without it control goes on to the end.
+                    if self.stopping.is_none() && p.name != "logger" {
+                        // Give the others a moment to reach and log their safe state, with
+                        // the heartbeat going on.
+                        self.stop_at
+                            .get_or_insert(Instant::now() + timeout::SAFE_STATE_LOGGED);
+                    }
+                } else if p.name == "plant" && self.stopping.is_none() {
+                    // The last step is done: let the logger close the file.
+                    self.control.stop()?;
+                    self.stopping = Some(Instant::now());
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Stops once the others have had [`timeout::SAFE_STATE_LOGGED`] after a process ended.
+    fn stop_after_an_end(&mut self) -> Result<()> {
+        if let Some(t) = self.stop_at
+            && self.stopping.is_none()
+            && Instant::now() >= t
+        {
+            self.control.stop()?;
+            self.stopping = Some(Instant::now());
+        }
+        Ok(())
+    }
+
+    /// The plant's truth: a stall (> [`timeout::TRUTH_GAP`] in realtime) is an incident; a controller lost for [`timeout::CONTROLLER_HUNG`] is a failure.
+    fn watch_truth(&mut self) -> Result<()> {
+        let fresh_truth = super::bus::drain(self.truth)?;
+        // A plant that was silent for more than 50 ms in realtime stalled (the 1 s rule
+        // below ends the session if it does not come back).
+        if let (Some((at, prev)), Some(first), Mode::Realtime) =
+            (&self.last_truth, fresh_truth.first(), self.mode)
+        {
+            let gap = at.elapsed();
+            if gap > timeout::TRUTH_GAP && self.stopping.is_none() {
+                let msg = format!(
+                    "the plant stalled: no truth for {:.0} ms between t = {:.3} s and t = {:.3} s simulated",
+                    gap.as_secs_f64() * 1e3,
+                    prev.t_ns as f64 * 1e-9,
+                    first.t_ns as f64 * 1e-9
+                );
+                eprintln!("session: {msg}");
+                self.incidents.push(msg);
+            }
+        }
+        for t in fresh_truth {
+            // The plant holds its safe state after 50 ms of silence; a controller that is
+            // still silent a second later is hung (or dead) and ends the session.
+            if t.controller_lost && self.stopping.is_none() {
+                let since = *self.lost_since.get_or_insert((Instant::now(), t.t_ns));
+                if !self.controller_lost_reported && since.0.elapsed() > timeout::CONTROLLER_HUNG {
+                    self.controller_lost_reported = true;
+                    let msg = format!(
+                        "the controller stopped answering (killed or hung): the plant holds its safe state since t = {:.3} s simulated, {:.3} s after the start",
+                        since.1 as f64 * 1e-9,
+                        self.started.elapsed().as_secs_f64() - 1.0
+                    );
+                    eprintln!("session: {msg}");
+                    self.failures
+                        .push(Failure::new(FailureKind::ControllerLost, msg));
+                    self.hung_since.get_or_insert_with(Instant::now);
+                }
+            } else if let Some((_, t0)) = self.lost_since.take() {
+                let msg = format!(
+                    "the controller stalled: the plant held its safe state for {:.0} ms from t = {:.3} s simulated",
+                    (t.t_ns.saturating_sub(t0)) as f64 * 1e-6,
+                    t0 as f64 * 1e-9
+                );
+                eprintln!("session: {msg}");
+                self.incidents.push(msg);
+            }
+            self.last_truth = Some((Instant::now(), t));
+        }
+        Ok(())
+    }
+
+    /// The HMI's targets (its heartbeat): one outside the workspace is a failure.
+    fn watch_targets(&mut self) -> Result<()> {
+        for t in super::bus::drain(self.targets)? {
+            self.hmi_done |= t.done;
+            self.last_target = Some(Instant::now());
+            // The controller refuses a target outside its workspace box; the session
+            // reports the faulty HMI (once per target) and fails.
+            let (lo, hi, _, _) = &self.workspace;
+            let outside = lo
+                .iter()
+                .zip(hi.iter())
+                .zip(t.target.iter())
+                .any(|((a, b), v)| !(a..=b).contains(&v));
+            if outside && self.refused_target != Some(t.target) {
+                self.refused_target = Some(t.target);
+                let n = lo.len().min(t.target.len());
+                let msg = format!(
+                    "the hmi commanded a target outside the workspace at t = {:.3} s simulated: {:?} (the controller refuses it)",
+                    t.t_ns as f64 * 1e-9,
+                    &t.target[..n]
+                );
+                eprintln!("session: {msg}");
+                self.failures
+                    .push(Failure::new(FailureKind::TargetRefused, msg));
+            }
+        }
+        Ok(())
+    }
+
+    /// The controller's status: a latched fault is a failure, a safe-hold an incident.
+    fn watch_status(&mut self) -> Result<()> {
+        for st in super::bus::drain(self.status)? {
+            self.last_status = Some(Instant::now());
+            if self.last_state != Some(st.state) {
+                self.last_state = Some(st.state);
+                if st.state == controller::low::State::Fault.code() {
+                    // Latched: only a reset leaves it, and the HMI never sends one.
+                    let msg = format!(
+                        "the controller latched a fault at t = {:.3} s simulated: {} (every cable at f_min)",
+                        st.t_ns as f64 * 1e-9,
+                        super::msg::fault_name(st.fault)
+                    );
+                    eprintln!("session: {msg}");
+                    self.failures
+                        .push(Failure::new(FailureKind::FaultLatched, msg));
+                    self.fault_at.get_or_insert_with(Instant::now);
+                } else if st.state == controller::low::State::SafeHold.code() {
+                    let msg = format!(
+                        "the controller entered safe-hold at t = {:.3} s simulated ({})",
+                        st.t_ns as f64 * 1e-9,
+                        super::msg::fault_name(st.fault)
+                    );
+                    eprintln!("session: {msg}");
+                    self.incidents.push(msg);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// After a latched fault, stops once its safe state has been logged for [`timeout::FAULT_LOGGED`].
+    fn stop_after_a_fault(&mut self) -> Result<()> {
+        // After a latched fault, log the safe state for half a second, then stop.
+        if let Some(f) = self.fault_at
+            && self.stopping.is_none()
+            && f.elapsed() > timeout::FAULT_LOGGED
+        {
+            self.control.stop()?;
+            self.stopping = Some(Instant::now());
+        }
+        Ok(())
+    }
+
+    /// A hung HMI: silent for [`timeout::HMI_HUNG`] in realtime while the status flows.
+    fn watch_hmi(&mut self) -> Result<()> {
+        // A hung HMI: silent for 0.5 s in realtime before saying the exercise is over. (The
+        // controller has stopped assisting after 50 ms already, so the patient is safe.)
+        if let (Some(at), Mode::Realtime) = (self.last_target, self.mode)
+            && self.stopping.is_none()
+            && !self.hmi_done
+            && at.elapsed() > timeout::HMI_HUNG
+            && self
+                .last_status
+                .is_some_and(|s| s.elapsed() < timeout::STATUS_FLOWING)
+            && self
+                .procs
+                .iter()
+                .any(|p| p.name == "hmi" && p.status.is_none())
+        {
+            // (The HMI answers the controller's status: it is hung only if that still flows.)
+            let sim = sim_now(&self.last_truth);
+            let msg = format!("the hmi stopped publishing (hung) around t = {sim:.3} s simulated");
+            eprintln!("session: {msg}");
+            self.failures.push(Failure::new(FailureKind::HmiHung, msg));
+            self.control.stop()?;
+            self.stopping = Some(Instant::now());
+        }
+        Ok(())
+    }
+
+    /// A hung plant: no truth for [`timeout::PLANT_HUNG`] in realtime; it is killed (it does not read the stop either).
+    fn watch_plant(&mut self) -> Result<()> {
+        // A hung plant: no truth for a second in realtime (lockstep waits for the others).
+        if let (Some((at, t)), Mode::Realtime) = (&self.last_truth, self.mode)
+            && self.stopping.is_none()
+            && self.hmi_end.is_none()
+            && at.elapsed() > timeout::PLANT_HUNG
+            && self
+                .procs
+                .iter()
+                .any(|p| p.name == "plant" && p.status.is_none())
+        {
+            let msg = format!(
+                "the plant stopped publishing (hung) after t = {:.3} s simulated",
+                t.t_ns as f64 * 1e-9
+            );
+            eprintln!("session: {msg}");
+            self.failures
+                .push(Failure::new(FailureKind::PlantHung, msg));
+            // A hung plant does not read the stop either.
+            for p in self
+                .procs
+                .iter_mut()
+                .filter(|p| p.name == "plant" && p.status.is_none())
+            {
+                eprintln!("session: killing the hung plant process");
+                p.killed = true;
+                let _ = p.child.kill();
+            }
+            self.control.stop()?;
+            self.stopping = Some(Instant::now());
+        }
+        Ok(())
+    }
+
+    /// After a lost controller, kills it and stops once the safe state has been logged for [`timeout::HUNG_LOGGED`].
+    fn stop_after_a_lost_controller(&mut self) -> Result<()> {
+        // After a lost controller, let the safe state be logged for a moment, then stop.
+        if let Some(h) = self.hung_since
+            && self.stopping.is_none()
+            && h.elapsed() > timeout::HUNG_LOGGED
+        {
+            for p in self
+                .procs
+                .iter_mut()
+                .filter(|p| p.name == "controller" && p.status.is_none())
+            {
+                eprintln!("session: killing the hung controller process");
+                p.killed = true;
+                let _ = p.child.kill();
+            }
+            self.control.stop()?;
+            self.stopping = Some(Instant::now());
+        }
+        Ok(())
+    }
+
+    /// After the HMI has finished, the plant runs its last step and exits; if it does not within [`timeout::HMI_ENDED`], stops everyone.
+    fn stop_after_the_hmi(&mut self) -> Result<()> {
+        // After the HMI has finished, the plant runs its last step and exits; if it does not
+        // within a few seconds, stop everyone.
+        let hmi_ended = self
+            .procs
+            .iter()
+            .any(|p| p.name == "hmi" && p.status.is_some());
+        if hmi_ended && self.stopping.is_none() {
+            let since = *self.hmi_end.get_or_insert_with(Instant::now);
+            if since.elapsed() > timeout::HMI_ENDED {
+                self.control.stop()?;
+                self.stopping = Some(Instant::now());
+            }
+        }
+        Ok(())
+    }
+
+    /// A termination signal stops the session in order (recorded as `interrupted`).
+    fn watch_signals(&mut self) -> Result<()> {
+        if let Some(signal) = self.signals.received()
+            && self.interrupted.is_none()
+        {
+            self.interrupted = Some(signal);
+            if signal == signal_hook::consts::SIGHUP {
+                supervise::detach_from_hung_up_terminal();
+            }
+            eprintln!(
+                "session: {} received {:.3} s after the start: stopping in order (the plant's safe state, then the log is finished)",
+                signal_name(signal),
+                self.started.elapsed().as_secs_f64()
+            );
+            if self.stopping.is_none() {
+                self.control.stop()?;
+                self.stopping = Some(Instant::now());
+            }
+        }
+        Ok(())
+    }
+
+    /// A stop not obeyed: sent again after [`timeout::STOP_AGAIN`], and the processes still running after [`timeout::STOP_KILL`] are killed.
+    fn escalate_the_stop(&mut self) -> Result<()> {
+        if let Some(t) = self.stopping {
+            if t.elapsed() > timeout::STOP_AGAIN && t.elapsed() < timeout::STOP_AGAIN_UNTIL {
+                self.control.stop()?;
+            }
+            if t.elapsed() > timeout::STOP_KILL {
+                for p in self.procs.iter_mut().filter(|p| p.status.is_none()) {
+                    eprintln!("session: killing the {} process (it did not stop)", p.name);
+                    let _ = p.child.kill();
+                    p.status = p.child.wait().ok();
+                    self.failures.push(Failure::new(
+                        FailureKind::Killed,
+                        format!("the {} process had to be killed", p.name),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The session's own time limit.
+    fn watch_the_time_limit(&mut self) -> Result<()> {
+        let limit = match self.mode {
+            Mode::Realtime => self.duration * 1.5 + 30.0,
+            Mode::Lockstep => self.duration * 20.0 + 120.0,
+        };
+        if self.stopping.is_none() && self.started.elapsed().as_secs_f64() > limit {
+            self.failures.push(Failure::new(
+                FailureKind::TimedOut,
+                format!("the session did not finish within {limit:.0} s"),
+            ));
+            self.control.stop()?;
+            self.stopping = Some(Instant::now());
+        }
+        Ok(())
+    }
+
+    /// Once stopping, raises the children's priority so that they finish quickly.
+    fn hurry_once(&mut self) {
+        if self.stopping.is_some() && !self.hurried {
+            self.hurried = true;
+            self.procs.hurry();
+        }
+    }
 }
 
 /// Writes the outcome and turns it into the result: an [`Interrupted`] error after a
