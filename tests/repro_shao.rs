@@ -13,19 +13,17 @@ use cdpr_core::shao::ShaoParams;
 use tension::indices::{LafiSign, ShaoEvaluator};
 use tension::workspace::{SampleGrid, ShaoReading, shao_grid};
 
+/// Shao's normalised design (h = 1, base turned 30°/30°, unit load) with radii and angles.
 fn params(r: f64, big: f64, e: [f64; 4]) -> ShaoParams {
     let d = f64::to_radians;
     ShaoParams {
         base_radius: big,
         cuff_radius: r,
-        cuff_distance: 1.0,
         e1: d(e[0]),
         e2: d(e[1]),
         e3: d(e[2]),
         e4: d(e[3]),
-        theta: d(30.0),
-        phi: d(30.0),
-        load: 1.0,
+        ..ShaoParams::config_i()
     }
 }
 

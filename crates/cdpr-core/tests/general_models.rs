@@ -14,7 +14,7 @@
 use cdpr_core::CableRobot;
 use cdpr_core::ModelError;
 use cdpr_core::error::DesignError;
-use cdpr_core::nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
+use cdpr_core::nalgebra::{Matrix3, SVector, Vector2, Vector3};
 use cdpr_core::planar_body::PlanarBody;
 use cdpr_core::point_mass::PointMass;
 use cdpr_core::pose::Convention;
@@ -26,28 +26,12 @@ mod common;
 
 const STEP: f64 = 1e-6;
 
-fn fd_lengths<const N: usize, const M: usize, R: CableRobot<N, M>>(
-    r: &R,
-    q: &SVector<f64, N>,
-) -> SMatrix<f64, M, N> {
-    let mut j = SMatrix::<f64, M, N>::zeros();
-    for k in 0..N {
-        let (mut qp, mut qm) = (*q, *q);
-        qp[k] += STEP;
-        qm[k] -= STEP;
-        let lp = r.kinematics(&qp).unwrap().lengths;
-        let lm = r.kinematics(&qm).unwrap().lengths;
-        j.set_column(k, &((lp - lm) / (2.0 * STEP)));
-    }
-    j
-}
-
 fn assert_virtual_work<const N: usize, const M: usize, R: CableRobot<N, M>>(
     r: &R,
     q: &SVector<f64, N>,
 ) -> Result<(), TestCaseError> {
     let analytic = r.length_jacobian(q).unwrap();
-    let numeric = fd_lengths(r, q);
+    let numeric = common::fd_lengths(r, q, STEP);
     let err = (analytic - numeric).abs().max();
     prop_assert!(
         err < 1e-6 * (1.0 + numeric.abs().max()),

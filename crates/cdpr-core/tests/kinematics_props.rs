@@ -16,7 +16,7 @@
 mod common;
 
 use cdpr_core::CableRobot;
-use cdpr_core::nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use cdpr_core::nalgebra::{Matrix3, SVector, Vector3};
 use cdpr_core::planar::{Exit, PlanarRobot, SOPHIA4_EXITS};
 use cdpr_core::shao::{ShaoExo, ShaoParams, base_rotation, ee_rotation, ee_rotation_eq2};
 use cdpr_core::wrist::{Wrist, WristParams};
@@ -31,32 +31,13 @@ fn step_at<const N: usize, const M: usize, R: CableRobot<N, M>>(r: &R, q: &SVect
     STEP.min(1e-4 * shortest)
 }
 
-/// Central finite differences of the cable lengths, M × N.
-fn fd_lengths<const N: usize, const M: usize, R: CableRobot<N, M>>(
-    r: &R,
-    q: &SVector<f64, N>,
-) -> SMatrix<f64, M, N> {
-    let step = step_at(r, q);
-    let mut j = SMatrix::<f64, M, N>::zeros();
-    for k in 0..N {
-        let mut qp = *q;
-        let mut qm = *q;
-        qp[k] += step;
-        qm[k] -= step;
-        let lp = r.kinematics(&qp).unwrap().lengths;
-        let lm = r.kinematics(&qm).unwrap().lengths;
-        j.set_column(k, &((lp - lm) / (2.0 * step)));
-    }
-    j
-}
-
 fn assert_virtual_work<const N: usize, const M: usize, R: CableRobot<N, M>>(
     r: &R,
     q: &SVector<f64, N>,
     tol: f64,
 ) -> Result<(), TestCaseError> {
     let analytic = r.length_jacobian(q).unwrap();
-    let numeric = fd_lengths(r, q);
+    let numeric = common::fd_lengths(r, q, step_at(r, q));
     let err = (analytic - numeric).abs().max();
     prop_assert!(
         err < tol * (1.0 + numeric.abs().max()),

@@ -1,10 +1,6 @@
 //! Zero heap allocations over 100 000 core tension solves (every family, every method,
 //! with and without force scaling, feasible and infeasible cases).
-#![allow(unsafe_code)] // the counting global allocator
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 use cdpr_core::CableRobot;
 use cdpr_core::planar::{Exit, PlanarRobot, SOPHIA4_EXITS};
@@ -13,45 +9,10 @@ use cdpr_core::solve::{self, Bounds, Objective, Scaling};
 use cdpr_core::wrist::{Wrist, WristParams};
 use nalgebra::{SMatrix, SVector};
 
-struct Counting;
+mod common;
 
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-fn note() {
-    // `try_with`: never touch a thread-local that is being torn down.
-    let _ = COUNTING.try_with(|on| {
-        if on.get() {
-            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-        }
-    });
-}
-
-// SAFETY: forwards to the system allocator; the bookkeeping touches only const-initialised
-// thread-locals, which never allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use common::alloc::{Counting, counted};
+use std::cell::Cell;
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -67,14 +28,6 @@ fn go<const N: usize, const M: usize>(
         Scaling::Off => solve::solve(w, f, b, o).is_ok(),
         Scaling::Largest => solve::solve_scaled(w, f, b, o).is_ok(),
     }
-}
-
-fn counted<T>(f: impl FnOnce() -> T) -> (T, u64) {
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|c| c.set(true));
-    let out = f();
-    COUNTING.with(|c| c.set(false));
-    (out, COUNT.with(|c| c.get()))
 }
 
 #[test]

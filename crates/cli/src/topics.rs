@@ -23,14 +23,17 @@ pub struct Topic<T> {
     pub service: &'static str,
     /// The log channel it is written to; `None` for the session's own traffic.
     pub channel: Option<Channel>,
+    /// Messages the service keeps for subscribers that join late (0: none).
+    pub history: usize,
     message: PhantomData<fn() -> T>,
 }
 
 impl<T> Topic<T> {
-    const fn new(service: &'static str, channel: Option<Channel>) -> Self {
+    const fn new(service: &'static str, channel: Option<Channel>, history: usize) -> Self {
         Self {
             service,
             channel,
+            history,
             message: PhantomData,
         }
     }
@@ -95,33 +98,35 @@ pub mod channel {
     pub const PER_PERIOD: [Channel; 4] = [SENSORS, TRUTH, COMMAND, STATUS];
 
     /// Every channel's name, in order.
-    pub const ALL_NAMES: [&str; 7] = [
-        SENSORS.name,
-        TRUTH.name,
-        COMMAND.name,
-        STATUS.name,
-        TARGET.name,
-        SCENE.name,
-        TF.name,
-    ];
+    pub const ALL_NAMES: [&str; 7] = names(ALL);
     /// The per-period channels' names, in order.
-    pub const PER_PERIOD_NAMES: [&str; 4] = [SENSORS.name, TRUTH.name, COMMAND.name, STATUS.name];
+    pub const PER_PERIOD_NAMES: [&str; 4] = names(PER_PERIOD);
+
+    const fn names<const K: usize>(channels: [Channel; K]) -> [&'static str; K] {
+        let mut out = [""; K];
+        let mut i = 0;
+        while i < K {
+            out[i] = channels[i].name;
+            i += 1;
+        }
+        out
+    }
 }
 
 /// The plant's sensor frame.
-pub const SENSORS: Topic<SensorMsg> = Topic::new("plant/sensors", Some(channel::SENSORS));
+pub const SENSORS: Topic<SensorMsg> = Topic::new("plant/sensors", Some(channel::SENSORS), 0);
 /// The plant's true state.
-pub const TRUTH: Topic<TruthMsg> = Topic::new("plant/truth", Some(channel::TRUTH));
+pub const TRUTH: Topic<TruthMsg> = Topic::new("plant/truth", Some(channel::TRUTH), 0);
 /// The controller's motor command.
-pub const COMMAND: Topic<CommandMsg> = Topic::new("controller/command", Some(channel::COMMAND));
+pub const COMMAND: Topic<CommandMsg> = Topic::new("controller/command", Some(channel::COMMAND), 0);
 /// The controller's status.
-pub const STATUS: Topic<StatusMsg> = Topic::new("controller/status", Some(channel::STATUS));
-/// The HMI's target (also its heartbeat).
-pub const TARGET: Topic<TargetMsg> = Topic::new("hmi/target", Some(channel::TARGET));
+pub const STATUS: Topic<StatusMsg> = Topic::new("controller/status", Some(channel::STATUS), 0);
+/// The HMI's target (also its heartbeat); kept for late joiners (the plant starts last).
+pub const TARGET: Topic<TargetMsg> = Topic::new("hmi/target", Some(channel::TARGET), 64);
 /// The session's stop request and heartbeat.
-pub const CONTROL: Topic<ControlMsg> = Topic::new("session/control", None);
-/// The logger's report of what it has received.
-pub const PROGRESS: Topic<ProgressMsg> = Topic::new("logger/progress", None);
+pub const CONTROL: Topic<ControlMsg> = Topic::new("session/control", None, 0);
+/// The logger's report of what it has received; kept for a writer that subscribes late.
+pub const PROGRESS: Topic<ProgressMsg> = Topic::new("logger/progress", None, 64);
 
 #[cfg(test)]
 mod tests {

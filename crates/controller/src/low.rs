@@ -710,30 +710,47 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
         }
     }
 
-    /// Whether the open hold's tensions at `q` (those that hold the device's load there, or
-    /// the zero wrench's) hold the device near `q` without feedback
-    /// ([`holds_without_feedback`]); false where they cannot be computed.
-    pub fn open_hold_stable(&self, q: &SVector<T, N>) -> bool {
-        let Ok(kin) = self.robot.kinematics(q) else {
-            return false;
-        };
-        let base = if self.cfg.gravity_compensation {
+    /// [`LowLevel::base_wrench`] at the pose `q` (which keeps its own copy of this: calling
+    /// it would cost the motor board 32 B of flash it does not have).
+    fn base_wrench_at(&self, q: &SVector<T, N>) -> SVector<T, N> {
+        if self.cfg.gravity_compensation {
             self.robot.holding_wrench(q).unwrap_or(SVector::zeros())
         } else {
             SVector::zeros()
-        };
-        let (w, b, obj) = (&kin.structure, &self.cfg.bounds, self.cfg.objective);
-        solve(w, &base, b, obj)
-            .or_else(|_| solve(w, &SVector::zeros(), b, obj))
-            .is_ok_and(|x| holds_without_feedback(&self.robot, q, &x.tensions).unwrap_or(false))
+        }
+    }
+
+    /// Whether the open hold's tensions at `q` (those that hold the device's load there, or
+    /// the zero wrench's) hold the device near `q` without feedback
+    /// ([`holds_without_feedback`]); false where they cannot be computed. The stop decides
+    /// the same at its pose estimate, on the W of the period ([`LowLevel::holding`]).
+    pub fn open_hold_stable(&self, q: &SVector<T, N>) -> bool {
+        self.robot.kinematics(q).is_ok_and(|kin| {
+            Self::hold_on(&kin.structure, &self.base_wrench_at(q), &self.cfg)
+                .is_some_and(|t| self.holds_open(q, &t))
+        })
+    }
+
+    /// Whether constant tensions `t` hold the device near `q` ([`holds_without_feedback`]).
+    fn holds_open(&self, q: &SVector<T, N>, t: &SVector<T, M>) -> bool {
+        holds_without_feedback(&self.robot, q, t).unwrap_or(false)
     }
 
     /// The distribution that holds `base` alone (zero assistance); the zero wrench's if
     /// the base cannot be held; `None` if neither can or W is unknown.
     #[cfg_attr(target_os = "none", inline(never))]
     fn holding(&self, base: &SVector<T, N>) -> Option<SVector<T, M>> {
-        let w = self.structure()?;
-        let (b, obj) = (&self.cfg.bounds, self.cfg.objective);
+        Self::hold_on(self.structure()?, base, &self.cfg)
+    }
+
+    /// [`LowLevel::holding`] on the structure matrix `w`.
+    #[inline(always)]
+    fn hold_on(
+        w: &SMatrix<T, N, M>,
+        base: &SVector<T, N>,
+        cfg: &Config<N, M, T>,
+    ) -> Option<SVector<T, M>> {
+        let (b, obj) = (&cfg.bounds, cfg.objective);
         solve(w, base, b, obj)
             .or_else(|_| solve(w, &SVector::zeros(), b, obj))
             .ok()
@@ -956,19 +973,18 @@ impl<R: CableRobot<N, M, T>, T: Real, const N: usize, const M: usize> LowLevel<R
 
     /// Brake → hold once at rest (or after [`BRAKE_TIME`]). On the encoders left after a jump,
     /// where the device's load-holding tensions hold it without feedback
-    /// ([`holds_without_feedback`]), the hold is the open one: the pose hold would feed back
-    /// a fit with no redundancy left, whose noise (on the shoulder, about a hundred times the
-    /// full fit's about the arm's axis) keeps the held device shaking.
+    /// ([`LowLevel::open_hold_stable`]), the hold is the open one: the pose hold would feed
+    /// back a fit with no redundancy left, which may observe a direction poorly (on the
+    /// shoulder the arm's axial rotation) and keep the held device shaking.
     #[cfg_attr(target_os = "none", inline(never))]
     fn end_braking(&mut self) {
         let c = self.cfg.stop;
         if !(self.velocity.norm() < c.rest_speed || self.stop_elapsed >= T::of(BRAKE_TIME)) {
             return;
         }
-        // (`open_hold_stable` at the pose estimate, on the W computed this period.)
         if self.excluded.is_some()
             && let Some(t) = self.holding(&self.base_wrench())
-            && holds_without_feedback(&self.robot, &self.pose, &t).unwrap_or(false)
+            && self.holds_open(&self.pose, &t)
         {
             self.begin_open();
             return;

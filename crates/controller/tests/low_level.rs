@@ -147,6 +147,21 @@ impl Rig {
         out
     }
 
+    /// One period on the raw encoder counts `c` (a fresh reading, the command of seq 99).
+    fn step_counts(&mut self, c: [i64; 4]) -> controller::low::Output<2, 4> {
+        self.enc_seq += 1;
+        self.low.step(&Input {
+            encoder_counts: c,
+            encoder_seq: self.enc_seq,
+            command: Command {
+                seq: 99,
+                wrench: Vector2::zeros(),
+            },
+            estop: false,
+            request: Request::None,
+        })
+    }
+
     /// Moves the ideal plant to `q` at 0.1 m/s, one 1 ms period at a time.
     fn walk_to(&mut self, q: Vector2<f64>) -> controller::low::Output<2, 4> {
         let from = self.at;
@@ -238,19 +253,9 @@ fn encoder_jump_stale_encoders_and_nan_commands_fault() {
     let mut rig = Rig::new();
     let q = Vector2::new(0.0, 0.0);
     rig.step(q, Vector2::zeros(), Request::None, false, true);
-    rig.enc_seq += 1;
     let mut c = counts(&rig.robot, q);
     c[2] += 1000;
-    let out = rig.low.step(&Input {
-        encoder_counts: c,
-        encoder_seq: rig.enc_seq,
-        command: Command {
-            seq: 99,
-            wrench: Vector2::zeros(),
-        },
-        estop: false,
-        request: Request::None,
-    });
+    let out = rig.step_counts(c);
     assert_eq!(out.fault, Some(Fault::EncoderJump { cable: 2 }));
     assert_eq!(
         out.hold,
@@ -261,26 +266,10 @@ fn encoder_jump_stale_encoders_and_nan_commands_fault() {
 
     // Moving at 0.1 m/s (20 times the rest speed) when one encoder jumps.
     let mut rig = Rig::new();
-    let mut q = Vector2::new(0.0, 0.0);
-    for _ in 0..10 {
-        q.x += 1e-4;
-        rig.step(q, Vector2::zeros(), Request::None, false, true);
-    }
-    q.x += 1e-4;
-    rig.enc_seq += 1;
-    let mut c = counts(&rig.robot, q);
+    rig.walk_to(Vector2::new(1e-3, 0.0));
+    let mut c = counts(&rig.robot, Vector2::new(1.1e-3, 0.0));
     c[2] += 1000;
-    let input = Input {
-        encoder_counts: c,
-        encoder_seq: rig.enc_seq,
-        command: Command {
-            seq: 99,
-            wrench: Vector2::zeros(),
-        },
-        estop: false,
-        request: Request::None,
-    };
-    let out = rig.low.step(&input);
+    let out = rig.step_counts(c);
     assert_eq!(out.fault, Some(Fault::EncoderJump { cable: 2 }));
     assert_eq!(
         out.hold,
@@ -288,14 +277,8 @@ fn encoder_jump_stale_encoders_and_nan_commands_fault() {
         "one jumping encoder: the stop brakes on the others"
     );
     // A second encoder jumps: nothing left to trust, the stop opens.
-    rig.enc_seq += 1;
-    let mut c2 = c;
-    c2[0] += 1000;
-    let out = rig.low.step(&Input {
-        encoder_counts: c2,
-        encoder_seq: rig.enc_seq,
-        ..input
-    });
+    c[0] += 1000;
+    let out = rig.step_counts(c);
     assert_eq!(
         out.fault,
         Some(Fault::EncoderJump { cable: 2 }),

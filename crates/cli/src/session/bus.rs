@@ -124,33 +124,19 @@ impl Bus {
 
     fn builder<T: std::fmt::Debug + ZeroCopySend + 'static>(
         &self,
-        topic: &str,
+        topic: Topic<T>,
     ) -> Result<iceoryx2::service::builder::publish_subscribe::Builder<T, (), ipc::Service>> {
-        let name = self.service_name(topic)?;
+        let name = self.service_name(topic.service)?;
         Ok(self
             .node
             .service_builder(&name)
             .publish_subscribe::<T>()
             .subscriber_max_buffer_size(BUFFER)
-            // The HMI's targets are few and must reach late joiners (the plant starts last).
-            .history_size(
-                if topic == topics::TARGET.service || topic == topics::PROGRESS.service {
-                    64
-                } else {
-                    0
-                },
-            )
+            .history_size(topic.history)
             .enable_safe_overflow(true)
             .max_subscribers(8)
             .max_publishers(2)
             .max_nodes(8))
-    }
-
-    fn builder_of<T: std::fmt::Debug + ZeroCopySend + 'static>(
-        &self,
-        topic: Topic<T>,
-    ) -> Result<iceoryx2::service::builder::publish_subscribe::Builder<T, (), ipc::Service>> {
-        self.builder::<T>(topic.service)
     }
 
     /// Creates every service of the session; refuses when a live session holds the prefix.
@@ -159,7 +145,7 @@ impl Bus {
         macro_rules! create {
             ($topic:expr) => {{
                 let t = $topic;
-                let s = self.builder_of(t)?.create().map_err(|e| {
+                let s = self.builder(t)?.create().map_err(|e| {
                     anyhow!(
                         "cannot create service `{}/{}` ({e:?}): another session with this prefix is running; pick another --prefix or stop it",
                         self.prefix,
@@ -185,10 +171,13 @@ impl Bus {
         topic: Topic<T>,
     ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>>
     {
-        let topic = topic.service;
-        self.builder::<T>(topic)?
-            .open_or_create()
-            .map_err(|e| anyhow!("cannot open service `{}/{topic}`: {e:?}", self.prefix))
+        self.builder(topic)?.open_or_create().map_err(|e| {
+            anyhow!(
+                "cannot open service `{}/{}`: {e:?}",
+                self.prefix,
+                topic.service
+            )
+        })
     }
 
     /// A publisher on `topic`.
