@@ -2,7 +2,7 @@
 //! e1 ∈ [0°, 120°] × e4 ∈ [0°, 180°] in 1° steps (121 × 181 = 21 901 designs), 41 × 41
 //! cap samples per design (1681 poses), one min-sum tension solve per pose: 36.8 million
 //! solves, in parallel over the designs with rayon. In the same run, the Clarabel LP path
-//! (`min Σ f`, the reference of `tension::reference`) on a sub-grid, reported as a ratio of
+//! (`min Σ f`, the reference of `cdpr_tension::reference`) on a sub-grid, reported as a ratio of
 //! the time per solve. Then a criterion group (small sample size) for one design on each path.
 //!
 //! `cargo bench --bench atlas` runs everything; under `cargo test --all-targets` (no
@@ -15,9 +15,9 @@ use std::time::Instant;
 
 use cdpr_core::shao::ShaoParams;
 use criterion::Criterion;
-use tension::atlas::{self, Axis, RunOptions};
-use tension::indices::{Backend, LafiSign, ShaoEvaluator};
-use tension::workspace::{ShaoReading, shao_grid};
+use cdpr_tension::atlas::{self, Axis, RunOptions};
+use cdpr_tension::indices::{Backend, LafiSign, ShaoEvaluator};
+use cdpr_tension::workspace::{ShaoReading, shao_grid};
 
 fn config_i(e1: f64, e4: f64) -> ShaoParams {
     let d = f64::to_radians;

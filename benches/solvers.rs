@@ -1,5 +1,5 @@
 //! Tension solvers: the allocation-free core (`cdpr_core::solve`) against the Clarabel
-//! reference (`tension::reference`), on the same inputs.
+//! reference (`cdpr_tension::reference`), on the same inputs.
 //!
 //! For each device (Sophia-4 2×4, Sophia-3 2×3, Shao config I 3×4, wrist 2×3) a fixed set
 //! of poses spread over the workspace is prepared (W and w computed up front, so only the
@@ -29,7 +29,7 @@ use cdpr_core::solve::{self, Bounds, Objective};
 use cdpr_core::wrist::{Wrist, WristParams};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{SMatrix, SVector};
-use tension::reference::{Outcome, Problem, ReferenceSolver};
+use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 
 type Case<const N: usize, const M: usize> = (SMatrix<f64, N, M>, SVector<f64, N>);
 
@@ -97,7 +97,7 @@ fn bench_family<const N: usize, const M: usize>(
             solve::solve_scaled(black_box(w), black_box(f), black_box(b), Objective::MinNorm)
         })
     });
-    // The reference path of `cdpr solve --method qp --scale` (tension::dispatch): the
+    // The reference path of `cdpr solve --method qp --scale` (cdpr_tension::dispatch): the
     // `max s` LP, then the QP of eq 2 at s·w. That is what the core's `solve_scaled`
     // returns too (s and the minimum-norm tensions there).
     let mut lp = ReferenceSolver::new(N, M, Problem::MaxScale, upper).unwrap();

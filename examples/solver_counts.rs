@@ -19,7 +19,7 @@ use std::hint::black_box;
 
 use cdpr_core::solve::{self, Bounds, Objective};
 use general_cases::{Case, Shape};
-use tension::reference::{Outcome, Problem, ReferenceSolver};
+use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 
 fn run<const N: usize, const M: usize>(shape: Shape<N, M>, solver: &str, count: usize) -> usize {
     let b: Bounds<M> = shape.bounds;

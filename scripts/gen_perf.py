@@ -99,12 +99,12 @@ virtual machine the same benchmark varies by up to ±20 % between runs an hour a
 the workspace is prepared up front (W and w from the device model, so the kinematics is not
 timed); every iteration solves the next pose of the set. *Core* is
 `cdpr_core::solve::solve` / `solve_scaled`, including input validation and the result
-struct. *Clarabel* is `tension::reference::ReferenceSolver::solve_static` on a solver built
+struct. *Clarabel* is `cdpr_tension::reference::ReferenceSolver::solve_static` on a solver built
 once per shape: the data update (`update_A`, `update_b`; presolve off) plus the
 interior-point solve. Bounds: Sophia-4/-3 1–40 N, Shao 0.1–8 N, wrist 2–150 N, all with an
 upper bound. The force-scaling rows use poses whose wrench exceeds f_max (s < 1): the core
 computes the exact largest s and the minimum-norm tensions there (`solve_scaled`), and
-Clarabel does the same the way `cdpr solve --method qp --scale` does it (`tension::dispatch`):
+Clarabel does the same the way `cdpr solve --method qp --scale` does it (`cdpr_tension::dispatch`):
 the `max s` LP, then the QP of eq 2 at s·w. The LP alone is listed after the table.
 
 | device | W | problem | core per solve [95 % CI] | Clarabel per solve [95 % CI] | Clarabel / core |

@@ -16,10 +16,10 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 
 pub use cdpr_core as core;
-pub use controller;
+pub use cdpr_controller as controller;
 #[cfg(feature = "std")]
 pub mod rig;
 #[cfg(feature = "std")]
-pub use sim;
+pub use cdpr_sim as sim;
 #[cfg(feature = "std")]
-pub use tension;
+pub use cdpr_tension as tension;

@@ -6,14 +6,14 @@
 
 use cdpr_core::CableRobot;
 use cdpr_core::solve::Bounds;
-use controller::high::{
+use cdpr_controller::high::{
     self, AdaptiveConfig, Assistance, Basis, Chart, HighLevel, Models, TunnelConfig,
 };
-use controller::low::{self, Command, Input, LowLevel, Request, StopConfig};
+use cdpr_controller::low::{self, Command, Input, LowLevel, Request, StopConfig};
 use nalgebra::{SVector, Vector3};
-use sim::scenario::Scenario;
-use sim::{Plant, TrueState};
-use tension::device::{Device, Model, Saturation, Workspace};
+use cdpr_sim::scenario::Scenario;
+use cdpr_sim::{Plant, TrueState};
+use cdpr_tension::device::{Device, Model, Saturation, Workspace};
 
 mod any;
 pub mod exercise;
@@ -326,7 +326,7 @@ pub struct Rig<Pl, R, const N: usize, const M: usize> {
     pub assist: Assist,
     /// Control period (s).
     pub dt: f64,
-    sensors: sim::Sensors<M>,
+    sensors: cdpr_sim::Sensors<M>,
     step: u64,
     command: Command<N>,
     /// Extra wrench added to the high level's command (tests: push the request past f_max).
@@ -377,7 +377,7 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
             high,
             assist,
             dt: 1.0 / rate,
-            sensors: sim::Sensors {
+            sensors: cdpr_sim::Sensors {
                 step: 0,
                 time: 0.0,
                 encoder_counts: [0; M],
@@ -400,7 +400,7 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
         rig.sensors = rig
             .plant
             .step(
-                &sim::Command::torques([scenario.pretension * rig.low.config().drum_radius; M]),
+                &cdpr_sim::Command::torques([scenario.pretension * rig.low.config().drum_radius; M]),
                 rig.dt,
             )
             .map_err(|e| e.to_string())?;
@@ -495,7 +495,7 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
         self.sensors = self
             .plant
             .step(
-                &sim::Command {
+                &cdpr_sim::Command {
                     motor_torque: torque,
                     slider_position: slider,
                 },
@@ -595,14 +595,14 @@ pub fn wall_trace(base: &Scenario, saturation: low::Saturation) -> Result<WallTr
     s.patient.tremor_amplitude = 0.0;
     s.patient.noise_std = 0.0;
     s.options.tension_sensor = None;
-    let plant = match sim::AnyPlant::from_scenario(&s).map_err(|e| e.to_string())? {
-        sim::AnyPlant::Sophia4(p) => p,
+    let plant = match cdpr_sim::AnyPlant::from_scenario(&s).map_err(|e| e.to_string())? {
+        cdpr_sim::AnyPlant::Sophia4(p) => p,
         _ => return Err("not a Sophia-4 plant".into()),
     };
     let mut low = low_config::<2, 4>(&s, 1000.0)?;
     low.saturation = saturation;
     let mut high = high_config::<2>(&s, Assist::None);
-    high.wall = Some(controller::high::VirtualWall::new(
+    high.wall = Some(cdpr_controller::high::VirtualWall::new(
         SVector::<f64, 2>::new(0.0, 1.0),
         0.150,
         3000.0,

@@ -22,7 +22,7 @@
 
 use cdpr::rig::Assist;
 use cdpr::rig::exercise::{ExerciseRun as Run, exercise, repetitions};
-use sim::Scenario;
+use cdpr_sim::Scenario;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(format!(

@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 use cdpr_link::host::{BoardLink, LinkError};
 use cdpr_link::qemu::{QemuOptions, QemuStream, launch};
 use cdpr_link::*;
-use controller::low::LowLevel;
+use cdpr_controller::low::LowLevel;
 
 /// Flash of an STM32G431 (B).
 const FLASH_BUDGET: usize = 128 * 1024;
@@ -152,7 +152,7 @@ fn controller_bytes(r: &Report) -> Vec<u8> {
     postcard::to_allocvec(&r).unwrap()
 }
 
-fn host_report(out: &controller::low::Output<DOF, CABLES, f32>) -> Report {
+fn host_report(out: &cdpr_controller::low::Output<DOF, CABLES, f32>) -> Report {
     cdpr_link::adapter::report(out, 0, 0, 0, LinkStats::default())
 }
 

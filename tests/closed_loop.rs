@@ -11,10 +11,10 @@ use std::path::PathBuf;
 
 use cdpr::rig::{Assist, Record, Rig};
 use cdpr_core::planar::Sophia4;
-use controller::low::{Hold, Saturation, State};
+use cdpr_controller::low::{Hold, Saturation, State};
 use nalgebra::SVector;
-use sim::{Plant, Scenario, Sophia4Plant};
-use tension::device::Model;
+use cdpr_sim::{Plant, Scenario, Sophia4Plant};
+use cdpr_tension::device::Model;
 
 fn scenario() -> Scenario {
     Scenario::load(concat!(
@@ -28,8 +28,8 @@ fn rig(s: &Scenario, assist: Assist) -> Rig<Sophia4Plant, Sophia4, 2, 4> {
     let Model::Planar4(robot) = s.device.model else {
         panic!("not Sophia-4")
     };
-    let plant = match sim::AnyPlant::from_scenario(s).unwrap() {
-        sim::AnyPlant::Sophia4(p) => p,
+    let plant = match cdpr_sim::AnyPlant::from_scenario(s).unwrap() {
+        cdpr_sim::AnyPlant::Sophia4(p) => p,
         _ => panic!("not a Sophia-4 plant"),
     };
     Rig::new(s, plant, robot, assist, 1000.0).unwrap()

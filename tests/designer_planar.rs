@@ -1,6 +1,6 @@
 //! Planar design parameters: the Sophia layouts' dimensions as named design
-//! parameters for atlases and optimisation ([`tension::indices::PlanarDesign`]) and their
-//! i_F statistics ([`tension::indices::PlanarEvaluator`]), checked against an oracle that
+//! parameters for atlases and optimisation ([`cdpr_tension::indices::PlanarDesign`]) and their
+//! i_F statistics ([`cdpr_tension::indices::PlanarEvaluator`]), checked against an oracle that
 //! shares no code with the library (i_F by brute force over the tension box's corners,
 //! `tests/common/oracles.rs`).
 
@@ -13,9 +13,9 @@ use common::oracles;
 use std::path::Path;
 
 use cdpr_core::planar::Exit;
-use tension::device::{Device, Model, Workspace};
-use tension::indices::{DesignParamError, PlanarDesign, PlanarEvaluator};
-use tension::workspace::{SampleGrid, ShaoReading};
+use cdpr_tension::device::{Device, Model, Workspace};
+use cdpr_tension::indices::{DesignParamError, PlanarDesign, PlanarEvaluator};
+use cdpr_tension::workspace::{SampleGrid, ShaoReading};
 
 fn device(name: &str) -> Device {
     Device::load(

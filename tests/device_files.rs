@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use tension::device::{Device, DeviceError};
+use cdpr_tension::device::{Device, DeviceError};
 
 fn devices_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("devices")
@@ -59,7 +59,7 @@ fn every_device_file_parses_and_has_finite_kinematics() {
 
 #[test]
 fn paper_parameters_are_carried_exactly() {
-    use tension::device::Model;
+    use cdpr_tension::device::Model;
     let d = Device::load(devices_dir().join("sophia4.toml")).unwrap();
     assert_eq!((d.tension.f_min, d.tension.f_max), (5.0, 87.0));
     assert_eq!((d.winch.rated_torque, d.winch.encoder_ppr), (1.4, 4000));
@@ -289,7 +289,7 @@ fn half_read_degenerate_and_special_inputs_are_refused() {
 fn the_named_fixtures_are_the_device_files() {
     use cdpr_core::planar::SOPHIA4_EXITS;
     use cdpr_core::shao::ShaoParams;
-    use tension::device::Model;
+    use cdpr_tension::device::Model;
     let d = Device::load(devices_dir().join("sophia4.toml")).unwrap();
     let Model::Planar4(r) = d.model else {
         panic!("not a 4-cable planar device")

@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use controller::low::{LowLevel, Stage};
+use cdpr_controller::low::{LowLevel, Stage};
 
 #[path = "../firmware/src/scenario.rs"]
 mod scenario;
@@ -170,7 +170,7 @@ fn line<'a>(out: &'a str, tag: &str) -> &'a str {
 struct Period {
     ticks: u64,
     fields: [u64; scenario::FIELDS],
-    /// SysTick ticks of each `controller::low::Stage` (the timed replay).
+    /// SysTick ticks of each `cdpr_controller::low::Stage` (the timed replay).
     stages: Vec<u64>,
 }
 

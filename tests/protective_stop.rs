@@ -20,8 +20,8 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x <= max)` fails on NaN too
 
 use cdpr::rig::{AnyRig, Assist, Injection, LowOverrides, Period};
-use controller::low::{Hold, State};
-use sim::Scenario;
+use cdpr_controller::low::{Hold, State};
+use cdpr_sim::Scenario;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(format!(

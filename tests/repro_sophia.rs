@@ -23,9 +23,9 @@ use std::path::Path;
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::solve::{Bounds, Objective, solve_scaled};
-use tension::device::{Device, Model};
-use tension::indices::isotropic_force;
-use tension::workspace::ShaoReading;
+use cdpr_tension::device::{Device, Model};
+use cdpr_tension::indices::isotropic_force;
+use cdpr_tension::workspace::ShaoReading;
 
 fn device(name: &str) -> Device {
     Device::load(

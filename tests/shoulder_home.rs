@@ -10,11 +10,11 @@ use cdpr::rig::{AnyRig, Assist, LowOverrides};
 use cdpr_core::CableRobot;
 use cdpr_core::shao::{ShaoExo, ShaoParams, ee_rotation, exp_rotation, geodesic_angle};
 use cdpr_core::solve::{Bounds, Objective};
-use controller::low::{Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig};
+use cdpr_controller::low::{Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig};
 use nalgebra::{SVector, Vector3};
 use proptest::prelude::*;
-use sim::Scenario;
-use tension::device::Model;
+use cdpr_sim::Scenario;
+use cdpr_tension::device::Model;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(format!(

@@ -52,7 +52,7 @@ use cdpr_core::spatial_body::SpatialBody;
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRng, TestRunner};
-use tension::reference::{Outcome, Problem, ReferenceSolver};
+use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 
 const CASES: u32 = 10_000;
 const MARGIN: f64 = 1e-6;

@@ -33,7 +33,7 @@ use cdpr_core::wrist::{Wrist, WristParams};
 use nalgebra::{SMatrix, SVector};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRng, TestRunner};
-use tension::reference::{Outcome, Problem, ReferenceSolver};
+use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 
 const CASES: u32 = 10_000;
 const MARGIN: f64 = 1e-6;

@@ -1,6 +1,6 @@
 //! Motor-board image: the cdpr low level as a control loop behind the host link
 //! (`cdpr_link`, docs/LINK.md). UART0 carries the frames; each valid sensor frame runs one
-//! step of `controller::low::LowLevel` (f32, the code the host runs) and is answered with
+//! step of `cdpr_controller::low::LowLevel` (f32, the code the host runs) and is answered with
 //! its command and status. SysTick is the board's clock: free-running from the core clock,
 //! its wrap interrupt extending it to 64 bits; the link watchdog is a deadline on it (one
 //! control period after the last valid frame, then every period), at which the board steps

@@ -12,7 +12,7 @@
 //!   `2 · iters` instructions (subs + bne), over an empty measurement, and the DWT cycle
 //!   counter's change over the same loop;
 //! * `MICRO reps=<dec> <op>=<dec>…`: SysTick ticks of `reps` runs of single operations;
-//! * `S <variant> <period> <ticks dec>…`: SysTick ticks of each `controller::low::Stage` of
+//! * `S <variant> <period> <ticks dec>…`: SysTick ticks of each `cdpr_controller::low::Stage` of
 //!   one period (a second replay, through `step_timed`);
 //! * `IN records=<dec> bytes=<dec> fnv=<hex>`: the input table and its FNV-1a hash;
 //! * `O <variant> <period> <ticks dec> <field>…`: one period's output fields, as
@@ -26,7 +26,7 @@ mod scenario;
 
 use cdpr_core::CableRobot;
 use cdpr_core::solve::{Objective, solve};
-use controller::low::{LowLevel, Stage, StageClock, State};
+use cdpr_controller::low::{LowLevel, Stage, StageClock, State};
 use core::cell::RefCell;
 use core::hint::black_box;
 use cortex_m::interrupt::Mutex;

@@ -15,7 +15,7 @@ use cdpr_core::math::Real;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::{Exit, PlanarRobot, Sophia4};
 use cdpr_core::solve::{Bounds, Objective};
-use controller::low::{
+use cdpr_controller::low::{
     Command, Config, Fault, Input, Output, Request, Saturation, State, StopConfig,
 };
 

@@ -1,4 +1,4 @@
-//! The device-file parser (`tension::device::Device::parse`, `devices/*.toml`) on arbitrary
+//! The device-file parser (`cdpr_tension::device::Device::parse`, `devices/*.toml`) on arbitrary
 //! text, seeded with the real device files.
 //!
 //! Promises checked on every device that parses: the numbers the rest of the toolkit takes
@@ -13,8 +13,8 @@ use std::path::Path;
 
 use cdpr_core::solve::{Bounds, Scaling};
 use libfuzzer_sys::fuzz_target;
-use tension::device::{Device, Workspace};
-use tension::dispatch::{Dispatcher, Method};
+use cdpr_tension::device::{Device, Workspace};
+use cdpr_tension::dispatch::{Dispatcher, Method};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {

@@ -1,10 +1,10 @@
-//! The scenario-file parser (`sim::Scenario::parse`, `scenarios/*.toml`) on arbitrary
+//! The scenario-file parser (`cdpr_sim::Scenario::parse`, `scenarios/*.toml`) on arbitrary
 //! text, seeded with the real scenario files. The device is the one the text names
 //! (`device = "../devices/<name>.toml"`), else one chosen by the input's length.
 //!
 //! Promises checked on every scenario that parses: its numbers are finite and in range
 //! (duration, pretension within the device's bounds, start and targets with the device's
-//! pose length), and a plant built from it (`sim::AnyPlant::from_scenario`, what the
+//! pose length), and a plant built from it (`cdpr_sim::AnyPlant::from_scenario`, what the
 //! session's plant process does) either is refused with an error or steps without a crash
 //! and reports finite sensor readings.
 
@@ -14,7 +14,7 @@ use std::path::Path;
 
 use cdpr_fuzz::{DEVICE_FILES, devices};
 use libfuzzer_sys::fuzz_target;
-use sim::{AnyPlant, Command, Plant, Scenario};
+use cdpr_sim::{AnyPlant, Command, Plant, Scenario};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {

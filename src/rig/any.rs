@@ -5,11 +5,11 @@ use cdpr_core::CableRobot;
 use cdpr_core::planar::{Sophia3, Sophia4};
 use cdpr_core::shao::ShaoExo;
 use cdpr_core::wrist::Wrist;
-use controller::low::{Fault, Hold, State, Transition};
+use cdpr_controller::low::{Fault, Hold, State, Transition};
 use nalgebra::SVector;
-use sim::scenario::Scenario;
-use sim::{AnyPlant, Plant};
-use tension::device::Model;
+use cdpr_sim::scenario::Scenario;
+use cdpr_sim::{AnyPlant, Plant};
+use cdpr_tension::device::Model;
 
 use super::{Assist, Injection, Record, Rig, high_config, low_config};
 
@@ -104,13 +104,13 @@ pub struct Period {
 #[allow(clippy::large_enum_variant)]
 pub enum AnyRig {
     /// Sophia-4.
-    Sophia4(Rig<sim::Sophia4Plant, Sophia4, 2, 4>),
+    Sophia4(Rig<cdpr_sim::Sophia4Plant, Sophia4, 2, 4>),
     /// Sophia-3.
-    Sophia3(Rig<sim::Sophia3Plant, Sophia3, 2, 3>),
+    Sophia3(Rig<cdpr_sim::Sophia3Plant, Sophia3, 2, 3>),
     /// The shoulder.
-    Shao(Rig<sim::ShaoPlant, ShaoExo, 3, 4>),
+    Shao(Rig<cdpr_sim::ShaoPlant, ShaoExo, 3, 4>),
     /// The wrist.
-    Wrist(Rig<sim::WristPlant, Wrist, 2, 3>),
+    Wrist(Rig<cdpr_sim::WristPlant, Wrist, 2, 3>),
 }
 
 fn period<P: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize>(

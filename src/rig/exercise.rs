@@ -2,10 +2,10 @@
 //! repetition, assistance, and how much of the patient's known force deficit the learned
 //! assistance explains. Shared by `tests/assist_as_needed.rs` and `examples/gain_sweep.rs`.
 
-use sim::Scenario;
+use cdpr_sim::Scenario;
 
 use super::{AnyRig, Assist};
-use controller::low::State;
+use cdpr_controller::low::State;
 
 /// Per-repetition and per-run figures of one assistance on an exercise.
 #[derive(Clone, Debug)]

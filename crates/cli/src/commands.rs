@@ -6,8 +6,8 @@ use anyhow::{Context, Result, bail};
 use cdpr_core::planar::Exit;
 use nalgebra::DMatrix;
 use serde_json::json;
-use tension::device::{Device, DynKinematics, Model, Workspace};
-use tension::input::{CSV_LIMIT, escape, excerpt, shown};
+use cdpr_tension::device::{Device, DynKinematics, Model, Workspace};
+use cdpr_tension::input::{CSV_LIMIT, escape, excerpt, shown};
 
 use crate::out::outln;
 
@@ -377,13 +377,13 @@ pub struct SolveOptions<'a> {
     pub pose: Option<&'a str>,
     pub wrench: Option<&'a str>,
     pub poses: Option<&'a Path>,
-    pub method: tension::dispatch::Method,
+    pub method: cdpr_tension::dispatch::Method,
     pub scale: bool,
     pub no_upper: bool,
     pub json: bool,
 }
 
-fn report_json(r: &tension::dispatch::Report) -> serde_json::Value {
+fn report_json(r: &cdpr_tension::dispatch::Report) -> serde_json::Value {
     if r.feasible {
         json!({"feasible": true, "tensions": r.tensions, "method": r.method.name(), "residual": r.residual, "scale": r.scale})
     } else {
@@ -406,12 +406,12 @@ pub fn solve(o: &SolveOptions) -> Result<()> {
     } else {
         Scaling::Off
     };
-    let mut dispatcher = tension::dispatch::Dispatcher::new();
-    let mut one = |q: &[f64], w: Option<&[f64]>| -> Result<tension::dispatch::Report> {
+    let mut dispatcher = cdpr_tension::dispatch::Dispatcher::new();
+    let mut one = |q: &[f64], w: Option<&[f64]>| -> Result<cdpr_tension::dispatch::Report> {
         Ok(dispatcher.solve_model(&d.model, q, w, d.tension.f_min, f_max, o.method, scaling)?)
     };
     let mut infeasible = 0usize;
-    let mut print = |r: &tension::dispatch::Report, q: &[f64]| -> Result<()> {
+    let mut print = |r: &cdpr_tension::dispatch::Report, q: &[f64]| -> Result<()> {
         if !r.feasible {
             infeasible += 1;
         }
@@ -436,7 +436,7 @@ pub fn solve(o: &SolveOptions) -> Result<()> {
         Ok(())
     };
     if let Some(file) = o.poses {
-        let text = tension::input::read_text(file, CSV_LIMIT, "a pose file")?;
+        let text = cdpr_tension::input::read_text(file, CSV_LIMIT, "a pose file")?;
         let np = d.model.pose_coords().iter().filter(|c| !c.optional).count();
         let nq = d.model.pose_coords().len();
         let nw = d.model.wrench_coords().len();
@@ -470,7 +470,7 @@ pub fn solve(o: &SolveOptions) -> Result<()> {
             match one(&q, w.as_deref()) {
                 Ok(r) => print(&r, &q)?,
                 Err(e) => print(
-                    &tension::dispatch::Report::infeasible(o.method, format!("{e:#}")),
+                    &cdpr_tension::dispatch::Report::infeasible(o.method, format!("{e:#}")),
                     &q,
                 )?,
             }

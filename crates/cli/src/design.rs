@@ -13,16 +13,16 @@ use cdpr_core::shao::ShaoParams;
 use cdpr_core::wrist::{Wrist, WristParams};
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::json;
-use tension::atlas::{self, Axis, RunOptions, Status};
-use tension::device::{Device, Model, Workspace};
-use tension::indices::{
+use cdpr_tension::atlas::{self, Axis, RunOptions, Status};
+use cdpr_tension::device::{Device, Model, Workspace};
+use cdpr_tension::indices::{
     self, LafiSign, PlanarDesign, PlanarEvaluator, ShaoEvaluator, WristAxes, WristLever,
     WristReading,
 };
-use tension::optimize::{self, GaSettings};
-use tension::workspace::{SampleGrid, ShaoReading};
+use cdpr_tension::optimize::{self, GaSettings};
+use cdpr_tension::workspace::{SampleGrid, ShaoReading};
 
-use tension::input::{Num, escape, excerpt, shown};
+use cdpr_tension::input::{Num, escape, excerpt, shown};
 
 use crate::commands::load_device;
 use crate::out::{outln, write_file};
@@ -346,7 +346,7 @@ where
     R: cdpr_core::CableRobot<N, M>,
 {
     let q = SVector::<f64, N>::from_iterator(pose.iter().copied());
-    let st = tension::workspace::static_tensions(r, &q, f_min).is_ok();
+    let st = cdpr_tension::workspace::static_tensions(r, &q, f_min).is_ok();
     let ws: Vec<SVector<f64, N>> = if wrenches.is_empty() {
         vec![SVector::zeros()]
     } else {
@@ -355,7 +355,7 @@ where
             .map(|w| SVector::<f64, N>::from_iterator(w.iter().copied()))
             .collect()
     };
-    let fe = tension::workspace::wrench_feasible(r, &q, &ws, f_min, f_max)?;
+    let fe = cdpr_tension::workspace::wrench_feasible(r, &q, &ws, f_min, f_max)?;
     let m = if N <= 3 {
         indices::capacity_margin(r, &q, None, f_min, f_max).ok()
     } else {
@@ -1448,7 +1448,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
             } else {
                 format!(" × {} inner designs each", Num(inner_designs))
             },
-            tension::input::bytes((cells * 48.0).min(u64::MAX as f64) as u64)
+            cdpr_tension::input::bytes((cells * 48.0).min(u64::MAX as f64) as u64)
         ),
         a.max_designs,
     )?;

@@ -195,7 +195,7 @@ struct SolveArgs {
     poses: Option<PathBuf>,
     /// min-norm | min-sum (core, allocation-free) | qp | lp (Clarabel reference).
     #[arg(long, short = 'm', default_value = "min-norm")]
-    method: tension::dispatch::Method,
+    method: cdpr_tension::dispatch::Method,
     /// Force scaling: when f_max is not enough, the largest feasible s·w (0 ≤ s ≤ 1).
     #[arg(long)]
     scale: bool,

@@ -14,7 +14,7 @@ use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use serde::Serialize;
-use tension::input::shown;
+use cdpr_tension::input::shown;
 
 use crate::out::{write_file, write_with};
 
@@ -35,7 +35,7 @@ pub(crate) fn register_font() -> Result<()> {
         paths.extend(FONT_PATHS.iter().map(PathBuf::from));
         for p in &paths {
             // A font is at most a few MiB; a FIFO or a device is skipped like a missing file.
-            if let Ok(bytes) = tension::input::read_bytes(p, 64 << 20, "a font file") {
+            if let Ok(bytes) = cdpr_tension::input::read_bytes(p, 64 << 20, "a font file") {
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
                 return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
                     .map_err(|_| format!("{} is not a usable font file", p.display()));

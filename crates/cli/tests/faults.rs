@@ -526,7 +526,7 @@ fn injected_fault(name: &str, inject: &str, at: f64, fault: &str, bound: f64) ->
     );
     let latched = log.first_state("fault", at).expect("no fault state");
     assert_eq!(latched.v["fault"], fault, "fault code at {} s", latched.t);
-    // The protective stop (controller::low): with the sensing failed (stale readings) the
+    // The protective stop (cdpr_controller::low): with the sensing failed (stale readings) the
     // open hold, which feeds nothing back; with one encoder jumping, the brake on the other
     // encoders and, at rest, the open hold (constant tensions hold Sophia-4 by themselves).
     // The tensions stay in bounds (rule 1, checked above).
@@ -775,7 +775,7 @@ fn a_request_beyond_f_max_is_scaled_down_and_every_tension_stays_in_bounds() {
     let checked = log.assert_tensions_in_bounds();
     let f_max = log.meta_f64("f_max_n");
     // The cable geometry from the device file the log carries.
-    let device = tension::device::Device::parse(
+    let device = cdpr_tension::device::Device::parse(
         log.meta
             .get("device_file")
             .expect("no device file in the log"),

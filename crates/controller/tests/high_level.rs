@@ -2,7 +2,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
-use controller::high::{
+use cdpr_controller::high::{
     Adaptive, AdaptiveConfig, Basis, MinJerk, Tunnel, TunnelConfig, VirtualWall,
 };
 use nalgebra::{SVector, Vector2};

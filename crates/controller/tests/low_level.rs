@@ -7,7 +7,7 @@ use cdpr_core::CableRobot;
 use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::solve::{Bounds, Objective};
-use controller::low::{
+use cdpr_controller::low::{
     Command, Config, Fault, Hold, Input, LowLevel, Request, Saturation, State, StopConfig,
 };
 use nalgebra::{SVector, Vector2};
@@ -119,7 +119,7 @@ impl Rig {
         request: Request,
         estop: bool,
         fresh: bool,
-    ) -> controller::low::Output<2, 4> {
+    ) -> cdpr_controller::low::Output<2, 4> {
         self.enc_seq += 1;
         if fresh {
             self.cmd_seq += 1;
@@ -148,7 +148,7 @@ impl Rig {
     }
 
     /// One period on the raw encoder counts `c` (a fresh reading, the command of seq 99).
-    fn step_counts(&mut self, c: [i64; 4]) -> controller::low::Output<2, 4> {
+    fn step_counts(&mut self, c: [i64; 4]) -> cdpr_controller::low::Output<2, 4> {
         self.enc_seq += 1;
         self.low.step(&Input {
             encoder_counts: c,
@@ -163,7 +163,7 @@ impl Rig {
     }
 
     /// Moves the ideal plant to `q` at 0.1 m/s, one 1 ms period at a time.
-    fn walk_to(&mut self, q: Vector2<f64>) -> controller::low::Output<2, 4> {
+    fn walk_to(&mut self, q: Vector2<f64>) -> cdpr_controller::low::Output<2, 4> {
         let from = self.at;
         let n = (((q - from).norm() / 1e-4).ceil() as usize).max(1);
         let mut out = None;

@@ -1,4 +1,4 @@
-//! The one place where the link meets `controller::low`: building the low level from a
+//! The one place where the link meets `cdpr_controller::low`: building the low level from a
 //! [`Configure`] frame, a [`Sensor`] frame as its `Input`, its `Output` as a [`Report`].
 //! The board runs exactly what the host would run (`LowLevel` over `PlanarRobot<4, f32>`).
 
@@ -10,7 +10,7 @@ use cdpr_core::math::Real;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::{Exit, PlanarRobot};
 use cdpr_core::solve::{Bounds, Objective};
-use controller::low::{
+use cdpr_controller::low::{
     Command, Config, Fault, Input, LowLevel, Output, Request, Saturation, State, StopConfig,
 };
 

@@ -112,7 +112,7 @@ pub enum WireObjective {
 }
 
 /// What the low level does when the cables cannot exert the whole request within `f_max`
-/// (`controller::low::Saturation`).
+/// (`cdpr_controller::low::Saturation`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum WireSaturation {
     /// The load held in full, the largest feasible multiple of the assistance on top.
@@ -123,7 +123,7 @@ pub enum WireSaturation {
     Clamp,
 }
 
-/// The protective stop's gains (`controller::low::StopConfig`), planar units.
+/// The protective stop's gains (`cdpr_controller::low::StopConfig`), planar units.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WireStop {
     /// Brake damping (N·s/m).
@@ -261,7 +261,7 @@ pub enum WireState {
     Fault,
 }
 
-/// A fault of the low level: the code of `controller::low::Fault` (as in the session's
+/// A fault of the low level: the code of `cdpr_controller::low::Fault` (as in the session's
 /// status messages: 1 emergency stop, 2 stale encoders, 3 encoder jump, 4 non-finite
 /// command, 5 kinematics, 6 workspace, 7 overspeed, 8 distribution, 9 tension bounds,
 /// 10 watchdog), the cable or coordinate it names, and the FK residual (m) for code 5.

@@ -5,9 +5,9 @@
 //!
 //! * [`frame`]: the frames (postcard-serialised, inside a sequence-numbered envelope);
 //! * [`codec`]: framing and checking (COBS, CRC-32C), and a byte-by-byte [`codec::Framer`];
-//! * [`board`]: the board's protocol state machine around `controller::low::LowLevel`
+//! * [`board`]: the board's protocol state machine around `cdpr_controller::low::LowLevel`
 //!   (what the firmware runs; no transport);
-//! * [`adapter`]: the one place where frames meet `controller::low`;
+//! * [`adapter`]: the one place where frames meet `cdpr_controller::low`;
 //! * `host` (feature `std`): [`host::BoardLink`] over any byte stream with timeouts, typed
 //!   errors; `qemu` (feature `std`): boots the firmware in QEMU and returns a connected link.
 //!

@@ -20,7 +20,7 @@ use cdpr_link::board::{Board, BoardInfo};
 use cdpr_link::codec::{self, Framer, Push};
 use cdpr_link::host::{BoardLink, LinkError};
 use cdpr_link::*;
-use controller::low::LowLevel;
+use cdpr_controller::low::LowLevel;
 use serde::Serialize;
 
 /// Serves `board` on `s` until the peer closes: each received frame is answered at once,
@@ -123,7 +123,7 @@ fn controller_bytes(r: &Report) -> Vec<u8> {
     postcard::to_allocvec(&r).unwrap()
 }
 
-fn host_report(out: &controller::low::Output<DOF, CABLES, f32>) -> Report {
+fn host_report(out: &cdpr_controller::low::Output<DOF, CABLES, f32>) -> Report {
     cdpr_link::adapter::report(out, 0, 0, 0, LinkStats::default())
 }
 

@@ -1,11 +1,11 @@
 //! Prints how much faster than real time each scenario's plant runs at a 1 kHz control
 //! rate (10 substeps minimum), single-threaded. Run with
-//! `cargo run --release -p sim --example speed [-- SECONDS]`.
+//! `cargo run --release -p cdpr-sim --example speed [-- SECONDS]`.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
-use sim::{AnyPlant, Command, Plant, Scenario, SimError};
+use cdpr_sim::{AnyPlant, Command, Plant, Scenario, SimError};
 
 fn run<const N: usize, const M: usize>(
     p: &mut impl Plant<N, M>,

@@ -13,7 +13,7 @@
 //! * **Encoder:** `floor(θ · ppr / 2π)` counts.
 //! * **Tension sensor (optional):** true tension + bias + Gaussian noise.
 
-use tension::device::{Cable, Winch};
+use cdpr_tension::device::{Cable, Winch};
 
 use crate::error::{SimError, check};
 use crate::integrate::OdeState;

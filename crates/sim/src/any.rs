@@ -1,6 +1,6 @@
 //! A plant of any family, built from a scenario.
 
-use tension::device::Model;
+use cdpr_tension::device::Model;
 
 use crate::error::SimError;
 use crate::patient::Patient;

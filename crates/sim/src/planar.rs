@@ -19,7 +19,7 @@
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::{Exit, G0, PlanarRobot};
-use tension::device::{Device, Model, SliderDrive};
+use cdpr_tension::device::{Device, Model, SliderDrive};
 
 use crate::actuator::{Actuation, Drums, WinchParams};
 use crate::error::{SimError, check};

@@ -48,8 +48,8 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
-use tension::device::{Device, DeviceError, MESSAGE_LINE, Model, Workspace};
-use tension::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
+use cdpr_tension::device::{Device, DeviceError, MESSAGE_LINE, Model, Workspace};
+use cdpr_tension::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
 
 use crate::actuator::TensionSensor;
 use crate::patient::PatientParams;
@@ -635,7 +635,7 @@ impl Scenario {
 
     /// Reads a scenario file's text (a regular file of at most [`TOML_LIMIT`] bytes).
     pub fn read(path: &Path) -> Result<String, ScenarioError> {
-        tension::input::read_text(path, TOML_LIMIT, "a scenario file").map_err(|reason| {
+        cdpr_tension::input::read_text(path, TOML_LIMIT, "a scenario file").map_err(|reason| {
             ScenarioError::Read {
                 path: path.to_path_buf(),
                 reason,

@@ -16,7 +16,7 @@ use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::{Matrix3, SVector, Vector3};
 use cdpr_core::planar::G0;
 use cdpr_core::wrist::Wrist;
-use tension::device::{Device, Model};
+use cdpr_tension::device::{Device, Model};
 
 use crate::actuator::{Actuation, Drums, WinchParams};
 use crate::error::{SimError, check};

@@ -4,7 +4,7 @@
 
 mod common;
 
-use sim::{Command, Initial, Plant, PlantOptions, Sophia4Plant, WristPlant};
+use cdpr_sim::{Command, Initial, Plant, PlantOptions, Sophia4Plant, WristPlant};
 
 #[test]
 fn encoders_quantise_at_the_device_ppr() {

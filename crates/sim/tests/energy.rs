@@ -5,10 +5,10 @@
 mod common;
 
 use cdpr_core::planar::PlanarRobot;
-use sim::{
+use cdpr_sim::{
     Command, Initial, Plant, PlantOptions, ShaoPlant, Sophia4Plant, WinchParams, WristPlant,
 };
-use tension::device::Model;
+use cdpr_tension::device::Model;
 
 fn free_options() -> PlantOptions {
     PlantOptions {

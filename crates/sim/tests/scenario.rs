@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use sim::{AnyPlant, Command, Plant, Scenario, ScenarioError};
+use cdpr_sim::{AnyPlant, Command, Plant, Scenario, ScenarioError};
 
 /// 200 steps of 1 ms at motor torques `t`; every step's true state finite, every tension
 /// finite and ≥ 0, and some cable taut at the end (the drives hold the pretension).

@@ -6,8 +6,8 @@ mod common;
 
 use cdpr_core::shao::ee_rotation;
 use proptest::prelude::*;
-use sim::shao::pose_from_rotation;
-use sim::{Command, Initial, Plant, PlantOptions, ShaoPlant};
+use cdpr_sim::shao::pose_from_rotation;
+use cdpr_sim::{Command, Initial, Plant, PlantOptions, ShaoPlant};
 
 proptest! {
     #![proptest_config(common::seed::config(2000))]

@@ -7,7 +7,7 @@
 mod common;
 
 use proptest::prelude::*;
-use sim::{
+use cdpr_sim::{
     Command, Initial, Patient, PatientParams, Plant, PlantOptions, ShaoPlant, Sophia3Plant,
     Sophia4Plant, TrueState, WristPlant,
 };

@@ -4,7 +4,7 @@
 
 mod common;
 
-use sim::{Command, Initial, Plant, PlantOptions, Sophia3Plant};
+use cdpr_sim::{Command, Initial, Plant, PlantOptions, Sophia3Plant};
 
 #[test]
 fn block_tracks_with_speed_limit_and_travel_limits() {

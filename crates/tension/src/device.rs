@@ -626,7 +626,7 @@ impl Device {
     /// [`TOML_LIMIT`](crate::input::TOML_LIMIT) bytes).
     ///
     /// ```
-    /// use tension::device::{Device, DeviceError, Model};
+    /// use cdpr_tension::device::{Device, DeviceError, Model};
     ///
     /// # fn main() -> Result<(), Box<dyn std::error::Error>> {
     /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../devices/sophia4.toml");

@@ -67,7 +67,7 @@ pub struct StatusMsg {
     pub dof: u32,
     /// Cables used.
     pub cables: u32,
-    /// Low-level state code (see `controller::low::State::code`).
+    /// Low-level state code (see `cdpr_controller::low::State::code`).
     pub state: u8,
     /// Fault code (0 = none; see [`fault_name`]).
     pub fault: u8,
@@ -105,7 +105,7 @@ pub struct StatusMsg {
     pub arm_force: f64,
     /// Whether the assistance was scaled down to keep `arm_force` within its limit.
     pub arm_force_limited: bool,
-    /// The protective stop's phase (`controller::low::Hold::code`: 0 none, 1 brake, 2 pose
+    /// The protective stop's phase (`cdpr_controller::low::Hold::code`: 0 none, 1 brake, 2 pose
     /// hold, 3 open hold).
     pub hold: u8,
 }
@@ -197,17 +197,17 @@ pub struct ProgressMsg {
 
 /// Fault names by code, as in [`StatusMsg::fault`].
 pub fn fault_name(code: u8) -> &'static str {
-    controller::low::Fault::code_name(code)
+    cdpr_controller::low::Fault::code_name(code)
 }
 
 /// Protective-stop phases by code, as in [`StatusMsg::hold`].
 pub fn hold_name(code: u8) -> &'static str {
-    controller::low::Hold::from_code(code).map_or("unknown", controller::low::Hold::name)
+    cdpr_controller::low::Hold::from_code(code).map_or("unknown", cdpr_controller::low::Hold::name)
 }
 
 /// State names by code.
 pub fn state_name(code: u8) -> &'static str {
-    controller::low::State::from_code(code).map_or("unknown", controller::low::State::name)
+    cdpr_controller::low::State::from_code(code).map_or("unknown", cdpr_controller::low::State::name)
 }
 
 /// Why a received message was refused.

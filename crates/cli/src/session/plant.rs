@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Result, anyhow};
 use cdpr_core::CableRobot;
 use iceoryx2::prelude::*;
-use sim::{AnyPlant, Plant};
-use tension::device::Model;
+use cdpr_sim::{AnyPlant, Plant};
+use cdpr_tension::device::Model;
 
 use super::bus::{Bus, drain, send, wait_for_logger};
 use super::msg::{MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad};
@@ -143,7 +143,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
 
 fn run_with<P, R, const N: usize, const M: usize>(
     args: &RoleArgs,
-    scenario: &sim::scenario::Scenario,
+    scenario: &cdpr_sim::scenario::Scenario,
     mut plant: P,
     robot: R,
 ) -> Result<()>
@@ -155,8 +155,8 @@ where
     let dt = 1.0 / args.rate;
     let dt_ns = (1e9 / args.rate).round() as u64;
     let info = plant.info();
-    let hold = sim::Command::<M>::torques([scenario.pretension * info.drum_radius; M]);
-    let safe = sim::Command::<M>::torques([d.tension.f_min * info.drum_radius; M]);
+    let hold = cdpr_sim::Command::<M>::torques([scenario.pretension * info.drum_radius; M]);
+    let safe = cdpr_sim::Command::<M>::torques([d.tension.f_min * info.drum_radius; M]);
     let bus = Bus::new(&args.prefix, "plant")?;
     let sensors_pub = bus.publisher(topics::SENSORS)?;
     let truth_pub = bus.publisher(topics::TRUTH)?;
@@ -327,7 +327,7 @@ where
                             for (d, v) in t.iter_mut().zip(c.motor_torque.iter()) {
                                 *d = *v;
                             }
-                            cmd = sim::Command {
+                            cmd = cdpr_sim::Command {
                                 motor_torque: t,
                                 slider_position: c.slider_position,
                             };

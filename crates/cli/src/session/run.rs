@@ -1124,7 +1124,7 @@ impl Supervisor<'_> {
             self.last_status = Some(Instant::now());
             if self.last_state != Some(st.state) {
                 self.last_state = Some(st.state);
-                if st.state == controller::low::State::Fault.code() {
+                if st.state == cdpr_controller::low::State::Fault.code() {
                     // Latched: only a reset leaves it, and the HMI never sends one.
                     let msg = format!(
                         "the controller latched a fault at t = {:.3} s simulated: {} (every cable at f_min)",
@@ -1135,7 +1135,7 @@ impl Supervisor<'_> {
                     self.failures
                         .push(Failure::new(FailureKind::FaultLatched, msg));
                     self.fault_at.get_or_insert_with(Instant::now);
-                } else if st.state == controller::low::State::SafeHold.code() {
+                } else if st.state == cdpr_controller::low::State::SafeHold.code() {
                     let msg = format!(
                         "the controller entered safe-hold at t = {:.3} s simulated ({})",
                         st.t_ns as f64 * 1e-9,

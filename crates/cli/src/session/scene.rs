@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use serde_json::{Value, json};
-use tension::device::{Device, Model};
+use cdpr_tension::device::{Device, Model};
 
 use super::msg::{StatusMsg, TruthMsg};
 
