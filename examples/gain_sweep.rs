@@ -1,11 +1,11 @@
 //! Runs an exercise with the three adaptive variants over a list of adaptation gains γ and
 //! prints, per variant and gain, the tracking error per repetition, the assistance and how
 //! much of the patient's known force deficit the learned assistance explains
-//! (`cdpr::rig::exercise`; docs/CONTROL.md has the table).
+//! (`cdpr_hil::rig::exercise`; docs/CONTROL.md has the table).
 //!
 //! `cargo run --release --example gain_sweep -- centre-out-learning 400,100,50,25`
-use cdpr::rig::Assist;
-use cdpr::rig::exercise::exercise;
+use cdpr_hil::rig::Assist;
+use cdpr_hil::rig::exercise::exercise;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
@@ -46,7 +46,7 @@ fn main() -> Result<(), String> {
             .map(|h| h.join().map_err(|_| "a run panicked".to_string())?)
             .collect::<Result<Vec<_>, String>>()
     })?;
-    let k = if cdpr::rig::angular(&s.device) {
+    let k = if cdpr_hil::rig::angular(&s.device) {
         180.0 / std::f64::consts::PI
     } else {
         1e3

@@ -1,6 +1,6 @@
 //! Runs a scenario in process (no IPC) and prints the loop's state: a quick look at tuning.
 //! `cargo run --example loop_debug -- scenarios/wrist-centre-out.toml 5`
-use cdpr::rig::{Assist, Rig};
+use cdpr_hil::rig::{Assist, Rig};
 use cdpr_sim::AnyPlant;
 use cdpr_tension::device::Model;
 

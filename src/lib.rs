@@ -15,10 +15,8 @@
 //! May depend on: the workspace crates only.
 #![cfg_attr(not(feature = "std"), no_std)]
 
-pub use cdpr_core as core;
 pub use cdpr_controller as controller;
-#[cfg(feature = "std")]
-pub mod rig;
+pub use cdpr_core as core;
 #[cfg(feature = "std")]
 pub use cdpr_sim as sim;
 #[cfg(feature = "std")]

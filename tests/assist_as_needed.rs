@@ -20,8 +20,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x < tol)` fails on NaN too
 
-use cdpr::rig::Assist;
-use cdpr::rig::exercise::{ExerciseRun as Run, exercise, repetitions};
+use cdpr_hil::rig::Assist;
+use cdpr_hil::rig::exercise::{ExerciseRun as Run, exercise, repetitions};
 use cdpr_sim::Scenario;
 
 fn scenario(name: &str) -> Scenario {
@@ -144,7 +144,7 @@ fn the_tunnel_and_every_adaptive_variant_assist_on_every_device() {
                 .collect();
             handles.into_iter().map(|h| h.join().unwrap()).collect()
         });
-        let force = if cdpr::rig::angular(&s.device) {
+        let force = if cdpr_hil::rig::angular(&s.device) {
             "N·m"
         } else {
             "N"

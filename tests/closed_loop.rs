@@ -1,5 +1,5 @@
 //! Closed-loop tests: the controller crate's loops against the sim plants, in process, with
-//! no IPC (`cdpr::rig`). Every step of every test checks that the commanded tensions stay in
+//! no IPC (`cdpr_hil::rig`). Every step of every test checks that the commanded tensions stay in
 //! `[f_min, f_max]`.
 //!
 //! Figures are printed (run with `--nocapture`) and the wall traces are written as CSV to
@@ -9,12 +9,12 @@
 
 use std::path::PathBuf;
 
-use cdpr::rig::{Assist, Record, Rig};
-use cdpr_core::planar::Sophia4;
 use cdpr_controller::low::{Hold, Saturation, State};
-use nalgebra::SVector;
+use cdpr_core::planar::Sophia4;
+use cdpr_hil::rig::{Assist, Record, Rig};
 use cdpr_sim::{Plant, Scenario, Sophia4Plant};
 use cdpr_tension::device::Model;
+use nalgebra::SVector;
 
 fn scenario() -> Scenario {
     Scenario::load(concat!(
@@ -58,8 +58,8 @@ fn out_dir() -> PathBuf {
 #[test]
 fn wall_force_scaling_keeps_direction_and_clamping_does_not() {
     let s = scenario();
-    let scaled = cdpr::rig::wall_trace(&s, Saturation::ScaleAssistance).unwrap();
-    let clamped = cdpr::rig::wall_trace(&s, Saturation::Clamp).unwrap();
+    let scaled = cdpr_hil::rig::wall_trace(&s, Saturation::ScaleAssistance).unwrap();
+    let clamped = cdpr_hil::rig::wall_trace(&s, Saturation::Clamp).unwrap();
     for (trace, name) in [(&scaled, "wall_scaled.csv"), (&clamped, "wall_clamped.csv")] {
         let lo = s.device.tension.f_min.max(s.pretension);
         for p in &trace.samples {

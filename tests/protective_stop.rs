@@ -19,8 +19,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x <= max)` fails on NaN too
 
-use cdpr::rig::{AnyRig, Assist, Injection, LowOverrides, Period};
 use cdpr_controller::low::{Hold, State};
+use cdpr_hil::rig::{AnyRig, Assist, Injection, LowOverrides, Period};
 use cdpr_sim::Scenario;
 
 fn scenario(name: &str) -> Scenario {
@@ -106,7 +106,7 @@ fn run(name: &str, provoke: Provoke, what: &str, quiet: bool, at_rest: bool) -> 
         s.patient.tremor_amplitude = 0.0;
         s.patient.noise_std = 0.0;
     }
-    let angular = cdpr::rig::angular(&s.device);
+    let angular = cdpr_hil::rig::angular(&s.device);
     let target = s.targets[0].clone();
     let start = s.start.clone();
     let reach = s.patient.reach_time;
@@ -129,14 +129,14 @@ fn run(name: &str, provoke: Provoke, what: &str, quiet: bool, at_rest: bool) -> 
         }
         Provoke::Inject(i) => inject = Some(i),
         Provoke::Workspace => {
-            let (_, hi, _, _) = cdpr::rig::limits(&s.device);
+            let (_, hi, _, _) = cdpr_hil::rig::limits(&s.device);
             let mut hi = hi;
             hi[0] = 0.5 * (start[0] + target[0]);
             o.workspace_max = Some(hi);
             o.workspace_margin = Some(0.0);
         }
         Provoke::Overspeed => {
-            let d = cdpr::rig::AnyRig::new(&s, Assist::None)
+            let d = cdpr_hil::rig::AnyRig::new(&s, Assist::None)
                 .unwrap()
                 .distance(&start, &target);
             o.max_speed = Some(0.5 * 1.875 * d / reach);
@@ -253,7 +253,7 @@ fn matrix(title: &str, quiet: bool, at_rest: bool, strict: bool) -> Vec<String> 
     let mut failures = Vec::new();
     for (device, name) in DEVICES {
         let s = scenario(name);
-        let angular = cdpr::rig::angular(&s.device);
+        let angular = cdpr_hil::rig::angular(&s.device);
         let (unit, k, vunit) = if angular {
             ("°", 180.0 / std::f64::consts::PI, "°/s")
         } else {

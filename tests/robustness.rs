@@ -21,8 +21,8 @@ use cdpr_core::solve::kernel::{self, Kernel};
 use cdpr_core::solve::{
     Bounds, Objective, Solution, SolveError, line, solve, solve_scaled, sophia3_explicit,
 };
-use proptest::prelude::*;
 use cdpr_tension::device::Device;
+use proptest::prelude::*;
 
 fn device_text(name: &str) -> String {
     std::fs::read_to_string(

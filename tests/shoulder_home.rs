@@ -6,15 +6,17 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
-use cdpr::rig::{AnyRig, Assist, LowOverrides};
+use cdpr_controller::low::{
+    Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig,
+};
 use cdpr_core::CableRobot;
 use cdpr_core::shao::{ShaoExo, ShaoParams, ee_rotation, exp_rotation, geodesic_angle};
 use cdpr_core::solve::{Bounds, Objective};
-use cdpr_controller::low::{Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig};
-use nalgebra::{SVector, Vector3};
-use proptest::prelude::*;
+use cdpr_hil::rig::{AnyRig, Assist, LowOverrides};
 use cdpr_sim::Scenario;
 use cdpr_tension::device::Model;
+use nalgebra::{SVector, Vector3};
+use proptest::prelude::*;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(format!(
@@ -131,7 +133,7 @@ fn the_shoulders_default_objective_is_the_minimum_tension_sum() {
     for name in ["shoulder-home-config1", "shoulder-home-config2"] {
         let s = scenario(name);
         assert_eq!(s.device.control.objective, Objective::MinSum);
-        let cfg = cdpr::rig::low_config::<3, 4>(&s, 1000.0).unwrap();
+        let cfg = cdpr_hil::rig::low_config::<3, 4>(&s, 1000.0).unwrap();
         assert_eq!(cfg.objective, Objective::MinSum);
     }
 }

@@ -40,7 +40,7 @@ fuzz_target!(|data: &[u8]| {
         lpc.is_finite() && lpc > 0.0 && w.max_tension().is_finite() && w.max_tension() >= t.f_max,
         "accepted winch {w:?}"
     );
-    // The controller's encoder-jump limit (crates/cli/src/session/ctl.rs).
+    // The controller's encoder-jump limit (crates/hil/src/ctl.rs).
     assert!((1e3 / lpc) as i64 > 0, "no encoder range for {w:?}");
     let centre = d.workspace.centre();
     assert_eq!(centre.len(), d.model.pose_coords().len());

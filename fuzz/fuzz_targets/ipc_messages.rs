@@ -1,4 +1,4 @@
-//! Validation of received IPC messages (`cli::msg`): a stream of `#[repr(C)]` messages of
+//! Validation of received IPC messages (`cdpr_hil::msg`): a stream of `#[repr(C)]` messages of
 //! every kind, each built field by field from the input, validated the way the session's
 //! processes validate them (the last accepted `seq` per topic carried along), and logged
 //! (`Loggable::json`, what the logger does with every message).
@@ -14,7 +14,7 @@
 #![no_main]
 
 use cdpr_fuzz::{Reader, devices};
-use cli::msg::{
+use cdpr_hil::msg::{
     CommandMsg, ControlMsg, Loggable, MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, StatusMsg,
     TargetMsg, TruthMsg, fault_name, state_name,
 };
@@ -32,7 +32,7 @@ impl Context {
     fn read(r: &mut Reader) -> Self {
         let d = &devices()[usize::from(r.byte()) % devices().len()];
         if r.byte() < 224 {
-            // As the session computes it from a validated device (crates/cli/src/session).
+            // As the session computes it from a validated device (crates/hil).
             Self {
                 cables: d.model.cables(),
                 dof: d.model.dof(),

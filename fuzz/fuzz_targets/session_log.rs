@@ -1,4 +1,4 @@
-//! The session-log reader (`cli::session_log`, what `cdpr report`, `cdpr report --validate`
+//! The session-log reader (`cdpr_hil::session_log`, what `cdpr report`, `cdpr report --validate`
 //! and the session's own summary read) on arbitrary bytes, seeded with real lockstep session
 //! logs and damaged copies of them (a flipped bit in a compressed chunk, in a record length,
 //! in a CRC; cut short).
@@ -11,7 +11,7 @@
 
 #![no_main]
 
-use cli::session_log::{LogError, LogReader, find_metadata};
+use cdpr_hil::session_log::{LogError, LogReader, find_metadata};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

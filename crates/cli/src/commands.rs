@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use cdpr_core::planar::Exit;
+use cdpr_tension::device::{Device, DynKinematics, Model, Workspace};
+use cdpr_tension::input::{CSV_LIMIT, escape, shown};
 use nalgebra::DMatrix;
 use serde_json::json;
-use cdpr_tension::device::{Device, DynKinematics, Model, Workspace};
-use cdpr_tension::input::{CSV_LIMIT, escape, excerpt, shown};
 
 use crate::out::outln;
 
@@ -26,31 +26,7 @@ impl std::fmt::Display for Infeasible {
 
 impl std::error::Error for Infeasible {}
 
-/// Finds a device file: a path as given, or `NAME` / `NAME.toml` in `devices/` (relative to
-/// the working directory, then to the repository this binary was built from).
-pub fn resolve_device(name: &str) -> Result<PathBuf> {
-    let direct = PathBuf::from(name);
-    if direct.exists() {
-        // A path that exists is used as given; a FIFO or a device is refused when read.
-        return Ok(direct);
-    }
-    let file = if name.ends_with(".toml") {
-        name.to_string()
-    } else {
-        format!("{name}.toml")
-    };
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    for dir in [PathBuf::from("devices"), repo.join("devices")] {
-        let p = dir.join(&file);
-        if p.is_file() {
-            return Ok(p);
-        }
-    }
-    bail!(
-        "no device file `{}`: give a path to a .toml file or the name of one in devices/ (see `cdpr device list`)",
-        excerpt(name, 80)
-    )
-}
+pub use cdpr_hil::resolve_device;
 
 /// Loads a device by path or name, for display: its free-text strings have their control
 /// characters escaped (a name from a file must not drive the terminal).

@@ -11,8 +11,6 @@ use anyhow::{Context, Result, bail};
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::shao::ShaoParams;
 use cdpr_core::wrist::{Wrist, WristParams};
-use clap::{Args, Subcommand, ValueEnum};
-use serde_json::json;
 use cdpr_tension::atlas::{self, Axis, RunOptions, Status};
 use cdpr_tension::device::{Device, Model, Workspace};
 use cdpr_tension::indices::{
@@ -21,6 +19,8 @@ use cdpr_tension::indices::{
 };
 use cdpr_tension::optimize::{self, GaSettings};
 use cdpr_tension::workspace::{SampleGrid, ShaoReading};
+use clap::{Args, Subcommand, ValueEnum};
+use serde_json::json;
 
 use cdpr_tension::input::{Num, escape, excerpt, shown};
 

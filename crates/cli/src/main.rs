@@ -1,13 +1,14 @@
 //! `cdpr`: the command-line front end of the toolkit.
 //!
-//! Thin by design: argument parsing, file resolution and printing live here; every
-//! computation is a call into `cdpr-core` or `tension`. This is the only crate that uses
-//! `anyhow`.
+//! Thin by design: argument parsing, file resolution, printing and the designer's plots
+//! live here; every computation is a call into `cdpr-core` or `cdpr-tension`, and the
+//! session and its roles are `cdpr-hil`.
 
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use cdpr_hil as session;
 use clap::{Args, Parser, Subcommand};
 
 mod commands;
@@ -15,7 +16,6 @@ mod design;
 mod out;
 mod plot;
 mod report;
-mod session;
 mod wall;
 
 /// Cable-driven rehabilitation robots: device designer, controller and simulator.
@@ -251,7 +251,7 @@ fn main() -> ExitCode {
         Command::Device(DeviceCommand::Show { file, json }) => commands::device_show(&file, json),
         Command::Device(DeviceCommand::List { dir }) => commands::device_list(&dir),
         Command::Kinematics(a) => commands::kinematics(&a.at.device, &a.at.pose, a.json),
-        Command::Session(a) => session::run::run(&a).map(|_| ()),
+        Command::Session(a) => session::run::run(&a).map(|_| ()).map_err(Into::into),
         Command::Report(a) => report::run(&a),
         Command::Solve(a) => commands::solve(&commands::SolveOptions {
             device: &a.device,
@@ -264,19 +264,22 @@ fn main() -> ExitCode {
             json: a.json,
         }),
         Command::Wall { scenario, out } => wall::run(&scenario, &out),
-        Command::Plant(a) => session::plant::run(&a),
-        Command::Controller(a) => session::ctl::run(&a),
-        Command::Hmi(a) => session::hmi::run(&a),
-        Command::Logger(a) => session::supervise::adopt(&a.role).and_then(|()| {
-            session::logger::LoggerArgs::new(
-                &a.role,
-                a.out.clone(),
-                a.idle_timeout,
-                a.live,
-                a.live_rate,
-            )
-            .and_then(|l| session::logger::run(&l))
-        }),
+        Command::Plant(a) => session::plant::run(&a).map_err(Into::into),
+        Command::Controller(a) => session::ctl::run(&a).map_err(Into::into),
+        Command::Hmi(a) => session::hmi::run(&a).map_err(Into::into),
+        Command::Logger(a) => session::supervise::adopt(&a.role)
+            .map_err(session::Error::from)
+            .and_then(|()| {
+                session::logger::LoggerArgs::new(
+                    &a.role,
+                    a.out.clone(),
+                    a.idle_timeout,
+                    a.live,
+                    a.live_rate,
+                )
+                .and_then(|l| session::logger::run(&l))
+            })
+            .map_err(Into::into),
         Command::Workspace(a) => design::workspace(&a),
         Command::Index(c) => design::index(&c),
         Command::Atlas(a) => design::atlas(&a),
@@ -290,12 +293,29 @@ fn main() -> ExitCode {
         Err(e) => {
             // A session ended by a signal exits as the shell reports a process killed by
             // it (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP, 131 for SIGQUIT).
-            if let Some(i) = e.downcast_ref::<session::run::Interrupted>() {
-                let _ = writeln!(std::io::stderr(), "session: {e:#}");
+            if let Some(session::Error::Interrupted(i)) = e.downcast_ref::<session::Error>() {
+                let _ = writeln!(std::io::stderr(), "session: {}", chain(&e));
                 return ExitCode::from(u8::try_from(128 + i.signal).unwrap_or(2));
             }
-            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            let _ = writeln!(std::io::stderr(), "error: {}", chain(&e));
             ExitCode::from(2)
         }
     }
+}
+
+/// An error and its causes, `outer: cause: …`, leaving out a cause whose text the message
+/// already holds (the library errors name their cause in their own message).
+fn chain(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if text.contains(&c) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&c);
+    }
+    text
 }

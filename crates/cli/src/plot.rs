@@ -8,52 +8,15 @@
 //! DejaVu Sans font of the Debian package `fonts-dejavu-core` (or `CDPR_FONT`).
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use anyhow::{Context, Result, anyhow};
-use plotters::prelude::*;
-use plotters::style::FontStyle;
-use serde::Serialize;
 use cdpr_tension::input::shown;
+use plotters::prelude::*;
+use serde::Serialize;
 
 use crate::out::{write_file, write_with};
 
-/// Candidate font files, in order (after `$CDPR_FONT`).
-const FONT_PATHS: [&str; 3] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-];
-
-pub(crate) fn register_font() -> Result<()> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        let mut paths: Vec<PathBuf> = Vec::new();
-        if let Some(p) = std::env::var_os("CDPR_FONT") {
-            paths.push(PathBuf::from(p));
-        }
-        paths.extend(FONT_PATHS.iter().map(PathBuf::from));
-        for p in &paths {
-            // A font is at most a few MiB; a FIFO or a device is skipped like a missing file.
-            if let Ok(bytes) = cdpr_tension::input::read_bytes(p, 64 << 20, "a font file") {
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-                    .map_err(|_| format!("{} is not a usable font file", p.display()));
-            }
-        }
-        Err(format!(
-            "no font for plot text: install the Debian package fonts-dejavu-core \
-             (apt-get install fonts-dejavu-core) or set CDPR_FONT to a .ttf file; tried {}",
-            paths
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ))
-    })
-    .clone()
-    .map_err(|e| anyhow!(e))
-}
+pub(crate) use cdpr_hil::report::plots::register_font;
 
 /// A node-grid heatmap.
 #[derive(Clone, Debug, Serialize)]

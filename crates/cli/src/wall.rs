@@ -10,11 +10,11 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow};
-use cdpr::rig::{WallTrace, wall_trace};
 use cdpr_controller::low::Saturation;
+use cdpr_hil::rig::{WallTrace, wall_trace};
+use cdpr_tension::input::shown;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use cdpr_tension::input::shown;
 
 use crate::out::{outln, write_file, write_with};
 
@@ -83,7 +83,7 @@ where
         .y_desc("force on the handle (N)")
         .draw()
         .map_err(err)?;
-    type Pick = fn(&cdpr::rig::WallSample) -> f64;
+    type Pick = fn(&cdpr_hil::rig::WallSample) -> f64;
     let series: [(&str, RGBColor, Pick); 3] = [
         ("requested Fy", BLACK, |s| s.requested[1]),
         ("exerted Fy", BLUE, |s| s.exerted[1]),
@@ -225,7 +225,7 @@ where
         .map_err(err)?;
     for (k, t) in traces.iter().enumerate() {
         let name = POLICIES.get(k).map_or("", |p| p.1);
-        let pts = |f: fn(&cdpr::rig::WallSample) -> f64| -> Vec<(f64, f64)> {
+        let pts = |f: fn(&cdpr_hil::rig::WallSample) -> f64| -> Vec<(f64, f64)> {
             t.samples.iter().map(|s| (s.pos[1] * 1e3, f(s))).collect()
         };
         series(

@@ -11,7 +11,7 @@ use std::process::{Command, Output};
 use common::{PER_PERIOD, numbers, root};
 use serde_json::Value;
 
-const TOPICS: [&str; 7] = cli::topics::channel::ALL_NAMES;
+const TOPICS: [&str; 7] = cdpr_hil::topics::channel::ALL_NAMES;
 const PLOTS: [&str; 3] = ["path", "tensions", "assistance"];
 
 fn cdpr(args: &[&str]) -> Output {

@@ -60,7 +60,7 @@ fn lockstep_with_the_same_seed_gives_the_same_mcap_message_for_message() {
     assert!(ma.len() > 100_000, "a 3 s log is not {} bytes", ma.len());
     assert!(ma == mb, "same seed, different logs");
     let s = summary(&a);
-    for topic in cli::topics::channel::ALL_NAMES {
+    for topic in cdpr_hil::topics::channel::ALL_NAMES {
         assert!(
             s["messages"][topic].as_u64().unwrap_or(0) > 0,
             "no {topic} in the log: {s}"

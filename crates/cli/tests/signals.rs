@@ -424,7 +424,7 @@ fn read_log(path: &Path) -> Log {
     }
 }
 
-const PER_PERIOD: [&str; 4] = cli::topics::channel::PER_PERIOD_NAMES;
+const PER_PERIOD: [&str; 4] = cdpr_hil::topics::channel::PER_PERIOD_NAMES;
 
 impl Log {
     /// What reads is whole: every per-period topic counts its steps from 1 without a gap

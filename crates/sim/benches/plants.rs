@@ -6,8 +6,8 @@
 use std::hint::black_box;
 use std::path::PathBuf;
 
-use criterion::{Criterion, criterion_group, criterion_main};
 use cdpr_sim::{AnyPlant, Command, Plant, Scenario};
+use criterion::{Criterion, criterion_group, criterion_main};
 
 fn scenario(name: &str) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

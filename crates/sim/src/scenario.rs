@@ -47,9 +47,9 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
 use cdpr_tension::device::{Device, DeviceError, MESSAGE_LINE, Model, Workspace};
 use cdpr_tension::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
+use serde::Deserialize;
 
 use crate::actuator::TensionSensor;
 use crate::patient::PatientParams;

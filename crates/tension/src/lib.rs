@@ -12,6 +12,7 @@ pub mod dispatch;
 pub mod indices;
 pub mod input;
 pub mod optimize;
+pub mod output;
 pub mod reference;
 pub mod workspace;
 

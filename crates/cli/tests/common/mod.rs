@@ -483,7 +483,7 @@ pub struct Log {
 }
 
 /// The topics with one message per control period.
-pub const PER_PERIOD: [&str; 4] = cli::topics::channel::PER_PERIOD_NAMES;
+pub const PER_PERIOD: [&str; 4] = cdpr_hil::topics::channel::PER_PERIOD_NAMES;
 
 impl Log {
     /// Reads `path`.

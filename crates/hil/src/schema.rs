@@ -77,7 +77,7 @@ fn walk(s: &Value, at: &str, out: &mut Vec<String>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::session::logger::embedded_schemas;
+    use crate::logger::embedded_schemas;
     use serde_json::json;
 
     #[test]

@@ -15,7 +15,6 @@ use std::cell::Cell;
 use std::net::SocketAddr;
 use std::sync::Arc;
 
-use anyhow::{Result, anyhow};
 use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
 use serde_json::Value;
 
@@ -37,7 +36,11 @@ pub struct Live {
 impl Live {
     /// Starts the server on `addr` with one channel per `(topic, schema name, schema)`,
     /// serving each topic at most `rate_hz` messages per second of log time.
-    pub fn start(addr: SocketAddr, topics: &[(&str, &str, Value)], rate_hz: f64) -> Result<Self> {
+    pub fn start(
+        addr: SocketAddr,
+        topics: &[(&str, &str, Value)],
+        rate_hz: f64,
+    ) -> crate::Result<Self> {
         let ctx = Context::new();
         let mut channels = Vec::new();
         for (topic, name, schema) in topics {
@@ -47,7 +50,7 @@ impl Live {
                 .message_encoding("json")
                 .schema(Schema::new(*name, "jsonschema", data))
                 .build_raw()
-                .map_err(|e| anyhow!("live view: channel {topic}: {e}"))?;
+                .map_err(|e| crate::Error::Live(format!("channel {topic}: {e}")))?;
             channels.push(ch);
         }
         let server = WebSocketServer::new()
@@ -55,7 +58,7 @@ impl Live {
             .bind(addr.ip().to_string(), addr.port())
             .context(&ctx)
             .start_blocking()
-            .map_err(|e| anyhow!("live view: cannot serve on {addr}: {e}"))?;
+            .map_err(|e| crate::Error::Live(format!("cannot serve on {addr}: {e}")))?;
         let addr = SocketAddr::new(addr.ip(), server.port());
         // 1 µs short of the period, so that messages exactly a period apart are all served
         // (a 1 kHz topic at 100 Hz: every tenth message).

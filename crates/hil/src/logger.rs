@@ -17,7 +17,6 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, anyhow};
 use iceoryx2::port::update_connections::UpdateConnections;
 use serde_json::Value;
 
@@ -26,7 +25,70 @@ use super::msg::{CommandMsg, Loggable, ProgressMsg, SensorMsg, StatusMsg, Target
 use super::scene::Scene;
 use super::schema;
 use super::supervise::Supervision;
-use cli::topics::{self, channel};
+use crate::error::{Error, Result};
+use crate::topics::{self, channel};
+
+/// Why the MCAP log could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The log's folder or file could not be created.
+    #[error("cannot create {}: {source}", path.display())]
+    Create {
+        /// The folder or file.
+        path: PathBuf,
+        /// The system's reason.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Something other than a regular file is at the log's path.
+    #[error("{} exists and is not a regular file", .0.display())]
+    NotRegular(PathBuf),
+    /// The log's file holds data already.
+    #[error("{} already holds {bytes} bytes: a log is never overwritten", path.display())]
+    NotEmpty {
+        /// The file.
+        path: PathBuf,
+        /// Its size.
+        bytes: u64,
+    },
+    /// The MCAP writer failed.
+    #[error("mcap {what}: {source}")]
+    Mcap {
+        /// The operation (`header`, `schema`, `write`, `finish`, …).
+        what: &'static str,
+        /// The writer's reason.
+        #[source]
+        source: mcap::McapError,
+    },
+    /// A schema or a drawn record could not be encoded as JSON.
+    #[error("cannot encode a record: {0}")]
+    Encode(#[from] serde_json::Error),
+    /// A record named a channel the log does not have.
+    #[error("no channel {0}")]
+    NoChannel(usize),
+    /// A write failed mid-run: where the log ends.
+    #[error(
+        "logger: cannot write {} at t = {:.3} s simulated after {written} messages ({source}); the log ends there, possibly mid-chunk (its last records may be lost), and control goes on without it",
+        out.display(),
+        *t_ns as f64 * 1e-9
+    )]
+    Ends {
+        /// The log.
+        out: PathBuf,
+        /// Simulated time of the record that failed (ns).
+        t_ns: u64,
+        /// Messages written before it.
+        written: u64,
+        /// Why.
+        #[source]
+        source: Box<WriteError>,
+    },
+}
+
+/// An MCAP writer's error for `what`.
+fn mcap(what: &'static str) -> impl FnOnce(mcap::McapError) -> WriteError {
+    move |source| WriteError::Mcap { what, source }
+}
 
 /// How far behind the newest sensor time a record must be before it is written (ns).
 const LAG_NS: u64 = 500_000_000;
@@ -70,21 +132,26 @@ impl McapLog {
     /// name): a log is never overwritten. The metadata goes first: written after the first
     /// schema it would close a chunk that holds no message (an empty chunk, which Foxglove
     /// reads as a start at time 0).
-    pub fn create(path: &Path, start_ns: u64, metadata: BTreeMap<String, String>) -> Result<Self> {
+    pub fn create(
+        path: &Path,
+        start_ns: u64,
+        metadata: BTreeMap<String, String>,
+    ) -> Result<Self, WriteError> {
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(|source| WriteError::Create {
+                path: dir.to_path_buf(),
+                source,
+            })?;
         }
         if let Ok(m) = std::fs::symlink_metadata(path) {
             if !m.file_type().is_file() {
-                anyhow::bail!("{} exists and is not a regular file", path.display());
+                return Err(WriteError::NotRegular(path.to_path_buf()));
             }
             if m.len() > 0 {
-                anyhow::bail!(
-                    "{} already holds {} bytes: a log is never overwritten",
-                    path.display(),
-                    m.len()
-                );
+                return Err(WriteError::NotEmpty {
+                    path: path.to_path_buf(),
+                    bytes: m.len(),
+                });
             }
         }
         let file = std::fs::OpenOptions::new()
@@ -92,36 +159,37 @@ impl McapLog {
             .create(true)
             .truncate(false)
             .open(path)
-            .with_context(|| format!("cannot create {}", path.display()))?;
+            .map_err(|source| WriteError::Create {
+                path: path.to_path_buf(),
+                source,
+            })?;
         // Compression in this thread, not in zstd's pool of worker threads: the pool's
         // threads kept the logger's low priority when it raised it to finish the file,
         // and on a loaded machine the summary then waited for them (50-250 ms measured).
         let mut writer = mcap::WriteOptions::new()
             .compression_threads(0)
             .create(BufWriter::new(file))
-            .map_err(|e| anyhow::Error::new(e).context("mcap"))?;
+            .map_err(mcap("header"))?;
         writer
             .write_metadata(&mcap::records::Metadata {
                 name: METADATA_NAME.to_string(),
                 metadata,
             })
-            .map_err(|e| anyhow::Error::new(e).context("mcap metadata"))?;
+            .map_err(mcap("metadata"))?;
         // Header and metadata to the file now, so that a file that cannot be written fails
         // here; no chunk is open yet, so this writes none (a flush after the schemas would
         // close a chunk without messages).
-        writer
-            .flush()
-            .map_err(|e| anyhow::Error::new(e).context("mcap flush"))?;
+        writer.flush().map_err(mcap("flush"))?;
         let schemas = embedded_schemas();
         let mut channels = Vec::new();
         for ((name, schema), topic) in schemas.iter().zip(channel::ALL_NAMES) {
             let data = serde_json::to_vec(schema)?;
             let sid = writer
                 .add_schema(name, "jsonschema", &data)
-                .map_err(|e| anyhow::Error::new(e).context("mcap schema"))?;
+                .map_err(mcap("schema"))?;
             let cid = writer
                 .add_channel(sid, topic, "json", &BTreeMap::new())
-                .map_err(|e| anyhow::Error::new(e).context("mcap channel"))?;
+                .map_err(mcap("channel"))?;
             channels.push(cid);
         }
         Ok(Self {
@@ -134,11 +202,11 @@ impl McapLog {
     }
 
     /// Writes one record on topic index `topic` at simulated time `t_ns`.
-    pub fn write(&mut self, topic: usize, t_ns: u64, body: &[u8]) -> Result<()> {
+    pub fn write(&mut self, topic: usize, t_ns: u64, body: &[u8]) -> Result<(), WriteError> {
         let log_time = self.start_ns.saturating_add(t_ns);
         let (Some(&channel_id), Some(seq)) = (self.channels.get(topic), self.seqs.get_mut(topic))
         else {
-            return Err(anyhow!("no channel {topic}"));
+            return Err(WriteError::NoChannel(topic));
         };
         *seq = seq.wrapping_add(1);
         let header = mcap::records::MessageHeader {
@@ -149,26 +217,28 @@ impl McapLog {
         };
         self.writer
             .write_to_known_channel(&header, body)
-            .map_err(|e| anyhow::Error::new(e).context("mcap write"))?;
+            .map_err(mcap("write"))?;
         self.written += 1;
         Ok(())
     }
 
     /// Writes a metadata record (`name`, string map).
-    pub fn metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<()> {
+    pub fn metadata(
+        &mut self,
+        name: &str,
+        map: BTreeMap<String, String>,
+    ) -> Result<(), WriteError> {
         self.writer
             .write_metadata(&mcap::records::Metadata {
                 name: name.to_string(),
                 metadata: map,
             })
-            .map_err(|e| anyhow::Error::new(e).context("mcap metadata"))
+            .map_err(mcap("metadata"))
     }
 
     /// Writes the summary and closes the file.
-    pub fn finish(mut self) -> Result<u64> {
-        self.writer
-            .finish()
-            .map_err(|e| anyhow::Error::new(e).context("mcap finish"))?;
+    pub fn finish(mut self) -> Result<u64, WriteError> {
+        self.writer.finish().map_err(mcap("finish"))?;
         Ok(self.written)
     }
 }
@@ -540,14 +610,14 @@ pub fn run(args: &LoggerArgs) -> Result<()> {
         ))
     );
     if gaps > 0 {
-        anyhow::bail!(
-            "logger: {gaps} messages were lost to subscriber buffer overflow (the logger fell behind); the log has gaps"
-        );
+        return Err(Error::Lost(gaps));
     }
     match sup.stop() {
-        Some(why) if why.session_gone() => {
-            anyhow::bail!("logger: stopped because {why}; the log is finished")
-        }
+        Some(why) if why.session_gone() => Err(Error::SessionGone {
+            role: "logger",
+            why: why.to_string(),
+            after: "; the log is finished",
+        }),
         _ => Ok(()),
     }
 }
@@ -577,7 +647,7 @@ impl Out<'_> {
     /// Writes one record; after a truth of the scene rate, the transforms and the scene of
     /// that step (drawn with the latest status up to that step, so a lockstep log depends
     /// only on what was written before, never on arrival order).
-    fn write(&mut self, topic: usize, t: u64, seq: u64, body: &[u8]) -> Result<()> {
+    fn write(&mut self, topic: usize, t: u64, seq: u64, body: &[u8]) -> Result<(), WriteError> {
         self.emit(topic, t, body)?;
         if topic == channel::TRUTH.order
             && let Some(truth) = self.scene_truth.remove(&seq)
@@ -594,7 +664,7 @@ impl Out<'_> {
         Ok(())
     }
 
-    fn emit(&mut self, topic: usize, t: u64, body: &[u8]) -> Result<()> {
+    fn emit(&mut self, topic: usize, t: u64, body: &[u8]) -> Result<(), WriteError> {
         self.log.write(topic, t, body)?;
         if let Some(l) = self.live {
             l.send(topic, self.log.start_ns.saturating_add(t), body);
@@ -607,10 +677,11 @@ impl Out<'_> {
 pub const LOGGER_METADATA_NAME: &str = "cdpr.logger";
 
 /// The error of a failed write (a full disk, usually), with where the log ends.
-fn write_failed(e: anyhow::Error, out: &Path, t_ns: u64, written: u64) -> anyhow::Error {
-    anyhow!(
-        "logger: cannot write {} at t = {:.3} s simulated after {written} messages ({e:#}); the log ends there, possibly mid-chunk (its last records may be lost), and control goes on without it",
-        out.display(),
-        t_ns as f64 * 1e-9
-    )
+fn write_failed(e: WriteError, out: &Path, t_ns: u64, written: u64) -> WriteError {
+    WriteError::Ends {
+        out: out.to_path_buf(),
+        t_ns,
+        written,
+        source: Box::new(e),
+    }
 }

@@ -1,30 +1,14 @@
-//! Hardware-in-the-loop emulation: the plant, controller, HMI and logger as separate OS
-//! processes over iceoryx2 shared memory, logged to MCAP.
-//!
-//! `cdpr session` starts the four roles as child processes of the same binary
-//! (`cdpr plant`, `cdpr controller`, `cdpr hmi`, `cdpr logger`), each also runnable on its
-//! own so that a real motor-board bridge can replace the plant.
-
-pub mod bus;
-pub mod ctl;
-pub mod hmi;
-pub mod logger;
-pub use cli::msg;
-pub mod live;
-pub mod outdir;
-pub mod plant;
-pub mod run;
-pub mod scene;
-pub mod schema;
-pub mod supervise;
+//! What every role shares: the time mode, the high-level controller's kind, the role
+//! options the session passes on to its children, their parsers, and the resolution of
+//! device and scenario names.
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
-use clap::{Args, ValueEnum};
+use crate::error::{Error, Result};
 use cdpr_sim::scenario::Scenario;
 use cdpr_tension::device::Device;
 use cdpr_tension::input::Num;
+use clap::{Args, ValueEnum};
 
 /// How the plant keeps time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -52,8 +36,8 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// The assistance this selects.
-    pub fn assist(self) -> cdpr::rig::Assist {
-        use cdpr::rig::Assist;
+    pub fn assist(self) -> crate::rig::Assist {
+        use crate::rig::Assist;
         match self {
             ControllerKind::Adaptive => Assist::Adaptive,
             ControllerKind::AdaptiveMovement => Assist::AdaptiveMovement,
@@ -189,9 +173,12 @@ pub fn parse_injection(s: &str) -> Result<Injection, String> {
         Some((t, n)) => (t, Some(n)),
         None => (rest, None),
     };
-    let at: f64 = at
-        .parse()
-        .map_err(|_| format!("`{}` is not a time in s", cdpr_tension::input::excerpt(at, 40)))?;
+    let at: f64 = at.parse().map_err(|_| {
+        format!(
+            "`{}` is not a time in s",
+            cdpr_tension::input::excerpt(at, 40)
+        )
+    })?;
     if !(at.is_finite() && (0.0..=86_400.0).contains(&at)) {
         return Err(format!(
             "injection time {} s is out of range; allowed: [0, 86400] s",
@@ -330,8 +317,25 @@ pub fn parse_idle_timeout(s: &str) -> Result<f64, String> {
     parse_seconds("--idle-timeout", s, 86_400.0)
 }
 
-/// Resolves a scenario name or path.
+/// Finds a device file: a path as given, or `NAME` / `NAME.toml` in `devices/` (relative to
+/// the working directory, then to the repository this binary was built from).
+pub fn resolve_device(name: &str) -> Result<PathBuf> {
+    resolve(name, "device file", "devices", " (see `cdpr device list`)")
+}
+
+/// Finds a scenario file: a path as given, or `NAME` / `NAME.toml` in `scenarios/`.
 pub fn resolve_scenario(name: &str) -> Result<PathBuf> {
+    resolve(name, "scenario", "scenarios", "")
+}
+
+/// `name` as a path that exists, or `<folder>/NAME[.toml]` in the working directory or the
+/// repository.
+fn resolve(
+    name: &str,
+    what: &'static str,
+    folder: &'static str,
+    hint: &'static str,
+) -> Result<PathBuf> {
     let direct = PathBuf::from(name);
     if direct.exists() {
         // A path that exists is used as given; a FIFO or a device is refused when read.
@@ -343,16 +347,18 @@ pub fn resolve_scenario(name: &str) -> Result<PathBuf> {
         format!("{name}.toml")
     };
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    for dir in [PathBuf::from("scenarios"), repo.join("scenarios")] {
+    for dir in [PathBuf::from(folder), repo.join(folder)] {
         let p = dir.join(&file);
         if p.is_file() {
             return Ok(p);
         }
     }
-    bail!(
-        "no scenario `{}`: give a path to a .toml file or the name of one in scenarios/",
-        cdpr_tension::input::excerpt(name, 80)
-    )
+    Err(Error::NotFound {
+        what,
+        name: cdpr_tension::input::excerpt(name, 80),
+        folder,
+        hint,
+    })
 }
 
 fn scenario_dir() -> PathBuf {
@@ -367,7 +373,7 @@ fn scenario_dir() -> PathBuf {
 /// The scenario the options select, with the device override and seed applied.
 pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
     let device = match &args.device {
-        Some(d) => Some(crate::commands::resolve_device(d)?),
+        Some(d) => Some(resolve_device(d)?),
         None => None,
     };
     let path = match (&args.scenario, &device) {
@@ -377,7 +383,7 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
             let want = std::fs::canonicalize(dev).unwrap_or(dev.clone());
             let mut found = None;
             let mut entries: Vec<PathBuf> = std::fs::read_dir(scenario_dir())
-                .with_context(|| "cannot list scenarios/")?
+                .map_err(Error::ListScenarios)?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| p.extension().is_some_and(|x| x == "toml"))
                 .collect();
@@ -391,11 +397,8 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
                     break;
                 }
             }
-            found.with_context(|| {
-                format!(
-                    "no scenario in scenarios/ uses {}; give one with --scenario",
-                    dev.display()
-                )
+            found.ok_or_else(|| Error::NoScenarioFor {
+                device: dev.clone(),
             })?
         }
     };
@@ -412,10 +415,11 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
     }
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0 && d <= 86_400.0) {
-            bail!(
-                "--duration {} s is out of range; allowed: (0, 86400] s",
-                Num(d)
-            );
+            return Err(Error::OutOfRange {
+                flag: "--duration",
+                value: format!("{} s", Num(d)),
+                allowed: "(0, 86400] s",
+            });
         }
         s.duration = d;
     }

@@ -21,7 +21,39 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, anyhow, bail};
+use crate::bus::BusError;
+
+/// Why a role could not set up its supervision.
+#[derive(Debug, thiserror::Error)]
+pub enum SupervisionError {
+    /// A termination signal's handler could not be installed.
+    #[error("cannot catch {signal}: {source}")]
+    Catch {
+        /// The signal's name.
+        signal: String,
+        /// The system's reason.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The parent-death signal could not be requested.
+    #[error("cannot ask for the parent-death signal: {0}")]
+    ParentDeath(#[source] rustix::io::Errno),
+    /// The session ended while this process started.
+    #[error(
+        "started for the session process {session}, but the parent is now process {parent}: the session ended during start-up, so this process ends too"
+    )]
+    Orphaned {
+        /// The session's pid.
+        session: u32,
+        /// The parent's pid now.
+        parent: i32,
+    },
+    /// Reading the control topic failed.
+    #[error(transparent)]
+    Bus(#[from] BusError),
+}
+
+type Result<T, E = SupervisionError> = std::result::Result<T, E>;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use rustix::process::{Pid, Signal};
@@ -112,8 +144,12 @@ pub fn catch_signals(node: &Node<ipc::Service>) -> Result<Signals> {
         0
     }));
     for s in TERMINATION {
-        signal_hook::flag::register_usize(s, flag.clone(), s as usize)
-            .map_err(|e| anyhow!("cannot catch {}: {e}", signal_name(s)))?;
+        signal_hook::flag::register_usize(s, flag.clone(), s as usize).map_err(|source| {
+            SupervisionError::Catch {
+                signal: signal_name(s),
+                source,
+            }
+        })?;
     }
     Ok(Signals(flag))
 }
@@ -142,12 +178,10 @@ pub fn adopt(args: &RoleArgs) -> Result<()> {
         return Ok(());
     };
     rustix::process::set_parent_process_death_signal(Some(Signal::TERM))
-        .map_err(|e| anyhow!("cannot ask for the parent-death signal: {e}"))?;
+        .map_err(SupervisionError::ParentDeath)?;
     let parent = Pid::as_raw(rustix::process::getppid());
     if u32::try_from(parent).ok() != Some(session) {
-        bail!(
-            "started for the session process {session}, but the parent is now process {parent}: the session ended during start-up, so this process ends too"
-        );
+        return Err(SupervisionError::Orphaned { session, parent });
     }
     Ok(())
 }

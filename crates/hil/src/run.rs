@@ -11,18 +11,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use anyhow::{Context, Result, anyhow, bail};
+use crate::error::{Error, Result};
 use clap::Args;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use super::bus::{Bus, clean_dead_nodes, send};
-use super::msg::{ControlMsg, SensorMsg, StatusMsg, TargetMsg, TruthMsg};
+use super::msg::{ControlMsg, StatusMsg, TargetMsg, TruthMsg};
 use super::outdir::OutDir;
 use super::supervise::{self, HEARTBEAT_PERIOD, signal_name};
 use super::{Mode, RoleArgs};
-use cli::topics;
+use crate::topics;
 
 /// The session's named timeouts (wall time); the children's heartbeat timeout is
 /// [`supervise::heartbeat_timeout`].
@@ -135,7 +135,7 @@ impl std::fmt::Display for Failure {
 }
 
 /// The failures' messages, `; `-separated.
-fn joined(failures: &[Failure]) -> String {
+pub(crate) fn joined(failures: &[Failure]) -> String {
     failures
         .iter()
         .map(|f| f.message.as_str())
@@ -147,6 +147,7 @@ fn joined(failures: &[Failure]) -> String {
 #[derive(Args, Debug, Clone)]
 pub struct SessionArgs {
     #[command(flatten)]
+    #[allow(missing_docs)] // a doc comment here would replace the role options in `--help`
     pub role: RoleArgs,
     /// Deterministic, as fast as possible (same as `--mode lockstep`).
     #[arg(long, conflicts_with_all = ["realtime", "mode"])]
@@ -500,19 +501,19 @@ struct Control {
 
 impl Control {
     /// Sends the stop message (which is a heartbeat too).
-    fn stop(&mut self) -> Result<()> {
+    fn stop(&mut self) -> Result<(), crate::bus::BusError> {
         self.send(true)
     }
 
     /// Sends a heartbeat if the last message is [`HEARTBEAT_PERIOD`] old.
-    fn beat(&mut self) -> Result<()> {
+    fn beat(&mut self) -> Result<(), crate::bus::BusError> {
         if self.sent.is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD) {
             self.send(false)?;
         }
         Ok(())
     }
 
-    fn send(&mut self, stop: bool) -> Result<()> {
+    fn send(&mut self, stop: bool) -> Result<(), crate::bus::BusError> {
         self.seq += 1;
         self.sent = Some(Instant::now());
         send(
@@ -560,6 +561,42 @@ impl std::fmt::Display for Interrupted {
 
 impl std::error::Error for Interrupted {}
 
+/// Why a session did not start (nothing ran; the log, if any, is removed).
+#[derive(Debug, thiserror::Error)]
+pub enum StartUp {
+    /// The roles did not subscribe in time.
+    #[error("the logger, controller and HMI did not subscribe within {seconds} s")]
+    NotSubscribed {
+        /// The time-out (s).
+        seconds: u64,
+    },
+    /// The logger ended before subscribing: it cannot write the log.
+    #[error(
+        "the logger cannot write {} ({status}; its error is above): the session does not start unlogged",
+        log.display()
+    )]
+    LoggerCannotWrite {
+        /// The log.
+        log: PathBuf,
+        /// The logger's exit status.
+        status: String,
+    },
+    /// A role process ended during start-up.
+    #[error("the {process} process exited during start-up ({status})")]
+    Exited {
+        /// The role.
+        process: &'static str,
+        /// Its exit status.
+        status: String,
+    },
+    /// The logger subscribed but its file is empty.
+    #[error(
+        "the logger subscribed but {} is empty: the session does not start unlogged",
+        .0.display()
+    )]
+    EmptyLog(PathBuf),
+}
+
 /// Starts a role process. `Nice(n)`: n < 0 raises its priority (the real-time pair), n > 0
 /// lowers it (logger, HMI), through `nice(1)`; where raising is not permitted, `nice`
 /// still runs the process at normal priority. `Fifo`: through `taskset` and `chrt`.
@@ -569,7 +606,10 @@ fn spawn(
     quiet_stdout: bool,
     launch: Launch,
 ) -> Result<Proc> {
-    let exe = std::env::current_exe().context("cannot find the cdpr executable")?;
+    let exe = std::env::current_exe().map_err(|source| Error::Spawn {
+        what: "find the cdpr executable".into(),
+        source,
+    })?;
     let mut c = match launch {
         Launch::Nice(n) if n != 0 && Path::new("/usr/bin/nice").exists() => {
             let mut c = Command::new("/usr/bin/nice");
@@ -596,9 +636,10 @@ fn spawn(
     if quiet_stdout {
         c.stdout(Stdio::null());
     }
-    let child = c
-        .spawn()
-        .with_context(|| format!("cannot start the {name} process"))?;
+    let child = c.spawn().map_err(|source| Error::Spawn {
+        what: format!("start the {name} process"),
+        source,
+    })?;
     Ok(Proc {
         name,
         child,
@@ -657,24 +698,8 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         sent: None,
     };
     control.beat()?;
-    let sensors_svc = bus
-        .node
-        .service_builder(
-            &ServiceName::new(&format!("{}/{}", role.prefix, topics::SENSORS.service))
-                .map_err(|e| anyhow!("{e:?}"))?,
-        )
-        .publish_subscribe::<SensorMsg>()
-        .open()
-        .map_err(|e| anyhow!("{e:?}"))?;
-    let status_svc = bus
-        .node
-        .service_builder(
-            &ServiceName::new(&format!("{}/{}", role.prefix, topics::STATUS.service))
-                .map_err(|e| anyhow!("{e:?}"))?,
-        )
-        .publish_subscribe::<StatusMsg>()
-        .open()
-        .map_err(|e| anyhow!("{e:?}"))?;
+    let sensors_svc = bus.service(topics::SENSORS)?;
+    let status_svc = bus.service(topics::STATUS)?;
 
     eprintln!(
         "session: {} on {} ({} mode, {} Hz, {:.0} s, controller {:?}); prefix {}; log {}",
@@ -753,37 +778,43 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
             .into());
         }
         if ready.elapsed() > timeout::SUBSCRIBE {
-            bail!(
-                "the logger, controller and HMI did not subscribe within {} s",
-                timeout::SUBSCRIBE.as_secs()
-            );
+            return Err(StartUp::NotSubscribed {
+                seconds: timeout::SUBSCRIBE.as_secs(),
+            }
+            .into());
         }
         for p in procs.iter_mut() {
-            if let Some(st) = p.child.try_wait()? {
+            let ended = p.child.try_wait().map_err(|source| Error::Spawn {
+                what: format!("watch the {} process", p.name),
+                source,
+            })?;
+            if let Some(st) = ended {
                 p.status = Some(st);
                 if p.name == "logger" {
-                    bail!(
-                        "the logger cannot write {} ({st}; its error is above): the session does not start unlogged",
-                        mcap.display()
-                    );
+                    return Err(StartUp::LoggerCannotWrite {
+                        log: mcap,
+                        status: st.to_string(),
+                    }
+                    .into());
                 }
-                bail!("the {} process exited during start-up ({st})", p.name);
+                return Err(StartUp::Exited {
+                    process: p.name,
+                    status: st.to_string(),
+                }
+                .into());
             }
         }
         std::thread::sleep(Duration::from_millis(5));
     }
     if !std::fs::metadata(&mcap).is_ok_and(|m| m.is_file() && m.len() > 0) {
-        bail!(
-            "the logger subscribed but {} is empty: the session does not start unlogged",
-            mcap.display()
-        );
+        return Err(StartUp::EmptyLog(mcap).into());
     }
     outdir.keep_log();
     // The controller's status (created after the readiness check, which counts the status
     // subscribers): a latched fault ends the session; it is also the controller's heartbeat
     // when the HMI goes quiet.
     let status = bus.subscriber(topics::STATUS)?;
-    let workspace = cdpr::rig::limits(&scenario.device);
+    let workspace = crate::rig::limits(&scenario.device);
     procs.push(spawn("plant", args, false, rt.above())?);
 
     let mut sup = Supervisor {
@@ -906,7 +937,7 @@ struct Supervisor<'a> {
     targets: &'a Subscriber<ipc::Service, TargetMsg, ()>,
     status: &'a Subscriber<ipc::Service, StatusMsg, ()>,
     signals: &'a supervise::Signals,
-    /// The controller's workspace box (`cdpr::rig::limits`).
+    /// The controller's workspace box (`crate::rig::limits`).
     workspace: (Vec<f64>, Vec<f64>, f64, f64),
     mode: Mode,
     /// Simulated duration (s).
@@ -990,7 +1021,11 @@ impl Supervisor<'_> {
     /// Notes the processes that ended: an unexpected end stops the session after the others have logged their safe state; the plant's last step lets the logger close the file.
     fn reap(&mut self) -> Result<()> {
         for p in self.procs.iter_mut().filter(|p| p.status.is_none()) {
-            if let Some(st) = p.child.try_wait()? {
+            let ended = p.child.try_wait().map_err(|source| Error::Spawn {
+                what: format!("watch the {} process", p.name),
+                source,
+            })?;
+            if let Some(st) = ended {
                 p.status = Some(st);
                 if !st.success() && !p.killed {
                     let when = self.started.elapsed().as_secs_f64();
@@ -1352,7 +1387,7 @@ fn finish(
         .into());
     }
     if !failures.is_empty() {
-        bail!("session finished with errors: {}", joined(&failures));
+        return Err(Error::Failed(failures));
     }
     Ok(mcap)
 }
@@ -1386,11 +1421,11 @@ fn write_outcome(out: &Path, failures: &[Failure], incidents: &[String], interru
             serde_json::json!({"signal": signal_name(signal), "number": signal}),
         );
     }
-    let written = serde_json::to_string_pretty(&v)
-        .map_err(anyhow::Error::from)
-        .and_then(|t| std::fs::write(&path, t).map_err(anyhow::Error::from));
-    if let Err(e) = written {
-        eprintln!("session: cannot write {}: {e:#}", path.display());
+    let written = serde_json::to_string_pretty(&v).map(|t| std::fs::write(&path, t));
+    match written {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => eprintln!("session: cannot write {}: {e}", path.display()),
+        Err(e) => eprintln!("session: cannot write {}: {e}", path.display()),
     }
 }
 

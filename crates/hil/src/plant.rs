@@ -12,17 +12,17 @@
 
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, anyhow};
+use crate::error::{Error, Result};
 use cdpr_core::CableRobot;
-use iceoryx2::prelude::*;
 use cdpr_sim::{AnyPlant, Plant};
 use cdpr_tension::device::Model;
+use iceoryx2::prelude::*;
 
 use super::bus::{Bus, drain, send, wait_for_logger};
 use super::msg::{MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad};
 use super::supervise::{Supervision, monotonic_stamp};
 use super::{InjectKind, Injection, Mode, RoleArgs};
-use cli::topics;
+use crate::topics;
 
 /// Silence after which the plant declares the controller lost and its drives hold the safe
 /// state (realtime): 50 ms, i.e. 50 periods at 1 kHz.
@@ -137,7 +137,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
         (AnyPlant::Sophia3(p), Model::Planar3(r)) => run_with::<_, _, 2, 3>(args, &scenario, p, r),
         (AnyPlant::Shao(p), Model::Shao(r)) => run_with::<_, _, 3, 4>(args, &scenario, p, r),
         (AnyPlant::Wrist(p), Model::Wrist(r)) => run_with::<_, _, 2, 3>(args, &scenario, p, r),
-        _ => Err(anyhow!("the scenario's plant does not match its device")),
+        _ => Err(Error::PlantMismatch),
     }
 }
 
@@ -267,7 +267,7 @@ where
                     strength = t.strength;
                     if let Some(p) = plant.patient_mut() {
                         p.set_impairment(1.0 - strength)
-                            .map_err(|e| anyhow!("patient: {e}"))?;
+                            .map_err(|e| Error::Patient(e.to_string()))?;
                     }
                 }
             } else {
@@ -290,9 +290,10 @@ where
                 monotonic_stamp()
             );
         }
-        let s = plant
-            .step(&applied, dt)
-            .map_err(|e| anyhow!("plant step {step_no}: {e}"))?;
+        let s = plant.step(&applied, dt).map_err(|e| Error::PlantStep {
+            step: step_no,
+            detail: e.to_string(),
+        })?;
         let sent = Instant::now();
         let mut reading = SensorMsg {
             seq: step_no,
@@ -556,9 +557,11 @@ where
         );
     }
     match sup.stop() {
-        Some(why) if why.session_gone() => Err(anyhow!(
-            "plant: stopped because {why}; it ended in the safe state"
-        )),
+        Some(why) if why.session_gone() => Err(Error::SessionGone {
+            role: "plant",
+            why: why.to_string(),
+            after: "; it ended in the safe state",
+        }),
         _ => Ok(()),
     }
 }

@@ -6,13 +6,13 @@
 
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, bail};
-use cdpr::rig::{self, K, P};
-use cdpr_core::CableRobot;
+use crate::error::{Error, Result};
+use crate::rig::{self, K, P};
 use cdpr_controller::high::{Chart, HighLevel};
 use cdpr_controller::low::{self, Command, Fault, Input, LowLevel, Request};
-use nalgebra::SVector;
+use cdpr_core::CableRobot;
 use cdpr_tension::device::Model;
+use nalgebra::SVector;
 
 use super::bus::{Bus, drain, send, wait_for_logger};
 use super::msg::{
@@ -20,7 +20,10 @@ use super::msg::{
 };
 use super::supervise::Supervision;
 use super::{Mode, RoleArgs};
-use cli::topics;
+use crate::topics;
+
+/// How long the controller waits for the plant's first sensor message.
+const FIRST_SENSOR_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// HMI silence after which the high level stops assisting, so that the low level's watchdog
 /// takes it to SafeHold (s). The HMI speaks every 20 ms at the default rates.
@@ -67,7 +70,7 @@ where
     let dt = 1.0 / args.rate;
     let home = SVector::<f64, N>::from_iterator(scenario.start.iter().copied());
     let assist = args.controller.assist();
-    let cfg = rig::low_config::<N, M>(scenario, args.rate).map_err(|e| anyhow::anyhow!(e))?;
+    let cfg = rig::low_config::<N, M>(scenario, args.rate).map_err(Error::Config)?;
     let hcfg = rig::high_config::<N>(scenario, assist);
     let mut lowl = LowLevel::new(robot, cfg);
     let mut highl: HighLevel<N, K, P, Chart<R, M>> =
@@ -146,11 +149,11 @@ where
                 );
                 break;
             }
-            if last_sensor.is_none() && started.elapsed() > Duration::from_secs(30) {
-                bail!(
-                    "controller: no sensor message within 30 s of starting (is the plant running under prefix {}?)",
-                    args.prefix
-                );
+            if last_sensor.is_none() && started.elapsed() > FIRST_SENSOR_TIMEOUT {
+                return Err(Error::NoSensors {
+                    prefix: args.prefix.clone(),
+                    seconds: FIRST_SENSOR_TIMEOUT.as_secs(),
+                });
             }
             // Block on the wake-up event: a woken high-priority process preempts at once,
             // while yield-polling hands a whole time slice to any busy neighbour, and spinning
@@ -375,7 +378,11 @@ where
         )?;
     }
     match sup.stop() {
-        Some(why) if why.session_gone() => bail!("controller: stopped because {why}"),
+        Some(why) if why.session_gone() => Err(Error::SessionGone {
+            role: "controller",
+            why: why.to_string(),
+            after: "",
+        }),
         _ => Ok(()),
     }
 }

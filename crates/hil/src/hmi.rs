@@ -8,14 +8,14 @@
 use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
-use anyhow::Result;
+use crate::error::{Error, Result};
 use iceoryx2::port::update_connections::UpdateConnections;
 
 use super::bus::{Bus, drain, send};
 use super::msg::{MAX_DOF, StatusMsg, TargetMsg, pad, state_name};
 use super::supervise::Supervision;
 use super::{InjectKind, Mode, RoleArgs};
-use cli::topics;
+use crate::topics;
 use cdpr_tension::device::Workspace;
 
 /// Time a reach may take beyond the patient's reach and dwell times before it is skipped (s).
@@ -77,7 +77,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
         .map(|f| f.at)
         .reduce(f64::min);
     let outside: Vec<f64> = {
-        let (lo, hi, _, _) = cdpr::rig::limits(d);
+        let (lo, hi, _, _) = crate::rig::limits(d);
         lo.iter()
             .zip(hi.iter())
             .enumerate()
@@ -95,7 +95,11 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     if let Some(at) = outside_from {
         eprintln!("hmi: FAULT INJECTION (test use only): target-outside@{at}");
     }
-    let publish = |seq: &mut u64, for_step: u64, movement: usize, done: bool| -> Result<()> {
+    let publish = |seq: &mut u64,
+                   for_step: u64,
+                   movement: usize,
+                   done: bool|
+     -> Result<(), crate::bus::BusError> {
         *seq += 1;
         let mut target = targets
             .get(movement)
@@ -249,7 +253,11 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     );
     std::io::stdout().flush().ok();
     match sup.stop() {
-        Some(why) if why.session_gone() => anyhow::bail!("hmi: stopped because {why}"),
+        Some(why) if why.session_gone() => Err(Error::SessionGone {
+            role: "hmi",
+            why: why.to_string(),
+            after: "",
+        }),
         _ => Ok(()),
     }
 }

@@ -6,15 +6,79 @@
 
 use std::time::Duration;
 
-use anyhow::{Context, Result, anyhow, bail};
 use iceoryx2::node::NodeView;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use cli::topics::{self, Topic};
+use crate::topics::{self, Topic};
 
 use super::msg::ProgressMsg;
+
+/// Why a bus operation failed (iceoryx2's reasons are kept as their debug text).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BusError {
+    /// The session prefix is not a valid service-name prefix.
+    #[error("session prefix `{0}` is invalid: use 1-64 characters from [A-Za-z0-9-_./]")]
+    Prefix(String),
+    /// The node or service name is not valid for iceoryx2.
+    #[error("{kind} name `{name}`: {detail}")]
+    Name {
+        /// `node` or `service`.
+        kind: &'static str,
+        /// The name.
+        name: String,
+        /// iceoryx2's reason.
+        detail: String,
+    },
+    /// The role's node could not be created.
+    #[error("cannot create the iceoryx2 node for {role}: {detail}")]
+    Node {
+        /// The role.
+        role: String,
+        /// iceoryx2's reason.
+        detail: String,
+    },
+    /// A service of the session exists already: another session holds the prefix.
+    #[error(
+        "cannot create service `{service}` ({detail}): another session with this prefix is running; pick another --prefix or stop it"
+    )]
+    Taken {
+        /// The full service name.
+        service: String,
+        /// iceoryx2's reason.
+        detail: String,
+    },
+    /// A service could not be opened.
+    #[error("cannot open {kind} `{service}`: {detail}")]
+    Open {
+        /// `service` or `event service`.
+        kind: &'static str,
+        /// The full service name.
+        service: String,
+        /// iceoryx2's reason.
+        detail: String,
+    },
+    /// A port (publisher, subscriber, notifier, listener) could not be created.
+    #[error("cannot create a {port} on `{topic}`: {detail}")]
+    Port {
+        /// The kind of port.
+        port: &'static str,
+        /// The topic's service.
+        topic: &'static str,
+        /// iceoryx2's reason.
+        detail: String,
+    },
+    /// Publishing failed.
+    #[error("send failed: {0}")]
+    Send(String),
+    /// Receiving failed.
+    #[error("receive failed: {0}")]
+    Receive(String),
+}
+
+/// The result of a bus operation.
+pub type Result<T, E = BusError> = std::result::Result<T, E>;
 
 /// Subscriber buffer of the logger and of role processes (messages per topic).
 pub const BUFFER: usize = 8192;
@@ -85,7 +149,7 @@ pub fn check_prefix(prefix: &str) -> Result<()> {
     if ok {
         Ok(())
     } else {
-        bail!("session prefix `{prefix}` is invalid: use 1-64 characters from [A-Za-z0-9-_./]")
+        Err(BusError::Prefix(prefix.to_string()))
     }
 }
 
@@ -95,8 +159,12 @@ impl Bus {
         check_prefix(prefix)?;
         // iceoryx2 warns about its default configuration at every start; keep it quiet.
         set_log_level(LogLevel::Error);
-        let name =
-            NodeName::new(&format!("cdpr-{role}")).map_err(|e| anyhow!("node name: {e:?}"))?;
+        let node_name = format!("cdpr-{role}");
+        let name = NodeName::new(&node_name).map_err(|e| BusError::Name {
+            kind: "node",
+            name: node_name.clone(),
+            detail: format!("{e:?}"),
+        })?;
         // iceoryx2 cleans "dead" nodes by itself when a node is created or destroyed and
         // when a service is opened, with no settle time: a node of a parallel session that
         // is being created at that instant looks dead, and its live connections get torn
@@ -110,7 +178,10 @@ impl Bus {
             .config(&config)
             .name(&name)
             .create::<ipc::Service>()
-            .map_err(|e| anyhow!("cannot create the iceoryx2 node for {role}: {e:?}"))?;
+            .map_err(|e| BusError::Node {
+                role: role.to_string(),
+                detail: format!("{e:?}"),
+            })?;
         Ok(Self {
             node,
             prefix: prefix.to_string(),
@@ -119,7 +190,11 @@ impl Bus {
 
     fn service_name(&self, topic: &str) -> Result<ServiceName> {
         let full = format!("{}/{topic}", self.prefix);
-        ServiceName::new(&full).map_err(|e| anyhow!("service name `{full}`: {e:?}"))
+        ServiceName::new(&full).map_err(|e| BusError::Name {
+            kind: "service",
+            detail: format!("{e:?}"),
+            name: full.clone(),
+        })
     }
 
     fn builder<T: std::fmt::Debug + ZeroCopySend + 'static>(
@@ -145,12 +220,9 @@ impl Bus {
         macro_rules! create {
             ($topic:expr) => {{
                 let t = $topic;
-                let s = self.builder(t)?.create().map_err(|e| {
-                    anyhow!(
-                        "cannot create service `{}/{}` ({e:?}): another session with this prefix is running; pick another --prefix or stop it",
-                        self.prefix,
-                        t.service
-                    )
+                let s = self.builder(t)?.create().map_err(|e| BusError::Taken {
+                    service: format!("{}/{}", self.prefix, t.service),
+                    detail: format!("{e:?}"),
                 })?;
                 keep.push(Box::new(s));
             }};
@@ -166,18 +238,18 @@ impl Bus {
     }
 
     /// Opens (or, when run on its own without an orchestrator, creates) a topic's service.
-    fn service<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    pub(crate) fn service<T: std::fmt::Debug + ZeroCopySend + 'static>(
         &self,
         topic: Topic<T>,
     ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>>
     {
-        self.builder(topic)?.open_or_create().map_err(|e| {
-            anyhow!(
-                "cannot open service `{}/{}`: {e:?}",
-                self.prefix,
-                topic.service
-            )
-        })
+        self.builder(topic)?
+            .open_or_create()
+            .map_err(|e| BusError::Open {
+                kind: "service",
+                service: format!("{}/{}", self.prefix, topic.service),
+                detail: format!("{e:?}"),
+            })
     }
 
     /// A publisher on `topic`.
@@ -188,7 +260,11 @@ impl Bus {
         self.service(topic)?
             .publisher_builder()
             .create()
-            .map_err(|e| anyhow!("cannot create a publisher on `{}`: {e:?}", topic.service))
+            .map_err(|e| BusError::Port {
+                port: "publisher",
+                topic: topic.service,
+                detail: format!("{e:?}"),
+            })
     }
 
     /// A subscriber on `topic`.
@@ -200,12 +276,16 @@ impl Bus {
             .subscriber_builder()
             .buffer_size(BUFFER)
             .create()
-            .map_err(|e| anyhow!("cannot create a subscriber on `{}`: {e:?}", topic.service))
+            .map_err(|e| BusError::Port {
+                port: "subscriber",
+                topic: topic.service,
+                detail: format!("{e:?}"),
+            })
     }
 
     fn event(
         &self,
-        topic: &str,
+        topic: &'static str,
     ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>> {
         let name = self.service_name(&format!("{topic}/wake"))?;
         self.node
@@ -214,11 +294,10 @@ impl Bus {
             .max_notifiers(4)
             .max_listeners(4)
             .open_or_create()
-            .map_err(|e| {
-                anyhow!(
-                    "cannot open event service `{}/{topic}/wake`: {e:?}",
-                    self.prefix
-                )
+            .map_err(|e| BusError::Open {
+                kind: "event service",
+                service: format!("{}/{topic}/wake", self.prefix),
+                detail: format!("{e:?}"),
             })
     }
 
@@ -232,7 +311,11 @@ impl Bus {
         self.event(topic)?
             .notifier_builder()
             .create()
-            .map_err(|e| anyhow!("cannot create a notifier on `{topic}`: {e:?}"))
+            .map_err(|e| BusError::Port {
+                port: "notifier",
+                topic,
+                detail: format!("{e:?}"),
+            })
     }
 
     /// A listener for the wake-ups of `topic`.
@@ -244,7 +327,11 @@ impl Bus {
         self.event(topic)?
             .listener_builder()
             .create()
-            .map_err(|e| anyhow!("cannot create a listener on `{topic}`: {e:?}"))
+            .map_err(|e| BusError::Port {
+                port: "listener",
+                topic,
+                detail: format!("{e:?}"),
+            })
     }
 
     /// How many publishers `topic` has now (each process drops its own when it ends; a
@@ -265,7 +352,7 @@ pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(
 ) -> Result<()> {
     p.send_copy(msg)
         .map(|_| ())
-        .map_err(|e| anyhow!("send failed: {e:?}"))
+        .map_err(|e| BusError::Send(format!("{e:?}")))
 }
 
 /// Blocks until `listener` is woken or `timeout` passes; a timeout under 1 µs does not block.
@@ -297,8 +384,7 @@ pub fn drain<T: std::fmt::Debug + ZeroCopySend + Copy>(
     let mut out = Vec::new();
     while let Some(sample) = s
         .receive()
-        .map_err(|e| anyhow!("receive failed: {e:?}"))
-        .context("subscriber")?
+        .map_err(|e| BusError::Receive(format!("{e:?}")))?
     {
         out.push(*sample);
     }
@@ -310,7 +396,7 @@ pub fn next<T: std::fmt::Debug + ZeroCopySend + Copy>(
     s: &Subscriber<ipc::Service, T, ()>,
 ) -> Result<Option<T>> {
     Ok(s.receive()
-        .map_err(|e| anyhow!("receive failed: {e:?}"))?
+        .map_err(|e| BusError::Receive(format!("{e:?}")))?
         .map(|x| *x))
 }
 

@@ -207,7 +207,8 @@ pub fn hold_name(code: u8) -> &'static str {
 
 /// State names by code.
 pub fn state_name(code: u8) -> &'static str {
-    cdpr_controller::low::State::from_code(code).map_or("unknown", cdpr_controller::low::State::name)
+    cdpr_controller::low::State::from_code(code)
+        .map_or("unknown", cdpr_controller::low::State::name)
 }
 
 /// Why a received message was refused.
