@@ -309,13 +309,10 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
             cable: None,
             upper: true,
         };
-        for (i, ((h, fmin), fmax)) in self
-            .h
-            .iter()
-            .zip(bounds.min.iter())
-            .zip(bounds.max.iter())
-            .enumerate()
-        {
+        // Fixed-size views (nalgebra's iterators cost more here than the arithmetic).
+        let [mins] = &bounds.min.data.0;
+        let [maxs] = &bounds.max.data.0;
+        for (i, ((h, fmin), fmax)) in self.h.iter().zip(mins).zip(maxs).enumerate() {
             let (h, fmin, fmax) = (*h, *fmin, *fmax);
             let f0 = self.offset(i, s);
             if h.abs() <= T::ZERO_KERNEL {
