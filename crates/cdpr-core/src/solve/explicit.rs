@@ -14,14 +14,11 @@
 //! the smallest allowed β. This implementation is independent of the kernel-line solver:
 //! `h` comes from 2 × 2 cofactors and `f̃_i` from Cramer's rule.
 
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector};
 
-use super::{Bounds, Infeasibility, Method, RANK_TOL, Solution, SolveError, finish, tolerance};
-
-#[inline]
-fn det(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
-    a.x * b.y - a.y * b.x
-}
+use super::{
+    Bounds, Infeasibility, Method, RANK_TOL, Solution, SolveError, cross, finish, tolerance,
+};
 
 /// Eq 3 for a 2 × 3 structure matrix with lower bounds `f_min` (no upper bound).
 ///
@@ -39,13 +36,13 @@ pub fn sophia3_explicit(
     };
     super::validate(structure, wrench, &bounds)?;
     let c = [
-        Vector2::new(structure.m11, structure.m21),
-        Vector2::new(structure.m12, structure.m22),
-        Vector2::new(structure.m13, structure.m23),
+        [structure.m11, structure.m21],
+        [structure.m12, structure.m22],
+        [structure.m13, structure.m23],
     ];
     let [c0, c1, c2] = &c;
     // Generalized cross product: W h = 0.
-    let mut h = [det(c1, c2), det(c2, c0), det(c0, c1)];
+    let mut h = [cross(c1, c2), cross(c2, c0), cross(c0, c1)];
     let hn2: f64 = h.iter().map(|v| v * v).sum();
     let rows = structure.row(0).norm_squared() * structure.row(1).norm_squared();
     if !(hn2 > RANK_TOL * RANK_TOL * rows) {
@@ -68,16 +65,16 @@ pub fn sophia3_explicit(
     } else {
         2
     };
-    let w = Vector2::new(wrench.x, wrench.y);
+    let w = [wrench.x, wrench.y];
     // Columns j, k in cyclic order after i, so det(c_j, c_k) = ±h_i ≠ 0.
     let (cj, ck) = match i {
         0 => (c1, c2),
         1 => (c2, c0),
         _ => (c0, c1),
     };
-    let d = det(cj, ck);
-    let xj = det(&w, ck) / d;
-    let xk = det(cj, &w) / d;
+    let d = cross(cj, ck);
+    let xj = cross(&w, ck) / d;
+    let xk = cross(cj, &w) / d;
     let ft = match i {
         0 => [0.0, xj, xk],
         1 => [xk, 0.0, xj],

@@ -29,6 +29,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::driver::{self, Largest, SolutionSet};
 use super::dual_qp::min_norm;
 pub use super::dual_qp::step_limit;
 use super::kernel::Factor;
@@ -36,8 +37,8 @@ use super::polytope::Polytope;
 use super::simplex::minimize;
 use super::working_set::WorkingSet;
 use super::{
-    Bounds, Infeasibility, Method, Objective, Solution, SolveError, check_inputs, finish,
-    magnitude, magnitude_at, rounding_within, tolerance, validate,
+    Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, check_inputs,
+    magnitude, magnitude_at, tolerance, validate,
 };
 use crate::math::{Real, fsum};
 
@@ -262,25 +263,6 @@ impl<const M: usize, T: Real> KernelSpace<M, T> {
     }
 }
 
-fn method(objective: Objective) -> Method {
-    match objective {
-        Objective::MinNorm => Method::ActiveSetMinNorm,
-        Objective::MinSum => Method::SimplexMinSum,
-    }
-}
-
-/// The solution at `f`, if its Householder rounding is within `tol`.
-fn answer<T: Real, const M: usize>(
-    f: [T; M],
-    bounds: &Bounds<M, T>,
-    tol: T,
-    objective: Objective,
-    s: T,
-) -> Result<Solution<M, T>, SolveError> {
-    rounding_within(&f, tol)?;
-    finish(f, bounds, tol, method(objective), s)
-}
-
 /// Solves a problem of any shape for the full wrench.
 pub fn solve<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
@@ -288,10 +270,7 @@ pub fn solve<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    let ks = KernelSpace::new(structure, wrench, bounds)?;
-    let one = T::one();
-    let (z, _) = ks.optimize(bounds, one, objective, ks.tol)?;
-    answer(ks.point(one, &z), bounds, ks.tol, objective, one)
+    driver::solve::<KernelSpace<M, T>, T, N, M>(structure, wrench, bounds, objective)
 }
 
 /// Solves a problem of any shape with force scaling: the largest feasible `s·w`,
@@ -302,11 +281,7 @@ pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    let ks = KernelSpace::new(structure, wrench, bounds)?;
-    if let Some(sol) = full(&ks, bounds, objective)? {
-        return sol;
-    }
-    scale_down(&ks, bounds, objective)
+    driver::solve_scaled::<KernelSpace<M, T>, T, N, M>(structure, wrench, bounds, objective)
 }
 
 /// Like [`solve_scaled`], for `base + s·w` ([`super::solve_scaled_on`]).
@@ -317,53 +292,81 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    // The full wrench first, exactly as `solve(base + w)` computes it.
-    let ks = KernelSpace::new(structure, &(base + wrench), bounds)?;
-    if let Some(sol) = full(&ks, bounds, objective)? {
-        return sol;
-    }
-    let ks = KernelSpace::new_on(structure, wrench, bounds, Some(base))?;
-    scale_down(&ks, bounds, objective)
+    driver::solve_scaled_on::<KernelSpace<M, T>, T, N, M>(
+        structure, base, wrench, bounds, objective,
+    )
 }
 
-/// The answer at s = 1 if its polytope is non-empty (`None` if it is empty; other errors
-/// are errors).
-#[allow(clippy::type_complexity)]
-fn full<T: Real, const M: usize>(
-    ks: &KernelSpace<M, T>,
-    bounds: &Bounds<M, T>,
-    objective: Objective,
-) -> Result<Option<Result<Solution<M, T>, SolveError>>, SolveError> {
-    let one = T::one();
-    match ks.optimize(bounds, one, objective, ks.tol) {
-        Ok((z, _)) => Ok(Some(answer(
-            ks.point(one, &z),
-            bounds,
-            ks.tol,
-            objective,
-            one,
-        ))),
-        Err(SolveError::Infeasible(_)) => Ok(None),
-        Err(e) => Err(e),
+impl<const M: usize, T: Real> SolutionSet<M, T> for KernelSpace<M, T> {
+    #[inline(always)]
+    fn decompose<const N: usize>(
+        structure: &SMatrix<T, N, M>,
+        wrench: &SVector<T, N>,
+        bounds: &Bounds<M, T>,
+        base: Option<&SVector<T, N>>,
+    ) -> Result<Self, SolveError> {
+        Self::new_on(structure, wrench, bounds, base)
     }
-}
 
-/// The largest feasible s and the tensions there.
-fn scale_down<T: Real, const M: usize>(
-    ks: &KernelSpace<M, T>,
-    bounds: &Bounds<M, T>,
-    objective: Objective,
-) -> Result<Solution<M, T>, SolveError> {
-    let (s, _) = ks.max_scale(bounds)?;
-    let tol = ks.tol_at(bounds, s);
-    // At the largest s the polytope is degenerate (a point or a face); allow a little more
-    // slack for the rounding in s before declaring it borderline.
-    for tol in [tol, T::of(1e2) * tol] {
-        match ks.optimize(bounds, s, objective, tol) {
-            Ok((z, _)) => return answer(ks.point(s, &z), bounds, tol, objective, s),
-            Err(SolveError::Infeasible(_)) => {}
-            Err(e) => return Err(e),
+    /// Always: the basis is the Householder factorisation's.
+    #[inline(always)]
+    fn householder<const N: usize>() -> bool {
+        true
+    }
+
+    #[inline(always)]
+    fn method(objective: Objective) -> Method {
+        match objective {
+            Objective::MinNorm => Method::ActiveSetMinNorm,
+            Objective::MinSum => Method::SimplexMinSum,
         }
     }
-    Err(Infeasibility::Borderline.into())
+
+    #[inline(always)]
+    fn full_tol(&self) -> T {
+        self.tol
+    }
+
+    /// The optimisers' answer; an empty polytope's error is the dual QP's certificate.
+    #[inline]
+    fn optimum(
+        &self,
+        bounds: &Bounds<M, T>,
+        objective: Objective,
+        _explain: bool,
+    ) -> Result<[T; M], SolveError> {
+        let one = T::one();
+        let (z, _) = self.optimize(bounds, one, objective, self.tol)?;
+        Ok(self.point(one, &z))
+    }
+
+    /// By the simplex on the polytope of `(z, s)` ([`KernelSpace::max_scale`]).
+    #[inline(always)]
+    fn largest(&self, bounds: &Bounds<M, T>) -> Result<Largest<T>, SolveError> {
+        let (s, _) = self.max_scale(bounds)?;
+        Ok(Largest {
+            s,
+            tol: self.tol_at(bounds, s),
+            binding: (CableSet::EMPTY, CableSet::EMPTY),
+        })
+    }
+
+    #[inline(always)]
+    fn at_largest(
+        &self,
+        bounds: &Bounds<M, T>,
+        objective: Objective,
+        at: &Largest<T>,
+    ) -> Result<([T; M], T), SolveError> {
+        // At the largest s the polytope is degenerate (a point or a face); allow a little
+        // more slack for the rounding in s before declaring it borderline.
+        for tol in [at.tol, T::of(1e2) * at.tol] {
+            match self.optimize(bounds, at.s, objective, tol) {
+                Ok((z, _)) => return Ok((self.point(at.s, &z), tol)),
+                Err(SolveError::Infeasible(_)) => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Err(Infeasibility::Borderline.into())
+    }
 }

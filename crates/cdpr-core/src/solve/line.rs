@@ -19,10 +19,12 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::driver::{self, Largest, SolutionSet};
 use super::kernel::Factor;
+use super::scale_range::ScaleRange;
 use super::{
-    Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, finish, magnitude,
-    magnitude_at, rounding_within, tolerance, validate,
+    Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, at, cross, magnitude,
+    magnitude_at, tolerance, validate,
 };
 use crate::math::{Real, fsum};
 
@@ -73,16 +75,6 @@ pub struct KernelLine<const M: usize, T: Real = f64> {
 }
 
 #[inline]
-fn at<T: Real, const N: usize, const M: usize>(w: &SMatrix<T, N, M>, r: usize, c: usize) -> T {
-    w.get((r, c)).copied().unwrap_or_else(T::zero)
-}
-
-#[inline]
-fn det2<T: Real>(a: &[T; 2], b: &[T; 2]) -> T {
-    a[0] * b[1] - a[1] * b[0]
-}
-
-#[inline]
 fn det3<T: Real>(a: &[T; 3], b: &[T; 3], c: &[T; 3]) -> T {
     a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
         + a[2] * (b[0] * c[1] - b[1] * c[0])
@@ -128,7 +120,7 @@ fn closed_form_2x3<T: Real, const N: usize, const M: usize>(
 ) -> Result<Parts<T, M>, SolveError> {
     let c = [0, 1, 2].map(|j| [at(w, 0, j), at(w, 1, j)]);
     let [c0, c1, c2] = &c;
-    let h = [det2(c1, c2), det2(c2, c0), det2(c0, c1)];
+    let h = [cross(c1, c2), cross(c2, c0), cross(c0, c1)];
     let hn2 = fsum(h.iter().map(|v| *v * *v));
     if !(hn2 > T::RANK_TOL * T::RANK_TOL * row_product(w)) {
         return Err(SolveError::RankDeficient);
@@ -139,14 +131,14 @@ fn closed_form_2x3<T: Real, const N: usize, const M: usize>(
         1 => (1, c2, c0),
         _ => (2, c0, c1),
     };
-    let d = det2(a, b);
+    let d = cross(a, b);
     let zero = T::zero();
     let solve = |f: &SVector<T, N>| {
         let wv = [
             f.get(0).copied().unwrap_or(zero),
             f.get(1).copied().unwrap_or(zero),
         ];
-        let (xa, xb) = (det2(&wv, b) / d, det2(a, &wv) / d);
+        let (xa, xb) = (cross(&wv, b) / d, cross(a, &wv) / d);
         let p = match j {
             0 => [zero, xa, xb],
             1 => [xb, zero, xa],
@@ -416,6 +408,7 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
     }
 
     /// The certificates of the feasible range of s.
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     fn scale_range(&self, bounds: &Bounds<M, T>) -> Result<ScaleRange<T>, SolveError> {
         // Constraint k: a_k λ ≤ b_k + s g_k, from cable `cable`, bound `upper`.
         #[derive(Clone, Copy)]
@@ -512,113 +505,6 @@ fn dot<T: Real, const M: usize>(a: &[T; M], b: &[T; M]) -> T {
     super::kernel::dot(a, b)
 }
 
-/// Accumulates linear certificates `α + s β ≥ 0` into the feasible range of `s` in [0, 1].
-///
-/// A certificate may fail by the tolerance of the problem at the `s` where it is tested,
-/// which the caller supplies (`tol_at(s)`, sized by `s·f_p`: finding 4 of docs/FUZZING.md).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct ScaleRange<T: Real> {
-    /// Largest lower bound on s: (s, β, why).
-    lo: (T, T, (CableSet, CableSet)),
-    /// Smallest upper bound on s: (s, α, why).
-    hi: (T, T, (CableSet, CableSet)),
-    /// The most violated certificate with β = 0 (the same for every s): (α, why).
-    never: (T, (CableSet, CableSet)),
-}
-
-impl<T: Real> ScaleRange<T> {
-    pub(crate) fn new() -> Self {
-        let none = (CableSet::EMPTY, CableSet::EMPTY);
-        Self {
-            lo: (T::NEG_INFINITY, T::zero(), none),
-            hi: (T::INFINITY, T::zero(), none),
-            never: (T::zero(), none),
-        }
-    }
-
-    /// Adds the certificate `α + s β ≥ 0` (in tension units).
-    pub(crate) fn add(&mut self, alpha: T, beta: T, lower: CableSet, upper: CableSet) {
-        let zero = T::zero();
-        if beta > zero {
-            let s = -alpha / beta;
-            if s > self.lo.0 {
-                self.lo = (s, beta, (lower, upper));
-            }
-        } else if beta < zero {
-            let s = alpha / -beta;
-            if s < self.hi.0 {
-                self.hi = (s, alpha, (lower, upper));
-            }
-        } else if alpha < self.never.0 {
-            self.never = (alpha, (lower, upper));
-        }
-    }
-
-    /// The largest feasible s in [0, 1] (certificates may fail by at most `tol_at(s)`) and
-    /// `tol_at(s)`, or the certificate that excludes every s in [0, 1].
-    pub(crate) fn largest(&self, tol_at: impl Fn(T) -> T) -> Result<(T, T), SolveError> {
-        let conflict = |(l, u): (CableSet, CableSet)| -> SolveError {
-            Infeasibility::BoundsConflict { lower: l, upper: u }.into()
-        };
-        let zero = T::zero();
-        let (hi, hi_alpha, hi_why) = self.hi;
-        let (lo, lo_beta, lo_why) = self.lo;
-        if hi.is_nan_value() || lo.is_nan_value() {
-            return Err(Infeasibility::Borderline.into());
-        }
-        let mut s = hi.fmin(T::one());
-        if s < zero {
-            // The binding certificate at s = 0 is just α ≥ 0.
-            if hi_alpha < -tol_at(zero) {
-                return Err(conflict(hi_why));
-            }
-            s = zero;
-        }
-        let tol = tol_at(s);
-        if self.never.0 < -tol {
-            return Err(conflict(self.never.1));
-        }
-        if lo > s && lo_beta * (lo - s) > tol {
-            let why = if hi >= T::one() {
-                lo_why
-            } else {
-                (
-                    CableSet(lo_why.0.0 | hi_why.0.0),
-                    CableSet(lo_why.1.0 | hi_why.1.0),
-                )
-            };
-            return Err(conflict(why));
-        }
-        Ok((s, tol))
-    }
-
-    /// The bounds (lower, upper cable sets) of the certificate that sets the largest s.
-    pub(crate) fn binding(&self) -> (CableSet, CableSet) {
-        self.hi.2
-    }
-
-    /// The certificate that excludes s = 0 (the base load alone cannot be held, beyond the
-    /// tolerance `tol` of the base problem), if any.
-    pub(crate) fn excludes_zero(&self, tol: T) -> Option<SolveError> {
-        let conflict = |(l, u): (CableSet, CableSet)| -> SolveError {
-            Infeasibility::BoundsConflict { lower: l, upper: u }.into()
-        };
-        let zero = T::zero();
-        let (hi, hi_alpha, hi_why) = self.hi;
-        let (lo, lo_beta, lo_why) = self.lo;
-        if self.never.0 < -tol {
-            return Some(conflict(self.never.1));
-        }
-        if hi < zero && hi_alpha < -tol {
-            return Some(conflict(hi_why));
-        }
-        if lo > zero && lo_beta * lo > tol {
-            return Some(conflict(lo_why));
-        }
-        None
-    }
-}
-
 /// Solves an m = n + 1 problem for the full wrench.
 pub fn solve<T: Real, const N: usize, const M: usize>(
     structure: &SMatrix<T, N, M>,
@@ -626,42 +512,7 @@ pub fn solve<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    let line = KernelLine::new(structure, wrench, bounds)?;
-    let one = T::one();
-    let iv = line.interval(bounds, one)?;
-    let lambda = line.pick(&iv, objective, one);
-    answer(
-        line.point(one, lambda),
-        bounds,
-        line.tol,
-        objective,
-        one,
-        householder::<N, M>(),
-    )
-}
-
-/// Whether [`KernelLine::new`] takes `h` from the Householder factorisation (every shape
-/// but the closed forms' 2 × 3 and 3 × 4), whose rounding spreads over every cable.
-#[inline]
-const fn householder<const N: usize, const M: usize>() -> bool {
-    !((N == 2 && M == 3) || (N == 3 && M == 4))
-}
-
-/// The solution at `f`; with a Householder kernel, only if its rounding (`M ε max|f|`) is
-/// within `tol` ([`rounding_within`]; a cofactor kernel is accurate cable by cable).
-#[cfg_attr(not(target_os = "none"), inline(always))]
-fn answer<T: Real, const M: usize>(
-    f: [T; M],
-    bounds: &Bounds<M, T>,
-    tol: T,
-    objective: Objective,
-    s: T,
-    householder: bool,
-) -> Result<Solution<M, T>, SolveError> {
-    if householder {
-        rounding_within(&f, tol)?;
-    }
-    finish(f, bounds, tol, method(objective), s)
+    driver::solve::<KernelLine<M, T>, T, N, M>(structure, wrench, bounds, objective)
 }
 
 /// Solves an m = n + 1 problem with force scaling: the largest feasible `s·w`, `s ∈ [0, 1]`.
@@ -671,12 +522,7 @@ pub fn solve_scaled<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    let line = KernelLine::new(structure, wrench, bounds)?;
-    let hh = householder::<N, M>();
-    if let Some(sol) = full(&line, bounds, objective, hh) {
-        return sol;
-    }
-    scale_down(&line, bounds, objective, hh)
+    driver::solve_scaled::<KernelLine<M, T>, T, N, M>(structure, wrench, bounds, objective)
 }
 
 /// Like [`solve_scaled`], for `base + s·w` ([`super::solve_scaled_on`]).
@@ -687,70 +533,76 @@ pub fn solve_scaled_on<T: Real, const N: usize, const M: usize>(
     bounds: &Bounds<M, T>,
     objective: Objective,
 ) -> Result<Solution<M, T>, SolveError> {
-    // The full wrench first, exactly as `solve(base + w)` computes it (the same rounding).
-    let hh = householder::<N, M>();
-    if let Some(sol) = full(
-        &KernelLine::new(structure, &(base + wrench), bounds)?,
-        bounds,
-        objective,
-        hh,
-    ) {
-        return sol;
+    driver::solve_scaled_on::<KernelLine<M, T>, T, N, M>(structure, base, wrench, bounds, objective)
+}
+
+impl<const M: usize, T: Real> SolutionSet<M, T> for KernelLine<M, T> {
+    #[inline(always)]
+    fn decompose<const N: usize>(
+        structure: &SMatrix<T, N, M>,
+        wrench: &SVector<T, N>,
+        bounds: &Bounds<M, T>,
+        base: Option<&SVector<T, N>>,
+    ) -> Result<Self, SolveError> {
+        Self::new_on(structure, wrench, bounds, base)
     }
-    let line = KernelLine::new_on(structure, wrench, bounds, Some(base))?;
-    scale_down(&line, bounds, objective, hh)
-}
 
-/// The solution at s = 1, if the interval is non-empty (`finish` may still reject it).
-fn full<T: Real, const M: usize>(
-    line: &KernelLine<M, T>,
-    bounds: &Bounds<M, T>,
-    objective: Objective,
-    householder: bool,
-) -> Option<Result<Solution<M, T>, SolveError>> {
-    let one = T::one();
-    let iv = line.interval(bounds, one).ok()?;
-    let lambda = line.pick(&iv, objective, one);
-    Some(answer(
-        line.point(one, lambda),
-        bounds,
-        line.tol,
-        objective,
-        one,
-        householder,
-    ))
-}
-
-/// The largest feasible s (the full wrench being out of reach) and the tensions there.
-fn scale_down<T: Real, const M: usize>(
-    line: &KernelLine<M, T>,
-    bounds: &Bounds<M, T>,
-    objective: Objective,
-    householder: bool,
-) -> Result<Solution<M, T>, SolveError> {
-    let range = line.scale_range(bounds)?;
-    // s and the tolerance of the wrench actually exerted there, s·w (base + s·w).
-    let (s, tol) = range.largest(|s| line.tol_at(bounds, s))?;
-    if line.base.is_some()
-        && let Some(e) = range.excludes_zero(line.tol_at(bounds, T::zero()))
-    {
-        return Err(e);
+    /// Every shape but the closed forms' 2 × 3 and 3 × 4.
+    #[inline(always)]
+    fn householder<const N: usize>() -> bool {
+        !((N == 2 && M == 3) || (N == 3 && M == 4))
     }
-    let iv = line.interval_within(bounds, s, tol)?;
-    let lambda = line.pick(&iv, objective, s);
-    answer(
-        line.point(s, lambda),
-        bounds,
-        tol,
-        objective,
-        s,
-        householder,
-    )
-}
 
-fn method(objective: Objective) -> Method {
-    match objective {
-        Objective::MinNorm => Method::LineMinNorm,
-        Objective::MinSum => Method::LineMinSum,
+    #[inline(always)]
+    fn method(objective: Objective) -> Method {
+        match objective {
+            Objective::MinNorm => Method::LineMinNorm,
+            Objective::MinSum => Method::LineMinSum,
+        }
+    }
+
+    #[inline(always)]
+    fn full_tol(&self) -> T {
+        self.tol
+    }
+
+    /// The interval's optimal point; the interval's own error (the two bounds that
+    /// contradict each other) when it is empty.
+    #[cfg_attr(not(target_os = "none"), inline(always))]
+    fn optimum(
+        &self,
+        bounds: &Bounds<M, T>,
+        objective: Objective,
+        _explain: bool,
+    ) -> Result<[T; M], SolveError> {
+        let one = T::one();
+        // `tol_at(1)` is `tol`.
+        let iv = self.interval_within(bounds, one, self.tol)?;
+        let lambda = self.pick(&iv, objective, one);
+        Ok(self.point(one, lambda))
+    }
+
+    #[inline(always)]
+    fn largest(&self, bounds: &Bounds<M, T>) -> Result<Largest<T>, SolveError> {
+        let (s, tol) = self
+            .scale_range(bounds)?
+            .largest_held(|s| self.tol_at(bounds, s), self.base.is_some())?;
+        Ok(Largest {
+            s,
+            tol,
+            binding: (CableSet::EMPTY, CableSet::EMPTY),
+        })
+    }
+
+    #[inline(always)]
+    fn at_largest(
+        &self,
+        bounds: &Bounds<M, T>,
+        objective: Objective,
+        at: &Largest<T>,
+    ) -> Result<([T; M], T), SolveError> {
+        let iv = self.interval_within(bounds, at.s, at.tol)?;
+        let lambda = self.pick(&iv, objective, at.s);
+        Ok((self.point(at.s, lambda), at.tol))
     }
 }

@@ -60,9 +60,11 @@ pub mod kernel;
 pub mod line;
 pub mod polygon;
 
+mod driver;
 mod dual_qp;
 mod explicit;
 mod polytope;
+mod scale_range;
 mod simplex;
 mod working_set;
 
@@ -754,6 +756,23 @@ where
         Scaling::Off => solve(&k.structure, &w, bounds, objective),
         Scaling::Largest => solve_scaled(&k.structure, &w, bounds, objective),
     }
+}
+
+/// `W[(r, c)]`, 0 outside W (for the closed forms, whose indices are constants once inlined).
+#[inline]
+pub(crate) fn at<T: Real, const N: usize, const M: usize>(
+    w: &SMatrix<T, N, M>,
+    r: usize,
+    c: usize,
+) -> T {
+    w.get((r, c)).copied().unwrap_or_else(T::zero)
+}
+
+/// `a × b = det [a b]` of two 2-vectors (a 2 × 2 minor of W, a cross product in the kernel
+/// plane).
+#[inline]
+pub(crate) fn cross<T: Real>(a: &[T; 2], b: &[T; 2]) -> T {
+    a[0] * b[1] - a[1] * b[0]
 }
 
 /// Feasibility tolerance for a problem whose tensions, bounds and particular solution are
