@@ -45,7 +45,7 @@ const FLASH_TARGET: usize = 64 * 1024;
 const RAM_TARGET: usize = 16 * 1024;
 const STEP_TARGET: f64 = 20_000.0;
 /// Regression ceilings: the measured figures plus under 10 % (docs/MOTOR_BOARD.md: worst
-/// periods 7,240 flat and 7,720 tilted, flash 65,532 B). The instruction counts under
+/// periods 7,200 flat and 7,720 tilted, flash 65,284 B). The instruction counts under
 /// `-icount` are deterministic (to SysTick's 40-instruction tick), so growth beyond these is
 /// a real change of the code, not noise; a change that costs more must raise them with the
 /// figures in the doc.
