@@ -1,5 +1,5 @@
 //! Planar design parameters: the Sophia layouts' dimensions as named design
-//! parameters for atlases and optimisation ([`cdpr_tension::indices::PlanarDesign`]) and their
+//! parameters for atlases and optimisation ([`cdpr_tension::design::PlanarDesign`]) and their
 //! i_F statistics ([`cdpr_tension::indices::PlanarEvaluator`]), checked against an oracle that
 //! shares no code with the library (i_F by brute force over the tension box's corners,
 //! `tests/common/oracles.rs`).
@@ -13,8 +13,9 @@ use common::oracles;
 use std::path::Path;
 
 use cdpr_core::planar::Exit;
+use cdpr_tension::design::{DesignParamError, PlanarDesign};
 use cdpr_tension::device::{Device, Model, Workspace};
-use cdpr_tension::indices::{DesignParamError, PlanarDesign, PlanarEvaluator};
+use cdpr_tension::indices::PlanarEvaluator;
 use cdpr_tension::workspace::{SampleGrid, ShaoReading};
 
 fn device(name: &str) -> Device {

@@ -8,21 +8,17 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
-use cdpr_core::nalgebra::SVector;
-use cdpr_core::shao::ShaoParams;
-use cdpr_core::wrist::{Wrist, WristParams};
+use cdpr_tension::atlas::{Axis, RunOptions, Status};
+use cdpr_tension::design::{
+    self, Design, DesignError, Evaluator, FreeParam, Method, OptimiseSettings, Quantity,
+    QuantityOptions, Sweep, Tie, WristParam,
+};
+use cdpr_tension::device::{Device, Model, Workspace};
+use cdpr_tension::indices::{self, LafiSign, ShaoEvaluator, WristAxes, WristLever, WristReading};
+use cdpr_tension::input::{Num, escape, excerpt, shown};
+use cdpr_tension::workspace::{SampleGrid, ShaoReading};
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::json;
-use cdpr_tension::atlas::{self, Axis, RunOptions, Status};
-use cdpr_tension::device::{Device, Model, Workspace};
-use cdpr_tension::indices::{
-    self, LafiSign, PlanarDesign, PlanarEvaluator, ShaoEvaluator, WristAxes, WristLever,
-    WristReading,
-};
-use cdpr_tension::optimize::{self, GaSettings};
-use cdpr_tension::workspace::{SampleGrid, ShaoReading};
-
-use cdpr_tension::input::{Num, escape, excerpt, shown};
 
 use crate::commands::load_device;
 use crate::out::{outln, write_file};
@@ -215,28 +211,6 @@ fn deg(v: f64) -> f64 {
     v.to_degrees()
 }
 
-fn shao_params_label(p: &ShaoParams) -> String {
-    format!(
-        "R={} r={} e1={:.0}° e2={:.0}° e3={:.0}° e4={:.0}°",
-        p.base_radius,
-        p.cuff_radius,
-        deg(p.e1),
-        deg(p.e2),
-        deg(p.e3),
-        deg(p.e4)
-    )
-}
-
-fn wrist_params_label(p: &WristParams) -> String {
-    format!(
-        "Ra={:.2} Rb={:.2} h={:.1} hb={:.1} mm",
-        p.ra * 1e3,
-        p.rb * 1e3,
-        p.h * 1e3,
-        p.hb * 1e3
-    )
-}
-
 // ---------------------------------------------------------------------------------------
 // cdpr workspace
 // ---------------------------------------------------------------------------------------
@@ -264,32 +238,8 @@ pub fn workspace(a: &WorkspaceArgs) -> Result<()> {
         .iter()
         .map(|w| d.model.parse_wrench(w).map_err(anyhow::Error::from))
         .collect::<Result<_>>()?;
-    let mut static_in = Vec::with_capacity(grid.len());
-    let mut feasible_in = Vec::with_capacity(grid.len());
-    let mut margins = Vec::with_capacity(grid.len());
-    for s in &grid.samples {
-        let (st, fe, m) = match &d.model {
-            Model::Planar3(r) => node(r, &s.pose, &wrenches, f_min, f_max)?,
-            Model::Planar4(r) => node(r, &s.pose, &wrenches, f_min, f_max)?,
-            Model::Shao(r) => node(r, &s.pose, &wrenches, f_min, f_max)?,
-            Model::Wrist(r) => node(r, &s.pose, &wrenches, f_min, f_max)?,
-        };
-        static_in.push(st);
-        feasible_in.push(fe);
-        margins.push(m);
-    }
-    let total = grid.total_weight();
-    let ratio = |v: &[bool]| {
-        grid.samples
-            .iter()
-            .zip(v)
-            .filter(|(_, inside)| **inside)
-            .map(|(s, _)| s.weight)
-            .sum::<f64>()
-            / total
-    };
-    let static_ratio = ratio(&static_in);
-    let feasible_ratio = ratio(&feasible_in);
+    let map = indices::workspace_map(&d.model, &grid, &wrenches, f_min, f_max)?;
+    let (static_ratio, feasible_ratio) = (map.static_ratio, map.feasible_ratio);
     let unit = if matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) {
         "N"
     } else {
@@ -310,7 +260,7 @@ pub fn workspace(a: &WorkspaceArgs) -> Result<()> {
         },
         100.0 * feasible_ratio
     );
-    let finite: Vec<f64> = margins.iter().flatten().copied().collect();
+    let finite: Vec<f64> = map.margins.iter().flatten().copied().collect();
     if let Some(min) = finite.iter().copied().reduce(f64::min) {
         outln!("capacity margin of the load: min {min:.4} {unit}");
     }
@@ -327,41 +277,10 @@ pub fn workspace(a: &WorkspaceArgs) -> Result<()> {
             d.name
         ),
         &format!("capacity margin ({unit})"),
-        margins,
+        map.margins,
         vec![0.0],
     );
     write_plot(&a.common.out, "workspace", &h, &summary)
-}
-
-type NodeResult = (bool, bool, Option<f64>);
-
-fn node<R, const N: usize, const M: usize>(
-    r: &R,
-    pose: &[f64],
-    wrenches: &[Vec<f64>],
-    f_min: f64,
-    f_max: f64,
-) -> Result<NodeResult>
-where
-    R: cdpr_core::CableRobot<N, M>,
-{
-    let q = SVector::<f64, N>::from_iterator(pose.iter().copied());
-    let st = cdpr_tension::workspace::static_tensions(r, &q, f_min).is_ok();
-    let ws: Vec<SVector<f64, N>> = if wrenches.is_empty() {
-        vec![SVector::zeros()]
-    } else {
-        wrenches
-            .iter()
-            .map(|w| SVector::<f64, N>::from_iterator(w.iter().copied()))
-            .collect()
-    };
-    let fe = cdpr_tension::workspace::wrench_feasible(r, &q, &ws, f_min, f_max)?;
-    let m = if N <= 3 {
-        indices::capacity_margin(r, &q, None, f_min, f_max).ok()
-    } else {
-        None
-    };
-    Ok((st, fe, m))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -479,7 +398,7 @@ fn lafi(a: &LafiArgs) -> Result<()> {
             json!({"mfi": num(map.mfi), "afi": num(map.afi), "samples": map.samples, "infeasible": map.infeasible})
         );
     } else {
-        outln!("device: {} ({})", d.name, shao_params_label(exo.params()));
+        outln!("device: {} ({})", d.name, design::shao::label(exo.params()));
         outln!(
             "main workspace: {} reading, {} samples; static workspace covers {:.2} %",
             ShaoReading::from(a.common.reading).name(),
@@ -512,7 +431,7 @@ fn lafi(a: &LafiArgs) -> Result<()> {
         format!(
             "{}: LAFI, {} (MFI {:.3})",
             d.name,
-            shao_params_label(exo.params()),
+            design::shao::label(exo.params()),
             map.mfi
         ),
         "LAFI (N per N of gravity)",
@@ -526,30 +445,15 @@ fn isotropic(a: &IfArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
     let grid = grid_of(&d, &a.common)?;
     let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
-    let mut values = Vec::with_capacity(grid.len());
-    for s in &grid.samples {
-        let q = SVector::<f64, 2>::from_iterator(s.pose.iter().copied());
-        let v = match &d.model {
-            Model::Planar3(r) => indices::isotropic_force(r, &q, f_min, f_max),
-            Model::Planar4(r) => indices::isotropic_force(r, &q, f_min, f_max),
-            _ => bail!(
-                "`cdpr index if` needs a planar device; {} is {}",
-                d.name,
-                d.model.family()
-            ),
-        };
-        values.push(v.ok());
+    if !matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) {
+        bail!(
+            "`cdpr index if` needs a planar device; {} is {}",
+            d.name,
+            d.model.family()
+        );
     }
-    let total = grid.total_weight();
-    let frac = |t: f64| {
-        grid.samples
-            .iter()
-            .zip(values.iter())
-            .filter(|(_, v)| v.is_some_and(|v| v > t))
-            .map(|(s, _)| s.weight)
-            .sum::<f64>()
-            / total
-    };
+    let values = indices::isotropic_force_map(&d.model, &grid, f_min, f_max)?;
+    let frac = |t: f64| indices::share_above(&grid, &values, t);
     let fin: Vec<f64> = values.iter().flatten().copied().collect();
     let min = fin.iter().copied().fold(f64::INFINITY, f64::min);
     let max = fin.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -606,7 +510,7 @@ fn aplti(a: &ApltiArgs) -> Result<()> {
     if a.json {
         outln!("{summary}");
     } else {
-        outln!("device: {} ({})", d.name, wrist_params_label(w.params()));
+        outln!("device: {} ({})", d.name, design::wrist::label(w.params()));
         outln!("GAPTI = {:.4} over {} samples", m.gapti, grid.len());
         let (mx, mn) = (at(m.max.1), at(m.min.1));
         outln!(
@@ -628,7 +532,7 @@ fn aplti(a: &ApltiArgs) -> Result<()> {
         format!(
             "{}: APLTI, {} (GAPTI {:.4})",
             d.name,
-            wrist_params_label(w.params()),
+            design::wrist::label(w.params()),
             m.gapti
         ),
         "APLTI (dimensionless)",
@@ -642,16 +546,7 @@ fn margin(a: &MarginArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
     let grid = grid_of(&d, &a.common)?;
     let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
-    let mut values = Vec::with_capacity(grid.len());
-    for s in &grid.samples {
-        let v = match &d.model {
-            Model::Planar3(r) => margin_at(r, &s.pose, f_min, f_max),
-            Model::Planar4(r) => margin_at(r, &s.pose, f_min, f_max),
-            Model::Shao(r) => margin_at(r, &s.pose, f_min, f_max),
-            Model::Wrist(r) => margin_at(r, &s.pose, f_min, f_max),
-        };
-        values.push(v);
-    }
+    let values = indices::margin_map(&d.model, &grid, f_min, f_max);
     let fin: Vec<f64> = values.iter().flatten().copied().collect();
     let min = fin.iter().copied().fold(f64::INFINITY, f64::min);
     let unit = if matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) {
@@ -685,149 +580,37 @@ fn margin(a: &MarginArgs) -> Result<()> {
     write_plot(&a.common.out, "margin", &h, &summary)
 }
 
-fn margin_at<R, const N: usize, const M: usize>(
-    r: &R,
-    pose: &[f64],
-    lo: f64,
-    hi: f64,
-) -> Option<f64>
-where
-    R: cdpr_core::CableRobot<N, M>,
-{
-    let q = SVector::<f64, N>::from_iterator(pose.iter().copied());
-    indices::capacity_margin(r, &q, None, lo, hi).ok()
-}
-
 // ---------------------------------------------------------------------------------------
 // Design parameters.
 // ---------------------------------------------------------------------------------------
 
-/// A design that atlases and optimisers vary.
-#[derive(Clone, Copy, Debug)]
-enum Design {
-    Shao(ShaoParams),
-    Wrist(WristParams),
-    Planar(PlanarDesign),
+/// The device's design, with the device's name on an error.
+fn design_of(d: &Device) -> Result<Design> {
+    Design::of(&d.model).with_context(|| d.name.clone())
 }
 
-const SHAO_PARAMS: &str =
-    "e1, e2, e3, e4 [0, 180] °, R, r, h [1e-6, 10] m, theta, phi [-180, 180] °";
-const WRIST_PARAMS: &str = "ra, rb, h [1e-6, 1] m, hb [0, 1] m";
-
-/// The range (and unit) of a shoulder or wrist parameter; the planar layouts carry their
-/// own (`PlanarDesign::param`).
-fn param_range(d: &Design, name: &str) -> Option<(f64, f64, &'static str)> {
-    match (d, name) {
-        (Design::Shao(_), "e1" | "e2" | "e3" | "e4") => Some((0.0, 180.0, "°")),
-        (Design::Shao(_), "theta" | "phi") => Some((-180.0, 180.0, "°")),
-        (Design::Shao(_), "R" | "r" | "h") => Some((1e-6, 10.0, "m")),
-        (Design::Wrist(_), "ra" | "rb" | "h") => Some((1e-6, 1.0, "m")),
-        (Design::Wrist(_), "hb") => Some((0.0, 1.0, "m")),
-        (Design::Planar(p), n) => p.param(n).ok().map(|q| (q.lo, q.hi, q.unit)),
-        _ => None,
+/// Resolves `r`'s name to a parameter of `base` and checks that LO and HI lie in its range.
+fn sweep_of(base: &Design, flag: &str, r: &Range) -> Result<Sweep> {
+    let param = base
+        .param(&r.name)
+        .with_context(|| format!("{flag} {}", r.name))?;
+    let (lo, hi) = param.range();
+    if r.lo < lo || r.hi > hi {
+        bail!(
+            "{flag} {}:{}:{}: {} is out of range; allowed: [{lo}, {hi}] {}",
+            r.name,
+            Num(r.lo),
+            Num(r.hi),
+            r.name,
+            param.unit()
+        );
     }
-}
-
-impl Design {
-    fn of(d: &Device) -> Result<Self> {
-        match &d.model {
-            Model::Shao(e) => Ok(Design::Shao(*e.params())),
-            Model::Wrist(w) => Ok(Design::Wrist(*w.params())),
-            Model::Planar3(_) | Model::Planar4(_) => Ok(Design::Planar(
-                PlanarDesign::from_model(&d.model).with_context(|| d.name.clone())?,
-            )),
-        }
-    }
-
-    /// Checks that `r`'s name exists and that LO and HI lie in the parameter's range.
-    fn check_range(&self, flag: &str, r: &Range) -> Result<()> {
-        self.get(&r.name)
-            .with_context(|| format!("{flag} {}", r.name))?;
-        if let Some((lo, hi, unit)) = param_range(self, &r.name)
-            && (r.lo < lo || r.hi > hi)
-        {
-            bail!(
-                "{flag} {}:{}:{}: {} is out of range; allowed: [{lo}, {hi}] {unit}",
-                r.name,
-                Num(r.lo),
-                Num(r.hi),
-                r.name
-            );
-        }
-        Ok(())
-    }
-
-    fn label(&self) -> String {
-        match self {
-            Design::Shao(p) => shao_params_label(p),
-            Design::Wrist(p) => wrist_params_label(p),
-            Design::Planar(p) => p
-                .params()
-                .iter()
-                .map(|q| format!("{}={:.3}", q.name, p.get(q.name).unwrap_or(f64::NAN)))
-                .collect::<Vec<_>>()
-                .join(" "),
-        }
-    }
-
-    fn set(&mut self, name: &str, v: f64) -> Result<()> {
-        match self {
-            Design::Shao(p) => match name {
-                "e1" => p.e1 = v.to_radians(),
-                "e2" => p.e2 = v.to_radians(),
-                "e3" => p.e3 = v.to_radians(),
-                "e4" => p.e4 = v.to_radians(),
-                "R" => p.base_radius = v,
-                "r" => p.cuff_radius = v,
-                "h" => p.cuff_distance = v,
-                "theta" => p.theta = v.to_radians(),
-                "phi" => p.phi = v.to_radians(),
-                _ => bail!("unknown shoulder parameter `{name}`; allowed: {SHAO_PARAMS}"),
-            },
-            Design::Wrist(p) => match name {
-                "ra" => p.ra = v,
-                "rb" => p.rb = v,
-                "h" => p.h = v,
-                "hb" => p.hb = v,
-                _ => bail!("unknown wrist parameter `{name}`; allowed: {WRIST_PARAMS}"),
-            },
-            Design::Planar(p) => p.set(name, v)?,
-        }
-        Ok(())
-    }
-
-    fn get(&self, name: &str) -> Result<f64> {
-        Ok(match self {
-            Design::Shao(p) => match name {
-                "e1" => p.e1.to_degrees(),
-                "e2" => p.e2.to_degrees(),
-                "e3" => p.e3.to_degrees(),
-                "e4" => p.e4.to_degrees(),
-                "R" => p.base_radius,
-                "r" => p.cuff_radius,
-                "h" => p.cuff_distance,
-                "theta" => p.theta.to_degrees(),
-                "phi" => p.phi.to_degrees(),
-                _ => bail!("unknown shoulder parameter `{name}`; allowed: {SHAO_PARAMS}"),
-            },
-            Design::Wrist(p) => match name {
-                "ra" => p.ra,
-                "rb" => p.rb,
-                "h" => p.h,
-                "hb" => p.hb,
-                _ => bail!("unknown wrist parameter `{name}`; allowed: {WRIST_PARAMS}"),
-            },
-            Design::Planar(p) => p.get(name)?,
-        })
-    }
-
-    fn unit(name: &str) -> &'static str {
-        match name {
-            "e1" | "e2" | "e3" | "e4" | "theta" | "phi" => "°",
-            n if n.ends_with("_deg") => "°",
-            _ => "m",
-        }
-    }
+    Ok(Sweep {
+        param,
+        lo: r.lo,
+        hi: r.hi,
+        step: r.step,
+    })
 }
 
 /// `NAME:LO:HI[:STEP]`.
@@ -946,22 +729,23 @@ pub struct DesignOpts {
 }
 
 impl DesignOpts {
-    /// Checks the names before any work: every `--set` and `--tie` name is a parameter of
-    /// the design; none is set or tied twice; nothing is tied to itself; and no parameter
-    /// that is varied (`varied`: the flag and the name) is also fixed or tied, since the
-    /// fixed value or the tie would silently overwrite the varied one.
-    fn check(&self, base: &Design, varied: &[(&str, &str)]) -> Result<()> {
+    /// Checks the names before any work and returns the ties: every `--set` and `--tie` name
+    /// is a parameter of the design; none is set or tied twice; nothing is tied to itself;
+    /// and no parameter that is varied (`varied`: the flag and the name) is also fixed or
+    /// tied, since the fixed value or the tie would silently overwrite the varied one.
+    fn check(&self, base: &Design, varied: &[(&str, &str)]) -> Result<Vec<Tie>> {
         let mut seen: Vec<(&str, String)> = Vec::new();
         for (k, _) in &self.set {
-            base.get(k).with_context(|| format!("--set {k}"))?;
+            base.param(k).with_context(|| format!("--set {k}"))?;
             if let Some((flag, _)) = seen.iter().find(|(_, n)| n == k) {
                 bail!("`{k}` is given twice ({flag} and --set); give each parameter once");
             }
             seen.push(("--set", k.clone()));
         }
+        let mut ties = Vec::with_capacity(self.tie.len());
         for (a, b) in &self.tie {
-            base.get(a).with_context(|| format!("--tie {a}={b}"))?;
-            base.get(b).with_context(|| format!("--tie {a}={b}"))?;
+            let to = base.param(a).with_context(|| format!("--tie {a}={b}"))?;
+            let from = base.param(b).with_context(|| format!("--tie {a}={b}"))?;
             if a == b {
                 bail!("--tie {a}={b} ties `{a}` to itself");
             }
@@ -971,6 +755,7 @@ impl DesignOpts {
                 );
             }
             seen.push(("--tie", a.clone()));
+            ties.push(Tie { to, from });
         }
         for (flag, name) in varied {
             if let Some((other, _)) = seen.iter().find(|(_, n)| n.as_str() == *name) {
@@ -979,9 +764,10 @@ impl DesignOpts {
                 );
             }
         }
-        Ok(())
+        Ok(ties)
     }
 
+    /// Applies the `--set` values to `base`, each checked against its parameter's range.
     fn apply(&self, base: &mut Design) -> Result<()> {
         for (k, v) in &self.set {
             let x: f64 = v
@@ -989,24 +775,19 @@ impl DesignOpts {
                 .ok()
                 .filter(|x: &f64| x.is_finite())
                 .with_context(|| format!("--set {k}={}: not a finite number", excerpt(v, 40)))?;
-            if let Some((lo, hi, unit)) = param_range(base, k)
-                && !(x >= lo && x <= hi)
-            {
+            let param = base
+                .param(k)
+                .with_context(|| format!("--set {k}={}", Num(x)))?;
+            let (lo, hi) = param.range();
+            if !(x >= lo && x <= hi) {
                 bail!(
-                    "--set {k}={}: {k} is out of range; allowed: [{lo}, {hi}] {unit}",
-                    Num(x)
+                    "--set {k}={}: {k} is out of range; allowed: [{lo}, {hi}] {}",
+                    Num(x),
+                    param.unit()
                 );
             }
-            base.set(k, x)
+            base.set(param, x)
                 .with_context(|| format!("--set {k}={}", Num(x)))?;
-        }
-        Ok(())
-    }
-
-    fn ties(&self, d: &mut Design) -> Result<()> {
-        for (a, b) in &self.tie {
-            let v = d.get(b)?;
-            d.set(a, v)?;
         }
         Ok(())
     }
@@ -1014,7 +795,7 @@ impl DesignOpts {
 
 /// What an atlas or an optimisation evaluates.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum Quantity {
+pub enum QuantityArg {
     /// Shoulder: ratio (0..1) of the main workspace inside the static workspace (figs 8, 9).
     Coverage,
     /// Shoulder: MFI (N per N of gravity); NaN unless the whole main workspace is static.
@@ -1040,35 +821,20 @@ pub enum Quantity {
     WrenchCoverage,
 }
 
-impl Quantity {
-    fn label(self) -> &'static str {
-        match self {
-            Quantity::Coverage => "workspace ratio (0..1)",
-            Quantity::Mfi => "MFI (N per N of gravity)",
-            Quantity::Afi => "AFI (N per N of gravity)",
-            Quantity::MinMfi => "minimum MFI (N per N of gravity)",
-            Quantity::MeanAfi => "average AFI (N per N of gravity)",
-            Quantity::Gapti => "GAPTI (dimensionless)",
-            Quantity::IfShare => "share of the workspace with i_F ≥ threshold (0..1)",
-            Quantity::IfMean => "mean isotropic force i_F (N)",
-            Quantity::IfMin => "minimum isotropic force i_F (N)",
-            Quantity::WrenchCoverage => "wrench-feasible workspace ratio (0..1)",
+impl From<QuantityArg> for Quantity {
+    fn from(q: QuantityArg) -> Self {
+        match q {
+            QuantityArg::Coverage => Quantity::Coverage,
+            QuantityArg::Mfi => Quantity::Mfi,
+            QuantityArg::Afi => Quantity::Afi,
+            QuantityArg::MinMfi => Quantity::MinMfi,
+            QuantityArg::MeanAfi => Quantity::MeanAfi,
+            QuantityArg::Gapti => Quantity::Gapti,
+            QuantityArg::IfShare => Quantity::IfShare,
+            QuantityArg::IfMean => Quantity::IfMean,
+            QuantityArg::IfMin => Quantity::IfMin,
+            QuantityArg::WrenchCoverage => Quantity::WrenchCoverage,
         }
-    }
-
-    fn planar(self) -> bool {
-        matches!(
-            self,
-            Quantity::IfShare | Quantity::IfMean | Quantity::IfMin | Quantity::WrenchCoverage
-        )
-    }
-
-    /// Whether optimisation maximises it (otherwise it is minimised).
-    fn maximised(self) -> bool {
-        !matches!(
-            self,
-            Quantity::Mfi | Quantity::Afi | Quantity::MinMfi | Quantity::MeanAfi
-        )
     }
 }
 
@@ -1084,219 +850,48 @@ pub struct PlanarOpts {
     wrench: Vec<String>,
 }
 
-/// Everything needed to evaluate a quantity for a design (shared across threads).
-struct Evaluator {
-    shao: Option<ShaoEvaluator>,
-    wrist_grid: Option<SampleGrid>,
-    planar: Option<PlanarEvaluator>,
-    threshold: f64,
-    wrist_reading: WristReading,
-    quantity: Quantity,
-    inner: Vec<Range>,
-    opts: DesignOpts,
-}
-
-impl Evaluator {
-    fn new(
-        d: &Device,
-        c: &Common,
-        quantity: Quantity,
-        inner: Vec<Range>,
-        opts: DesignOpts,
-        wr: WristReading,
-        po: &PlanarOpts,
-    ) -> Result<Self> {
-        let grid = grid_of(d, c)?;
-        if quantity.planar() {
-            if !matches!(d.model, Model::Planar3(_) | Model::Planar4(_)) {
-                bail!(
-                    "quantity {quantity:?} needs a planar device; {} is {}",
-                    d.name,
-                    d.model.family()
-                );
-            }
-            let threshold = match (quantity, po.threshold) {
-                (Quantity::IfShare, None) => bail!("-q if-share needs --threshold N (in N)"),
-                (_, Some(t)) if !(t.is_finite() && t >= 0.0) => {
-                    bail!(
-                        "--threshold {} is out of range; allowed: a force ≥ 0 N",
-                        Num(t)
-                    )
-                }
-                (_, t) => t.unwrap_or(0.0),
-            };
-            let wrenches: Vec<[f64; 2]> = po
-                .wrench
-                .iter()
-                .map(|w| {
-                    let v = d.model.parse_wrench(w)?;
-                    Ok([v[0], v[1]])
-                })
-                .collect::<Result<_>>()?;
-            return Ok(Self {
-                shao: None,
-                wrist_grid: None,
-                planar: Some(PlanarEvaluator::new(
-                    &grid,
-                    d.tension.f_min,
-                    d.tension.f_max,
-                    &wrenches,
-                )?),
-                threshold,
-                wrist_reading: wr,
-                quantity,
-                inner,
-                opts,
-            });
+/// The error of a design computation, in the command line's words where it names an option.
+fn flagged(e: DesignError) -> anyhow::Error {
+    match e {
+        DesignError::MissingThreshold(_) => {
+            anyhow::anyhow!("-q if-share needs --threshold N (in N)")
         }
-        if !po.wrench.is_empty() || po.threshold.is_some() {
-            bail!("--threshold and --wrench apply to the planar quantities only");
+        DesignError::Threshold(t) => anyhow::anyhow!(
+            "--threshold {} is out of range; allowed: a force ≥ 0 N",
+            Num(t)
+        ),
+        DesignError::PlanarOptions => {
+            anyhow::anyhow!("--threshold and --wrench apply to the planar quantities only")
         }
-        let shao_q = matches!(
-            quantity,
-            Quantity::Coverage
-                | Quantity::Mfi
-                | Quantity::Afi
-                | Quantity::MinMfi
-                | Quantity::MeanAfi
-        );
-        match (&d.model, shao_q) {
-            (Model::Shao(_), true) => Ok(Self {
-                shao: Some(ShaoEvaluator::new(&grid, LafiSign::Compressive)),
-                wrist_grid: None,
-                planar: None,
-                threshold: 0.0,
-                wrist_reading: wr,
-                quantity,
-                inner,
-                opts,
-            }),
-            (Model::Wrist(_), false) => Ok(Self {
-                shao: None,
-                wrist_grid: Some(grid),
-                planar: None,
-                threshold: 0.0,
-                wrist_reading: wr,
-                quantity,
-                inner,
-                opts,
-            }),
-            _ => bail!(
-                "quantity {quantity:?} does not apply to {} ({}): shoulder devices take coverage, mfi, afi, min-mfi, mean-afi; wrist devices take gapti; planar devices take if-share, if-mean, if-min, wrench-coverage",
-                d.name,
-                d.model.family()
-            ),
-        }
-    }
-
-    fn label(&self) -> String {
-        match self.quantity {
-            Quantity::IfShare => format!(
-                "share of the workspace with i_F ≥ {} N (0..1)",
-                self.threshold
-            ),
-            q => q.label().to_string(),
-        }
-    }
-
-    fn eval(&self, design: &Design) -> f64 {
-        self.try_eval(design).unwrap_or(f64::NAN)
-    }
-
-    fn try_eval(&self, design: &Design) -> Result<f64> {
-        match (design, &self.shao, &self.wrist_grid) {
-            (Design::Shao(p), Some(ev), _) => match self.quantity {
-                Quantity::Coverage => Ok(ev.stats(p)?.coverage),
-                Quantity::Mfi | Quantity::Afi => {
-                    let s = ev.stats(p)?;
-                    if s.infeasible > 0 {
-                        return Ok(f64::NAN);
-                    }
-                    Ok(if self.quantity == Quantity::Mfi {
-                        s.mfi
-                    } else {
-                        s.afi
-                    })
-                }
-                Quantity::MinMfi | Quantity::MeanAfi => {
-                    let mut best = f64::INFINITY;
-                    let (mut sum, mut k) = (0.0, 0usize);
-                    for_each_inner(&self.inner, *design, &self.opts, &mut |d| {
-                        if let Design::Shao(q) = d
-                            && let Ok(s) = ev.stats(&q)
-                            && s.infeasible == 0
-                        {
-                            best = best.min(s.mfi);
-                            sum += s.afi;
-                            k += 1;
-                        }
-                    })?;
-                    Ok(match (self.quantity, k) {
-                        (_, 0) => 0.0,
-                        (Quantity::MinMfi, _) => best,
-                        _ => sum / k as f64,
-                    })
-                }
-                _ => bail!("{:?} is not a shoulder quantity", self.quantity),
-            },
-            (Design::Planar(p), _, _) if self.planar.is_some() => {
-                let Some(ev) = &self.planar else {
-                    bail!("no planar evaluator")
-                };
-                let s = ev.stats(p, &[self.threshold])?;
-                Ok(match self.quantity {
-                    Quantity::IfShare => s.shares[0],
-                    Quantity::IfMean => s.mean_if,
-                    Quantity::IfMin => s.min_if,
-                    Quantity::WrenchCoverage => s.coverage,
-                    q => bail!("{q:?} is not a planar quantity"),
-                })
-            }
-            (Design::Wrist(p), _, Some(g)) => {
-                let w = Wrist::new(*p)?;
-                Ok(indices::gapti(&w, g, self.wrist_reading)?.gapti)
-            }
-            _ => bail!("quantity does not apply to this device"),
-        }
+        e => e.into(),
     }
 }
 
-fn range_values(r: &Range) -> Vec<f64> {
-    match r.step {
-        Some(s) => Axis::stepped("", r.lo, r.hi, s).values,
-        None => vec![r.lo, r.hi],
-    }
-}
-
-fn for_each_inner(
-    inner: &[Range],
-    base: Design,
-    opts: &DesignOpts,
-    f: &mut dyn FnMut(Design),
-) -> Result<()> {
-    match inner.split_first() {
-        None => {
-            let mut d = base;
-            opts.ties(&mut d)?;
-            f(d);
-            Ok(())
-        }
-        Some((r, rest)) => {
-            for v in range_values(r) {
-                let mut d = base;
-                d.set(&r.name, v)?;
-                // Configuration II's constraint e2 ≤ e1.
-                if let Design::Shao(p) = d
-                    && p.e2 > p.e1 + 1e-12
-                    && inner.iter().any(|r| r.name == "e1" || r.name == "e2")
-                {
-                    continue;
-                }
-                for_each_inner(rest, d, opts, f)?;
-            }
-            Ok(())
-        }
-    }
+/// The evaluator of `quantity` for the designs of `d`, over the workspace sampling that `c`
+/// asks for.
+fn evaluator(d: &Device, c: &Common, quantity: Quantity, po: &PlanarOpts) -> Result<Evaluator> {
+    let grid = grid_of(d, c)?;
+    Evaluator::check(d, quantity, po.threshold, !po.wrench.is_empty()).map_err(flagged)?;
+    let wrenches: Vec<[f64; 2]> = if quantity.planar() {
+        po.wrench
+            .iter()
+            .map(|w| match d.model.parse_wrench(w)?.as_slice() {
+                [fx, fy] => Ok([*fx, *fy]),
+                v => bail!(
+                    "--wrench {}: {} values; a planar wrench is fx,fy (N)",
+                    excerpt(w, 40),
+                    v.len()
+                ),
+            })
+            .collect::<Result<_>>()?
+    } else {
+        Vec::new()
+    };
+    let options = QuantityOptions {
+        threshold: po.threshold,
+        wrenches,
+    };
+    Evaluator::new(d, grid, quantity, &options, WristReading::default()).map_err(flagged)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1310,7 +905,7 @@ pub struct AtlasArgs {
     common: Common,
     /// What to map.
     #[arg(long, short = 'q', value_enum)]
-    quantity: Quantity,
+    quantity: QuantityArg,
     /// First design parameter: `NAME:LO:HI:STEP` (angles in °, lengths in m), e.g.
     /// `e1:0:120:1`. Planar: Sophia-4 lower_m, upper_m, height_m, tilt_deg; Sophia-3
     /// upper_m, upper_y_m, guide_y_m, travel_m, tilt_deg (docs/DESIGNER.md).
@@ -1376,33 +971,29 @@ fn cancel_flag() -> Cancel {
 /// `cdpr atlas`.
 pub fn atlas(a: &AtlasArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
-    let mut base = Design::of(&d)?;
+    let mut base = design_of(&d)?;
     a.design.apply(&mut base)?;
-    let ev = Evaluator::new(
-        &d,
-        &a.common,
-        a.quantity,
-        a.inner.clone(),
-        a.design.clone(),
-        WristReading::default(),
-        &a.planar,
-    )?;
+    let quantity = Quantity::from(a.quantity);
+    let ev = evaluator(&d, &a.common, quantity, &a.planar)?;
     let qlabel = ev.label();
-    base.check_range("--x", &a.x)?;
-    if let Some(y) = &a.y {
-        base.check_range("--y", y)?;
-        if y.name == a.x.name {
-            bail!(
-                "-x and -y both vary `{}`; give two different parameters (or omit -y for a 1-D atlas)",
-                y.name
-            );
+    let x = sweep_of(&base, "--x", &a.x)?;
+    let y = match &a.y {
+        Some(y) => {
+            let s = sweep_of(&base, "--y", y)?;
+            if y.name == a.x.name {
+                bail!(
+                    "-x and -y both vary `{}`; give two different parameters (or omit -y for a 1-D atlas)",
+                    y.name
+                );
+            }
+            Some(s)
         }
-    }
-    let uses_inner = matches!(a.quantity, Quantity::MinMfi | Quantity::MeanAfi);
-    if !a.inner.is_empty() && !uses_inner {
+        None => None,
+    };
+    if !a.inner.is_empty() && !quantity.uses_inner() {
         bail!(
             "--inner applies to -q min-mfi and mean-afi only, not {:?}",
-            a.quantity
+            quantity
         );
     }
     let mut varied: Vec<(&str, &str)> = vec![("-x", a.x.name.as_str())];
@@ -1410,8 +1001,9 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         varied.push(("-y", y.name.as_str()));
     }
     let mut inner_designs = 1.0f64;
+    let mut inner = Vec::with_capacity(a.inner.len());
     for r in &a.inner {
-        base.check_range("--inner", r)?;
+        inner.push(sweep_of(&base, "--inner", r)?);
         let Some(step) = r.step else {
             bail!("--inner {}: give a STEP (NAME:LO:HI:STEP)", r.name);
         };
@@ -1424,7 +1016,8 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         varied.push(("--inner", r.name.as_str()));
         inner_designs *= Axis::stepped_len(r.lo, r.hi, step);
     }
-    a.design.check(&base, &varied)?;
+    let ties = a.design.check(&base, &varied)?;
+    let ev = ev.with_inner(inner).with_ties(ties);
     let need_step = |r: &Range| {
         r.step
             .ok_or_else(|| anyhow::anyhow!("--x/--y {}: give a STEP (NAME:LO:HI:STEP)", r.name))
@@ -1453,21 +1046,24 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
         a.max_designs,
     )?;
     let xs = Axis::stepped(
-        format!("{} ({})", a.x.name, Design::unit(&a.x.name)),
+        format!("{} ({})", a.x.name, x.param.unit()),
         a.x.lo,
         a.x.hi,
         need_step(&a.x)?,
     );
-    let ys = match &a.y {
-        Some(y) => Axis::stepped(
-            format!("{} ({})", y.name, Design::unit(&y.name)),
-            y.lo,
-            y.hi,
-            need_step(y)?,
-        ),
-        None => Axis::single("(none)", 0.0),
+    let ys = match (&a.y, &y) {
+        (Some(r), Some(s)) => Some((
+            s.param,
+            Axis::stepped(
+                format!("{} ({})", r.name, s.param.unit()),
+                r.lo,
+                r.hi,
+                need_step(r)?,
+            ),
+        )),
+        _ => None,
     };
-    let cells = xs.values.len() * ys.values.len();
+    let cells = xs.values.len() * ys.as_ref().map_or(1, |(_, a)| a.values.len());
     let bar = indicatif::ProgressBar::new(cells as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -1477,28 +1073,13 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
     );
     let cancel = cancel_flag();
     let progress = |n: usize| bar.set_position(n as u64);
-    let xname = a.x.name.clone();
-    let yname = a.y.as_ref().map(|y| y.name.clone());
     let started = std::time::Instant::now();
-    let result = atlas::run(
-        qlabel.clone(),
+    let result = design::atlas(
+        &ev,
+        &base,
+        x.param,
         xs,
         ys,
-        |x, y| {
-            let mut dsg = base;
-            if dsg.set(&xname, x).is_err() {
-                return f64::NAN;
-            }
-            if let Some(n) = &yname
-                && dsg.set(n, y).is_err()
-            {
-                return f64::NAN;
-            }
-            if a.design.ties(&mut dsg).is_err() {
-                return f64::NAN;
-            }
-            ev.eval(&dsg)
-        },
         RunOptions {
             cancel: Some(&cancel.cancel),
             progress: Some(&progress),
@@ -1530,7 +1111,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
     ) {
         outln!("{qlabel}: min {lo:.4}, max {hi:.4}");
     }
-    if a.quantity == Quantity::Coverage {
+    if quantity == Quantity::Coverage {
         let full = result
             .values
             .iter()
@@ -1630,7 +1211,7 @@ pub struct OptimizeArgs {
     /// What to optimise: gapti (wrist, maximised) or mfi (shoulder, minimised among
     /// designs whose static workspace covers the main workspace).
     #[arg(long, short = 'q', value_enum)]
-    quantity: Quantity,
+    quantity: QuantityArg,
     /// A free parameter with its bounds, `NAME:LO:HI` (angles in °, lengths in m);
     /// repeatable. Wrist default: Sanjuan's Table 1 bounds (ra 0.022..0.042, rb 0.019..0.040,
     /// h 0.050..0.120, hb 0.013..0.022 m).
@@ -1667,36 +1248,45 @@ pub struct OptimizeArgs {
     planar: PlanarOpts,
 }
 
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::Grid => Method::Grid,
+            MethodArg::Ga => Method::Ga,
+            MethodArg::NelderMead => Method::NelderMead,
+            MethodArg::GaNm => Method::GaNm,
+        }
+    }
+}
+
 /// `cdpr optimize`.
 pub fn optimize(a: &OptimizeArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
-    let mut base = Design::of(&d)?;
+    let mut base = design_of(&d)?;
     a.design.apply(&mut base)?;
     let params: Vec<Range> = if a.param.is_empty() {
         match base {
-            Design::Wrist(_) => [
-                "ra:0.022:0.042",
-                "rb:0.019:0.040",
-                "h:0.050:0.120",
-                "hb:0.013:0.022",
-            ]
-            .iter()
-            .map(|s| parse_range(s).map_err(anyhow::Error::msg))
-            .collect::<Result<_>>()?,
-            Design::Shao(_) => {
-                bail!("give the free parameters with --param NAME:LO:HI; allowed: {SHAO_PARAMS}")
-            }
-            Design::Planar(p) => bail!(
+            Design::Wrist(_) => WristParam::TABLE_1
+                .iter()
+                .map(|(p, lo, hi)| Range {
+                    name: p.name().to_string(),
+                    lo: *lo,
+                    hi: *hi,
+                    step: None,
+                })
+                .collect(),
+            Design::Shao(_) | Design::Planar(_) => bail!(
                 "give the free parameters with --param NAME:LO:HI; allowed: {}",
-                p.allowed()
+                base.allowed()
             ),
         }
     } else {
         a.param.clone()
     };
     let mut varied: Vec<(&str, &str)> = Vec::new();
+    let mut free = Vec::with_capacity(params.len());
     for p in &params {
-        base.check_range("--param", p)?;
+        let s = sweep_of(&base, "--param", p)?;
         if p.step.is_some() {
             bail!(
                 "--param {}: optimize takes NAME:LO:HI (no STEP); for a grid search give -m grid --steps N",
@@ -1710,8 +1300,13 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
             );
         }
         varied.push(("--param", p.name.as_str()));
+        free.push(FreeParam {
+            param: s.param,
+            lo: s.lo,
+            hi: s.hi,
+        });
     }
-    a.design.check(&base, &varied)?;
+    let ties = a.design.check(&base, &varied)?;
     // An option of another method would be silently ignored: an error instead.
     let method = clap::ValueEnum::to_possible_value(&a.method)
         .map_or_else(|| format!("{:?}", a.method), |v| v.get_name().to_string());
@@ -1736,100 +1331,46 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
             );
         }
     }
-    let seed = a.seed.unwrap_or(1);
-    let population = a.population.unwrap_or(40);
-    let generations = a.generations.unwrap_or(100);
-    let steps = a.steps.unwrap_or(11);
-    let max_evals = a.max_evals.unwrap_or(400);
-    // The size is known before anything runs: refuse what cannot fit.
-    let dim = params.len() as f64;
-    let ga_designs = population as f64 * (generations as f64 + 1.0);
-    let (designs, detail) = match a.method {
-        MethodArg::Grid => (
-            (steps as f64).powf(dim),
-            format!("{} steps over {} parameter(s)", steps, params.len()),
-        ),
-        MethodArg::Ga => (
-            ga_designs,
-            format!(
-                "population {} × {} generations",
-                population,
-                generations + 1
-            ),
-        ),
-        MethodArg::NelderMead => (max_evals as f64, format!("--max-evals {}", max_evals)),
-        MethodArg::GaNm => (
-            ga_designs + max_evals as f64,
-            format!(
-                "population {} × {} generations, then --max-evals {}",
-                population,
-                generations + 1,
-                max_evals
-            ),
-        ),
+    let defaults = OptimiseSettings::default();
+    let settings = OptimiseSettings {
+        seed: a.seed.unwrap_or(defaults.seed),
+        population: a.population.unwrap_or(defaults.population),
+        generations: a.generations.unwrap_or(defaults.generations),
+        steps: a.steps.unwrap_or(defaults.steps),
+        max_evals: a.max_evals.unwrap_or(defaults.max_evals),
     };
-    within_ceiling("the optimisation", designs, &detail, a.max_designs)?;
-    let ev = Evaluator::new(
-        &d,
-        &a.common,
-        a.quantity,
-        vec![],
-        a.design.clone(),
-        WristReading::default(),
-        &a.planar,
-    )?;
-    let qlabel = ev.label();
-    let sign = if a.quantity.maximised() { 1.0 } else { -1.0 };
-    let objective = |x: &[f64]| -> f64 {
-        let mut dsg = base;
-        for (p, v) in params.iter().zip(x) {
-            if dsg.set(&p.name, *v).is_err() {
-                return f64::NEG_INFINITY;
-            }
-        }
-        if a.design.ties(&mut dsg).is_err() {
-            return f64::NEG_INFINITY;
-        }
-        let v = ev.eval(&dsg);
-        if v.is_finite() {
-            sign * v
-        } else {
-            f64::NEG_INFINITY
-        }
-    };
-    let bounds = optimize::Bounds::new(
-        params.iter().map(|p| p.lo).collect(),
-        params.iter().map(|p| p.hi).collect(),
-    )?;
-    let started = std::time::Instant::now();
-    let ga = GaSettings {
+    let OptimiseSettings {
+        seed,
         population,
         generations,
-        seed,
-        ..GaSettings::default()
+        steps,
+        max_evals,
+    } = settings;
+    // The size is known before anything runs: refuse what cannot fit.
+    let detail = match a.method {
+        MethodArg::Grid => format!("{} steps over {} parameter(s)", steps, params.len()),
+        MethodArg::Ga => format!(
+            "population {} × {} generations",
+            population,
+            generations + 1
+        ),
+        MethodArg::NelderMead => format!("--max-evals {}", max_evals),
+        MethodArg::GaNm => format!(
+            "population {} × {} generations, then --max-evals {}",
+            population,
+            generations + 1,
+            max_evals
+        ),
     };
-    let x0: Vec<f64> = params
-        .iter()
-        .map(|p| base.get(&p.name).unwrap_or(p.lo).clamp(p.lo, p.hi))
-        .collect();
-    let mut best = match a.method {
-        MethodArg::Grid => optimize::grid_search(&bounds, &vec![steps; params.len()], objective)?,
-        MethodArg::Ga | MethodArg::GaNm => optimize::genetic(&bounds, &ga, objective)?,
-        MethodArg::NelderMead => {
-            optimize::nelder_mead(&bounds, &x0, 0.1, max_evals, 1e-10, objective)?
-        }
-    };
-    if a.method == MethodArg::GaNm {
-        let nm = optimize::nelder_mead(&bounds, &best.x, 0.02, max_evals, 1e-10, objective)?;
-        let evals = best.evaluations + nm.evaluations;
-        if nm.value >= best.value {
-            best.x = nm.x;
-            best.value = nm.value;
-        }
-        best.evaluations = evals;
-    }
+    let designs = Method::from(a.method).designs(&settings, params.len());
+    within_ceiling("the optimisation", designs, &detail, a.max_designs)?;
+    let quantity = Quantity::from(a.quantity);
+    let ev = evaluator(&d, &a.common, quantity, &a.planar)?.with_ties(ties);
+    let qlabel = ev.label();
+    let started = std::time::Instant::now();
+    let best = design::optimise(&ev, &base, &free, a.method.into(), &settings)?;
     let secs = started.elapsed().as_secs_f64();
-    let value = sign * best.value;
+    let value = best.value;
     let named: serde_json::Map<String, serde_json::Value> = params
         .iter()
         .zip(best.x.iter())
@@ -1837,7 +1378,7 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
         .collect();
     let summary = json!({"device": d.name, "quantity": qlabel, "method": format!("{:?}", a.method),
         "seed": seed, "value": num(value), "parameters": named, "evaluations": best.evaluations,
-        "seconds": secs, "history": best.history.iter().map(|v| num(sign * v)).collect::<Vec<_>>()});
+        "seconds": secs, "history": best.history.iter().map(|v| num(*v)).collect::<Vec<_>>()});
     if a.json {
         outln!("{summary}");
     } else {
@@ -1849,8 +1390,8 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
             best.evaluations
         );
         outln!("best {qlabel} = {value:.6}");
-        for (p, v) in params.iter().zip(best.x.iter()) {
-            outln!("  {} = {v:.6} {}", p.name, Design::unit(&p.name));
+        for (p, v) in free.iter().zip(best.x.iter()) {
+            outln!("  {} = {v:.6} {}", p.param.name(), p.param.unit());
         }
     }
     if let Some(dir) = &a.common.out {
@@ -1870,7 +1411,7 @@ pub fn optimize(a: &OptimizeArgs) -> Result<()> {
                     .history
                     .iter()
                     .enumerate()
-                    .map(|(i, v)| [i as f64, sign * v])
+                    .map(|(i, v)| [i as f64, *v])
                     .collect(),
             };
             for f in lc.write(&dir.join("optimize-history"))? {

@@ -1,0 +1,379 @@
+//! Sophia's planar layouts as named design parameters: the Sophia-4 trapezoid (base widths,
+//! height, tilt) and the Sophia-3 guided layout (upper spread and height, guide height,
+//! travel, tilt), read from and written back to a device model.
+
+use cdpr_core::ModelError;
+use serde::Serialize;
+
+use super::DesignParamError;
+
+/// One named parameter of a planar layout, in the unit of its name's suffix (`_m`: m,
+/// `_deg`: degrees).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PlanarParam {
+    /// Name, e.g. `"lower_m"`.
+    pub name: &'static str,
+    /// Unit (`"m"` or `"°"`).
+    pub unit: &'static str,
+    /// Smallest allowed value.
+    pub lo: f64,
+    /// Largest allowed value.
+    pub hi: f64,
+    /// What it is.
+    pub doc: &'static str,
+}
+
+const MAX_SPAN: f64 = 10.0;
+
+/// The parameters of the Sophia-4 trapezoid ([`PlanarDesign::Trapezoid`]).
+pub const TRAPEZOID_PARAMS: [PlanarParam; 4] = [
+    PlanarParam {
+        name: "lower_m",
+        unit: "m",
+        lo: 0.0,
+        hi: MAX_SPAN,
+        doc: "width of the lower base (distance M1-M2)",
+    },
+    PlanarParam {
+        name: "upper_m",
+        unit: "m",
+        lo: 0.0,
+        hi: MAX_SPAN,
+        doc: "width of the upper base (distance M4-M3)",
+    },
+    PlanarParam {
+        name: "height_m",
+        unit: "m",
+        lo: 0.01,
+        hi: MAX_SPAN,
+        doc: "height of the trapezoid (distance between the two bases)",
+    },
+    PlanarParam {
+        name: "tilt_deg",
+        unit: "°",
+        lo: 0.0,
+        hi: 60.0,
+        doc: "table tilt",
+    },
+];
+
+/// The parameters of the Sophia-3 layout ([`PlanarDesign::Guided`]).
+pub const GUIDED_PARAMS: [PlanarParam; 5] = [
+    PlanarParam {
+        name: "upper_m",
+        unit: "m",
+        lo: 0.01,
+        hi: MAX_SPAN,
+        doc: "spread of the two fixed upper exits",
+    },
+    PlanarParam {
+        name: "upper_y_m",
+        unit: "m",
+        lo: -MAX_SPAN,
+        hi: MAX_SPAN,
+        doc: "y of the upper exits",
+    },
+    PlanarParam {
+        name: "guide_y_m",
+        unit: "m",
+        lo: -MAX_SPAN,
+        hi: MAX_SPAN,
+        doc: "y of the linear guide of the moving block",
+    },
+    PlanarParam {
+        name: "travel_m",
+        unit: "m",
+        lo: 0.0,
+        hi: MAX_SPAN,
+        doc: "travel of the moving block, centred where the device file centres it",
+    },
+    PlanarParam {
+        name: "tilt_deg",
+        unit: "°",
+        lo: 0.0,
+        hi: 60.0,
+        doc: "table tilt",
+    },
+];
+
+/// A planar layout described by design parameters. The centres of the device file are
+/// kept: changing a width moves both exits of that base symmetrically about the base's
+/// midpoint, changing the height moves both bases symmetrically about their mid-line, and
+/// changing the travel moves both ends of the guide about its midpoint.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "layout", rename_all = "kebab-case")]
+pub enum PlanarDesign {
+    /// Sophia-4: exits M1 `(lower_cx − lower/2, cy − height/2)`, M2 `(lower_cx + lower/2,
+    /// cy − height/2)`, M3 `(upper_cx + upper/2, cy + height/2)`, M4 `(upper_cx − upper/2,
+    /// cy + height/2)` (counter-clockwise from lower left, as in devices/sophia4.toml).
+    Trapezoid {
+        /// Lower base width (m).
+        lower: f64,
+        /// Upper base width (m).
+        upper: f64,
+        /// Height (m).
+        height: f64,
+        /// x of the lower base's midpoint (m).
+        lower_cx: f64,
+        /// x of the upper base's midpoint (m).
+        upper_cx: f64,
+        /// y of the mid-line between the bases (m).
+        cy: f64,
+        /// Moving mass (kg).
+        mass: f64,
+        /// Table tilt (rad).
+        tilt: f64,
+    },
+    /// Sophia-3: fixed exits `(upper_cx ∓ upper/2, upper_y)` (left, right) and a block on the
+    /// guide `y = guide_y` over `[guide_cx − travel/2, guide_cx + travel/2]`.
+    Guided {
+        /// Spread of the upper exits (m).
+        upper: f64,
+        /// y of the upper exits (m).
+        upper_y: f64,
+        /// x of the upper exits' midpoint (m).
+        upper_cx: f64,
+        /// y of the guide (m).
+        guide_y: f64,
+        /// Travel of the block (m).
+        travel: f64,
+        /// x of the middle of the travel (m).
+        guide_cx: f64,
+        /// Moving mass (kg).
+        mass: f64,
+        /// Table tilt (rad).
+        tilt: f64,
+    },
+}
+
+fn fixed_xy(e: &cdpr_core::planar::Exit) -> Option<(f64, f64)> {
+    match *e {
+        cdpr_core::planar::Exit::Fixed { x, y } => Some((x, y)),
+        cdpr_core::planar::Exit::Slider { .. } => None,
+    }
+}
+
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+}
+
+impl PlanarDesign {
+    /// The design parameters of a planar device model (`Model::Planar3` or `Planar4`).
+    pub fn from_model(model: &crate::device::Model) -> Result<Self, DesignParamError> {
+        use crate::device::Model;
+        match model {
+            Model::Planar4(r) => {
+                let e = r.exits();
+                let pts: Option<Vec<(f64, f64)>> = e.iter().map(fixed_xy).collect();
+                let p = pts.unwrap_or_default();
+                let ok = p.len() == 4
+                    && same(p[0].1, p[1].1)
+                    && same(p[2].1, p[3].1)
+                    && p[2].1 > p[0].1
+                    && p[1].0 >= p[0].0
+                    && p[2].0 >= p[3].0;
+                if !ok {
+                    return Err(DesignParamError::Layout(
+                        "the Sophia-4 design parameters need four fixed exits M1..M4 counter-clockwise from lower left: M1, M2 on one horizontal line, M3, M4 on another above it".into(),
+                    ));
+                }
+                Ok(PlanarDesign::Trapezoid {
+                    lower: p[1].0 - p[0].0,
+                    upper: p[2].0 - p[3].0,
+                    height: p[2].1 - p[0].1,
+                    lower_cx: 0.5 * (p[0].0 + p[1].0),
+                    upper_cx: 0.5 * (p[2].0 + p[3].0),
+                    cy: 0.5 * (p[0].1 + p[2].1),
+                    mass: r.mass(),
+                    tilt: r.tilt(),
+                })
+            }
+            Model::Planar3(r) => {
+                let e = r.exits();
+                let layout = match (fixed_xy(&e[0]), fixed_xy(&e[1]), e[2]) {
+                    (Some(a), Some(b), cdpr_core::planar::Exit::Slider { y, x_min, x_max })
+                        if same(a.1, b.1) && b.0 > a.0 =>
+                    {
+                        Some(PlanarDesign::Guided {
+                            upper: b.0 - a.0,
+                            upper_y: a.1,
+                            upper_cx: 0.5 * (a.0 + b.0),
+                            guide_y: y,
+                            travel: x_max - x_min,
+                            guide_cx: 0.5 * (x_min + x_max),
+                            mass: r.mass(),
+                            tilt: r.tilt(),
+                        })
+                    }
+                    _ => None,
+                };
+                layout.ok_or_else(|| {
+                    DesignParamError::Layout(
+                        "the Sophia-3 design parameters need exits [upper left, upper right, moving block]: two fixed exits on one horizontal line, left first, then an exit on a linear guide".into(),
+                    )
+                })
+            }
+            _ => Err(DesignParamError::Layout(format!(
+                "planar design parameters need a planar device, not a {} device",
+                model.family()
+            ))),
+        }
+    }
+
+    /// The layout's name (`"Sophia-4 trapezoid"`, `"Sophia-3 guided"`).
+    pub fn layout(&self) -> &'static str {
+        match self {
+            PlanarDesign::Trapezoid { .. } => "Sophia-4 trapezoid",
+            PlanarDesign::Guided { .. } => "Sophia-3 guided",
+        }
+    }
+
+    /// The parameters of this layout.
+    pub fn params(&self) -> &'static [PlanarParam] {
+        match self {
+            PlanarDesign::Trapezoid { .. } => &TRAPEZOID_PARAMS,
+            PlanarDesign::Guided { .. } => &GUIDED_PARAMS,
+        }
+    }
+
+    /// The parameters as `name [lo, hi] unit`, comma-separated (for messages).
+    pub fn allowed(&self) -> String {
+        self.params()
+            .iter()
+            .map(|p| format!("{} [{}, {}] {}", p.name, p.lo, p.hi, p.unit))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// The parameter `name`, with its range.
+    pub fn param(&self, name: &str) -> Result<PlanarParam, DesignParamError> {
+        self.params()
+            .iter()
+            .find(|p| p.name == name)
+            .copied()
+            .ok_or_else(|| DesignParamError::Unknown {
+                layout: self.layout(),
+                name: name.to_string(),
+                allowed: self.allowed(),
+            })
+    }
+
+    /// The value of parameter `name` (in its unit: m or °).
+    pub fn get(&self, name: &str) -> Result<f64, DesignParamError> {
+        let p = self.param(name)?;
+        Ok(match (*self, p.name) {
+            (PlanarDesign::Trapezoid { lower, .. }, "lower_m") => lower,
+            (PlanarDesign::Trapezoid { upper, .. }, "upper_m") => upper,
+            (PlanarDesign::Trapezoid { height, .. }, "height_m") => height,
+            (PlanarDesign::Guided { upper, .. }, "upper_m") => upper,
+            (PlanarDesign::Guided { upper_y, .. }, "upper_y_m") => upper_y,
+            (PlanarDesign::Guided { guide_y, .. }, "guide_y_m") => guide_y,
+            (PlanarDesign::Guided { travel, .. }, "travel_m") => travel,
+            (PlanarDesign::Trapezoid { tilt, .. } | PlanarDesign::Guided { tilt, .. }, _) => {
+                tilt.to_degrees()
+            }
+        })
+    }
+
+    /// Sets parameter `name` to `v` (in its unit: m or °), checking its range.
+    pub fn set(&mut self, name: &str, v: f64) -> Result<(), DesignParamError> {
+        let p = self.param(name)?;
+        if !(v.is_finite() && v >= p.lo && v <= p.hi) {
+            return Err(DesignParamError::OutOfRange {
+                name: p.name,
+                value: v,
+                lo: p.lo,
+                hi: p.hi,
+                unit: p.unit,
+            });
+        }
+        match (self, p.name) {
+            (PlanarDesign::Trapezoid { lower, .. }, "lower_m") => *lower = v,
+            (PlanarDesign::Trapezoid { upper, .. }, "upper_m") => *upper = v,
+            (PlanarDesign::Trapezoid { height, .. }, "height_m") => *height = v,
+            (PlanarDesign::Guided { upper, .. }, "upper_m") => *upper = v,
+            (PlanarDesign::Guided { upper_y, .. }, "upper_y_m") => *upper_y = v,
+            (PlanarDesign::Guided { guide_y, .. }, "guide_y_m") => *guide_y = v,
+            (PlanarDesign::Guided { travel, .. }, "travel_m") => *travel = v,
+            (PlanarDesign::Trapezoid { tilt, .. } | PlanarDesign::Guided { tilt, .. }, _) => {
+                *tilt = v.to_radians().min(cdpr_core::planar::MAX_TILT);
+            }
+        }
+        Ok(())
+    }
+
+    /// The exits of this design.
+    pub fn exits(&self) -> Vec<cdpr_core::planar::Exit> {
+        use cdpr_core::planar::Exit;
+        match *self {
+            PlanarDesign::Trapezoid {
+                lower,
+                upper,
+                height,
+                lower_cx,
+                upper_cx,
+                cy,
+                ..
+            } => {
+                let (yl, yu) = (cy - 0.5 * height, cy + 0.5 * height);
+                vec![
+                    Exit::Fixed {
+                        x: lower_cx - 0.5 * lower,
+                        y: yl,
+                    },
+                    Exit::Fixed {
+                        x: lower_cx + 0.5 * lower,
+                        y: yl,
+                    },
+                    Exit::Fixed {
+                        x: upper_cx + 0.5 * upper,
+                        y: yu,
+                    },
+                    Exit::Fixed {
+                        x: upper_cx - 0.5 * upper,
+                        y: yu,
+                    },
+                ]
+            }
+            PlanarDesign::Guided {
+                upper,
+                upper_y,
+                upper_cx,
+                guide_y,
+                travel,
+                guide_cx,
+                ..
+            } => vec![
+                Exit::Fixed {
+                    x: upper_cx - 0.5 * upper,
+                    y: upper_y,
+                },
+                Exit::Fixed {
+                    x: upper_cx + 0.5 * upper,
+                    y: upper_y,
+                },
+                Exit::Slider {
+                    y: guide_y,
+                    x_min: guide_cx - 0.5 * travel,
+                    x_max: guide_cx + 0.5 * travel,
+                },
+            ],
+        }
+    }
+
+    /// The device model of this design (`Err` for a degenerate layout, e.g. all exits on
+    /// one line).
+    pub fn model(&self) -> Result<crate::device::Model, ModelError> {
+        use crate::device::Model;
+        use cdpr_core::planar::PlanarRobot;
+        let e = self.exits();
+        Ok(match *self {
+            PlanarDesign::Trapezoid { mass, tilt, .. } => {
+                Model::Planar4(PlanarRobot::new([e[0], e[1], e[2], e[3]], mass, tilt)?)
+            }
+            PlanarDesign::Guided { mass, tilt, .. } => {
+                Model::Planar3(PlanarRobot::new([e[0], e[1], e[2]], mass, tilt)?)
+            }
+        })
+    }
+}
