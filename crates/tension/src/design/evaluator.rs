@@ -297,3 +297,107 @@ impl Evaluator {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::design::ShaoParam;
+    use crate::workspace::ShaoReading;
+
+    fn device(name: &str) -> Device {
+        Device::load(format!(
+            "{}/../../devices/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap()
+    }
+
+    fn evaluator(d: &Device, q: Quantity, o: &QuantityOptions) -> Result<Evaluator, DesignError> {
+        let grid = d.workspace.samples(5, ShaoReading::Cap);
+        Evaluator::new(d, grid, q, o, WristReading::default())
+    }
+
+    #[test]
+    fn quantities_of_another_family_and_misplaced_options_are_refused() {
+        let shao = device("shao-config1");
+        let planar = device("sophia4");
+        let none = QuantityOptions::default();
+        assert!(matches!(
+            evaluator(&shao, Quantity::IfMean, &none),
+            Err(DesignError::NeedsPlanar { .. })
+        ));
+        assert!(matches!(
+            evaluator(&shao, Quantity::Gapti, &none),
+            Err(DesignError::Family { .. })
+        ));
+        assert!(matches!(
+            evaluator(&planar, Quantity::IfShare, &none),
+            Err(DesignError::MissingThreshold(Quantity::IfShare))
+        ));
+        let bad = QuantityOptions {
+            threshold: Some(-1.0),
+            wrenches: vec![],
+        };
+        assert_eq!(
+            evaluator(&planar, Quantity::IfShare, &bad).unwrap_err(),
+            DesignError::Threshold(-1.0)
+        );
+        let t = QuantityOptions {
+            threshold: Some(10.0),
+            wrenches: vec![],
+        };
+        assert_eq!(
+            evaluator(&shao, Quantity::Coverage, &t).unwrap_err(),
+            DesignError::PlanarOptions
+        );
+        assert!(evaluator(&planar, Quantity::IfShare, &t).is_ok());
+    }
+
+    #[test]
+    fn eval_at_sets_the_values_then_applies_the_ties() {
+        let d = device("shao-config1");
+        let base = Design::of(&d.model).unwrap();
+        let (e3, e4) = (Param::Shao(ShaoParam::E3), Param::Shao(ShaoParam::E4));
+        let ev = evaluator(&d, Quantity::Coverage, &QuantityOptions::default())
+            .unwrap()
+            .with_ties(vec![Tie { to: e3, from: e4 }]);
+        let mut by_hand = base;
+        by_hand.set(e4, 60.0).unwrap();
+        by_hand.set(e3, 60.0).unwrap();
+        let direct = ev.try_eval(&by_hand).unwrap();
+        assert_eq!(ev.eval_at(&base, &[(e4, 60.0)]), direct);
+        assert!((0.0..=1.0).contains(&direct));
+        // A design of another family is refused, and a rejected design gives NaN.
+        let wrist = Design::of(&device("wrist-cdwp").model).unwrap();
+        assert_eq!(
+            ev.try_eval(&wrist).unwrap_err(),
+            DesignError::Mismatch(Quantity::Coverage)
+        );
+        let r = Param::Shao(ShaoParam::BaseRadius);
+        assert!(ev.eval_at(&base, &[(r, -1.0)]).is_nan());
+    }
+
+    #[test]
+    fn min_mfi_is_zero_when_no_inner_design_covers_the_workspace() {
+        let d = device("shao-config1");
+        let base = Design::of(&d.model).unwrap();
+        let e1 = Param::Shao(ShaoParam::E1);
+        let ev = evaluator(&d, Quantity::MinMfi, &QuantityOptions::default()).unwrap();
+        // Without inner designs, the cell itself is the only design scanned.
+        let own = ev.try_eval(&base).unwrap();
+        let mfi = evaluator(&d, Quantity::Mfi, &QuantityOptions::default())
+            .unwrap()
+            .try_eval(&base)
+            .unwrap();
+        assert!(own == mfi || (own == 0.0 && mfi.is_nan()), "{own} {mfi}");
+        // e1 = 0 pulls every base anchor onto the arm's side: no full coverage.
+        let ev = ev.with_inner(vec![Sweep {
+            param: e1,
+            lo: 0.0,
+            hi: 0.0,
+            step: Some(1.0),
+        }]);
+        assert_eq!(ev.try_eval(&base).unwrap(), 0.0);
+    }
+}

@@ -287,3 +287,41 @@ impl Design {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use cdpr_core::wrist::WristParams;
+
+    #[test]
+    fn parameters_resolve_per_family_and_errors_name_value_and_range() {
+        let shao = Design::Shao(ShaoParams::config_i());
+        let p = shao.param("e1").unwrap();
+        assert_eq!((p.name(), p.unit(), p.range()), ("e1", "°", (0.0, 180.0)));
+        assert!((shao.get(p).unwrap() - 100.0).abs() < 1e-9);
+        let e = p.check(200.0).unwrap_err().to_string();
+        assert_eq!(e, "e1 = 200 is out of range; allowed: [0, 180] °");
+        let e = shao.param("ra").unwrap_err().to_string();
+        assert!(e.starts_with("unknown shoulder parameter `ra`"), "{e}");
+        // A parameter of another family is refused by get and set.
+        let mut wrist = Design::Wrist(WristParams {
+            ra: 0.03,
+            rb: 0.03,
+            h: 0.08,
+            hb: 0.015,
+            load_mass: 0.0,
+            load_com: 0.0,
+            gravity_dir: [0.0, 0.0, -1.0],
+        });
+        let e1 = Param::Shao(ShaoParam::E1);
+        assert!(matches!(
+            wrist.get(e1),
+            Err(DesignParamError::Family { .. })
+        ));
+        assert!(wrist.set(e1, 1.0).is_err());
+        let hb = wrist.param("hb").unwrap();
+        wrist.set(hb, 0.02).unwrap();
+        assert_eq!(wrist.get(hb).unwrap(), 0.02);
+    }
+}

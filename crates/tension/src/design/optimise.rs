@@ -160,3 +160,55 @@ pub fn optimise(
         history: best.history.iter().map(|v| sign * v).collect(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::design::{Quantity, QuantityOptions, WristParam};
+    use crate::device::Device;
+    use crate::indices::WristReading;
+    use crate::workspace::ShaoReading;
+
+    #[test]
+    fn the_ga_is_reproducible_and_stays_in_the_bounds() {
+        let d = Device::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../devices/wrist-cdwp.toml"
+        ))
+        .unwrap();
+        let grid = d.workspace.samples(3, ShaoReading::Cap);
+        let ev = Evaluator::new(
+            &d,
+            grid,
+            Quantity::Gapti,
+            &QuantityOptions::default(),
+            WristReading::default(),
+        )
+        .unwrap();
+        let base = Design::of(&d.model).unwrap();
+        let free: Vec<FreeParam> = WristParam::TABLE_1
+            .iter()
+            .map(|(p, lo, hi)| FreeParam {
+                param: Param::Wrist(*p),
+                lo: *lo,
+                hi: *hi,
+            })
+            .collect();
+        let s = OptimiseSettings {
+            population: 6,
+            generations: 2,
+            ..OptimiseSettings::default()
+        };
+        let a = optimise(&ev, &base, &free, Method::Ga, &s).unwrap();
+        let b = optimise(&ev, &base, &free, Method::Ga, &s).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a.history.len(), 3);
+        assert!(a.history.windows(2).all(|w| w[1] >= w[0]));
+        for (x, p) in a.x.iter().zip(&free) {
+            assert!((p.lo..=p.hi).contains(x), "{x}");
+        }
+        assert_eq!(Method::Ga.designs(&s, free.len()), 18.0);
+        assert_eq!(Method::Grid.designs(&s, 2), 121.0);
+    }
+}
