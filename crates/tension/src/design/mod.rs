@@ -32,7 +32,7 @@ pub mod wrist;
 pub use atlas::atlas;
 pub use evaluator::{Evaluator, QuantityOptions, Sweep, Tie};
 pub use optimise::{DesignOptimum, FreeParam, Method, OptimiseSettings, optimise};
-pub use planar::{GUIDED_PARAMS, PlanarDesign, PlanarParam, TRAPEZOID_PARAMS};
+pub use planar::{GUIDED_PARAMS, PlanarDesign, PlanarDim, PlanarParam, TRAPEZOID_PARAMS};
 pub use quantity::Quantity;
 pub use shao::{SHAO_ALLOWED, ShaoParam};
 pub use wrist::{WRIST_ALLOWED, WristParam};
@@ -242,7 +242,7 @@ impl Design {
         match (self, p) {
             (Design::Shao(d), Param::Shao(q)) => Ok(q.get(d)),
             (Design::Wrist(d), Param::Wrist(q)) => Ok(q.get(d)),
-            (Design::Planar(d), Param::Planar(q)) => d.get(q.name),
+            (Design::Planar(d), Param::Planar(q)) => d.value(q),
             _ => Err(self.foreign(p)),
         }
     }
@@ -261,7 +261,7 @@ impl Design {
                 q.set(d, v);
                 Ok(())
             }
-            (Design::Planar(d), Param::Planar(q)) => d.set(q.name, v),
+            (Design::Planar(d), Param::Planar(q)) => d.set_value(q, v),
             _ => Err(self.foreign(p)),
         }
     }
@@ -281,7 +281,7 @@ impl Design {
             Design::Planar(p) => p
                 .params()
                 .iter()
-                .map(|q| format!("{}={:.3}", q.name, p.get(q.name).unwrap_or(f64::NAN)))
+                .map(|q| format!("{}={:.3}", q.name, p.value(*q).unwrap_or(f64::NAN)))
                 .collect::<Vec<_>>()
                 .join(" "),
         }

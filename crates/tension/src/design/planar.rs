@@ -21,6 +21,28 @@ pub struct PlanarParam {
     pub hi: f64,
     /// What it is.
     pub doc: &'static str,
+    /// Which dimension of the layout it sets.
+    pub dim: PlanarDim,
+}
+
+/// The dimensions of the planar layouts that [`PlanarParam`]s name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlanarDim {
+    /// Sophia-4: the lower base's width (m).
+    Lower,
+    /// Sophia-4: the upper base's width; Sophia-3: the upper exits' spread (m).
+    Upper,
+    /// Sophia-4: the distance between the bases (m).
+    Height,
+    /// Sophia-3: y of the upper exits (m).
+    UpperY,
+    /// Sophia-3: y of the block's guide (m).
+    GuideY,
+    /// Sophia-3: the block's travel (m).
+    Travel,
+    /// Both: the table's tilt (°).
+    Tilt,
 }
 
 const MAX_SPAN: f64 = 10.0;
@@ -33,6 +55,7 @@ pub const TRAPEZOID_PARAMS: [PlanarParam; 4] = [
         lo: 0.0,
         hi: MAX_SPAN,
         doc: "width of the lower base (distance M1-M2)",
+        dim: PlanarDim::Lower,
     },
     PlanarParam {
         name: "upper_m",
@@ -40,6 +63,7 @@ pub const TRAPEZOID_PARAMS: [PlanarParam; 4] = [
         lo: 0.0,
         hi: MAX_SPAN,
         doc: "width of the upper base (distance M4-M3)",
+        dim: PlanarDim::Upper,
     },
     PlanarParam {
         name: "height_m",
@@ -47,6 +71,7 @@ pub const TRAPEZOID_PARAMS: [PlanarParam; 4] = [
         lo: 0.01,
         hi: MAX_SPAN,
         doc: "height of the trapezoid (distance between the two bases)",
+        dim: PlanarDim::Height,
     },
     PlanarParam {
         name: "tilt_deg",
@@ -54,6 +79,7 @@ pub const TRAPEZOID_PARAMS: [PlanarParam; 4] = [
         lo: 0.0,
         hi: 60.0,
         doc: "table tilt",
+        dim: PlanarDim::Tilt,
     },
 ];
 
@@ -65,6 +91,7 @@ pub const GUIDED_PARAMS: [PlanarParam; 5] = [
         lo: 0.01,
         hi: MAX_SPAN,
         doc: "spread of the two fixed upper exits",
+        dim: PlanarDim::Upper,
     },
     PlanarParam {
         name: "upper_y_m",
@@ -72,6 +99,7 @@ pub const GUIDED_PARAMS: [PlanarParam; 5] = [
         lo: -MAX_SPAN,
         hi: MAX_SPAN,
         doc: "y of the upper exits",
+        dim: PlanarDim::UpperY,
     },
     PlanarParam {
         name: "guide_y_m",
@@ -79,6 +107,7 @@ pub const GUIDED_PARAMS: [PlanarParam; 5] = [
         lo: -MAX_SPAN,
         hi: MAX_SPAN,
         doc: "y of the linear guide of the moving block",
+        dim: PlanarDim::GuideY,
     },
     PlanarParam {
         name: "travel_m",
@@ -86,6 +115,7 @@ pub const GUIDED_PARAMS: [PlanarParam; 5] = [
         lo: 0.0,
         hi: MAX_SPAN,
         doc: "travel of the moving block, centred where the device file centres it",
+        dim: PlanarDim::Travel,
     },
     PlanarParam {
         name: "tilt_deg",
@@ -93,6 +123,7 @@ pub const GUIDED_PARAMS: [PlanarParam; 5] = [
         lo: 0.0,
         hi: 60.0,
         doc: "table tilt",
+        dim: PlanarDim::Tilt,
     },
 ];
 
@@ -260,24 +291,58 @@ impl PlanarDesign {
 
     /// The value of parameter `name` (in its unit: m or °).
     pub fn get(&self, name: &str) -> Result<f64, DesignParamError> {
-        let p = self.param(name)?;
-        Ok(match (*self, p.name) {
-            (PlanarDesign::Trapezoid { lower, .. }, "lower_m") => lower,
-            (PlanarDesign::Trapezoid { upper, .. }, "upper_m") => upper,
-            (PlanarDesign::Trapezoid { height, .. }, "height_m") => height,
-            (PlanarDesign::Guided { upper, .. }, "upper_m") => upper,
-            (PlanarDesign::Guided { upper_y, .. }, "upper_y_m") => upper_y,
-            (PlanarDesign::Guided { guide_y, .. }, "guide_y_m") => guide_y,
-            (PlanarDesign::Guided { travel, .. }, "travel_m") => travel,
-            (PlanarDesign::Trapezoid { tilt, .. } | PlanarDesign::Guided { tilt, .. }, _) => {
-                tilt.to_degrees()
-            }
-        })
+        self.value(self.param(name)?)
     }
 
     /// Sets parameter `name` to `v` (in its unit: m or °), checking its range.
     pub fn set(&mut self, name: &str, v: f64) -> Result<(), DesignParamError> {
-        let p = self.param(name)?;
+        self.set_value(self.param(name)?, v)
+    }
+
+    /// This layout's parameter for `p`'s dimension: `p` itself, or, for a parameter of the
+    /// other layout, the entry of this layout's table with the same dimension (`Err` when
+    /// this layout has none).
+    fn own(&self, p: PlanarParam) -> Result<PlanarParam, DesignParamError> {
+        self.params()
+            .iter()
+            .find(|q| q.dim == p.dim)
+            .copied()
+            .ok_or_else(|| DesignParamError::Unknown {
+                layout: self.layout(),
+                name: p.name.to_string(),
+                allowed: self.allowed(),
+            })
+    }
+
+    /// The value of `p` (in its unit: m or °).
+    pub fn value(&self, p: PlanarParam) -> Result<f64, DesignParamError> {
+        let p = self.own(p)?;
+        match (*self, p.dim) {
+            (PlanarDesign::Trapezoid { lower, .. }, PlanarDim::Lower) => Ok(lower),
+            (
+                PlanarDesign::Trapezoid { upper, .. } | PlanarDesign::Guided { upper, .. },
+                PlanarDim::Upper,
+            ) => Ok(upper),
+            (PlanarDesign::Trapezoid { height, .. }, PlanarDim::Height) => Ok(height),
+            (PlanarDesign::Guided { upper_y, .. }, PlanarDim::UpperY) => Ok(upper_y),
+            (PlanarDesign::Guided { guide_y, .. }, PlanarDim::GuideY) => Ok(guide_y),
+            (PlanarDesign::Guided { travel, .. }, PlanarDim::Travel) => Ok(travel),
+            (
+                PlanarDesign::Trapezoid { tilt, .. } | PlanarDesign::Guided { tilt, .. },
+                PlanarDim::Tilt,
+            ) => Ok(tilt.to_degrees()),
+            _ => Err(DesignParamError::Unknown {
+                layout: self.layout(),
+                name: p.name.to_string(),
+                allowed: self.allowed(),
+            }),
+        }
+    }
+
+    /// Sets `p` to `v` (in its unit: m or °), checking it against this layout's range of
+    /// `p`'s dimension; the tilt is capped at `cdpr_core::planar::MAX_TILT`.
+    pub fn set_value(&mut self, p: PlanarParam, v: f64) -> Result<(), DesignParamError> {
+        let p = self.own(p)?;
         if !(v.is_finite() && v >= p.lo && v <= p.hi) {
             return Err(DesignParamError::OutOfRange {
                 name: p.name,
@@ -287,16 +352,29 @@ impl PlanarDesign {
                 unit: p.unit,
             });
         }
-        match (self, p.name) {
-            (PlanarDesign::Trapezoid { lower, .. }, "lower_m") => *lower = v,
-            (PlanarDesign::Trapezoid { upper, .. }, "upper_m") => *upper = v,
-            (PlanarDesign::Trapezoid { height, .. }, "height_m") => *height = v,
-            (PlanarDesign::Guided { upper, .. }, "upper_m") => *upper = v,
-            (PlanarDesign::Guided { upper_y, .. }, "upper_y_m") => *upper_y = v,
-            (PlanarDesign::Guided { guide_y, .. }, "guide_y_m") => *guide_y = v,
-            (PlanarDesign::Guided { travel, .. }, "travel_m") => *travel = v,
-            (PlanarDesign::Trapezoid { tilt, .. } | PlanarDesign::Guided { tilt, .. }, _) => {
+        let layout = self.layout();
+        match (&mut *self, p.dim) {
+            (PlanarDesign::Trapezoid { lower, .. }, PlanarDim::Lower) => *lower = v,
+            (
+                PlanarDesign::Trapezoid { upper, .. } | PlanarDesign::Guided { upper, .. },
+                PlanarDim::Upper,
+            ) => *upper = v,
+            (PlanarDesign::Trapezoid { height, .. }, PlanarDim::Height) => *height = v,
+            (PlanarDesign::Guided { upper_y, .. }, PlanarDim::UpperY) => *upper_y = v,
+            (PlanarDesign::Guided { guide_y, .. }, PlanarDim::GuideY) => *guide_y = v,
+            (PlanarDesign::Guided { travel, .. }, PlanarDim::Travel) => *travel = v,
+            (
+                PlanarDesign::Trapezoid { tilt, .. } | PlanarDesign::Guided { tilt, .. },
+                PlanarDim::Tilt,
+            ) => {
                 *tilt = v.to_radians().min(cdpr_core::planar::MAX_TILT);
+            }
+            _ => {
+                return Err(DesignParamError::Unknown {
+                    layout,
+                    name: p.name.to_string(),
+                    allowed: self.allowed(),
+                });
             }
         }
         Ok(())
@@ -375,5 +453,48 @@ impl PlanarDesign {
                 Model::Planar3(PlanarRobot::new([e[0], e[1], e[2]], mass, tilt)?)
             }
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    fn trapezoid() -> PlanarDesign {
+        PlanarDesign::Trapezoid {
+            lower: 0.4,
+            upper: 0.9,
+            height: 0.6,
+            lower_cx: 0.0,
+            upper_cx: 0.0,
+            cy: 0.0,
+            mass: 1.0,
+            tilt: 0.0,
+        }
+    }
+
+    #[test]
+    fn parameters_are_found_by_dimension_in_the_layouts_own_table() {
+        let mut t = trapezoid();
+        for p in t.params() {
+            assert_eq!(t.value(*p).unwrap(), t.get(p.name).unwrap());
+        }
+        // Sophia-3's upper_m is the trapezoid's upper width, with the trapezoid's range.
+        let guided_upper = GUIDED_PARAMS[0];
+        assert_eq!(guided_upper.dim, PlanarDim::Upper);
+        t.set_value(guided_upper, 0.0).unwrap();
+        assert_eq!(t.get("upper_m").unwrap(), 0.0);
+        // The trapezoid has no travel.
+        let travel = GUIDED_PARAMS[3];
+        let e = t.value(travel).unwrap_err().to_string();
+        assert!(
+            e.contains("unknown Sophia-4 trapezoid parameter `travel_m`"),
+            "{e}"
+        );
+        let e = t.set("height_m", 0.0).unwrap_err().to_string();
+        assert_eq!(e, "height_m = 0 is out of range; allowed: [0.01, 10] m");
+        t.set("tilt_deg", 30.0).unwrap();
+        assert!((t.get("tilt_deg").unwrap() - 30.0).abs() < 1e-12);
     }
 }
