@@ -14,10 +14,10 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use cdpr_core::shao::ShaoParams;
-use criterion::Criterion;
+use cdpr_device::sampling::{ShaoReading, shao_grid};
 use cdpr_tension::atlas::{self, Axis, RunOptions};
 use cdpr_tension::indices::{Backend, LafiSign, ShaoEvaluator};
-use cdpr_tension::workspace::{ShaoReading, shao_grid};
+use criterion::Criterion;
 
 fn config_i(e1: f64, e4: f64) -> ShaoParams {
     let d = f64::to_radians;

@@ -16,7 +16,7 @@ fn main() -> Result<(), String> {
         .split(',')
         .map(|g| g.trim().parse().map_err(|e| format!("γ `{g}`: {e}")))
         .collect::<Result<_, _>>()?;
-    let s = cdpr_sim::Scenario::load(format!(
+    let s = cdpr_device::Scenario::load(format!(
         "{}/scenarios/{name}.toml",
         env!("CARGO_MANIFEST_DIR")
     ))

@@ -1,8 +1,8 @@
 //! Runs a scenario in process (no IPC) and prints the loop's state: a quick look at tuning.
 //! `cargo run --example loop_debug -- scenarios/wrist-centre-out.toml 5`
 use cdpr::rig::{Assist, Rig};
+use cdpr_device::device::Model;
 use cdpr_sim::AnyPlant;
-use cdpr_tension::device::Model;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
@@ -11,7 +11,7 @@ fn main() -> Result<(), String> {
         .cloned()
         .unwrap_or_else(|| "scenarios/centre-out-impaired.toml".into());
     let secs: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5.0);
-    let s = cdpr_sim::Scenario::load(&path).map_err(|e| e.to_string())?;
+    let s = cdpr_device::Scenario::load(&path).map_err(|e| e.to_string())?;
     let plant = AnyPlant::from_scenario(&s).map_err(|e| e.to_string())?;
     macro_rules! go {
         ($p:expr, $r:expr, $n:literal, $m:literal) => {{

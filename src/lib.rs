@@ -8,15 +8,17 @@
 //! and benchmarks (`benches/`).
 //!
 //! ## Features
-//! * `std` (default): adds [`tension`] (device files, reference solvers, workspaces,
-//!   indices) and [`sim`] (the plants). Without it, only the `no_std` crates
-//!   [`core`] and [`controller`] are available.
+//! * `std` (default): adds [`device`] (device and scenario files), [`tension`] (reference
+//!   solvers, workspaces, indices) and [`sim`] (the plants). Without it, only the `no_std`
+//!   crates [`core`] and [`controller`] are available.
 //!
 //! May depend on: the workspace crates only.
 #![cfg_attr(not(feature = "std"), no_std)]
 
-pub use cdpr_core as core;
 pub use cdpr_controller as controller;
+pub use cdpr_core as core;
+#[cfg(feature = "std")]
+pub use cdpr_device as device;
 #[cfg(feature = "std")]
 pub mod rig;
 #[cfg(feature = "std")]

@@ -4,16 +4,16 @@
 //! The session's controller process builds its loops with [`low_config`] and
 //! [`high_config`]; the closed-loop tests drive the same loops through [`Rig`].
 
-use cdpr_core::CableRobot;
-use cdpr_core::solve::Bounds;
 use cdpr_controller::high::{
     self, AdaptiveConfig, Assistance, Basis, Chart, HighLevel, Models, TunnelConfig,
 };
 use cdpr_controller::low::{self, Command, Input, LowLevel, Request, StopConfig};
-use nalgebra::{SVector, Vector3};
-use cdpr_sim::scenario::Scenario;
+use cdpr_core::CableRobot;
+use cdpr_core::solve::Bounds;
+use cdpr_device::device::{Device, Model, Saturation, Workspace};
+use cdpr_device::scenario::Scenario;
 use cdpr_sim::{Plant, TrueState};
-use cdpr_tension::device::{Device, Model, Saturation, Workspace};
+use nalgebra::{SVector, Vector3};
 
 mod any;
 pub mod exercise;
@@ -400,7 +400,9 @@ impl<Pl: Plant<N, M>, R: CableRobot<N, M> + Copy, const N: usize, const M: usize
         rig.sensors = rig
             .plant
             .step(
-                &cdpr_sim::Command::torques([scenario.pretension * rig.low.config().drum_radius; M]),
+                &cdpr_sim::Command::torques(
+                    [scenario.pretension * rig.low.config().drum_radius; M],
+                ),
                 rig.dt,
             )
             .map_err(|e| e.to_string())?;

@@ -22,7 +22,7 @@
 
 use cdpr::rig::Assist;
 use cdpr::rig::exercise::{ExerciseRun as Run, exercise, repetitions};
-use cdpr_sim::Scenario;
+use cdpr_device::scenario::Scenario;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(format!(

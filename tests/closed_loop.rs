@@ -10,11 +10,12 @@
 use std::path::PathBuf;
 
 use cdpr::rig::{Assist, Record, Rig};
-use cdpr_core::planar::Sophia4;
 use cdpr_controller::low::{Hold, Saturation, State};
+use cdpr_core::planar::Sophia4;
+use cdpr_device::device::Model;
+use cdpr_device::scenario::Scenario;
+use cdpr_sim::{Plant, Sophia4Plant};
 use nalgebra::SVector;
-use cdpr_sim::{Plant, Scenario, Sophia4Plant};
-use cdpr_tension::device::Model;
 
 fn scenario() -> Scenario {
     Scenario::load(concat!(

@@ -13,9 +13,9 @@ use common::oracles;
 use std::path::Path;
 
 use cdpr_core::planar::Exit;
-use cdpr_tension::device::{Device, Model, Workspace};
+use cdpr_device::device::{Device, Model, Workspace};
+use cdpr_device::sampling::{SampleGrid, ShaoReading};
 use cdpr_tension::indices::{DesignParamError, PlanarDesign, PlanarEvaluator};
-use cdpr_tension::workspace::{SampleGrid, ShaoReading};
 
 fn device(name: &str) -> Device {
     Device::load(

@@ -6,7 +6,8 @@
 
 use std::path::{Path, PathBuf};
 
-use cdpr_tension::device::{Device, DeviceError};
+use cdpr_device::FileError;
+use cdpr_device::device::Device;
 
 fn devices_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("devices")
@@ -59,7 +60,7 @@ fn every_device_file_parses_and_has_finite_kinematics() {
 
 #[test]
 fn paper_parameters_are_carried_exactly() {
-    use cdpr_tension::device::Model;
+    use cdpr_device::device::Model;
     let d = Device::load(devices_dir().join("sophia4.toml")).unwrap();
     assert_eq!((d.tension.f_min, d.tension.f_max), (5.0, 87.0));
     assert_eq!((d.winch.rated_torque, d.winch.encoder_ppr), (1.4, 4000));
@@ -217,7 +218,7 @@ fn malformed_files_give_their_expected_errors() {
 #[test]
 fn unreadable_file_is_named() {
     let err = Device::load("devices/does-not-exist.toml").unwrap_err();
-    assert!(matches!(err, DeviceError::Read { .. }));
+    assert!(matches!(err, FileError::Read { .. }));
     assert!(err.to_string().contains("does-not-exist.toml"));
 }
 
@@ -263,7 +264,7 @@ fn half_read_degenerate_and_special_inputs_are_refused() {
         .replacen("e4_deg = 90", "e4_deg = 0", 1);
     let err = Device::parse(&flat, Path::new("flat.toml")).expect_err("a flat design");
     assert!(
-        matches!(err, DeviceError::Geometry { .. })
+        matches!(err, FileError::Geometry { .. })
             && err.to_string().contains("rank-deficient")
             && err.to_string().contains("25 poses"),
         "{err}"
@@ -276,7 +277,7 @@ fn half_read_degenerate_and_special_inputs_are_refused() {
     for special in ["/dev/zero", "/dev/null", "/tmp"] {
         let err = Device::load(special).expect_err(special);
         assert!(
-            matches!(err, DeviceError::Read { .. })
+            matches!(err, FileError::Read { .. })
                 && err.to_string().starts_with(special)
                 && err.to_string().contains("not a regular file"),
             "{err}"
@@ -289,7 +290,7 @@ fn half_read_degenerate_and_special_inputs_are_refused() {
 fn the_named_fixtures_are_the_device_files() {
     use cdpr_core::planar::SOPHIA4_EXITS;
     use cdpr_core::shao::ShaoParams;
-    use cdpr_tension::device::Model;
+    use cdpr_device::device::Model;
     let d = Device::load(devices_dir().join("sophia4.toml")).unwrap();
     let Model::Planar4(r) = d.model else {
         panic!("not a 4-cable planar device")

@@ -21,7 +21,7 @@
 
 use cdpr::rig::{AnyRig, Assist, Injection, LowOverrides, Period};
 use cdpr_controller::low::{Hold, State};
-use cdpr_sim::Scenario;
+use cdpr_device::scenario::Scenario;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(format!(

@@ -10,8 +10,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use cdpr_core::shao::ShaoParams;
+use cdpr_device::sampling::{SampleGrid, ShaoReading, shao_grid};
 use cdpr_tension::indices::{LafiSign, ShaoEvaluator};
-use cdpr_tension::workspace::{SampleGrid, ShaoReading, shao_grid};
 
 /// Shao's normalised design (h = 1, base turned 30°/30°, unit load) with radii and angles.
 fn params(r: f64, big: f64, e: [f64; 4]) -> ShaoParams {

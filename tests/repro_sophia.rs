@@ -23,9 +23,9 @@ use std::path::Path;
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::solve::{Bounds, Objective, solve_scaled};
-use cdpr_tension::device::{Device, Model};
+use cdpr_device::device::{Device, Model};
+use cdpr_device::sampling::ShaoReading;
 use cdpr_tension::indices::isotropic_force;
-use cdpr_tension::workspace::ShaoReading;
 
 fn device(name: &str) -> Device {
     Device::load(

@@ -19,10 +19,10 @@ mod common;
 use common::oracles::{self, WristDims};
 
 use cdpr_core::wrist::{Wrist, WristParams};
-use cdpr_tension::device::Workspace;
+use cdpr_device::device::Workspace;
+use cdpr_device::sampling::{SampleGrid, ShaoReading};
 use cdpr_tension::indices::{WristAxes, WristLever, WristReading, gapti};
 use cdpr_tension::optimize::{Bounds, GaSettings, genetic};
-use cdpr_tension::workspace::{SampleGrid, ShaoReading};
 
 fn wrist(ra: f64, rb: f64, h: f64, hb: f64) -> Wrist {
     Wrist::new(WristParams {

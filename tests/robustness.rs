@@ -21,8 +21,8 @@ use cdpr_core::solve::kernel::{self, Kernel};
 use cdpr_core::solve::{
     Bounds, Objective, Solution, SolveError, line, solve, solve_scaled, sophia3_explicit,
 };
+use cdpr_device::device::Device;
 use proptest::prelude::*;
-use cdpr_tension::device::Device;
 
 fn device_text(name: &str) -> String {
     std::fs::read_to_string(
@@ -175,12 +175,12 @@ proptest! {
     #[test]
     fn scenario_parser_never_panics(text in ".{0,300}", numbers in prop::collection::vec(any_f64(), 3)) {
         let device = Device::parse(&device_text("sophia4.toml"), Path::new("sophia4.toml")).unwrap();
-        let _ = cdpr_sim::Scenario::parse(&text, Path::new("fuzz.toml"), device.clone());
+        let _ = cdpr_device::Scenario::parse(&text, Path::new("fuzz.toml"), device.clone());
         let structured = format!(
             "name = \"f\"\ndevice = \"x\"\nseed = 1\nduration_s = {}\n[patient]\nimpairment = {}\nstiffness = {}\n[exercise]\nkind = \"centre_out\"\n",
             numbers[0], numbers[1], numbers[2]
         );
-        let _ = cdpr_sim::Scenario::parse(&structured, Path::new("fuzz.toml"), device);
+        let _ = cdpr_device::Scenario::parse(&structured, Path::new("fuzz.toml"), device);
     }
 
     #[test]

@@ -7,14 +7,16 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
 use cdpr::rig::{AnyRig, Assist, LowOverrides};
+use cdpr_controller::low::{
+    Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig,
+};
 use cdpr_core::CableRobot;
 use cdpr_core::shao::{ShaoExo, ShaoParams, ee_rotation, exp_rotation, geodesic_angle};
 use cdpr_core::solve::{Bounds, Objective};
-use cdpr_controller::low::{Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig};
+use cdpr_device::device::Model;
+use cdpr_device::scenario::Scenario;
 use nalgebra::{SVector, Vector3};
 use proptest::prelude::*;
-use cdpr_sim::Scenario;
-use cdpr_tension::device::Model;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(format!(

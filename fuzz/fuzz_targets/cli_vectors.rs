@@ -1,5 +1,5 @@
 //! The command line's pose and wrench syntax (`--pose`, `--wrench`:
-//! `cdpr_tension::device::parse_vector` through `Model::parse_pose`/`parse_wrench`), followed by
+//! `cdpr_device::device::parse_vector` through `Model::parse_pose`/`parse_wrench`), followed by
 //! what `cdpr kinematics` and `cdpr solve` do with the parsed values.
 //!
 //! Input: byte 0 picks the device (`devices/*.toml`), byte 1 the `cdpr solve` options
@@ -21,7 +21,7 @@ use cdpr_core::nalgebra::{SMatrix, SVector};
 use cdpr_core::solve::{FEAS_TOL, Scaling, kernel};
 use cdpr_fuzz::{devices, kappa2, max_abs, pow2_above};
 use libfuzzer_sys::fuzz_target;
-use cdpr_tension::device::Model;
+use cdpr_device::device::Model;
 use cdpr_tension::dispatch::{Dispatcher, Method};
 
 /// `CDPR_FUZZ_CORE_ONLY=1` (set by `fuzz/run.sh ci`): the core methods only. Clarabel's

@@ -1,4 +1,4 @@
-//! The device-file parser (`cdpr_tension::device::Device::parse`, `devices/*.toml`) on arbitrary
+//! The device-file parser (`cdpr_device::device::Device::parse`, `devices/*.toml`) on arbitrary
 //! text, seeded with the real device files.
 //!
 //! Promises checked on every device that parses: the numbers the rest of the toolkit takes
@@ -13,7 +13,7 @@ use std::path::Path;
 
 use cdpr_core::solve::{Bounds, Scaling};
 use libfuzzer_sys::fuzz_target;
-use cdpr_tension::device::{Device, Workspace};
+use cdpr_device::device::{Device, Workspace};
 use cdpr_tension::dispatch::{Dispatcher, Method};
 
 fuzz_target!(|data: &[u8]| {

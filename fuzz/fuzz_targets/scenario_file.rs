@@ -1,4 +1,4 @@
-//! The scenario-file parser (`cdpr_sim::Scenario::parse`, `scenarios/*.toml`) on arbitrary
+//! The scenario-file parser (`cdpr_device::Scenario::parse`, `scenarios/*.toml`) on arbitrary
 //! text, seeded with the real scenario files. The device is the one the text names
 //! (`device = "../devices/<name>.toml"`), else one chosen by the input's length.
 //!
@@ -14,7 +14,8 @@ use std::path::Path;
 
 use cdpr_fuzz::{DEVICE_FILES, devices};
 use libfuzzer_sys::fuzz_target;
-use cdpr_sim::{AnyPlant, Command, Plant, Scenario};
+use cdpr_sim::{AnyPlant, Command, Plant};
+use cdpr_device::scenario::Scenario;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {

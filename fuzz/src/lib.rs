@@ -11,7 +11,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use cdpr_tension::device::Device;
+use cdpr_device::device::Device;
 
 /// The device files of `devices/`, embedded (name, text).
 pub const DEVICE_FILES: [(&str, &str); 5] = [

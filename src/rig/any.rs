@@ -1,15 +1,15 @@
 //! A closed loop of any device family behind one run-time interface ([`AnyRig`]): tests and
 //! tools that compare devices drive the same code without knowing `N` and `M`.
 
+use cdpr_controller::low::{Fault, Hold, State, Transition};
 use cdpr_core::CableRobot;
 use cdpr_core::planar::{Sophia3, Sophia4};
 use cdpr_core::shao::ShaoExo;
 use cdpr_core::wrist::Wrist;
-use cdpr_controller::low::{Fault, Hold, State, Transition};
-use nalgebra::SVector;
-use cdpr_sim::scenario::Scenario;
+use cdpr_device::device::Model;
+use cdpr_device::scenario::Scenario;
 use cdpr_sim::{AnyPlant, Plant};
-use cdpr_tension::device::Model;
+use nalgebra::SVector;
 
 use super::{Assist, Injection, Record, Rig, high_config, low_config};
 

@@ -2,7 +2,7 @@
 //! repetition, assistance, and how much of the patient's known force deficit the learned
 //! assistance explains. Shared by `tests/assist_as_needed.rs` and `examples/gain_sweep.rs`.
 
-use cdpr_sim::Scenario;
+use cdpr_device::scenario::Scenario;
 
 use super::{AnyRig, Assist};
 use cdpr_controller::low::State;

@@ -270,14 +270,14 @@ pub fn wrist_gapti(d: WristDims, lo: f64, hi: f64, n: usize) -> (Vec<f64>, f64) 
 // The numbers of a device file (only read here; nothing computed by the library is used).
 
 /// The planar robot of a Sophia device file.
-pub fn planar_of(d: &cdpr_tension::device::Device) -> Planar {
+pub fn planar_of(d: &cdpr_device::device::Device) -> Planar {
     planar_of_model(&d.model)
 }
 
 /// The planar robot of a device model (its exits, mass and tilt).
-pub fn planar_of_model(m: &cdpr_tension::device::Model) -> Planar {
+pub fn planar_of_model(m: &cdpr_device::device::Model) -> Planar {
     use cdpr_core::planar::Exit;
-    use cdpr_tension::device::Model;
+    use cdpr_device::device::Model;
     let convert = |e: &Exit| match *e {
         Exit::Fixed { x, y } => PlanarExit::Fixed(x, y),
         Exit::Slider { y, x_min, x_max } => PlanarExit::Slider { y, x_min, x_max },
@@ -291,8 +291,8 @@ pub fn planar_of_model(m: &cdpr_tension::device::Model) -> Planar {
 }
 
 /// The box `[x0, x1] × [y0, y1]` of a planar or wrist device file's workspace (m or rad).
-pub fn box_of(d: &cdpr_tension::device::Device) -> ([f64; 2], [f64; 2]) {
-    use cdpr_tension::device::Workspace;
+pub fn box_of(d: &cdpr_device::device::Device) -> ([f64; 2], [f64; 2]) {
+    use cdpr_device::device::Workspace;
     match d.workspace {
         Workspace::Planar { x, y } => (x, y),
         Workspace::Wrist { theta_x, theta_y } => (theta_x, theta_y),
@@ -301,8 +301,8 @@ pub fn box_of(d: &cdpr_tension::device::Device) -> ([f64; 2], [f64; 2]) {
 }
 
 /// The wrist's dimensions of a wrist device file.
-pub fn wrist_of(d: &cdpr_tension::device::Device) -> WristDims {
-    let cdpr_tension::device::Model::Wrist(w) = &d.model else {
+pub fn wrist_of(d: &cdpr_device::device::Device) -> WristDims {
+    let cdpr_device::device::Model::Wrist(w) = &d.model else {
         panic!("{} is not a wrist device", d.name)
     };
     let p = w.params();

@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use cdpr_core::planar::Exit;
+use cdpr_device::device::{Device, DynKinematics, Model, Workspace};
+use cdpr_device::input::{CSV_LIMIT, escape, excerpt, shown};
 use nalgebra::DMatrix;
 use serde_json::json;
-use cdpr_tension::device::{Device, DynKinematics, Model, Workspace};
-use cdpr_tension::input::{CSV_LIMIT, escape, excerpt, shown};
 
 use crate::out::outln;
 
@@ -436,7 +436,7 @@ pub fn solve(o: &SolveOptions) -> Result<()> {
         Ok(())
     };
     if let Some(file) = o.poses {
-        let text = cdpr_tension::input::read_text(file, CSV_LIMIT, "a pose file")?;
+        let text = cdpr_device::input::read_text(file, CSV_LIMIT, "a pose file")?;
         let np = d.model.pose_coords().iter().filter(|c| !c.optional).count();
         let nq = d.model.pose_coords().len();
         let nw = d.model.wrench_coords().len();

@@ -11,18 +11,18 @@ use anyhow::{Context, Result, bail};
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::shao::ShaoParams;
 use cdpr_core::wrist::{Wrist, WristParams};
-use clap::{Args, Subcommand, ValueEnum};
-use serde_json::json;
+use cdpr_device::device::{Device, Model, Workspace};
+use cdpr_device::sampling::{SampleGrid, ShaoReading};
 use cdpr_tension::atlas::{self, Axis, RunOptions, Status};
-use cdpr_tension::device::{Device, Model, Workspace};
 use cdpr_tension::indices::{
     self, LafiSign, PlanarDesign, PlanarEvaluator, ShaoEvaluator, WristAxes, WristLever,
     WristReading,
 };
 use cdpr_tension::optimize::{self, GaSettings};
-use cdpr_tension::workspace::{SampleGrid, ShaoReading};
+use clap::{Args, Subcommand, ValueEnum};
+use serde_json::json;
 
-use cdpr_tension::input::{Num, escape, excerpt, shown};
+use cdpr_device::input::{Num, escape, excerpt, shown};
 
 use crate::commands::load_device;
 use crate::out::{outln, write_file};
@@ -1448,7 +1448,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
             } else {
                 format!(" × {} inner designs each", Num(inner_designs))
             },
-            cdpr_tension::input::bytes((cells * 48.0).min(u64::MAX as f64) as u64)
+            cdpr_device::input::bytes((cells * 48.0).min(u64::MAX as f64) as u64)
         ),
         a.max_designs,
     )?;

@@ -11,7 +11,7 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use cdpr_tension::input::shown;
+use cdpr_device::input::shown;
 
 /// Standard output was closed by its reader (broken pipe): stop quietly.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

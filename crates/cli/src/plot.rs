@@ -11,10 +11,10 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use anyhow::{Context, Result, anyhow};
+use cdpr_device::input::shown;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use serde::Serialize;
-use cdpr_tension::input::shown;
 
 use crate::out::{write_file, write_with};
 
@@ -35,7 +35,7 @@ pub(crate) fn register_font() -> Result<()> {
         paths.extend(FONT_PATHS.iter().map(PathBuf::from));
         for p in &paths {
             // A font is at most a few MiB; a FIFO or a device is skipped like a missing file.
-            if let Ok(bytes) = cdpr_tension::input::read_bytes(p, 64 << 20, "a font file") {
+            if let Ok(bytes) = cdpr_device::input::read_bytes(p, 64 << 20, "a font file") {
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
                 return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
                     .map_err(|_| format!("{} is not a usable font file", p.display()));

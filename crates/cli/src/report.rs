@@ -14,6 +14,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
+use cdpr_device::input::{LOG_LIMIT, escape, shown};
 use clap::Args;
 use cli::session_log::{LogError, LogReader};
 use cli::topics::channel;
@@ -21,7 +22,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
 use serde_json::Value;
-use cdpr_tension::input::{LOG_LIMIT, escape, shown};
 
 use crate::out::outln;
 use crate::session::logger::METADATA_NAME;
@@ -127,7 +127,7 @@ pub fn run(a: &ReportArgs) -> Result<()> {
 /// Reads a session log: a regular file of at most [`LOG_LIMIT`] bytes that starts with the
 /// MCAP magic.
 fn read_log(path: &Path) -> Result<Vec<u8>> {
-    let data = cdpr_tension::input::read_bytes(path, LOG_LIMIT, "a session log")?;
+    let data = cdpr_device::input::read_bytes(path, LOG_LIMIT, "a session log")?;
     cli::session_log::check_magic(&data).map_err(|e| anyhow!("{}: {e}", shown(path)))?;
     Ok(data)
 }
@@ -213,7 +213,7 @@ impl SessionInfo {
         };
         let path = PathBuf::from(info.device_path.clone().unwrap_or_default());
         let device = match m.get("device_file").filter(|s| !s.is_empty()) {
-            Some(file) => cdpr_tension::device::Device::parse(file, &path)
+            Some(file) => cdpr_device::device::Device::parse(file, &path)
                 .map_err(|e| format!("the device file in the metadata does not parse ({e})")),
             None => {
                 // An older or incomplete record: try the device file on disk, as given and
@@ -225,7 +225,7 @@ impl SessionInfo {
                     .unwrap_or_default();
                 [path.clone(), scenario_dir.join(&path)]
                     .iter()
-                    .find_map(|p| cdpr_tension::device::Device::load(p).ok())
+                    .find_map(|p| cdpr_device::device::Device::load(p).ok())
                     .inspect(|_| {
                         notes.push(format!(
                             "the metadata has no device file; read {} from disk",

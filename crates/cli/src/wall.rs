@@ -12,9 +12,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, anyhow};
 use cdpr::rig::{WallTrace, wall_trace};
 use cdpr_controller::low::Saturation;
+use cdpr_device::input::shown;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use cdpr_tension::input::shown;
 
 use crate::out::{outln, write_file, write_with};
 
@@ -267,7 +267,7 @@ where
 /// `<out>/wall_compare.{png,svg}`.
 pub fn run(scenario: &str, out: &Path) -> Result<()> {
     let path = crate::session::resolve_scenario(scenario)?;
-    let s = cdpr_sim::Scenario::load(&path)?;
+    let s = cdpr_device::Scenario::load(&path)?;
     crate::out::output_dir(out)?;
     crate::plot::register_font()?;
     let mut written: Vec<PathBuf> = Vec::new();

@@ -10,8 +10,8 @@ use std::process::{Command, Output};
 #[path = "../../../tests/common/oracles.rs"]
 mod oracles;
 
-fn device(name: &str) -> cdpr_tension::device::Device {
-    cdpr_tension::device::Device::load(
+fn device(name: &str) -> cdpr_device::device::Device {
+    cdpr_device::device::Device::load(
         PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../devices")).join(name),
     )
     .unwrap()

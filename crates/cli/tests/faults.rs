@@ -775,7 +775,7 @@ fn a_request_beyond_f_max_is_scaled_down_and_every_tension_stays_in_bounds() {
     let checked = log.assert_tensions_in_bounds();
     let f_max = log.meta_f64("f_max_n");
     // The cable geometry from the device file the log carries.
-    let device = cdpr_tension::device::Device::parse(
+    let device = cdpr_device::device::Device::parse(
         log.meta
             .get("device_file")
             .expect("no device file in the log"),

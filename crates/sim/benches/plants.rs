@@ -6,8 +6,9 @@
 use std::hint::black_box;
 use std::path::PathBuf;
 
+use cdpr_device::scenario::Scenario;
+use cdpr_sim::{AnyPlant, Command, Plant};
 use criterion::{Criterion, criterion_group, criterion_main};
-use cdpr_sim::{AnyPlant, Command, Plant, Scenario};
 
 fn scenario(name: &str) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

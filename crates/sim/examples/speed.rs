@@ -5,7 +5,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use cdpr_sim::{AnyPlant, Command, Plant, Scenario, SimError};
+use cdpr_device::scenario::Scenario;
+use cdpr_sim::{AnyPlant, Command, Plant, SimError};
 
 fn run<const N: usize, const M: usize>(
     p: &mut impl Plant<N, M>,

@@ -13,7 +13,8 @@
 //! * **Encoder:** `floor(θ · ppr / 2π)` counts.
 //! * **Tension sensor (optional):** true tension + bias + Gaussian noise.
 
-use cdpr_tension::device::{Cable, Winch};
+use cdpr_device::device::{Cable, Winch};
+use cdpr_device::scenario::TensionSensor;
 
 use crate::error::{SimError, check};
 use crate::integrate::OdeState;
@@ -151,15 +152,6 @@ impl WinchParams {
             0.0
         }
     }
-}
-
-/// Tension sensors on every cable.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TensionSensor {
-    /// Standard deviation of the white measurement noise (N).
-    pub noise_std: f64,
-    /// Constant offset added to every reading (N).
-    pub bias: f64,
 }
 
 /// The drum states (integrated).

@@ -1,11 +1,11 @@
 //! A plant of any family, built from a scenario.
 
-use cdpr_tension::device::Model;
+use cdpr_device::device::Model;
+use cdpr_device::scenario::Scenario;
 
 use crate::error::SimError;
 use crate::patient::Patient;
 use crate::planar::{Sophia3Plant, Sophia4Plant};
-use crate::scenario::Scenario;
 use crate::shao::ShaoPlant;
 use crate::types::Initial;
 use crate::wrist::WristPlant;

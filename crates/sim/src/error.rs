@@ -1,5 +1,5 @@
-//! Errors of the plants (construction and stepping). Scenario-file errors are in
-//! [`crate::scenario::ScenarioError`].
+//! Errors of the plants (construction and stepping). Device- and scenario-file errors are
+//! `cdpr_device::FileError`.
 
 use cdpr_core::ModelError;
 

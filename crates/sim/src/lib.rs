@@ -15,15 +15,22 @@
 //!   only, slack reported), winches with a first-order current loop, torque saturation,
 //!   rotor + drum inertia, quantising encoders and optional noisy, biased tension sensors.
 //! * [`patient`]: impedance about the intended point, minimum-jerk voluntary reaches
-//!   scaled by the impairment, seeded tremor and noise; parameters from
-//!   [`scenario`] files (`scenarios/*.toml`).
+//!   scaled by the impairment, seeded tremor and noise; parameters
+//!   ([`PatientParams`]) from scenario files (`scenarios/*.toml`, read by `cdpr-device`).
 //! * Integration: RK4 with internal substeps (at least [`PlantOptions::substeps`], more
 //!   when the stiffest mode needs them); randomness from the self-contained [`rng`].
 //!
 //! Messages ([`Command`], [`Sensors`]) are `Copy`, `#[repr(C)]`, fixed-size.
 //!
-//! May depend on: `cdpr-core` (models), `tension` (device files), `nalgebra`,
-//! `thiserror`, `serde` and `toml` (scenario files). Never on the controller or the CLI.
+//! Devices, scenarios and the plants' parameters ([`PatientParams`], [`PlantOptions`])
+//! are those of `cdpr-device`.
+//!
+//! [`PatientParams`]: cdpr_device::scenario::PatientParams
+//! [`PlantOptions`]: cdpr_device::scenario::PlantOptions
+//! [`PlantOptions::substeps`]: cdpr_device::scenario::PlantOptions::substeps
+//!
+//! May depend on: `cdpr-core` (models), `cdpr-device` (device and scenario files),
+//! `nalgebra` and `thiserror`. Never on the tension solvers, the controller or the CLI.
 
 pub mod actuator;
 pub mod any;
@@ -33,19 +40,17 @@ pub mod patient;
 pub mod planar;
 pub mod plant;
 pub mod rng;
-pub mod scenario;
 pub mod shao;
 pub mod types;
 pub mod wrist;
 
-pub use actuator::{TensionSensor, WinchParams};
+pub use actuator::WinchParams;
 pub use any::AnyPlant;
 pub use cdpr_core;
 pub use error::SimError;
-pub use patient::{Patient, PatientParams};
+pub use patient::Patient;
 pub use planar::{PlanarPlant, Sophia3Plant, Sophia4Plant};
-pub use plant::{Plant, PlantInfo, PlantOptions};
-pub use scenario::{Scenario, ScenarioError};
+pub use plant::{Plant, PlantInfo};
 pub use shao::ShaoPlant;
 pub use types::{Command, Initial, Sensors, TrueState};
 pub use wrist::WristPlant;

@@ -30,111 +30,57 @@
 //! the last one is held. [`Patient::set_target`] switches to targets given at run time
 //! (e.g. by an HMI).
 
+use cdpr_device::scenario::PatientParams;
+
 use crate::error::{SimError, check};
 use crate::rng::Rng;
 
-/// Patient parameters (SI; "force" means N for planar devices and N·m otherwise, and
-/// "stiffness" N/m or N·m/rad accordingly).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PatientParams {
-    /// Impairment in [0, 1]: the voluntary strength is `1 − impairment`.
-    pub impairment: f64,
-    /// Arm/hand stiffness about the intended point (N/m or N·m/rad).
-    pub stiffness: f64,
-    /// Arm/hand damping about the intended velocity (N·s/m or N·m·s/rad).
-    pub damping: f64,
-    /// Passive damping of the relaxed limb (N·s/m or N·m·s/rad).
-    pub passive_damping: f64,
-    /// Spasticity: velocity-dependent resistance of the impaired limb (N·s/m or
-    /// N·m·s/rad), part of the force deficit; 0 in a healthy subject.
-    pub spasticity: f64,
-    /// Largest voluntary force of a healthy subject (N or N·m).
-    pub max_force: f64,
-    /// Duration of each minimum-jerk reach (s).
-    pub reach_time: f64,
-    /// Time spent at each target after the reach (s).
-    pub dwell: f64,
-    /// Tremor amplitude (N or N·m).
-    pub tremor_amplitude: f64,
-    /// Tremor frequency (Hz).
-    pub tremor_frequency: f64,
-    /// Standard deviation of the force noise (N or N·m).
-    pub noise_std: f64,
-    /// Corner frequency of the force noise (Hz).
-    pub noise_bandwidth: f64,
-}
-
-impl PatientParams {
-    /// Voluntary strength `1 − impairment`.
-    pub fn strength(&self) -> f64 {
-        1.0 - self.impairment
-    }
-
-    /// A healthy planar subject without tremor (useful defaults for tests).
-    pub fn healthy_planar() -> Self {
-        Self {
-            impairment: 0.0,
-            stiffness: 300.0,
-            damping: 25.0,
-            passive_damping: 2.0,
-            spasticity: 0.0,
-            max_force: 30.0,
-            reach_time: 1.0,
-            dwell: 0.5,
-            tremor_amplitude: 0.0,
-            tremor_frequency: 5.0,
-            noise_std: 0.0,
-            noise_bandwidth: 10.0,
-        }
-    }
-
-    /// Checks every range (the scenario parser gives file-level messages; this is for
-    /// values built in code).
-    pub fn validate(&self) -> Result<(), SimError> {
-        check("patient.impairment", self.impairment, 0.0, 1.0, "[0, 1]")?;
-        check("patient.stiffness", self.stiffness, 0.0, 1e5, "[0, 1e5]")?;
-        check("patient.damping", self.damping, 0.0, 1e4, "[0, 1e4]")?;
-        check(
-            "patient.passive_damping",
-            self.passive_damping,
-            0.0,
-            1e4,
-            "[0, 1e4]",
-        )?;
-        check("patient.spasticity", self.spasticity, 0.0, 1e4, "[0, 1e4]")?;
-        check("patient.max_force", self.max_force, 0.0, 1e4, "[0, 1e4]")?;
-        check(
-            "patient.reach_time",
-            self.reach_time,
-            1e-3,
-            600.0,
-            "[0.001, 600] s",
-        )?;
-        check("patient.dwell", self.dwell, 0.0, 600.0, "[0, 600] s")?;
-        check(
-            "patient.tremor_amplitude",
-            self.tremor_amplitude,
-            0.0,
-            1e3,
-            "[0, 1e3]",
-        )?;
-        check(
-            "patient.tremor_frequency",
-            self.tremor_frequency,
-            0.0,
-            100.0,
-            "[0, 100] Hz",
-        )?;
-        check("patient.noise_std", self.noise_std, 0.0, 1e3, "[0, 1e3]")?;
-        check(
-            "patient.noise_bandwidth",
-            self.noise_bandwidth,
-            1e-3,
-            1e4,
-            "[0.001, 1e4] Hz",
-        )?;
-        Ok(())
-    }
+/// Checks every range of `p` (the scenario parser gives file-level messages; this is for
+/// values built in code).
+fn validate(p: &PatientParams) -> Result<(), SimError> {
+    check("patient.impairment", p.impairment, 0.0, 1.0, "[0, 1]")?;
+    check("patient.stiffness", p.stiffness, 0.0, 1e5, "[0, 1e5]")?;
+    check("patient.damping", p.damping, 0.0, 1e4, "[0, 1e4]")?;
+    check(
+        "patient.passive_damping",
+        p.passive_damping,
+        0.0,
+        1e4,
+        "[0, 1e4]",
+    )?;
+    check("patient.spasticity", p.spasticity, 0.0, 1e4, "[0, 1e4]")?;
+    check("patient.max_force", p.max_force, 0.0, 1e4, "[0, 1e4]")?;
+    check(
+        "patient.reach_time",
+        p.reach_time,
+        1e-3,
+        600.0,
+        "[0.001, 600] s",
+    )?;
+    check("patient.dwell", p.dwell, 0.0, 600.0, "[0, 600] s")?;
+    check(
+        "patient.tremor_amplitude",
+        p.tremor_amplitude,
+        0.0,
+        1e3,
+        "[0, 1e3]",
+    )?;
+    check(
+        "patient.tremor_frequency",
+        p.tremor_frequency,
+        0.0,
+        100.0,
+        "[0, 100] Hz",
+    )?;
+    check("patient.noise_std", p.noise_std, 0.0, 1e3, "[0, 1e3]")?;
+    check(
+        "patient.noise_bandwidth",
+        p.noise_bandwidth,
+        1e-3,
+        1e4,
+        "[0.001, 1e4] Hz",
+    )?;
+    Ok(())
 }
 
 /// Minimum-jerk position and velocity from `a` to `b` over `duration`, `tau` s after start.
@@ -182,7 +128,7 @@ impl<const N: usize> Patient<N> {
     /// A patient who visits `targets` in turn (each for `reach_time + dwell`), with noise
     /// and tremor from `seed`. With no targets the patient holds the starting pose.
     pub fn new(params: PatientParams, targets: Vec<[f64; N]>, seed: u64) -> Result<Self, SimError> {
-        params.validate()?;
+        validate(&params)?;
         for t in &targets {
             for v in t {
                 check("patient target", *v, -1e3, 1e3, "finite, |v| ≤ 1e3")?;

@@ -19,13 +19,14 @@
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::{Exit, G0, PlanarRobot};
-use cdpr_tension::device::{Device, Model, SliderDrive};
+use cdpr_device::device::{Device, Model, SliderDrive};
+use cdpr_device::scenario::PlantOptions;
 
 use crate::actuator::{Actuation, Drums, WinchParams};
 use crate::error::{SimError, check};
 use crate::integrate::{OdeState, Rates, check_dt, rk4, substeps};
 use crate::patient::Patient;
-use crate::plant::{Plant, PlantInfo, PlantOptions};
+use crate::plant::{Plant, PlantInfo};
 use crate::types::{Command, Initial, Sensors, TrueState};
 
 /// Position-loop bandwidth of the block drive (rad/s).
@@ -174,7 +175,7 @@ impl<const M: usize> PlanarPlant<M> {
         options: PlantOptions,
         patient: Option<Patient<2>>,
     ) -> Result<Self, SimError> {
-        options.validate()?;
+        crate::plant::validate_options(&options)?;
         let q0 = SVector::<f64, 2>::from(init.pose);
         let k = robot.kinematics(&q0)?;
         let g = robot.gravity_wrench(&q0)?;

@@ -1,116 +1,62 @@
-//! What every plant shares: options, the [`Plant`] trait and fixed plant information.
+//! What every plant shares: the check of its options, the [`Plant`] trait and fixed plant
+//! information.
 
-use crate::actuator::TensionSensor;
+use cdpr_device::scenario::PlantOptions;
+
 use crate::error::{SimError, check};
 use crate::patient::Patient;
 use crate::types::{Command, Sensors, TrueState};
 
-/// Plant options that the device file does not give (SI). `Default` gives the values used
-/// by the scenarios unless they override them.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlantOptions {
-    /// Smallest number of integrator substeps per control step (default 10). More are used
-    /// automatically when the stiffest mode needs them (`λ·h ≤ 0.5`).
-    pub substeps: u32,
-    /// Planar: Coulomb friction coefficient μ of the end effector on the table
-    /// (default 0.05); the normal force is `m g cos(tilt)`.
-    pub coulomb_friction: f64,
-    /// Planar: viscous friction of the end effector on the table (N·s/m, default 0.5).
-    pub viscous_friction: f64,
-    /// Planar: speed below which Coulomb friction is regularised, `μN v / √(v² + v_s²)`
-    /// (m/s, default 1e-4; below it the handle creeps at most ~v_s under a sub-Coulomb force).
-    pub stiction_velocity: f64,
-    /// Shao and wrist: viscous damping at the joint (N·m·s/rad, default 0).
-    pub joint_damping: f64,
-    /// Shao: principal inertia of the arm about the shoulder centre in the arm frame
-    /// (x along the arm); wrist: of the hand about the joint centre in the platform frame
-    /// (z along the platform normal) (kg·m²). `None` derives it from the device's load
-    /// (see each plant).
-    pub body_inertia: Option<[f64; 3]>,
-    /// Tension sensors, if fitted (default none).
-    pub tension_sensor: Option<TensionSensor>,
-    /// Cuts every cable (zero tension): for tests of the free body. Default false.
-    pub detach_cables: bool,
-    /// Seed of every random process of the plant (patient noise, sensor noise).
-    pub seed: u64,
-}
-
-impl Default for PlantOptions {
-    fn default() -> Self {
-        Self {
-            substeps: 10,
-            coulomb_friction: 0.05,
-            viscous_friction: 0.5,
-            stiction_velocity: 1e-4,
-            joint_damping: 0.0,
-            body_inertia: None,
-            tension_sensor: None,
-            detach_cables: false,
-            seed: 0,
+/// Checks every range of `o` (the scenario parser gives file-level messages; this is for
+/// values built in code).
+pub(crate) fn validate_options(o: &PlantOptions) -> Result<(), SimError> {
+    check(
+        "options.substeps",
+        f64::from(o.substeps),
+        1.0,
+        10_000.0,
+        "[1, 10000]",
+    )?;
+    check(
+        "options.coulomb_friction",
+        o.coulomb_friction,
+        0.0,
+        2.0,
+        "[0, 2]",
+    )?;
+    check(
+        "options.viscous_friction",
+        o.viscous_friction,
+        0.0,
+        1e4,
+        "[0, 1e4] N·s/m",
+    )?;
+    check(
+        "options.stiction_velocity",
+        o.stiction_velocity,
+        1e-6,
+        1.0,
+        "[1e-6, 1] m/s",
+    )?;
+    check(
+        "options.joint_damping",
+        o.joint_damping,
+        0.0,
+        1e3,
+        "[0, 1e3] N·m·s/rad",
+    )?;
+    if let Some(i) = o.body_inertia {
+        for v in i {
+            check(
+                "options.body_inertia",
+                v,
+                1e-9,
+                1e3,
+                "each in [1e-9, 1e3] kg·m²",
+            )?;
         }
     }
-}
-
-impl PlantOptions {
-    /// Options without any friction or damping (for conservation tests).
-    pub fn frictionless() -> Self {
-        Self {
-            coulomb_friction: 0.0,
-            viscous_friction: 0.0,
-            joint_damping: 0.0,
-            ..Self::default()
-        }
-    }
-
-    pub(crate) fn validate(&self) -> Result<(), SimError> {
-        check(
-            "options.substeps",
-            f64::from(self.substeps),
-            1.0,
-            10_000.0,
-            "[1, 10000]",
-        )?;
-        check(
-            "options.coulomb_friction",
-            self.coulomb_friction,
-            0.0,
-            2.0,
-            "[0, 2]",
-        )?;
-        check(
-            "options.viscous_friction",
-            self.viscous_friction,
-            0.0,
-            1e4,
-            "[0, 1e4] N·s/m",
-        )?;
-        check(
-            "options.stiction_velocity",
-            self.stiction_velocity,
-            1e-6,
-            1.0,
-            "[1e-6, 1] m/s",
-        )?;
-        check(
-            "options.joint_damping",
-            self.joint_damping,
-            0.0,
-            1e3,
-            "[0, 1e3] N·m·s/rad",
-        )?;
-        if let Some(i) = self.body_inertia {
-            for v in i {
-                check(
-                    "options.body_inertia",
-                    v,
-                    1e-9,
-                    1e3,
-                    "each in [1e-9, 1e3] kg·m²",
-                )?;
-            }
-        }
-        Ok(())
-    }
+    Ok(())
 }
 
 /// Fixed facts about a built plant that a controller needs to use its sensors.

@@ -18,13 +18,14 @@
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::{Matrix3, SVector, Vector3};
 use cdpr_core::shao::{ShaoExo, ee_rotation};
-use cdpr_tension::device::{Device, Model};
+use cdpr_device::device::{Device, Model};
+use cdpr_device::scenario::PlantOptions;
 
 use crate::actuator::{Actuation, Drums, WinchParams};
 use crate::error::{SimError, check};
 use crate::integrate::{OdeState, Rates, check_dt, rk4, substeps};
 use crate::patient::Patient;
-use crate::plant::{Plant, PlantInfo, PlantOptions};
+use crate::plant::{Plant, PlantInfo};
 use crate::types::{Command, Initial, Sensors, TrueState};
 
 pub use cdpr_core::shao::{SINGULAR_SIN_ALPHA, exp_rotation, pose_from_rotation, rotation_vector};
@@ -178,7 +179,7 @@ impl ShaoPlant {
         options: PlantOptions,
         patient: Option<Patient<3>>,
     ) -> Result<Self, SimError> {
-        options.validate()?;
+        crate::plant::validate_options(&options)?;
         for v in init.velocity {
             check(
                 "initial angular velocity",

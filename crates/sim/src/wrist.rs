@@ -16,13 +16,14 @@ use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::{Matrix3, SVector, Vector3};
 use cdpr_core::planar::G0;
 use cdpr_core::wrist::Wrist;
-use cdpr_tension::device::{Device, Model};
+use cdpr_device::device::{Device, Model};
+use cdpr_device::scenario::PlantOptions;
 
 use crate::actuator::{Actuation, Drums, WinchParams};
 use crate::error::{SimError, check};
 use crate::integrate::{OdeState, Rates, check_dt, rk4, substeps};
 use crate::patient::Patient;
-use crate::plant::{Plant, PlantInfo, PlantOptions};
+use crate::plant::{Plant, PlantInfo};
 use crate::types::{Command, Initial, Sensors, TrueState};
 
 /// Radius of gyration-defining sphere of the default hand/terminal-device inertia (m).
@@ -106,7 +107,7 @@ impl WristPlant {
         options: PlantOptions,
         patient: Option<Patient<2>>,
     ) -> Result<Self, SimError> {
-        options.validate()?;
+        crate::plant::validate_options(&options)?;
         for v in init.velocity {
             check("initial joint rate", v, -1e3, 1e3, "[-1000, 1000] rad/s")?;
         }

@@ -4,7 +4,8 @@
 
 mod common;
 
-use cdpr_sim::{Command, Initial, Plant, PlantOptions, Sophia4Plant, WristPlant};
+use cdpr_device::scenario::PlantOptions;
+use cdpr_sim::{Command, Initial, Plant, Sophia4Plant, WristPlant};
 
 #[test]
 fn encoders_quantise_at_the_device_ppr() {

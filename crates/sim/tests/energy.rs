@@ -5,10 +5,9 @@
 mod common;
 
 use cdpr_core::planar::PlanarRobot;
-use cdpr_sim::{
-    Command, Initial, Plant, PlantOptions, ShaoPlant, Sophia4Plant, WinchParams, WristPlant,
-};
-use cdpr_tension::device::Model;
+use cdpr_device::device::Model;
+use cdpr_device::scenario::PlantOptions;
+use cdpr_sim::{Command, Initial, Plant, ShaoPlant, Sophia4Plant, WinchParams, WristPlant};
 
 fn free_options() -> PlantOptions {
     PlantOptions {

@@ -5,7 +5,8 @@
 
 mod common;
 
-use cdpr_sim::{Command, Initial, Patient, PatientParams, Plant, PlantOptions, Sophia4Plant};
+use cdpr_device::scenario::{PatientParams, PlantOptions};
+use cdpr_sim::{Command, Initial, Patient, Plant, Sophia4Plant};
 
 fn reach(impairment: f64, seed: u64, tremor: f64) -> (Sophia4Plant, Vec<[f64; 2]>) {
     let d = common::device("sophia4");

@@ -4,7 +4,8 @@
 
 mod common;
 
-use cdpr_sim::{AnyPlant, Command, Plant, Scenario, Sensors, TrueState};
+use cdpr_device::scenario::Scenario;
+use cdpr_sim::{AnyPlant, Command, Plant, Sensors, TrueState};
 
 fn bits<const N: usize, const M: usize>(s: &TrueState<N, M>, r: &Sensors<M>) -> Vec<u64> {
     let mut v: Vec<u64> = Vec::new();

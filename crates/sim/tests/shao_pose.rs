@@ -5,9 +5,10 @@
 mod common;
 
 use cdpr_core::shao::ee_rotation;
-use proptest::prelude::*;
+use cdpr_device::scenario::PlantOptions;
 use cdpr_sim::shao::pose_from_rotation;
-use cdpr_sim::{Command, Initial, Plant, PlantOptions, ShaoPlant};
+use cdpr_sim::{Command, Initial, Plant, ShaoPlant};
+use proptest::prelude::*;
 
 proptest! {
     #![proptest_config(common::seed::config(2000))]

@@ -6,11 +6,11 @@
 
 mod common;
 
-use proptest::prelude::*;
+use cdpr_device::scenario::{PatientParams, PlantOptions};
 use cdpr_sim::{
-    Command, Initial, Patient, PatientParams, Plant, PlantOptions, ShaoPlant, Sophia3Plant,
-    Sophia4Plant, TrueState, WristPlant,
+    Command, Initial, Patient, Plant, ShaoPlant, Sophia3Plant, Sophia4Plant, TrueState, WristPlant,
 };
+use proptest::prelude::*;
 
 /// The slack rules, and the drives' saturation: no true motor torque beyond ± `rated`.
 fn check<const N: usize, const M: usize>(

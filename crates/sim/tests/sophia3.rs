@@ -4,7 +4,8 @@
 
 mod common;
 
-use cdpr_sim::{Command, Initial, Plant, PlantOptions, Sophia3Plant};
+use cdpr_device::scenario::PlantOptions;
+use cdpr_sim::{Command, Initial, Plant, Sophia3Plant};
 
 #[test]
 fn block_tracks_with_speed_limit_and_travel_limits() {

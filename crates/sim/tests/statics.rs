@@ -9,8 +9,9 @@ mod common;
 use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::solve::{Bounds, Objective, Scaling, solve_robot};
-use cdpr_sim::{Command, Initial, Plant, PlantOptions, ShaoPlant};
-use cdpr_tension::device::Model;
+use cdpr_device::device::Model;
+use cdpr_device::scenario::PlantOptions;
+use cdpr_sim::{Command, Initial, Plant, ShaoPlant};
 
 /// Poses (deg) inside the static workspace where three cables carry load.
 const POSES_DEG: [[f64; 3]; 5] = [

@@ -27,7 +27,7 @@ impl Axis {
         Self {
             name: name.into(),
             values: (0..n)
-                .map(|i| crate::workspace::lin(lo, hi, n, i))
+                .map(|i| cdpr_device::sampling::lin(lo, hi, n, i))
                 .collect(),
         }
     }

@@ -11,10 +11,10 @@ use std::str::FromStr;
 
 use cdpr_core::solve::{self, Bounds, Objective, Scaling, SolveError};
 use cdpr_core::{CableRobot, ModelError};
+use cdpr_device::Model;
+use cdpr_device::input::Num;
 use nalgebra::{SMatrix, SVector};
 
-use crate::device::Model;
-use crate::input::Num;
 use crate::reference::{Outcome, Problem, ReferenceError, ReferenceSolver};
 
 /// A tension method.
@@ -408,7 +408,7 @@ impl Dispatcher {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::device::Device;
+    use cdpr_device::Device;
 
     fn device(name: &str) -> Device {
         Device::load(format!(

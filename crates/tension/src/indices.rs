@@ -19,7 +19,7 @@ use cdpr_core::wrist::Wrist;
 use cdpr_core::{CableRobot, ModelError};
 use serde::Serialize;
 
-use crate::workspace::SampleGrid;
+use cdpr_device::sampling::SampleGrid;
 
 /// Why an index could not be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -921,8 +921,8 @@ fn same(a: f64, b: f64) -> bool {
 
 impl PlanarDesign {
     /// The design parameters of a planar device model (`Model::Planar3` or `Planar4`).
-    pub fn from_model(model: &crate::device::Model) -> Result<Self, DesignParamError> {
-        use crate::device::Model;
+    pub fn from_model(model: &cdpr_device::Model) -> Result<Self, DesignParamError> {
+        use cdpr_device::Model;
         match model {
             Model::Planar4(r) => {
                 let e = r.exits();
@@ -1125,9 +1125,9 @@ impl PlanarDesign {
 
     /// The device model of this design (`Err` for a degenerate layout, e.g. all exits on
     /// one line).
-    pub fn model(&self) -> Result<crate::device::Model, ModelError> {
-        use crate::device::Model;
+    pub fn model(&self) -> Result<cdpr_device::Model, ModelError> {
         use cdpr_core::planar::PlanarRobot;
+        use cdpr_device::Model;
         let e = self.exits();
         Ok(match *self {
             PlanarDesign::Trapezoid { mass, tilt, .. } => {
@@ -1210,9 +1210,9 @@ impl PlanarEvaluator {
     /// model fails.
     pub fn nodes(
         &self,
-        model: &crate::device::Model,
+        model: &cdpr_device::Model,
     ) -> Result<Vec<Option<(f64, bool)>>, IndexError> {
-        use crate::device::Model;
+        use cdpr_device::Model;
         match model {
             Model::Planar3(r) => self.nodes_of(r),
             Model::Planar4(r) => self.nodes_of(r),
@@ -1246,7 +1246,7 @@ impl PlanarEvaluator {
     /// Statistics of a device model.
     pub fn stats_of_model(
         &self,
-        model: &crate::device::Model,
+        model: &cdpr_device::Model,
         thresholds: &[f64],
     ) -> Result<PlanarStats, IndexError> {
         let nodes = self.nodes(model)?;
@@ -1298,7 +1298,7 @@ impl PlanarEvaluator {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::workspace::{ShaoReading, shao_grid};
+    use cdpr_device::sampling::{ShaoReading, shao_grid};
 
     #[test]
     fn fast_path_matches_generic_path() {

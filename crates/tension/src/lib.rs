@@ -1,18 +1,15 @@
 //! # tension
 //!
-//! The std side of the device designer: device files, Clarabel reference solvers,
-//! workspaces, force indices, design atlases and optimisation.
+//! The std side of the device designer: Clarabel reference solvers, workspaces, force
+//! indices, design atlases and optimisation, on the devices read by `cdpr-device`.
 //!
-//! May depend on: `cdpr-core`, `nalgebra`, `clarabel`, `rayon` (atlases),
-//! `serde`/`toml`/`serde_json`, `thiserror` (library errors) and `libc` (for `O_NONBLOCK`). It never depends on the controller, the simulator or the CLI.
+//! May depend on: `cdpr-core`, `cdpr-device` (device files), `nalgebra`, `clarabel`,
+//! `rayon` (atlases), `serde`, `thiserror` (library errors). It never depends
+//! on the controller, the simulator or the CLI.
 
 pub mod atlas;
-pub mod device;
 pub mod dispatch;
 pub mod indices;
-pub mod input;
 pub mod optimize;
 pub mod reference;
 pub mod workspace;
-
-pub use device::{Device, DeviceError, Model};

@@ -109,7 +109,7 @@ where
         for d in (0..steps.len()).rev() {
             let i = k % steps[d];
             k /= steps[d];
-            x[d] = crate::workspace::lin(bounds.lo[d], bounds.hi[d], steps[d], i);
+            x[d] = cdpr_device::sampling::lin(bounds.lo[d], bounds.hi[d], steps[d], i);
         }
         x
     };

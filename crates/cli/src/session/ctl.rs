@@ -8,11 +8,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
 use cdpr::rig::{self, K, P};
-use cdpr_core::CableRobot;
 use cdpr_controller::high::{Chart, HighLevel};
 use cdpr_controller::low::{self, Command, Fault, Input, LowLevel, Request};
+use cdpr_core::CableRobot;
+use cdpr_device::device::Model;
 use nalgebra::SVector;
-use cdpr_tension::device::Model;
 
 use super::bus::{Bus, drain, send, wait_for_logger};
 use super::msg::{
@@ -57,7 +57,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
 
 fn run_with<R, const N: usize, const M: usize>(
     args: &RoleArgs,
-    scenario: &cdpr_sim::scenario::Scenario,
+    scenario: &cdpr_device::scenario::Scenario,
     robot: R,
 ) -> Result<()>
 where

@@ -15,8 +15,8 @@ use super::bus::{Bus, drain, send};
 use super::msg::{MAX_DOF, StatusMsg, TargetMsg, pad, state_name};
 use super::supervise::Supervision;
 use super::{InjectKind, Mode, RoleArgs};
+use cdpr_device::device::Workspace;
 use cli::topics;
-use cdpr_tension::device::Workspace;
 
 /// Time a reach may take beyond the patient's reach and dwell times before it is skipped (s).
 const REACH_SLACK: f64 = 3.0;
@@ -257,7 +257,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
 /// A terminal view of the workspace: target `T`, end effector `o`, nominal point `+`.
 fn draw(
     st: &StatusMsg,
-    s: &cdpr_sim::scenario::Scenario,
+    s: &cdpr_device::scenario::Scenario,
     movement: usize,
     done: usize,
     t: f64,

@@ -181,7 +181,7 @@ pub const METADATA_NAME: &str = "cdpr.session";
 /// `start_ns` is the session's UTC start ([`start_ns`]).
 pub fn session_metadata(
     role: &super::RoleArgs,
-    s: &cdpr_sim::scenario::Scenario,
+    s: &cdpr_device::scenario::Scenario,
     start_ns: u64,
 ) -> Result<BTreeMap<String, String>> {
     let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_default();
@@ -246,7 +246,7 @@ pub struct LoggerArgs {
     /// The session's UTC start (ns since the epoch): log time = start + simulated time.
     pub start_ns: u64,
     /// The device, for the 3-D scene.
-    pub device: cdpr_tension::device::Device,
+    pub device: cdpr_device::device::Device,
     /// Serve the live view (Foxglove WebSocket) on this address.
     pub live: Option<std::net::SocketAddr>,
     /// The live view's rate per topic (Hz).

@@ -21,10 +21,10 @@ pub mod supervise;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use cdpr_device::device::Device;
+use cdpr_device::input::Num;
+use cdpr_device::scenario::Scenario;
 use clap::{Args, ValueEnum};
-use cdpr_sim::scenario::Scenario;
-use cdpr_tension::device::Device;
-use cdpr_tension::input::Num;
 
 /// How the plant keeps time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -189,9 +189,12 @@ pub fn parse_injection(s: &str) -> Result<Injection, String> {
         Some((t, n)) => (t, Some(n)),
         None => (rest, None),
     };
-    let at: f64 = at
-        .parse()
-        .map_err(|_| format!("`{}` is not a time in s", cdpr_tension::input::excerpt(at, 40)))?;
+    let at: f64 = at.parse().map_err(|_| {
+        format!(
+            "`{}` is not a time in s",
+            cdpr_device::input::excerpt(at, 40)
+        )
+    })?;
     if !(at.is_finite() && (0.0..=86_400.0).contains(&at)) {
         return Err(format!(
             "injection time {} s is out of range; allowed: [0, 86400] s",
@@ -262,7 +265,7 @@ pub fn format_start_time(ns: u64) -> String {
 fn parse_rate(s: &str) -> Result<f64, String> {
     let v: f64 = s
         .parse()
-        .map_err(|_| format!("`{}` is not a number", cdpr_tension::input::excerpt(s, 40)))?;
+        .map_err(|_| format!("`{}` is not a number", cdpr_device::input::excerpt(s, 40)))?;
     if (100.0..=10_000.0).contains(&v) {
         Ok(v)
     } else {
@@ -279,7 +282,7 @@ pub fn parse_seconds(flag: &str, s: &str, max: f64) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| {
         format!(
             "{flag} `{}` is not a number of seconds",
-            cdpr_tension::input::excerpt(s, 40)
+            cdpr_device::input::excerpt(s, 40)
         )
     })?;
     if v.is_finite() && v > 0.0 && v <= max {
@@ -298,7 +301,7 @@ pub fn parse_live_rate(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| {
         format!(
             "--live-rate `{}` is not a number of messages per second",
-            cdpr_tension::input::excerpt(s, 40)
+            cdpr_device::input::excerpt(s, 40)
         )
     })?;
     if v.is_finite() && v > 0.0 && v <= 100_000.0 {
@@ -351,7 +354,7 @@ pub fn resolve_scenario(name: &str) -> Result<PathBuf> {
     }
     bail!(
         "no scenario `{}`: give a path to a .toml file or the name of one in scenarios/",
-        cdpr_tension::input::excerpt(name, 80)
+        cdpr_device::input::excerpt(name, 80)
     )
 }
 

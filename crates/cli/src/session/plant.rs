@@ -14,9 +14,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow};
 use cdpr_core::CableRobot;
-use iceoryx2::prelude::*;
+use cdpr_device::device::Model;
 use cdpr_sim::{AnyPlant, Plant};
-use cdpr_tension::device::Model;
+use iceoryx2::prelude::*;
 
 use super::bus::{Bus, drain, send, wait_for_logger};
 use super::msg::{MAX_CABLES, MAX_DOF, ProgressMsg, SensorMsg, TargetMsg, TruthMsg, pad};
@@ -143,7 +143,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
 
 fn run_with<P, R, const N: usize, const M: usize>(
     args: &RoleArgs,
-    scenario: &cdpr_sim::scenario::Scenario,
+    scenario: &cdpr_device::scenario::Scenario,
     mut plant: P,
     robot: R,
 ) -> Result<()>

@@ -13,9 +13,9 @@
 //! current target and the nominal straight path to it from where the reach started; the
 //! previous movement's two are deleted when the target changes).
 
+use cdpr_device::device::{Device, Model};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use serde_json::{Value, json};
-use cdpr_tension::device::{Device, Model};
 
 use super::msg::{StatusMsg, TruthMsg};
 

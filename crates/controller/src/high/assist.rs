@@ -29,7 +29,7 @@ pub struct TunnelConfig {
     pub help_max: f64,
 }
 
-/// The planar defaults (N, m); angular devices need their own (see `cdpr_tension::device::Control`).
+/// The planar defaults (N, m); angular devices need their own (see `cdpr_device::device::Control`).
 impl Default for TunnelConfig {
     fn default() -> Self {
         Self {

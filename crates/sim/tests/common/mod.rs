@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use cdpr_tension::device::Device;
+use cdpr_device::device::Device;
 
 /// The property tests' fixed seed and failure persistence (shared with the workspace's).
 #[path = "../../../../tests/common/seed.rs"]

@@ -39,12 +39,12 @@
 //! stall_s = 0.5
 //! ```
 
-use std::fmt;
-
 use cdpr_core::solve::Objective;
 use serde::{Deserialize, Serialize};
 
-use super::{DeviceError, Model, Range, Validator, closed, positive};
+use super::Model;
+use crate::error::FileError;
+use crate::validate::{Validator, closed, positive};
 
 /// What the controller does when the cables cannot exert the whole request within `f_max`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -323,42 +323,7 @@ impl Units {
     }
 }
 
-/// A range with its unit, for messages.
-struct Unit(Range, &'static str);
-
-impl fmt::Display for Unit {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.0)?;
-        if !self.1.is_empty() {
-            write!(f, " {}", self.1)?;
-        }
-        Ok(())
-    }
-}
-
 impl Validator<'_> {
-    fn opt(
-        &self,
-        field: &str,
-        v: Option<f64>,
-        default: f64,
-        r: Range,
-        unit: &'static str,
-    ) -> Result<f64, DeviceError> {
-        match v {
-            None => Ok(default),
-            Some(x) => {
-                let ok =
-                    x.is_finite() && x <= r.max && if r.min_open { x > r.min } else { x >= r.min };
-                if ok {
-                    Ok(x)
-                } else {
-                    Err(self.range(field, x, Unit(r, unit)))
-                }
-            }
-        }
-    }
-
     /// A value given as `keys.0` in `units.0` on a planar device or as `keys.1` in
     /// `units.1` (degrees based) on an angular one, in SI (degrees → rad).
     #[allow(clippy::too_many_arguments)]
@@ -371,7 +336,7 @@ impl Validator<'_> {
         default: f64,
         max: (f64, f64),
         angular: bool,
-    ) -> Result<f64, DeviceError> {
+    ) -> Result<f64, FileError> {
         let (right, wrong, given, other) = if angular {
             (keys.1, keys.0, values.1, values.0)
         } else {
@@ -390,12 +355,11 @@ impl Validator<'_> {
                 &field,
                 given,
                 default.to_degrees(),
-                positive(max.1),
-                units.1,
+                positive(max.1).with_unit(units.1),
             )?;
             Ok(d.to_radians())
         } else {
-            self.opt(&field, given, default, positive(max.0), units.0)
+            self.opt(&field, given, default, positive(max.0).with_unit(units.0))
         }
     }
 
@@ -404,7 +368,7 @@ impl Validator<'_> {
         &self,
         f: Option<&ControlFile>,
         model: &Model,
-    ) -> Result<Control, DeviceError> {
+    ) -> Result<Control, FileError> {
         let d = Control::defaults(model);
         let empty = ControlFile::default();
         let f = f.unwrap_or(&empty);
@@ -440,8 +404,7 @@ impl Validator<'_> {
                 "control.arm_force_limit_n",
                 Some(v),
                 0.0,
-                positive(1e5),
-                "N",
+                positive(1e5).with_unit("N"),
             )?),
             (Some(_), _) => {
                 return Err(self.range(
@@ -455,8 +418,7 @@ impl Validator<'_> {
             "control.max_assistance",
             f.max_assistance,
             d.max_assistance,
-            closed(0.0, 1e5),
-            u.force,
+            closed(0.0, 1e5).with_unit(u.force),
         )?;
         let s = f.stop.as_ref();
         let sd = d.stop;
@@ -466,15 +428,13 @@ impl Validator<'_> {
                 "control.stop.damping",
                 g(s, |s| s.damping),
                 sd.damping,
-                closed(0.0, 1e5),
-                u.damping,
+                closed(0.0, 1e5).with_unit(u.damping),
             )?,
             stiffness: self.opt(
                 "control.stop.stiffness",
                 g(s, |s| s.stiffness),
                 sd.stiffness,
-                closed(0.0, 1e6),
-                u.stiffness,
+                closed(0.0, 1e6).with_unit(u.stiffness),
             )?,
             rest_speed: self.length_or_angle(
                 "control.stop",
@@ -489,15 +449,13 @@ impl Validator<'_> {
                 "control.stop.ramp_s",
                 g(s, |s| s.ramp_s),
                 sd.ramp_time,
-                positive(10.0),
-                "s",
+                positive(10.0).with_unit("s"),
             )?,
             max_wrench: self.opt(
                 "control.stop.max_wrench",
                 g(s, |s| s.max_wrench),
                 sd.max_wrench,
-                closed(0.0, 1e5),
-                u.force,
+                closed(0.0, 1e5).with_unit(u.force),
             )?,
         };
         let a = f.adaptive.as_ref();
@@ -508,43 +466,37 @@ impl Validator<'_> {
                 "control.adaptive.kp",
                 ga(|a| a.kp),
                 ad.kp,
-                closed(0.0, 1e6),
-                u.stiffness,
+                closed(0.0, 1e6).with_unit(u.stiffness),
             )?,
             kd: self.opt(
                 "control.adaptive.kd",
                 ga(|a| a.kd),
                 ad.kd,
-                closed(0.0, 1e5),
-                u.damping,
+                closed(0.0, 1e5).with_unit(u.damping),
             )?,
             lambda: self.opt(
                 "control.adaptive.lambda",
                 ga(|a| a.lambda),
                 ad.lambda,
-                closed(0.0, 1e3),
-                "1/s",
+                closed(0.0, 1e3).with_unit("1/s"),
             )?,
             gamma: self.opt(
                 "control.adaptive.gamma",
                 ga(|a| a.gamma),
                 ad.gamma,
                 closed(0.0, 1e6),
-                "",
             )?,
             forgetting: self.opt(
                 "control.adaptive.forgetting",
                 ga(|a| a.forgetting),
                 ad.forgetting,
-                closed(0.0, 100.0),
-                "1/s",
+                closed(0.0, 100.0).with_unit("1/s"),
             )?,
             max_param: self.opt(
                 "control.adaptive.max_param",
                 ga(|a| a.max_param),
                 ad.max_param,
-                closed(0.0, 1e5),
-                u.force,
+                closed(0.0, 1e5).with_unit(u.force),
             )?,
         };
         let t = f.tunnel.as_ref();
@@ -564,36 +516,31 @@ impl Validator<'_> {
                 "control.tunnel.stiffness",
                 gt(|t| t.stiffness),
                 td.stiffness,
-                closed(0.0, 1e6),
-                u.stiffness,
+                closed(0.0, 1e6).with_unit(u.stiffness),
             )?,
             damping: self.opt(
                 "control.tunnel.damping",
                 gt(|t| t.damping),
                 td.damping,
-                closed(0.0, 1e5),
-                u.damping,
+                closed(0.0, 1e5).with_unit(u.damping),
             )?,
             help_rate: self.opt(
                 "control.tunnel.help_rate",
                 gt(|t| t.help_rate),
                 td.help_rate,
-                closed(0.0, 1e5),
-                if u.angular { "N·m/s" } else { "N/s" },
+                closed(0.0, 1e5).with_unit(if u.angular { "N·m/s" } else { "N/s" }),
             )?,
             help_max: self.opt(
                 "control.tunnel.help_max",
                 gt(|t| t.help_max),
                 td.help_max,
-                closed(0.0, 1e5),
-                u.force,
+                closed(0.0, 1e5).with_unit(u.force),
             )?,
             stall_time: self.opt(
                 "control.tunnel.stall_s",
                 gt(|t| t.stall_s),
                 td.stall_time,
-                positive(60.0),
-                "s",
+                positive(60.0).with_unit("s"),
             )?,
         };
         Ok(Control {

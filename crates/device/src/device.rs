@@ -4,9 +4,11 @@
 //! Units in device files are SI with the unit in the key (`_m`, `_n`, `_nm`, `_kg`,
 //! `_kgm2`, `_s`); angles are the only exception and are marked `_deg`. Everything is
 //! converted to SI radians on load. Unknown keys are errors, and every range error names
-//! the file, the field, the value and the allowed range.
+//! the file, the field, the value and the allowed range (a [`FileError`]).
+//! Beyond the ranges, a device is checked for consistency (the winch reaches `f_max`, the
+//! sections fit the family) and for a structure matrix W of full rank somewhere in its
+//! workspace; no tension solver is run.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 use cdpr_core::nalgebra::{SVector, Vector3};
@@ -16,55 +18,14 @@ use cdpr_core::wrist::{Wrist, WristParams};
 use cdpr_core::{CableRobot, Kinematics, ModelError};
 use serde::{Deserialize, Serialize};
 
-use crate::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
+use crate::error::FileError;
+use crate::input::{Num, excerpt};
+use crate::sampling::{SampleGrid, ShaoReading};
+use crate::validate::{Range, Validator, closed, positive};
 
 mod control;
 
 pub use control::{AdaptiveGains, Control, Saturation, StopGains, TunnelGains};
-
-/// Why a device file could not be used.
-#[derive(Debug, thiserror::Error)]
-pub enum DeviceError {
-    /// The file could not be read: missing, not a regular file, too large, not text.
-    #[error("{reason}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why (the message names the path; not a `source`, so it is not printed twice).
-        reason: InputError,
-    },
-    /// The TOML is malformed, a key is unknown or missing, or a value has the wrong type.
-    #[error("{}: {message}", shown(path))]
-    Syntax {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message (it names the key and the line).
-        message: String,
-    },
-    /// A value is outside its allowed range.
-    #[error(
-        "{}: field `{field}` = {value} is out of range; allowed: {allowed}",
-        shown(path)
-    )]
-    Range {
-        /// The file.
-        path: PathBuf,
-        /// Dotted path of the field, as written in the file.
-        field: String,
-        /// The rejected value, as written (in file units).
-        value: String,
-        /// The allowed range, in file units.
-        allowed: String,
-    },
-    /// The values are each in range but together describe an unusable device.
-    #[error("{}: {message}", shown(path))]
-    Geometry {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
-}
 
 /// Lower and upper cable tension bounds (N).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -618,15 +579,13 @@ impl Model {
     }
 }
 
-/// Longest line of a parser's message quoted in an error (characters).
-pub const MESSAGE_LINE: usize = 160;
-
 impl Device {
     /// Reads and validates a device file (a regular file of at most
     /// [`TOML_LIMIT`](crate::input::TOML_LIMIT) bytes).
     ///
     /// ```
-    /// use cdpr_tension::device::{Device, DeviceError, Model};
+    /// use cdpr_device::FileError;
+    /// use cdpr_device::device::{Device, Model};
     ///
     /// # fn main() -> Result<(), Box<dyn std::error::Error>> {
     /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../devices/sophia4.toml");
@@ -644,33 +603,24 @@ impl Device {
     ///
     /// // A missing file is an error that names the path.
     /// let err = Device::load("no/such/device.toml").unwrap_err();
-    /// assert!(matches!(err, DeviceError::Read { .. }));
+    /// assert!(matches!(err, FileError::Read { .. }));
     /// assert!(err.to_string().contains("no/such/device.toml"));
     /// # Ok(())
     /// # }
     /// ```
-    pub fn load(path: impl AsRef<Path>) -> Result<Self, DeviceError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, FileError> {
         let path = path.as_ref();
-        let text =
-            crate::input::read_text(path, TOML_LIMIT, "a device file").map_err(|reason| {
-                DeviceError::Read {
-                    path: path.to_path_buf(),
-                    reason,
-                }
-            })?;
+        let text = crate::validate::read(path, "a device file")?;
         let mut d = Self::parse(&text, path)?;
         d.source = Some(path.to_path_buf());
         Ok(d)
     }
 
     /// Parses and validates device-file text; `path` is only used in messages.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, DeviceError> {
-        let syntax = |e: toml::de::Error| DeviceError::Syntax {
-            path: path.to_path_buf(),
-            message: shorten_lines(e.to_string().trim_end(), MESSAGE_LINE),
-        };
-        let head: Head = toml::from_str(text).map_err(syntax)?;
+    pub fn parse(text: &str, path: &Path) -> Result<Self, FileError> {
         let v = Validator { path };
+        let syntax = |e| v.syntax(e);
+        let head: Head = toml::from_str(text).map_err(syntax)?;
         let d = match head.family.as_str() {
             "planar" => v.planar(toml::from_str(text).map_err(syntax)?),
             "shao" => v.shao(toml::from_str(text).map_err(syntax)?),
@@ -821,103 +771,11 @@ struct WristWs {
     theta_y_deg: Vec<f64>,
 }
 
-struct Validator<'a> {
-    path: &'a Path,
-}
-
-/// An allowed interval, printed in file units.
-#[derive(Clone, Copy)]
-struct Range {
-    min: f64,
-    max: f64,
-    min_open: bool,
-}
-
-impl fmt::Display for Range {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let open = if self.min_open { '(' } else { '[' };
-        write!(f, "{open}{}, {}]", Num(self.min), Num(self.max))
-    }
-}
-
-const fn closed(min: f64, max: f64) -> Range {
-    Range {
-        min,
-        max,
-        min_open: false,
-    }
-}
-
-const fn positive(max: f64) -> Range {
-    Range {
-        min: 0.0,
-        max,
-        min_open: true,
-    }
-}
-
 impl Validator<'_> {
-    fn range(
-        &self,
-        field: &str,
-        value: impl fmt::Display,
-        allowed: impl fmt::Display,
-    ) -> DeviceError {
-        DeviceError::Range {
-            path: self.path.to_path_buf(),
-            field: field.to_string(),
-            value: value.to_string(),
-            allowed: allowed.to_string(),
-        }
-    }
-
-    fn geometry(&self, message: impl fmt::Display) -> DeviceError {
-        DeviceError::Geometry {
-            path: self.path.to_path_buf(),
-            message: message.to_string(),
-        }
-    }
-
-    fn num(&self, field: &str, v: f64, r: Range) -> Result<f64, DeviceError> {
-        let ok = v.is_finite() && v <= r.max && if r.min_open { v > r.min } else { v >= r.min };
-        if ok {
-            Ok(v)
-        } else {
-            Err(self.range(field, Num(v), r))
-        }
-    }
-
-    /// Exactly `N` numbers (a longer or shorter array is an error, never truncated).
-    fn array<const N: usize>(&self, field: &str, v: &[f64]) -> Result<[f64; N], DeviceError> {
-        <[f64; N]>::try_from(v).map_err(|_| {
-            let shown: Vec<String> = v.iter().take(4).map(|x| Num(*x).to_string()).collect();
-            let more = if v.len() > 4 { ", …" } else { "" };
-            self.range(
-                field,
-                format!("[{}{more}] ({} numbers)", shown.join(", "), v.len()),
-                format!("exactly {N} numbers"),
-            )
-        })
-    }
-
-    fn interval(&self, field: &str, v: &[f64], r: Range) -> Result<[f64; 2], DeviceError> {
-        let v: [f64; 2] = self.array(field, v)?;
-        self.num(&format!("{field}[0]"), v[0], r)?;
-        self.num(&format!("{field}[1]"), v[1], r)?;
-        if v[0] >= v[1] {
-            return Err(self.range(
-                field,
-                format!("[{}, {}]", Num(v[0]), Num(v[1])),
-                "[lo, hi] with lo < hi",
-            ));
-        }
-        Ok(v)
-    }
-
     /// Refuses a device whose cables cannot exert every wrench anywhere in its workspace:
     /// W rank-deficient (σmin(W) ≤ 1e-9 σmax(W)) at every pose of a 5 × 5 grid of it
     /// (Shao with e1 = e3 = e4 = 0 puts every cable in one plane through the joint).
-    fn controllable(&self, d: &Device) -> Result<(), DeviceError> {
+    fn controllable(&self, d: &Device) -> Result<(), FileError> {
         const GRID: usize = 5;
         const RANK_TOL: f64 = 1e-9;
         let poses = d.workspace.grid(GRID);
@@ -946,7 +804,7 @@ impl Validator<'_> {
         }
     }
 
-    fn model(&self, e: ModelError) -> DeviceError {
+    fn model(&self, e: ModelError) -> FileError {
         self.geometry(e)
     }
 
@@ -956,7 +814,7 @@ impl Validator<'_> {
         winch: &WinchFile,
         cable: &CableFile,
         slider: Option<&SliderDriveFile>,
-    ) -> Result<(TensionBounds, Winch, Cable, Option<SliderDrive>), DeviceError> {
+    ) -> Result<(TensionBounds, Winch, Cable, Option<SliderDrive>), FileError> {
         let f_min = self.num("tension.f_min_n", tension.f_min_n, closed(0.0, 1e5))?;
         // f_max = f_min would leave no tension to distribute: every cable pinned at one value.
         let f_max = self.num(
@@ -966,6 +824,7 @@ impl Validator<'_> {
                 min: f_min,
                 max: 1e5,
                 min_open: true,
+                unit: "",
             },
         )?;
         let ppr = u32::try_from(winch.encoder_ppr)
@@ -1038,7 +897,7 @@ impl Validator<'_> {
         Ok((TensionBounds { f_min, f_max }, w, c, s))
     }
 
-    fn planar(&self, f: Common<PlanarGeometry, PlanarWs>) -> Result<Device, DeviceError> {
+    fn planar(&self, f: Common<PlanarGeometry, PlanarWs>) -> Result<Device, FileError> {
         let (tension, winch, cable, slider_drive) =
             self.common(&f.tension, &f.winch, &f.cable, f.slider_drive.as_ref())?;
         let g = &f.geometry;
@@ -1112,7 +971,7 @@ impl Validator<'_> {
         })
     }
 
-    fn shao(&self, f: Common<ShaoGeometry, ShaoWs>) -> Result<Device, DeviceError> {
+    fn shao(&self, f: Common<ShaoGeometry, ShaoWs>) -> Result<Device, FileError> {
         if f.slider_drive.is_some() {
             return Err(self.geometry("[slider_drive] is only for planar devices"));
         }
@@ -1147,6 +1006,7 @@ impl Validator<'_> {
                         min: 0.0,
                         max: 180.0,
                         min_open: true,
+                        unit: "",
                     },
                 )?
                 .to_radians(),
@@ -1158,6 +1018,7 @@ impl Validator<'_> {
                         min: 0.0,
                         max: 180.0,
                         min_open: true,
+                        unit: "",
                     },
                 )?
                 .to_radians(),
@@ -1177,7 +1038,7 @@ impl Validator<'_> {
         })
     }
 
-    fn wrist(&self, f: Common<WristGeometry, WristWs>) -> Result<Device, DeviceError> {
+    fn wrist(&self, f: Common<WristGeometry, WristWs>) -> Result<Device, FileError> {
         if f.slider_drive.is_some() {
             return Err(self.geometry("[slider_drive] is only for planar devices"));
         }
@@ -1246,7 +1107,7 @@ impl Workspace {
     /// main workspace (the spherical cap, see `docs/SHAO_WORKSPACE.md`), as zero-twist poses
     /// (α, β, 0).
     pub fn grid(&self, n: usize) -> Vec<Vec<f64>> {
-        self.samples(n, crate::workspace::ShaoReading::default())
+        self.samples(n, ShaoReading::default())
             .samples
             .into_iter()
             .map(|s| s.pose)
@@ -1255,11 +1116,7 @@ impl Workspace {
 
     /// The `n` × `n` sampling of the workspace with integration weights and plot
     /// coordinates; `reading` chooses the reading of Shao's main workspace.
-    pub fn samples(
-        &self,
-        n: usize,
-        reading: crate::workspace::ShaoReading,
-    ) -> crate::workspace::SampleGrid {
-        crate::workspace::SampleGrid::for_workspace(self, n, reading)
+    pub fn samples(&self, n: usize, reading: ShaoReading) -> SampleGrid {
+        SampleGrid::for_workspace(self, n, reading)
     }
 }

@@ -5,7 +5,10 @@
 //! (`_deg`). The patient's force-like values are in N (planar devices) or N·m (Shao, wrist),
 //! its stiffness in N/m or N·m/rad and its damping in N·s/m or N·m·s/rad. Unknown keys are
 //! errors, and every range error names the file, the field, the value and the allowed
-//! range.
+//! range; a device file that cannot be used is a [`FileError::Device`] naming both files.
+//!
+//! The values a scenario gives the simulator are in SI in [`PatientParams`],
+//! [`PlantOptions`] and [`TensionSensor`]; the plants of `cdpr-sim` are built from them.
 //!
 //! ```toml
 //! name = "centre-out-impaired"
@@ -44,61 +47,14 @@
 //! bias_n = 0.5
 //! ```
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
-use cdpr_tension::device::{Device, DeviceError, MESSAGE_LINE, Model, Workspace};
-use cdpr_tension::input::{InputError, Num, TOML_LIMIT, excerpt, shorten_lines, shown};
 
-use crate::actuator::TensionSensor;
-use crate::patient::PatientParams;
-use crate::plant::PlantOptions;
-
-/// Why a scenario file could not be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    /// The file could not be read: missing, not a regular file, too large, not text.
-    #[error("{reason}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why (the message names the path; not a `source`, so it is not printed twice).
-        reason: InputError,
-    },
-    /// Malformed TOML, an unknown or missing key, or a value of the wrong type.
-    #[error("{}: {message}", shown(path))]
-    Syntax {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message (it names the key and the line).
-        message: String,
-    },
-    /// A value is out of range.
-    #[error(
-        "{}: field `{field}` = {value} is out of range; allowed: {allowed}",
-        shown(path)
-    )]
-    Range {
-        /// The file.
-        path: PathBuf,
-        /// Dotted path of the field.
-        field: String,
-        /// The rejected value, in file units.
-        value: String,
-        /// The allowed range, in file units.
-        allowed: String,
-    },
-    /// The device file named by the scenario could not be loaded.
-    #[error("{}: field `device`: {device}", shown(path))]
-    Device {
-        /// The scenario file.
-        path: PathBuf,
-        /// The device error (it names the device file; not a `source`, so it is not
-        /// printed twice).
-        device: DeviceError,
-    },
-}
+use crate::device::{Device, Model, Workspace};
+use crate::error::FileError;
+use crate::input::excerpt;
+use crate::validate::{Validator, closed, positive};
 
 /// A validated scenario, in SI units.
 #[derive(Clone, Debug, PartialEq)]
@@ -127,6 +83,129 @@ pub struct Scenario {
     pub targets: Vec<Vec<f64>>,
     /// Plant options (with `seed` set to the scenario's seed).
     pub options: PlantOptions,
+}
+
+/// Patient parameters (SI; "force" means N for planar devices and N·m otherwise, and
+/// "stiffness" N/m or N·m/rad accordingly).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PatientParams {
+    /// Impairment in [0, 1]: the voluntary strength is `1 − impairment`.
+    pub impairment: f64,
+    /// Arm/hand stiffness about the intended point (N/m or N·m/rad).
+    pub stiffness: f64,
+    /// Arm/hand damping about the intended velocity (N·s/m or N·m·s/rad).
+    pub damping: f64,
+    /// Passive damping of the relaxed limb (N·s/m or N·m·s/rad).
+    pub passive_damping: f64,
+    /// Spasticity: velocity-dependent resistance of the impaired limb (N·s/m or
+    /// N·m·s/rad), part of the force deficit; 0 in a healthy subject.
+    pub spasticity: f64,
+    /// Largest voluntary force of a healthy subject (N or N·m).
+    pub max_force: f64,
+    /// Duration of each minimum-jerk reach (s).
+    pub reach_time: f64,
+    /// Time spent at each target after the reach (s).
+    pub dwell: f64,
+    /// Tremor amplitude (N or N·m).
+    pub tremor_amplitude: f64,
+    /// Tremor frequency (Hz).
+    pub tremor_frequency: f64,
+    /// Standard deviation of the force noise (N or N·m).
+    pub noise_std: f64,
+    /// Corner frequency of the force noise (Hz).
+    pub noise_bandwidth: f64,
+}
+
+impl PatientParams {
+    /// Voluntary strength `1 − impairment`.
+    pub fn strength(&self) -> f64 {
+        1.0 - self.impairment
+    }
+
+    /// A healthy planar subject without tremor (useful defaults for tests).
+    pub fn healthy_planar() -> Self {
+        Self {
+            impairment: 0.0,
+            stiffness: 300.0,
+            damping: 25.0,
+            passive_damping: 2.0,
+            spasticity: 0.0,
+            max_force: 30.0,
+            reach_time: 1.0,
+            dwell: 0.5,
+            tremor_amplitude: 0.0,
+            tremor_frequency: 5.0,
+            noise_std: 0.0,
+            noise_bandwidth: 10.0,
+        }
+    }
+}
+
+/// Plant options that the device file does not give (SI). `Default` gives the values used
+/// by the scenarios unless they override them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantOptions {
+    /// Smallest number of integrator substeps per control step (default 10). More are used
+    /// automatically when the stiffest mode needs them (`λ·h ≤ 0.5`).
+    pub substeps: u32,
+    /// Planar: Coulomb friction coefficient μ of the end effector on the table
+    /// (default 0.05); the normal force is `m g cos(tilt)`.
+    pub coulomb_friction: f64,
+    /// Planar: viscous friction of the end effector on the table (N·s/m, default 0.5).
+    pub viscous_friction: f64,
+    /// Planar: speed below which Coulomb friction is regularised, `μN v / √(v² + v_s²)`
+    /// (m/s, default 1e-4; below it the handle creeps at most ~v_s under a sub-Coulomb force).
+    pub stiction_velocity: f64,
+    /// Shao and wrist: viscous damping at the joint (N·m·s/rad, default 0).
+    pub joint_damping: f64,
+    /// Shao: principal inertia of the arm about the shoulder centre in the arm frame
+    /// (x along the arm); wrist: of the hand about the joint centre in the platform frame
+    /// (z along the platform normal) (kg·m²). `None` derives it from the device's load
+    /// (see each plant).
+    pub body_inertia: Option<[f64; 3]>,
+    /// Tension sensors, if fitted (default none).
+    pub tension_sensor: Option<TensionSensor>,
+    /// Cuts every cable (zero tension): for tests of the free body. Default false.
+    pub detach_cables: bool,
+    /// Seed of every random process of the plant (patient noise, sensor noise).
+    pub seed: u64,
+}
+
+impl Default for PlantOptions {
+    fn default() -> Self {
+        Self {
+            substeps: 10,
+            coulomb_friction: 0.05,
+            viscous_friction: 0.5,
+            stiction_velocity: 1e-4,
+            joint_damping: 0.0,
+            body_inertia: None,
+            tension_sensor: None,
+            detach_cables: false,
+            seed: 0,
+        }
+    }
+}
+
+impl PlantOptions {
+    /// Options without any friction or damping (for conservation tests).
+    pub fn frictionless() -> Self {
+        Self {
+            coulomb_friction: 0.0,
+            viscous_friction: 0.0,
+            joint_damping: 0.0,
+            ..Self::default()
+        }
+    }
+}
+
+/// Tension sensors on every cable.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TensionSensor {
+    /// Standard deviation of the white measurement noise (N).
+    pub noise_std: f64,
+    /// Constant offset added to every reading (N).
+    pub bias: f64,
 }
 
 #[derive(Deserialize)]
@@ -212,142 +291,73 @@ struct SensorFile {
     bias_n: f64,
 }
 
-#[derive(Clone, Copy)]
-struct Range {
-    min: f64,
-    max: f64,
-    min_open: bool,
-    unit: &'static str,
-}
-
-impl fmt::Display for Range {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let open = if self.min_open { '(' } else { '[' };
-        write!(f, "{open}{}, {}]", Num(self.min), Num(self.max))?;
-        if !self.unit.is_empty() {
-            write!(f, " {}", self.unit)?;
-        }
-        Ok(())
-    }
-}
-
-const fn closed(min: f64, max: f64, unit: &'static str) -> Range {
-    Range {
-        min,
-        max,
-        min_open: false,
-        unit,
-    }
-}
-
-const fn positive(max: f64, unit: &'static str) -> Range {
-    Range {
-        min: 0.0,
-        max,
-        min_open: true,
-        unit,
-    }
-}
-
-struct V<'a> {
-    path: &'a Path,
-}
-
-impl V<'_> {
-    fn range(
-        &self,
-        field: &str,
-        value: impl fmt::Display,
-        allowed: impl fmt::Display,
-    ) -> ScenarioError {
-        ScenarioError::Range {
-            path: self.path.to_path_buf(),
-            field: field.to_string(),
-            value: value.to_string(),
-            allowed: allowed.to_string(),
-        }
-    }
-
-    fn num(&self, field: &str, v: f64, r: Range) -> Result<f64, ScenarioError> {
-        let ok = v.is_finite() && v <= r.max && if r.min_open { v > r.min } else { v >= r.min };
-        if ok {
-            Ok(v)
-        } else {
-            Err(self.range(field, Num(v), r))
-        }
-    }
-
-    fn int(&self, field: &str, v: i64, min: i64, max: i64) -> Result<i64, ScenarioError> {
-        if (min..=max).contains(&v) {
-            Ok(v)
-        } else {
-            Err(self.range(field, v, format!("[{min}, {max}]")))
-        }
-    }
-
+impl Validator<'_> {
     fn patient(
         &self,
         p: &PatientFile,
-        force: &str,
-        stiff: &str,
-        damp: &str,
-    ) -> Result<PatientParams, ScenarioError> {
-        let leak = |s: &str| -> &'static str {
-            match s {
-                "N" => "N",
-                "N·m" => "N·m",
-                "N/m" => "N/m",
-                "N·m/rad" => "N·m/rad",
-                "N·s/m" => "N·s/m",
-                _ => "N·m·s/rad",
-            }
-        };
-        let (f, k, b) = (leak(force), leak(stiff), leak(damp));
+        force: &'static str,
+        stiff: &'static str,
+        damp: &'static str,
+    ) -> Result<PatientParams, FileError> {
+        let (f, k, b) = (force, stiff, damp);
         Ok(PatientParams {
-            impairment: self.num("patient.impairment", p.impairment, closed(0.0, 1.0, ""))?,
-            stiffness: self.num("patient.stiffness", p.stiffness, closed(0.0, 1e5, k))?,
-            damping: self.num("patient.damping", p.damping, closed(0.0, 1e4, b))?,
+            impairment: self.num("patient.impairment", p.impairment, closed(0.0, 1.0))?,
+            stiffness: self.num(
+                "patient.stiffness",
+                p.stiffness,
+                closed(0.0, 1e5).with_unit(k),
+            )?,
+            damping: self.num("patient.damping", p.damping, closed(0.0, 1e4).with_unit(b))?,
             passive_damping: self.num(
                 "patient.passive_damping",
                 p.passive_damping,
-                closed(0.0, 1e4, b),
+                closed(0.0, 1e4).with_unit(b),
             )?,
-            spasticity: self.num("patient.spasticity", p.spasticity, closed(0.0, 1e4, b))?,
-            max_force: self.num("patient.max_force", p.max_force, closed(0.0, 1e4, f))?,
+            spasticity: self.num(
+                "patient.spasticity",
+                p.spasticity,
+                closed(0.0, 1e4).with_unit(b),
+            )?,
+            max_force: self.num(
+                "patient.max_force",
+                p.max_force,
+                closed(0.0, 1e4).with_unit(f),
+            )?,
             reach_time: self.num(
                 "patient.reach_time_s",
                 p.reach_time_s,
-                closed(0.001, 600.0, "s"),
+                closed(0.001, 600.0).with_unit("s"),
             )?,
-            dwell: self.num("patient.dwell_s", p.dwell_s, closed(0.0, 600.0, "s"))?,
+            dwell: self.num(
+                "patient.dwell_s",
+                p.dwell_s,
+                closed(0.0, 600.0).with_unit("s"),
+            )?,
             tremor_amplitude: self.num(
                 "patient.tremor_amplitude",
                 p.tremor_amplitude,
-                closed(0.0, 1e3, f),
+                closed(0.0, 1e3).with_unit(f),
             )?,
             tremor_frequency: self.num(
                 "patient.tremor_frequency_hz",
                 p.tremor_frequency_hz,
-                closed(0.0, 100.0, "Hz"),
+                closed(0.0, 100.0).with_unit("Hz"),
             )?,
-            noise_std: self.num("patient.noise_std", p.noise_std, closed(0.0, 1e3, f))?,
+            noise_std: self.num(
+                "patient.noise_std",
+                p.noise_std,
+                closed(0.0, 1e3).with_unit(f),
+            )?,
             noise_bandwidth: self.num(
                 "patient.noise_bandwidth_hz",
                 p.noise_bandwidth_hz,
-                closed(0.001, 1e4, "Hz"),
+                closed(0.001, 1e4).with_unit("Hz"),
             )?,
         })
     }
 
-    fn plant(&self, p: &PlantFile, seed: u64) -> Result<PlantOptions, ScenarioError> {
+    fn plant(&self, p: &PlantFile, seed: u64) -> Result<PlantOptions, FileError> {
         let d = PlantOptions::default();
-        let opt =
-            |field: &str, v: Option<f64>, dflt: f64, r: Range| -> Result<f64, ScenarioError> {
-                match v {
-                    Some(v) => self.num(field, v, r),
-                    None => Ok(dflt),
-                }
-            };
         let substeps = match p.substeps {
             Some(n) => self.int("plant.substeps", n, 1, 10_000)? as u32,
             None => d.substeps,
@@ -365,7 +375,7 @@ impl V<'_> {
                     self.num(
                         &format!("plant.body_inertia_kgm2[{k}]"),
                         *v,
-                        closed(1e-9, 1e3, "kg·m²"),
+                        closed(1e-9, 1e3).with_unit("kg·m²"),
                     )?;
                 }
                 Some(i)
@@ -377,41 +387,41 @@ impl V<'_> {
                 noise_std: self.num(
                     "plant.tension_sensor.noise_std_n",
                     s.noise_std_n,
-                    closed(0.0, 1e4, "N"),
+                    closed(0.0, 1e4).with_unit("N"),
                 )?,
                 bias: self.num(
                     "plant.tension_sensor.bias_n",
                     s.bias_n,
-                    closed(-1e4, 1e4, "N"),
+                    closed(-1e4, 1e4).with_unit("N"),
                 )?,
             }),
             None => None,
         };
         Ok(PlantOptions {
             substeps,
-            coulomb_friction: opt(
+            coulomb_friction: self.opt(
                 "plant.coulomb_friction",
                 p.coulomb_friction,
                 d.coulomb_friction,
-                closed(0.0, 2.0, ""),
+                closed(0.0, 2.0),
             )?,
-            viscous_friction: opt(
+            viscous_friction: self.opt(
                 "plant.viscous_friction_ns_per_m",
                 p.viscous_friction_ns_per_m,
                 d.viscous_friction,
-                closed(0.0, 1e4, "N·s/m"),
+                closed(0.0, 1e4).with_unit("N·s/m"),
             )?,
-            stiction_velocity: opt(
+            stiction_velocity: self.opt(
                 "plant.stiction_velocity_m_s",
                 p.stiction_velocity_m_s,
                 d.stiction_velocity,
-                closed(1e-6, 1.0, "m/s"),
+                closed(1e-6, 1.0).with_unit("m/s"),
             )?,
-            joint_damping: opt(
+            joint_damping: self.opt(
                 "plant.joint_damping_nms_per_rad",
                 p.joint_damping_nms_per_rad,
                 d.joint_damping,
-                closed(0.0, 1e3, "N·m·s/rad"),
+                closed(0.0, 1e3).with_unit("N·m·s/rad"),
             )?,
             body_inertia,
             tension_sensor,
@@ -427,7 +437,7 @@ impl V<'_> {
         v: &[f64],
         model: &Model,
         ws: &Workspace,
-    ) -> Result<Vec<f64>, ScenarioError> {
+    ) -> Result<Vec<f64>, FileError> {
         let n = model.pose_coords().len();
         if v.len() != n {
             let names: Vec<&str> = model.pose_coords().iter().map(|c| c.name).collect();
@@ -441,9 +451,9 @@ impl V<'_> {
         let mut out = Vec::with_capacity(n);
         for (i, x) in v.iter().enumerate() {
             let r = if angular {
-                closed(-180.0, 180.0, "deg")
+                closed(-180.0, 180.0).with_unit("deg")
             } else {
-                closed(-100.0, 100.0, "m")
+                closed(-100.0, 100.0).with_unit("m")
             };
             let x = self.num(&format!("{field}[{i}]"), *x, r)?;
             out.push(if angular { x.to_radians() } else { x });
@@ -481,7 +491,7 @@ impl V<'_> {
         &self,
         e: &ExerciseFile,
         device: &Device,
-    ) -> Result<(Vec<f64>, Vec<Vec<f64>>), ScenarioError> {
+    ) -> Result<(Vec<f64>, Vec<Vec<f64>>), FileError> {
         let model = &device.model;
         let ws = &device.workspace;
         let angular = !matches!(model, Model::Planar3(_) | Model::Planar4(_));
@@ -489,7 +499,7 @@ impl V<'_> {
         let pick = |m: &Option<Vec<f64>>,
                     d: &Option<Vec<f64>>,
                     key: &str|
-         -> Result<Option<Vec<f64>>, ScenarioError> {
+         -> Result<Option<Vec<f64>>, FileError> {
             let (right, other) = if angular { (d, m) } else { (m, d) };
             if other.is_some() {
                 return Err(self.range(
@@ -527,9 +537,9 @@ impl V<'_> {
                     rfield,
                     r_file,
                     if angular {
-                        positive(180.0, "deg")
+                        positive(180.0).with_unit("deg")
                     } else {
-                        positive(10.0, "m")
+                        positive(10.0).with_unit("m")
                     },
                 )?;
                 let count = self.int("exercise.count", e.count.unwrap_or(8), 1, 64)? as usize;
@@ -608,45 +618,33 @@ impl V<'_> {
     }
 }
 
-fn syntax(path: &Path, e: toml::de::Error) -> ScenarioError {
-    ScenarioError::Syntax {
-        path: path.to_path_buf(),
-        message: shorten_lines(e.to_string().trim_end(), MESSAGE_LINE),
-    }
-}
-
 impl Scenario {
     /// Reads and validates a scenario file and the device file it names (each a regular
-    /// file of at most [`TOML_LIMIT`] bytes).
-    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+    /// file of at most [`TOML_LIMIT`](crate::input::TOML_LIMIT) bytes).
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, FileError> {
         let path = path.as_ref();
         let text = Self::read(path)?;
-        let file: ScenarioFile = toml::from_str(&text).map_err(|e| syntax(path, e))?;
+        let file: ScenarioFile = toml::from_str(&text).map_err(|e| Validator { path }.syntax(e))?;
         let device_path = path
             .parent()
             .unwrap_or_else(|| Path::new("."))
             .join(&file.device);
-        let device = Device::load(&device_path).map_err(|device| ScenarioError::Device {
+        let device = Device::load(&device_path).map_err(|device| FileError::Device {
             path: path.to_path_buf(),
-            device,
+            device: Box::new(device),
         })?;
         Self::build(file, path, device_path, device)
     }
 
-    /// Reads a scenario file's text (a regular file of at most [`TOML_LIMIT`] bytes).
-    pub fn read(path: &Path) -> Result<String, ScenarioError> {
-        cdpr_tension::input::read_text(path, TOML_LIMIT, "a scenario file").map_err(|reason| {
-            ScenarioError::Read {
-                path: path.to_path_buf(),
-                reason,
-            }
-        })
+    /// Reads a scenario file's text (a regular file of at most [`TOML_LIMIT`](crate::input::TOML_LIMIT) bytes).
+    pub fn read(path: &Path) -> Result<String, FileError> {
+        crate::validate::read(path, "a scenario file")
     }
 
     /// Parses scenario text for an already loaded `device` (the `device` key is kept as
     /// written); `path` is only used in messages.
-    pub fn parse(text: &str, path: &Path, device: Device) -> Result<Self, ScenarioError> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| syntax(path, e))?;
+    pub fn parse(text: &str, path: &Path, device: Device) -> Result<Self, FileError> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| Validator { path }.syntax(e))?;
         let device_path = PathBuf::from(&file.device);
         Self::build(file, path, device_path, device)
     }
@@ -656,16 +654,20 @@ impl Scenario {
         path: &Path,
         device_path: PathBuf,
         device: Device,
-    ) -> Result<Self, ScenarioError> {
-        let v = V { path };
+    ) -> Result<Self, FileError> {
+        let v = Validator { path };
         let seed = v.int("seed", f.seed, 0, i64::MAX)? as u64;
-        let duration = v.num("duration_s", f.duration_s, positive(86_400.0, "s"))?;
+        let duration = v.num(
+            "duration_s",
+            f.duration_s,
+            positive(86_400.0).with_unit("s"),
+        )?;
         let (fmin, fmax) = (device.tension.f_min, device.tension.f_max);
         let pretension = match f.pretension_n {
             Some(t) => v.num(
                 "pretension_n",
                 t,
-                closed(0.0, fmax, "N (up to the device's f_max)"),
+                closed(0.0, fmax).with_unit("N (up to the device's f_max)"),
             )?,
             None if fmin > 0.0 => fmin,
             None => 0.02 * fmax,
