@@ -27,9 +27,9 @@ use cdpr_core::planar::{Exit, PlanarRobot, SOPHIA4_EXITS};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::solve::{self, Bounds, Objective};
 use cdpr_core::wrist::{Wrist, WristParams};
+use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{SMatrix, SVector};
-use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 
 type Case<const N: usize, const M: usize> = (SMatrix<f64, N, M>, SVector<f64, N>);
 

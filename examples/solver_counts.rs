@@ -18,8 +18,8 @@ mod general_cases;
 use std::hint::black_box;
 
 use cdpr_core::solve::{self, Bounds, Objective};
-use general_cases::{Case, Shape};
 use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
+use general_cases::{Case, Shape};
 
 fn run<const N: usize, const M: usize>(shape: Shape<N, M>, solver: &str, count: usize) -> usize {
     let b: Bounds<M> = shape.bounds;

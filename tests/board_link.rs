@@ -19,10 +19,10 @@ use std::process::Command;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+use cdpr_controller::low::LowLevel;
 use cdpr_link::host::{BoardLink, LinkError};
 use cdpr_link::qemu::{QemuOptions, QemuStream, launch};
 use cdpr_link::*;
-use cdpr_controller::low::LowLevel;
 
 /// Flash of an STM32G431 (B).
 const FLASH_BUDGET: usize = 128 * 1024;

@@ -49,10 +49,10 @@ use cdpr_core::pulley::{Anchor, Pulley};
 use cdpr_core::solve::general::{self, KernelSpace};
 use cdpr_core::solve::{self, Bounds, Infeasibility, Objective, Solution, SolveError};
 use cdpr_core::spatial_body::SpatialBody;
+use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRng, TestRunner};
-use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 
 const CASES: u32 = 10_000;
 const MARGIN: f64 = 1e-6;

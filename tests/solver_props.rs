@@ -30,10 +30,10 @@ use cdpr_core::planar::{Exit, PlanarRobot};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::solve::{self, Bounds, Objective, Solution, SolveError};
 use cdpr_core::wrist::{Wrist, WristParams};
+use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 use nalgebra::{SMatrix, SVector};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRng, TestRunner};
-use cdpr_tension::reference::{Outcome, Problem, ReferenceSolver};
 
 const CASES: u32 = 10_000;
 const MARGIN: f64 = 1e-6;

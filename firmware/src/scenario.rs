@@ -10,14 +10,14 @@
 //! bit-identical inputs (checked with an FNV-1a hash the firmware reports).
 #![allow(dead_code)]
 
+use cdpr_controller::low::{
+    Command, Config, Fault, Input, Output, Request, Saturation, State, StopConfig,
+};
 use cdpr_core::CableRobot;
 use cdpr_core::math::Real;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::{Exit, PlanarRobot, Sophia4};
 use cdpr_core::solve::{Bounds, Objective};
-use cdpr_controller::low::{
-    Command, Config, Fault, Input, Output, Request, Saturation, State, StopConfig,
-};
 
 /// Control period (s): the low level at 1 kHz.
 pub const DT: f64 = 1e-3;

@@ -9,13 +9,15 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use cdpr_core::CableRobot;
-use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
-use cdpr_core::solve::{Bounds, Objective};
 use cdpr_controller::high::{
     self, AdaptiveConfig, Assistance, Basis, HighLevel, Models, TunnelConfig, VirtualWall,
 };
-use cdpr_controller::low::{Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig};
+use cdpr_controller::low::{
+    Command, Config, Input, LowLevel, Request, Saturation, State, StopConfig,
+};
+use cdpr_core::CableRobot;
+use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
+use cdpr_core::solve::{Bounds, Objective};
 use nalgebra::{SVector, Vector2};
 
 struct Counting;

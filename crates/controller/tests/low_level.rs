@@ -3,13 +3,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 
+use cdpr_controller::low::{
+    Command, Config, Fault, Hold, Input, LowLevel, Request, Saturation, State, StopConfig,
+};
 use cdpr_core::CableRobot;
 use cdpr_core::planar::{SOPHIA4_EXITS, Sophia4};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::solve::{Bounds, Objective};
-use cdpr_controller::low::{
-    Command, Config, Fault, Hold, Input, LowLevel, Request, Saturation, State, StopConfig,
-};
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
 

@@ -6,13 +6,13 @@ use crate::frame::{
     CABLES, ConfigField, Configure, DOF, LinkStats, Report, Sensor, WireFault, WireObjective,
     WireRequest, WireSaturation, WireState, WireStop, WireTransition,
 };
+use cdpr_controller::low::{
+    Command, Config, Fault, Input, LowLevel, Output, Request, Saturation, State, StopConfig,
+};
 use cdpr_core::math::Real;
 use cdpr_core::nalgebra::SVector;
 use cdpr_core::planar::{Exit, PlanarRobot};
 use cdpr_core::solve::{Bounds, Objective};
-use cdpr_controller::low::{
-    Command, Config, Fault, Input, LowLevel, Output, Request, Saturation, State, StopConfig,
-};
 
 /// The device model the board runs.
 pub type Robot = PlanarRobot<CABLES, f32>;

@@ -16,11 +16,11 @@ use std::os::unix::net::UnixStream;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use cdpr_controller::low::LowLevel;
 use cdpr_link::board::{Board, BoardInfo};
 use cdpr_link::codec::{self, Framer, Push};
 use cdpr_link::host::{BoardLink, LinkError};
 use cdpr_link::*;
-use cdpr_controller::low::LowLevel;
 use serde::Serialize;
 
 /// Serves `board` on `s` until the peer closes: each received frame is answered at once,
