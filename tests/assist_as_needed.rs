@@ -20,9 +20,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x < tol)` fails on NaN too
 
+use cdpr_device::scenario::Scenario;
 use cdpr_hil::rig::Assist;
 use cdpr_hil::rig::exercise::{ExerciseRun as Run, exercise, repetitions};
-use cdpr_sim::Scenario;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(format!(

@@ -11,9 +11,10 @@ use std::path::PathBuf;
 
 use cdpr_controller::low::{Hold, Saturation, State};
 use cdpr_core::planar::Sophia4;
+use cdpr_device::device::Model;
+use cdpr_device::scenario::Scenario;
 use cdpr_hil::rig::{Assist, Record, Rig};
-use cdpr_sim::{Plant, Scenario, Sophia4Plant};
-use cdpr_tension::device::Model;
+use cdpr_sim::{Plant, Sophia4Plant};
 use nalgebra::SVector;
 
 fn scenario() -> Scenario {

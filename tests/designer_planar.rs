@@ -13,10 +13,10 @@ use common::oracles;
 use std::path::Path;
 
 use cdpr_core::planar::Exit;
+use cdpr_device::device::{Device, Model, Workspace};
+use cdpr_device::sampling::{SampleGrid, ShaoReading};
 use cdpr_tension::design::{DesignParamError, PlanarDesign};
-use cdpr_tension::device::{Device, Model, Workspace};
 use cdpr_tension::indices::PlanarEvaluator;
-use cdpr_tension::workspace::{SampleGrid, ShaoReading};
 
 fn device(name: &str) -> Device {
     Device::load(

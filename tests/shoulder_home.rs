@@ -12,9 +12,9 @@ use cdpr_controller::low::{
 use cdpr_core::CableRobot;
 use cdpr_core::shao::{ShaoExo, ShaoParams, ee_rotation, exp_rotation, geodesic_angle};
 use cdpr_core::solve::{Bounds, Objective};
+use cdpr_device::device::Model;
+use cdpr_device::scenario::Scenario;
 use cdpr_hil::rig::{AnyRig, Assist, LowOverrides};
-use cdpr_sim::Scenario;
-use cdpr_tension::device::Model;
 use nalgebra::{SVector, Vector3};
 use proptest::prelude::*;
 

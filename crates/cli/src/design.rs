@@ -8,15 +8,15 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
+use cdpr_device::device::{Device, Model, Workspace};
+use cdpr_device::input::{Num, escape, excerpt, shown};
+use cdpr_device::sampling::{SampleGrid, ShaoReading};
 use cdpr_tension::atlas::{Axis, RunOptions, Status};
 use cdpr_tension::design::{
     self, Design, DesignError, Evaluator, FreeParam, Method, OptimiseSettings, Quantity,
     QuantityOptions, Sweep, Tie, WristParam,
 };
-use cdpr_tension::device::{Device, Model, Workspace};
 use cdpr_tension::indices::{self, LafiSign, ShaoEvaluator, WristAxes, WristLever, WristReading};
-use cdpr_tension::input::{Num, escape, excerpt, shown};
-use cdpr_tension::workspace::{SampleGrid, ShaoReading};
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::json;
 
@@ -1041,7 +1041,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<()> {
             } else {
                 format!(" × {} inner designs each", Num(inner_designs))
             },
-            cdpr_tension::input::bytes((cells * 48.0).min(u64::MAX as f64) as u64)
+            cdpr_device::input::bytes((cells * 48.0).min(u64::MAX as f64) as u64)
         ),
         a.max_designs,
     )?;

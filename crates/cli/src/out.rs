@@ -59,4 +59,4 @@ macro_rules! outln {
 }
 pub(crate) use outln;
 
-pub use cdpr_tension::output::{output_dir, write_file, write_with};
+pub use cdpr_device::output::{output_dir, write_file, write_with};

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
-use cdpr_tension::input::shown;
+use cdpr_device::input::shown;
 use plotters::prelude::*;
 use serde::Serialize;
 

@@ -5,8 +5,8 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Result, bail};
+use cdpr_device::input::{escape, shown};
 use cdpr_hil::report::{analyze, validate, write_plots, write_summary};
-use cdpr_tension::input::{escape, shown};
 use clap::Args;
 
 use crate::out::outln;

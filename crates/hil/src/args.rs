@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use cdpr_sim::scenario::Scenario;
-use cdpr_tension::device::Device;
-use cdpr_tension::input::Num;
+use cdpr_device::device::Device;
+use cdpr_device::input::Num;
+use cdpr_device::scenario::Scenario;
 use clap::{Args, ValueEnum};
 
 /// How the plant keeps time.
@@ -176,7 +176,7 @@ pub fn parse_injection(s: &str) -> Result<Injection, String> {
     let at: f64 = at.parse().map_err(|_| {
         format!(
             "`{}` is not a time in s",
-            cdpr_tension::input::excerpt(at, 40)
+            cdpr_device::input::excerpt(at, 40)
         )
     })?;
     if !(at.is_finite() && (0.0..=86_400.0).contains(&at)) {
@@ -249,7 +249,7 @@ pub fn format_start_time(ns: u64) -> String {
 fn parse_rate(s: &str) -> Result<f64, String> {
     let v: f64 = s
         .parse()
-        .map_err(|_| format!("`{}` is not a number", cdpr_tension::input::excerpt(s, 40)))?;
+        .map_err(|_| format!("`{}` is not a number", cdpr_device::input::excerpt(s, 40)))?;
     if (100.0..=10_000.0).contains(&v) {
         Ok(v)
     } else {
@@ -266,7 +266,7 @@ pub fn parse_seconds(flag: &str, s: &str, max: f64) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| {
         format!(
             "{flag} `{}` is not a number of seconds",
-            cdpr_tension::input::excerpt(s, 40)
+            cdpr_device::input::excerpt(s, 40)
         )
     })?;
     if v.is_finite() && v > 0.0 && v <= max {
@@ -285,7 +285,7 @@ pub fn parse_live_rate(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| {
         format!(
             "--live-rate `{}` is not a number of messages per second",
-            cdpr_tension::input::excerpt(s, 40)
+            cdpr_device::input::excerpt(s, 40)
         )
     })?;
     if v.is_finite() && v > 0.0 && v <= 100_000.0 {
@@ -355,7 +355,7 @@ fn resolve(
     }
     Err(Error::NotFound {
         what,
-        name: cdpr_tension::input::excerpt(name, 80),
+        name: cdpr_device::input::excerpt(name, 80),
         folder,
         hint,
     })

@@ -11,7 +11,7 @@ use crate::rig::{self, K, P};
 use cdpr_controller::high::{Chart, HighLevel};
 use cdpr_controller::low::{self, Command, Fault, Input, LowLevel, Request};
 use cdpr_core::CableRobot;
-use cdpr_tension::device::Model;
+use cdpr_device::device::Model;
 use nalgebra::SVector;
 
 use super::bus::{Bus, drain, send, wait_for_logger};
@@ -60,7 +60,7 @@ pub fn run(args: &RoleArgs) -> Result<()> {
 
 fn run_with<R, const N: usize, const M: usize>(
     args: &RoleArgs,
-    scenario: &cdpr_sim::scenario::Scenario,
+    scenario: &cdpr_device::scenario::Scenario,
     robot: R,
 ) -> Result<()>
 where

@@ -6,10 +6,9 @@
 
 use std::path::PathBuf;
 
-use cdpr_sim::scenario::ScenarioError;
-use cdpr_tension::device::DeviceError;
-use cdpr_tension::input::InputError;
-use cdpr_tension::output::OutputError;
+use cdpr_device::FileError;
+use cdpr_device::input::InputError;
+use cdpr_device::output::OutputError;
 
 use crate::bus::BusError;
 use crate::logger::WriteError;
@@ -41,12 +40,9 @@ pub enum Error {
     /// Reading an input file.
     #[error(transparent)]
     Input(#[from] InputError),
-    /// A device file.
+    /// A device or scenario file.
     #[error(transparent)]
-    Device(#[from] DeviceError),
-    /// A scenario file.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    File(#[from] FileError),
     /// The simulator refused the scenario.
     #[error(transparent)]
     Sim(#[from] cdpr_sim::SimError),

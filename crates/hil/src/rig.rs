@@ -10,9 +10,9 @@ use cdpr_controller::high::{
 use cdpr_controller::low::{self, Command, Input, LowLevel, Request, StopConfig};
 use cdpr_core::CableRobot;
 use cdpr_core::solve::Bounds;
-use cdpr_sim::scenario::Scenario;
+use cdpr_device::device::{Device, Model, Saturation, Workspace};
+use cdpr_device::scenario::Scenario;
 use cdpr_sim::{Plant, TrueState};
-use cdpr_tension::device::{Device, Model, Saturation, Workspace};
 use nalgebra::{SVector, Vector3};
 
 mod any;

@@ -6,7 +6,8 @@
 use std::hint::black_box;
 use std::path::PathBuf;
 
-use cdpr_sim::{AnyPlant, Command, Plant, Scenario};
+use cdpr_device::scenario::Scenario;
+use cdpr_sim::{AnyPlant, Command, Plant};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn scenario(name: &str) -> Scenario {

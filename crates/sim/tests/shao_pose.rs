@@ -5,8 +5,9 @@
 mod common;
 
 use cdpr_core::shao::ee_rotation;
+use cdpr_device::scenario::PlantOptions;
 use cdpr_sim::shao::pose_from_rotation;
-use cdpr_sim::{Command, Initial, Plant, PlantOptions, ShaoPlant};
+use cdpr_sim::{Command, Initial, Plant, ShaoPlant};
 use proptest::prelude::*;
 
 proptest! {

@@ -6,9 +6,9 @@
 
 mod common;
 
+use cdpr_device::scenario::{PatientParams, PlantOptions};
 use cdpr_sim::{
-    Command, Initial, Patient, PatientParams, Plant, PlantOptions, ShaoPlant, Sophia3Plant,
-    Sophia4Plant, TrueState, WristPlant,
+    Command, Initial, Patient, Plant, ShaoPlant, Sophia3Plant, Sophia4Plant, TrueState, WristPlant,
 };
 use proptest::prelude::*;
 

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use cdpr_tension::input::escape;
+use cdpr_device::input::escape;
 use serde::Serialize;
 use serde_json::Value;
 
@@ -693,8 +693,8 @@ impl Report {
 
 /// Writes `<out>/summary.json`; returns its path.
 pub fn write_summary(report: &Report, out: &Path) -> Result<PathBuf> {
-    cdpr_tension::output::output_dir(out)?;
+    cdpr_device::output::output_dir(out)?;
     let p = out.join("summary.json");
-    cdpr_tension::output::write_file(&p, serde_json::to_string_pretty(report)?.as_bytes())?;
+    cdpr_device::output::write_file(&p, serde_json::to_string_pretty(report)?.as_bytes())?;
     Ok(p)
 }

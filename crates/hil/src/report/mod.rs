@@ -13,7 +13,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use cdpr_tension::input::{LOG_LIMIT, shown};
+use cdpr_device::input::{LOG_LIMIT, shown};
 use serde::Serialize;
 
 use crate::logger::METADATA_NAME;
@@ -25,7 +25,7 @@ use crate::topics::channel;
 pub enum ReportError {
     /// The log could not be read.
     #[error(transparent)]
-    Input(#[from] cdpr_tension::input::InputError),
+    Input(#[from] cdpr_device::input::InputError),
     /// The log is not an MCAP file, or its records cannot be read.
     #[error("{path}: {source}")]
     Log {
@@ -37,7 +37,7 @@ pub enum ReportError {
     },
     /// An output file could not be written.
     #[error(transparent)]
-    Output(#[from] cdpr_tension::output::OutputError),
+    Output(#[from] cdpr_device::output::OutputError),
     /// The summary could not be encoded.
     #[error("cannot encode the summary: {0}")]
     Json(#[from] serde_json::Error),
@@ -86,7 +86,7 @@ const MAX_PLOT_POINTS: usize = 4000;
 /// Reads a session log: a regular file of at most [`LOG_LIMIT`] bytes that starts with the
 /// MCAP magic.
 fn read_log(path: &Path) -> Result<Vec<u8>> {
-    let data = cdpr_tension::input::read_bytes(path, LOG_LIMIT, "a session log")?;
+    let data = cdpr_device::input::read_bytes(path, LOG_LIMIT, "a session log")?;
     crate::session_log::check_magic(&data).map_err(log_error(path))?;
     Ok(data)
 }
@@ -172,7 +172,7 @@ impl SessionInfo {
         };
         let path = PathBuf::from(info.device_path.clone().unwrap_or_default());
         let device = match m.get("device_file").filter(|s| !s.is_empty()) {
-            Some(file) => cdpr_tension::device::Device::parse(file, &path)
+            Some(file) => cdpr_device::device::Device::parse(file, &path)
                 .map_err(|e| format!("the device file in the metadata does not parse ({e})")),
             None => {
                 // An older or incomplete record: try the device file on disk, as given and
@@ -184,7 +184,7 @@ impl SessionInfo {
                     .unwrap_or_default();
                 [path.clone(), scenario_dir.join(&path)]
                     .iter()
-                    .find_map(|p| cdpr_tension::device::Device::load(p).ok())
+                    .find_map(|p| cdpr_device::device::Device::load(p).ok())
                     .inspect(|_| {
                         notes.push(format!(
                             "the metadata has no device file; read {} from disk",

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use cdpr_tension::input::shown;
+use cdpr_device::input::shown;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -380,7 +380,7 @@ impl Plot {
 
 /// Draws `<out>/{path,tensions,assistance}.{png,svg}`; returns the files written.
 pub fn write_plots(report: &Report, out: &Path) -> Result<Vec<PathBuf>> {
-    cdpr_tension::output::output_dir(out)?;
+    cdpr_device::output::output_dir(out)?;
     register_font()?;
     let plots: [(&str, (u32, u32), Plot); 3] = [
         ("path", (800, 800), Plot::Path),
@@ -390,7 +390,7 @@ pub fn write_plots(report: &Report, out: &Path) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     for (name, size, plot) in plots {
         let png = out.join(format!("{name}.png"));
-        cdpr_tension::output::write_with(&png, |tmp| {
+        cdpr_device::output::write_with(&png, |tmp| {
             plot.draw(report, &BitMapBackend::new(tmp, size).into_drawing_area())
                 .map_err(|detail| ReportError::Draw {
                     path: shown(&png),
@@ -398,7 +398,7 @@ pub fn write_plots(report: &Report, out: &Path) -> Result<Vec<PathBuf>> {
                 })
         })?;
         let svg = out.join(format!("{name}.svg"));
-        cdpr_tension::output::write_with(&svg, |tmp| {
+        cdpr_device::output::write_with(&svg, |tmp| {
             plot.draw(report, &SVGBackend::new(tmp, size).into_drawing_area())
                 .map_err(|detail| ReportError::Draw {
                     path: shown(&svg),
@@ -429,7 +429,7 @@ pub fn register_font() -> Result<()> {
         paths.extend(FONT_PATHS.iter().map(PathBuf::from));
         for p in &paths {
             // A font is at most a few MiB; a FIFO or a device is skipped like a missing file.
-            if let Ok(bytes) = cdpr_tension::input::read_bytes(p, 64 << 20, "a font file") {
+            if let Ok(bytes) = cdpr_device::input::read_bytes(p, 64 << 20, "a font file") {
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
                 return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
                     .map_err(|_| format!("{} is not a usable font file", p.display()));

@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::Path;
 
-use cdpr_tension::input::escape;
+use cdpr_device::input::escape;
 use serde::Serialize;
 use serde_json::Value;
 

@@ -6,9 +6,9 @@ use cdpr_core::CableRobot;
 use cdpr_core::planar::{Sophia3, Sophia4};
 use cdpr_core::shao::ShaoExo;
 use cdpr_core::wrist::Wrist;
-use cdpr_sim::scenario::Scenario;
+use cdpr_device::device::Model;
+use cdpr_device::scenario::Scenario;
 use cdpr_sim::{AnyPlant, Plant};
-use cdpr_tension::device::Model;
 use nalgebra::SVector;
 
 use super::{Assist, Injection, Record, Rig, high_config, low_config};

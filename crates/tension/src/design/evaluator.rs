@@ -6,9 +6,9 @@ use cdpr_core::wrist::Wrist;
 
 use super::{Design, DesignError, Param, Quantity};
 use crate::atlas::Axis;
-use crate::device::{Device, Model};
 use crate::indices::{self, LafiSign, PlanarEvaluator, ShaoEvaluator, WristReading};
-use crate::workspace::SampleGrid;
+use cdpr_device::device::{Device, Model};
+use cdpr_device::sampling::SampleGrid;
 
 /// The options of the planar quantities.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -303,7 +303,7 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
     use crate::design::ShaoParam;
-    use crate::workspace::ShaoReading;
+    use cdpr_device::sampling::ShaoReading;
 
     fn device(name: &str) -> Device {
         Device::load(format!(

@@ -18,8 +18,8 @@ use cdpr_core::ModelError;
 use cdpr_core::shao::ShaoParams;
 use cdpr_core::wrist::WristParams;
 
-use crate::device::Model;
 use crate::indices::IndexError;
+use cdpr_device::device::Model;
 
 pub mod atlas;
 pub mod evaluator;

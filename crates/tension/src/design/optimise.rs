@@ -166,9 +166,9 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
     use crate::design::{Quantity, QuantityOptions, WristParam};
-    use crate::device::Device;
     use crate::indices::WristReading;
-    use crate::workspace::ShaoReading;
+    use cdpr_device::device::Device;
+    use cdpr_device::sampling::ShaoReading;
 
     #[test]
     fn the_ga_is_reproducible_and_stays_in_the_bounds() {

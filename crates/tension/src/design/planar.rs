@@ -190,8 +190,8 @@ fn same(a: f64, b: f64) -> bool {
 
 impl PlanarDesign {
     /// The design parameters of a planar device model (`Model::Planar3` or `Planar4`).
-    pub fn from_model(model: &crate::device::Model) -> Result<Self, DesignParamError> {
-        use crate::device::Model;
+    pub fn from_model(model: &cdpr_device::device::Model) -> Result<Self, DesignParamError> {
+        use cdpr_device::device::Model;
         match model {
             Model::Planar4(r) => {
                 let e = r.exits();
@@ -441,9 +441,9 @@ impl PlanarDesign {
 
     /// The device model of this design (`Err` for a degenerate layout, e.g. all exits on
     /// one line).
-    pub fn model(&self) -> Result<crate::device::Model, ModelError> {
-        use crate::device::Model;
+    pub fn model(&self) -> Result<cdpr_device::device::Model, ModelError> {
         use cdpr_core::planar::PlanarRobot;
+        use cdpr_device::device::Model;
         let e = self.exits();
         Ok(match *self {
             PlanarDesign::Trapezoid { mass, tilt, .. } => {

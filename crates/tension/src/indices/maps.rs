@@ -7,8 +7,9 @@ use cdpr_core::CableRobot;
 use cdpr_core::nalgebra::SVector;
 
 use super::{IndexError, capacity_margin, isotropic_force};
-use crate::device::Model;
-use crate::workspace::{SampleGrid, static_tensions, wrench_feasible};
+use crate::workspace::{static_tensions, wrench_feasible};
+use cdpr_device::device::Model;
+use cdpr_device::sampling::SampleGrid;
 
 /// Static and wrench-feasible membership and the capacity margin at every node.
 #[derive(Clone, Debug, PartialEq)]

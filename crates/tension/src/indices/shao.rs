@@ -9,7 +9,7 @@ use cdpr_core::solve::{Bounds, Objective, SolveError};
 use serde::Serialize;
 
 use super::IndexError;
-use crate::workspace::SampleGrid;
+use cdpr_device::sampling::SampleGrid;
 
 /// Sign convention of LAFI (eq 12). With `s_i` pointing from `P_i` to `B_i` (eq 7), every
 /// term `τ_i s_i · ᴳt` is negative (the cables pull the cuff back toward the shoulder), so
@@ -387,7 +387,7 @@ pub fn shao_lafi(
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::workspace::{ShaoReading, shao_grid};
+    use cdpr_device::sampling::{ShaoReading, shao_grid};
 
     #[test]
     fn fast_path_matches_generic_path() {

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::{IndexError, capacity_margin};
 use crate::design::PlanarDesign;
-use crate::workspace::SampleGrid;
+use cdpr_device::sampling::SampleGrid;
 
 /// Sophia's isotropic force i_F (N) at pose `q`: the largest force magnitude the cables can
 /// exert on the hand in every direction with `f_min ≤ f ≤ f_max`, after holding the device's
@@ -96,9 +96,9 @@ impl PlanarEvaluator {
     /// model fails.
     pub fn nodes(
         &self,
-        model: &crate::device::Model,
+        model: &cdpr_device::device::Model,
     ) -> Result<Vec<Option<(f64, bool)>>, IndexError> {
-        use crate::device::Model;
+        use cdpr_device::device::Model;
         match model {
             Model::Planar3(r) => self.nodes_of(r),
             Model::Planar4(r) => self.nodes_of(r),
@@ -132,7 +132,7 @@ impl PlanarEvaluator {
     /// Statistics of a device model.
     pub fn stats_of_model(
         &self,
-        model: &crate::device::Model,
+        model: &cdpr_device::device::Model,
         thresholds: &[f64],
     ) -> Result<PlanarStats, IndexError> {
         let nodes = self.nodes(model)?;

@@ -7,7 +7,7 @@ use cdpr_core::wrist::Wrist;
 use serde::Serialize;
 
 use super::IndexError;
-use crate::workspace::SampleGrid;
+use cdpr_device::sampling::SampleGrid;
 
 /// `T↑x̂` (eq 10) or `T↓x̂` (eq 11): the norm of the positive (`positive = true`) or negative
 /// parts of the projections `v_i·x̂`, capped at 1, and 0 when the opposite side is empty
