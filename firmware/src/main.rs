@@ -24,9 +24,9 @@
 
 mod scenario;
 
+use cdpr_controller::low::{LowLevel, Stage, StageClock, State};
 use cdpr_core::CableRobot;
 use cdpr_core::solve::{Objective, solve};
-use cdpr_controller::low::{LowLevel, Stage, StageClock, State};
 use core::cell::RefCell;
 use core::hint::black_box;
 use cortex_m::interrupt::Mutex;
