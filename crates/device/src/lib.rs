@@ -34,6 +34,7 @@
 //! `thiserror` (the error type) and `libc` (for `O_NONBLOCK`). Never on the solvers of
 //! `cdpr-tension`, the controller, the simulator or the CLI.
 
+pub mod caspr;
 pub mod device;
 pub mod error;
 pub mod input;
