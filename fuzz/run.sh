@@ -42,7 +42,7 @@ secs="${1:-20}"
 if [ "$secs" = ci ]; then mode=ci; fi
 shift || true
 seed="${FUZZ_SEED:-1}"
-all=(device_file scenario_file cli_vectors ipc_messages core_solvers session_log link_board link_host)
+all=(device_file scenario_file caspr_model cli_vectors ipc_messages core_solvers session_log link_board link_host)
 if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
 sanitizer="${FUZZ_SANITIZER:-none}"
 toolchain="${FUZZ_TOOLCHAIN:-nightly}"
@@ -87,6 +87,7 @@ options_of() {
   case "$1" in
     device_file) echo "-dict=dict/device.dict -max_len=16384" ;;
     scenario_file) echo "-dict=dict/scenario.dict -max_len=16384" ;;
+    caspr_model) echo "-dict=dict/caspr.dict -max_len=16384" ;;
     cli_vectors) echo "-dict=dict/vector.dict -max_len=256" ;;
     ipc_messages) echo "-max_len=4096" ;;
     core_solvers) echo "-max_len=512" ;;
@@ -111,6 +112,7 @@ runs_of() {
   case "$1" in
     device_file) echo 200000 ;;
     scenario_file) echo 80000 ;;
+    caspr_model) echo 100000 ;;
     cli_vectors) echo 1000000 ;;
     ipc_messages) echo 120000 ;;
     core_solvers) echo 1000000 ;;
