@@ -24,7 +24,7 @@ use super::kernel::Factor;
 use super::scale_range::ScaleRange;
 use super::{
     Bounds, CableSet, Infeasibility, Method, Objective, Solution, SolveError, at, cross, magnitude,
-    magnitude_at, tolerance, validate,
+    tolerance, tolerance_at, validate,
 };
 use crate::math::{Real, fsum};
 
@@ -250,20 +250,9 @@ impl<const M: usize, T: Real> KernelLine<M, T> {
         })
     }
 
-    /// Feasibility tolerance (N) of the wrench `s·w` (`base + s·w`): sized by the bounds
-    /// and `s·f_p` (and `f_b`), so a scaled-down answer is not allowed the full wrench's
-    /// slack (finding 4 of docs/FUZZING.md). [`KernelLine::tol`] at `s = 1`.
+    /// Feasibility tolerance (N) of the wrench `s·w` (`base + s·w`), [`tolerance_at`]: [`KernelLine::tol`] at `s = 1`.
     pub fn tol_at(&self, bounds: &Bounds<M, T>, s: T) -> T {
-        if s == T::one() {
-            self.tol
-        } else {
-            tolerance(magnitude_at(
-                bounds,
-                &self.particular,
-                self.base.as_ref(),
-                s,
-            ))
-        }
+        tolerance_at(self.tol, bounds, &self.particular, self.base.as_ref(), s)
     }
 
     /// `f_b,i + s·f_p,i`: cable i's tension at λ = 0.

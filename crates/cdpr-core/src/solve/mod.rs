@@ -782,6 +782,25 @@ pub(crate) fn tolerance<T: Real>(scale: T) -> T {
     T::FEAS_TOL * scale.fmax(T::MIN_POSITIVE)
 }
 
+/// Feasibility tolerance (N) of the wrench `s·w` (`base + s·w`) of a problem whose
+/// full-wrench tolerance is `tol`: `tol` at `s = 1`, else sized by the bounds and `s·f_p`
+/// (and `f_b`), so a scaled-down answer is not allowed the full wrench's slack (finding 4
+/// of docs/FUZZING.md).
+#[cfg_attr(not(target_os = "none"), inline(always))]
+pub(crate) fn tolerance_at<T: Real, const M: usize>(
+    tol: T,
+    bounds: &Bounds<M, T>,
+    particular: &[T; M],
+    base: Option<&[T; M]>,
+    s: T,
+) -> T {
+    if s == T::one() {
+        tol
+    } else {
+        tolerance(magnitude_at(bounds, particular, base, s))
+    }
+}
+
 /// Magnitude used for the tolerance: the largest |f_min|, finite |f_max|, |f_p| and (with a
 /// base load) |f_b| and |f_b + f_p| ([`magnitude_at`] `s = 1`; `1·x` is exact, so the
 /// results are the same bit for bit, and the multiplications fold away).

@@ -11,7 +11,7 @@ use crate::math::{Real, fsum};
 use crate::solve::kernel::{Factor, Kernel};
 use crate::solve::scale_range::ScaleRange;
 use crate::solve::{
-    Bounds, Infeasibility, Objective, SolveError, check_inputs, magnitude, magnitude_at, tolerance,
+    Bounds, Infeasibility, Objective, SolveError, check_inputs, magnitude, tolerance, tolerance_at,
     validate,
 };
 
@@ -116,20 +116,9 @@ impl<const M: usize, T: Real> KernelPlane<M, T> {
         })
     }
 
-    /// Feasibility tolerance (N) of the wrench `s·w` (`base + s·w`): sized by the bounds
-    /// and `s·f_p` (and `f_b`), so a scaled-down answer is not allowed the full wrench's
-    /// slack (finding 4 of docs/FUZZING.md). [`KernelPlane::tol`] at `s = 1`.
+    /// Feasibility tolerance (N) of the wrench `s·w` (`base + s·w`), [`tolerance_at`]: [`KernelPlane::tol`] at `s = 1`.
     pub fn tol_at(&self, bounds: &Bounds<M, T>, s: T) -> T {
-        if s == T::one() {
-            self.tol
-        } else {
-            tolerance(magnitude_at(
-                bounds,
-                &self.particular,
-                self.base.as_ref(),
-                s,
-            ))
-        }
+        tolerance_at(self.tol, bounds, &self.particular, self.base.as_ref(), s)
     }
 
     /// `f_b,i + s·f_p,i` for each cable (`s·f_p,i` without a base).
