@@ -32,6 +32,9 @@ fn every_device_file_parses_and_has_finite_kinematics() {
         "shao-config1",
         "shao-config2",
         "wrist-cdwp",
+        "suspended-8",
+        "planar-4",
+        "arm-support-4",
     ] {
         assert!(
             files.iter().any(|p| p.file_stem().unwrap() == required),
@@ -306,4 +309,99 @@ fn the_named_fixtures_are_the_device_files() {
         };
         assert_eq!(s.params(), &params, "{file}");
     }
+}
+
+#[test]
+fn malformed_general_family_files_give_their_expected_errors() {
+    expect_error(
+        "suspended-8.toml",
+        "b_m = [-0.5, -0.4, 0.0]",
+        "b_m = [-0.5, -0.4, 500.0]",
+        &["geometry.cables[0].b_m[2]", "500", "[-100, 100] m"],
+    );
+    expect_error(
+        "suspended-8.toml",
+        "a_m = [-7.0, -4.7, 5.5]",
+        "a_m = [-6.7, -5.0, 5.5]",
+        &["geometry.cables[0].a_m and geometry.cables[1].a_m are the same point"],
+    );
+    expect_error(
+        "suspended-8.toml",
+        "convention = \"euler-xyz\"",
+        "convention = \"xyz\"",
+        &["geometry.convention", "\"xyz\"", "\"euler-xyz\""],
+    );
+    expect_error(
+        "planar-4.toml",
+        "phi_deg = [-20.0, 20.0]",
+        "phi_deg = [-20.0, 300.0]",
+        &["workspace.phi_deg[1]", "300", "[-180, 180]"],
+    );
+    expect_error(
+        "arm-support-4.toml",
+        "radius_m = 0.025",
+        "radius_m = -0.025",
+        &["geometry.cables[0].pulley.radius_m", "-0.025", "[0, 10] m"],
+    );
+}
+
+#[test]
+fn a_spatial_pose_means_the_same_as_in_caspr() {
+    use cdpr_core::nalgebra::{Matrix3, Vector3};
+    // The suspended robot uses CASPR's SPATIAL_EULER_XYZ: R = Rx(a)·Ry(b)·Rz(g). The world
+    // position of attachment 1 at a pose, from the kinematics, must be r + Rx·Ry·Rz·b.
+    let d = Device::load(devices_dir().join("suspended-8.toml")).unwrap();
+    let q = d.model.parse_pose("0.3,-0.2,2.1,4,-3,5").unwrap();
+    let k = d.model.kinematics(&q).unwrap();
+    let (a, b, g) = (q[3], q[4], q[5]);
+    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, a.cos(), -a.sin(), 0.0, a.sin(), a.cos());
+    let ry = Matrix3::new(b.cos(), 0.0, b.sin(), 0.0, 1.0, 0.0, -b.sin(), 0.0, b.cos());
+    let rz = Matrix3::new(g.cos(), -g.sin(), 0.0, g.sin(), g.cos(), 0.0, 0.0, 0.0, 1.0);
+    let p = Vector3::new(q[0], q[1], q[2]) + rx * ry * rz * Vector3::new(-0.5, -0.4, 0.0);
+    let got = Vector3::from(k.platform_points[0]);
+    assert!((got - p).norm() < 1e-12, "{got} vs {p}");
+}
+
+#[test]
+fn the_suspended_robot_holds_its_weight_over_its_workspace_box() {
+    use cdpr_core::solve::Scaling;
+    use cdpr_tension::dispatch::{Dispatcher, Method};
+    // Its file claims that every corner of the translation box, turned by ±5° about each
+    // axis (and unturned), holds the platform's weight within [f_min, f_max].
+    let d = Device::load(devices_dir().join("suspended-8.toml")).unwrap();
+    let mut solver = Dispatcher::new();
+    let mut checked = 0;
+    for x in [-2.0, 2.0] {
+        for y in [-1.5, 1.5] {
+            for z in [1.0, 3.0] {
+                for r in 0..9u32 {
+                    let turn = |k: u32| {
+                        if r == 8 {
+                            0.0
+                        } else if r >> k & 1 == 1 {
+                            5.0
+                        } else {
+                            -5.0
+                        }
+                    };
+                    let pose = format!("{x},{y},{z},{},{},{}", turn(0), turn(1), turn(2));
+                    let q = d.model.parse_pose(&pose).unwrap();
+                    let rep = solver
+                        .solve_model(
+                            &d.model,
+                            &q,
+                            None,
+                            d.tension.f_min,
+                            d.tension.f_max,
+                            Method::MinNorm,
+                            Scaling::Off,
+                        )
+                        .unwrap();
+                    assert!(rep.feasible, "{pose}: {:?}", rep.reason);
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 72);
 }

@@ -222,6 +222,7 @@ fn holding_wrench(model: &Model, q: &[f64]) -> Option<Vec<f64>> {
         Model::Planar4(r) => of(r, q),
         Model::Shao(r) => of(r, q),
         Model::Wrist(r) => of(r, q),
+        Model::General(g) => cdpr_device::with_general!(g, r => of(r, q)),
     }
 }
 
@@ -238,9 +239,18 @@ fn particular(model: &Model, structure: &[Vec<f64>], wrench: &[f64]) -> Option<V
                 .to_vec(),
         )
     }
+    /// `of` for the shape of `_robot`.
+    fn shaped<R: CableRobot<N, M>, const N: usize, const M: usize>(
+        _robot: &R,
+        s: &[Vec<f64>],
+        w: &[f64],
+    ) -> Option<Vec<f64>> {
+        of::<N, M>(s, w)
+    }
     match model {
         Model::Planar3(_) | Model::Wrist(_) => of::<2, 3>(structure, wrench),
         Model::Planar4(_) => of::<2, 4>(structure, wrench),
         Model::Shao(_) => of::<3, 4>(structure, wrench),
+        Model::General(g) => cdpr_device::with_general!(g, r => shaped(r, structure, wrench)),
     }
 }

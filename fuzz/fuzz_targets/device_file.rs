@@ -56,6 +56,10 @@ fuzz_target!(|data: &[u8]| {
         Workspace::Spherical { horizontal, side } => {
             assert!(*horizontal > 0.0 && *side > 0.0)
         }
+        Workspace::PoseBox { lower, upper } => {
+            assert_eq!(lower.len(), d.model.pose_coords().len());
+            assert!(lower.iter().zip(upper).all(|(lo, hi)| lo < hi))
+        }
     }
     if let Ok(k) = d.model.kinematics(&centre) {
         assert!(

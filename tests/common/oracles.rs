@@ -296,7 +296,9 @@ pub fn box_of(d: &cdpr_device::device::Device) -> ([f64; 2], [f64; 2]) {
     match d.workspace {
         Workspace::Planar { x, y } => (x, y),
         Workspace::Wrist { theta_x, theta_y } => (theta_x, theta_y),
-        Workspace::Spherical { .. } => panic!("{} has no box workspace", d.name),
+        Workspace::Spherical { .. } | Workspace::PoseBox { .. } => {
+            panic!("{} has no two-coordinate box workspace", d.name)
+        }
     }
 }
 

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use cdpr_core::planar::Exit;
-use cdpr_device::device::{Device, DynKinematics, Model, Workspace};
+use cdpr_device::device::{Device, DynKinematics, Family, General, Model, Workspace};
 use cdpr_device::input::{CSV_LIMIT, escape, shown};
 use nalgebra::DMatrix;
 use serde_json::json;
@@ -143,6 +143,7 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
             "cable": d.cable,
             "slider_drive": d.slider_drive,
             "workspace": d.workspace,
+            "convention": d.model.general().and_then(General::convention).map(|c| c.name()),
             "grid_poses": der.poses,
             "grid_kinematics_failures": der.failures,
             "cable_length_range_m": der.length_range,
@@ -202,6 +203,7 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
                 p.gravity_dir
             );
         }
+        Model::General(g) => print_general(g)?,
     }
     outln!(
         "tensions: f_min = {} N, f_max = {} N",
@@ -250,6 +252,27 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
             theta_y[0].to_degrees(),
             theta_y[1].to_degrees()
         ),
+        Workspace::PoseBox { lower, upper } => {
+            let parts: Vec<String> = d
+                .model
+                .pose_coords()
+                .iter()
+                .zip(lower.iter().zip(upper))
+                .map(|(c, (lo, hi))| {
+                    if c.angle {
+                        format!(
+                            "{} in [{:.1}°, {:.1}°]",
+                            c.name,
+                            lo.to_degrees(),
+                            hi.to_degrees()
+                        )
+                    } else {
+                        format!("{} in [{lo:.3}, {hi:.3}] {}", c.name, c.unit)
+                    }
+                })
+                .collect();
+            outln!("workspace: {}", parts.join(", "));
+        }
     }
     outln!(
         "over a {g}x{g} grid of the workspace ({} poses, {} without kinematics):",
@@ -270,6 +293,62 @@ pub fn device_show(name: &str, as_json: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+fn print_general(g: &General) -> Result<()> {
+    let body = g.family() != Family::PointMass;
+    let planar = g.family() == Family::PlanarBody;
+    let pt = |v: &nalgebra::Vector3<f64>| {
+        if planar {
+            format!("({:.4}, {:.4})", v.x, v.y)
+        } else {
+            format!("({:.4}, {:.4}, {:.4})", v.x, v.y, v.z)
+        }
+    };
+    for (i, (a, b)) in g.anchors().iter().zip(g.attachments()).enumerate() {
+        let pulley = match &a.pulley {
+            Some(p) => format!(
+                "; pulley of radius {} mm swivelling about {}",
+                p.radius() * 1e3,
+                pt(&p.axis())
+            ),
+            None => String::new(),
+        };
+        if body {
+            outln!(
+                "  cable {}: anchor {} m, attachment {} m (body frame){pulley}",
+                i + 1,
+                pt(&a.point),
+                pt(&b)
+            );
+        } else {
+            outln!("  cable {}: anchor {} m{pulley}", i + 1, pt(&a.point));
+        }
+    }
+    let g0 = g.gravity();
+    if body {
+        outln!(
+            "  moving mass {} kg, centre of mass {} m (body frame), gravity {} m/s²",
+            g.mass(),
+            pt(&g.com()),
+            pt(&g0)
+        );
+    } else {
+        outln!("  moving mass {} kg, gravity {} m/s²", g.mass(), pt(&g0));
+    }
+    if let Some(c) = g.convention() {
+        outln!("  orientation convention: {}", convention_text(c));
+    }
+    Ok(())
+}
+
+/// How a spatial body's three angles give its orientation.
+pub fn convention_text(c: cdpr_core::pose::Convention) -> String {
+    use cdpr_core::pose::Convention;
+    match c {
+        Convention::FixedXyz => "fixed-xyz: R = Rz(rz)·Ry(ry)·Rx(rx) (about the fixed world x, then y, then z)".into(),
+        Convention::EulerXyz => "euler-xyz (CASPR's SPATIAL_EULER_XYZ): R = Rx(rx)·Ry(ry)·Rz(rz) (about the moving x, y′, z″)".into(),
+    }
 }
 
 fn print_planar<const M: usize>(exits: &[Exit; M], mass: f64, tilt: f64) -> Result<()> {
@@ -473,4 +552,137 @@ fn fmt_scale(s: f64) -> String {
     } else {
         format!("{s:.3e}")
     }
+}
+
+/// `cdpr fk` found no pose that fits the lengths within the tolerance (exit status 1; the
+/// fit is already printed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NotConverged {
+    /// The RMS length residual reached (m).
+    pub residual: f64,
+}
+
+impl std::fmt::Display for NotConverged {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the forward kinematics did not converge (RMS length residual {:.3e} m)",
+            self.residual
+        )
+    }
+}
+
+impl std::error::Error for NotConverged {}
+
+/// Options of `cdpr fk`, already parsed.
+pub struct FkOptions<'a> {
+    pub device: &'a str,
+    pub lengths: &'a str,
+    pub start: Option<&'a str>,
+    pub max_iterations: u32,
+    pub tolerance: f64,
+    pub json: bool,
+}
+
+/// Cable lengths (m) separated by `,`, `;` or white space: exactly `m` finite
+/// non-negative numbers.
+fn parse_lengths(input: &str, m: usize) -> Result<Vec<f64>> {
+    let shown_input = cdpr_device::input::excerpt(input, 80);
+    let tokens: Vec<&str> = if input.contains([',', ';']) {
+        input.split([',', ';']).map(str::trim).collect()
+    } else {
+        input.split_whitespace().collect()
+    };
+    if tokens.len() != m {
+        bail!(
+            "lengths `{shown_input}` has {} values; this device has {m} cables: give one length (m) per cable",
+            tokens.len()
+        );
+    }
+    tokens
+        .iter()
+        .enumerate()
+        .map(|(i, t)| -> Result<f64> {
+            let v: f64 = t.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "length {} `{}` is not a number (in lengths `{shown_input}`)",
+                    i + 1,
+                    cdpr_device::input::excerpt(t, 40)
+                )
+            })?;
+            if !(v.is_finite() && (0.0..=1e3).contains(&v)) {
+                bail!(
+                    "length of cable {} = {} m is out of range; allowed: [0, 1000] m",
+                    i + 1,
+                    cdpr_device::input::excerpt(t, 40)
+                );
+            }
+            Ok(v)
+        })
+        .collect()
+}
+
+/// `cdpr fk`: the pose whose cable lengths fit the given ones.
+pub fn fk(o: &FkOptions) -> Result<()> {
+    let d = load_device(o.device)?;
+    let lengths = parse_lengths(o.lengths, d.model.cables())?;
+    let start = match o.start {
+        Some(p) => d.model.parse_pose(p)?,
+        None => d.workspace.centre(),
+    };
+    if !(1..=cdpr_core::fk::MAX_ITERATIONS).contains(&o.max_iterations) {
+        bail!(
+            "--max-iterations {} is out of range; allowed: [1, {}]",
+            o.max_iterations,
+            cdpr_core::fk::MAX_ITERATIONS
+        );
+    }
+    if !(o.tolerance.is_finite() && o.tolerance > 0.0 && o.tolerance <= 1.0) {
+        bail!(
+            "--tolerance {} m is out of range; allowed: (0, 1] m",
+            cdpr_device::input::Num(o.tolerance)
+        );
+    }
+    let settings = cdpr_core::fk::FkSettings {
+        max_iterations: o.max_iterations,
+        tolerance: o.tolerance,
+    };
+    let sol = d
+        .model
+        .forward_kinematics(&lengths, &start, &settings)
+        .with_context(|| format!("no forward kinematics for {}", escape(&d.name)))?;
+    if o.json {
+        outln!("{}", serde_json::to_string(&sol)?);
+    } else {
+        let coords = d.model.pose_coords();
+        let pose_txt: Vec<String> = coords
+            .iter()
+            .zip(&sol.pose)
+            .map(|(c, v)| {
+                if c.angle {
+                    format!("{} = {:.4}° ({v:.6} rad)", c.name, v.to_degrees())
+                } else {
+                    format!("{} = {v:.6} {}", c.name, c.unit)
+                }
+            })
+            .collect();
+        outln!("{}: pose {}", escape(&d.name), pose_txt.join(", "));
+        outln!(
+            "RMS length residual {:.3e} m after {} iterations: {}",
+            sol.residual,
+            sol.iterations,
+            if sol.converged {
+                "converged"
+            } else {
+                "NOT converged"
+            }
+        );
+    }
+    if !sol.converged {
+        return Err(NotConverged {
+            residual: sol.residual,
+        }
+        .into());
+    }
+    Ok(())
 }

@@ -137,6 +137,13 @@ pub struct Common {
 }
 
 fn grid_of(d: &Device, c: &Common) -> Result<SampleGrid> {
+    if let Some(g) = d.model.general() {
+        bail!(
+            "the designer commands (workspace, index, atlas, optimize) cover the planar, shao and wrist families; {} is a {} device (use `cdpr kinematics`, `cdpr fk` and `cdpr solve`)",
+            escape(&d.name),
+            g.family().name()
+        );
+    }
     if c.samples < 2 || c.samples > 2001 {
         bail!(
             "--samples = {} is out of range; allowed: 2..=2001",

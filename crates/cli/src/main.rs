@@ -43,8 +43,17 @@ enum Command {
     ///
     /// Lengths in m; directions are unit vectors from the end effector toward the frame;
     /// W maps tensions (N) to the wrench on the end effector (planar: N; shoulder: N·m about
-    /// the joint centre, global frame; wrist: N·m about the two joint axes).
+    /// the joint centre, global frame; wrist: N·m about the two joint axes; point mass: N;
+    /// planar and spatial bodies: N and N·m about the body frame's origin, world frame).
     Kinematics(KinematicsArgs),
+    /// Forward kinematics: the pose whose cable lengths best fit the given ones
+    /// (Levenberg–Marquardt from `--start`, default the workspace's centre).
+    ///
+    /// Prints the pose (m, degrees), the RMS length residual (m), the iterations and whether
+    /// the fit converged; `--json` prints `{"pose", "residual", "iterations", "converged"}`,
+    /// all SI. Exit status: 0 when it converged, 1 when it did not (the fit is printed), 2
+    /// for a usage or input error.
+    Fk(FkArgs),
     /// Cable tensions at a pose: the allocation-free core solvers (min-norm, eq 2 of the
     /// Sophia paper; min-sum, Shao eq 14) or the Clarabel reference (QP, LP).
     ///
@@ -172,9 +181,39 @@ struct DevicePose {
     device: String,
     /// The pose. Plain numbers in the device's order and CLI units, or `key=value` pairs:
     /// planar `x,y` in m (`x_m=0.1,y_m=0`); shoulder `alpha,beta[,gamma]` in degrees
-    /// (`alpha_deg=20,beta_deg=10`, or `_rad`); wrist `theta_x,theta_y` in degrees.
+    /// (`alpha_deg=20,beta_deg=10`, or `_rad`); wrist `theta_x,theta_y` in degrees; point
+    /// mass `x,y,z` in m; planar body `x,y,phi` (m, m, degrees counter-clockwise about z);
+    /// spatial body `x,y,z,rx,ry,rz` in m and degrees (`rx_deg=…`, or `_rad`), the position
+    /// of the body frame's origin and three angles in the device's convention (`cdpr device
+    /// show` prints it): `fixed-xyz`, R = Rz(rz)·Ry(ry)·Rx(rx), rotations about the fixed
+    /// world x, then y, then z axes; or `euler-xyz`, CASPR's SPATIAL_EULER_XYZ,
+    /// R = Rx(rx)·Ry(ry)·Rz(rz), so that a pose means the same as in CASPR.
     #[arg(long, short = 'p', allow_hyphen_values = true)]
     pose: String,
+}
+
+#[derive(Args, Debug)]
+struct FkArgs {
+    /// A device file, or the name of one in devices/.
+    #[arg(long, short = 'd')]
+    device: String,
+    /// The measured cable lengths (m), one per cable in the device's order, separated by
+    /// `,`.
+    #[arg(long, short = 'l', allow_hyphen_values = true)]
+    lengths: String,
+    /// Where the fit starts (see `cdpr kinematics --help` for the syntax and units);
+    /// default: the workspace's centre.
+    #[arg(long, short = 's', allow_hyphen_values = true)]
+    start: Option<String>,
+    /// Iteration bound, 1 to 1000.
+    #[arg(long, default_value_t = 100)]
+    max_iterations: u32,
+    /// Converged when the RMS length residual is at most this (m).
+    #[arg(long, default_value_t = 1e-6, allow_hyphen_values = true)]
+    tolerance: f64,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -186,7 +225,9 @@ struct SolveArgs {
     #[arg(long, short = 'p', allow_hyphen_values = true)]
     pose: Option<String>,
     /// The wrench the cables must exert: planar `fx,fy` in N (`fx_n=…`), shoulder `tx,ty,tz`
-    /// in N·m about the joint centre (`tx_nm=…`), wrist `tx,ty` in N·m about its axes.
+    /// in N·m about the joint centre (`tx_nm=…`), wrist `tx,ty` in N·m about its axes; point
+    /// mass `fx,fy,fz` in N; planar body `fx,fy,mz` (N, N, N·m); spatial body
+    /// `fx,fy,fz,mx,my,mz` (N and N·m about the body frame's origin, world frame).
     #[arg(long, short = 'w', allow_hyphen_values = true)]
     wrench: Option<String>,
     /// CSV of poses, one per line in CLI units, each optionally followed by a wrench
@@ -251,6 +292,14 @@ fn main() -> ExitCode {
         Command::Device(DeviceCommand::Show { file, json }) => commands::device_show(&file, json),
         Command::Device(DeviceCommand::List { dir }) => commands::device_list(&dir),
         Command::Kinematics(a) => commands::kinematics(&a.at.device, &a.at.pose, a.json),
+        Command::Fk(a) => commands::fk(&commands::FkOptions {
+            device: &a.device,
+            lengths: &a.lengths,
+            start: a.start.as_deref(),
+            max_iterations: a.max_iterations,
+            tolerance: a.tolerance,
+            json: a.json,
+        }),
         Command::Session(a) => session::run::run(&a).map(|_| ()).map_err(Into::into),
         Command::Report(a) => report::run(&a),
         Command::Solve(a) => commands::solve(&commands::SolveOptions {
@@ -290,6 +339,10 @@ fn main() -> ExitCode {
         // The reader of standard output went away (`| head`): nothing left to say.
         Err(e) if out::is_closed(&e) => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<commands::Infeasible>().is_some() => ExitCode::from(1),
+        Err(e) if e.downcast_ref::<commands::NotConverged>().is_some() => {
+            let _ = writeln!(std::io::stderr(), "error: {}", chain(&e));
+            ExitCode::from(1)
+        }
         Err(e) => {
             // A session ended by a signal exits as the shell reports a process killed by
             // it (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP, 131 for SIGQUIT).

@@ -11,11 +11,14 @@
 
 use std::path::{Path, PathBuf};
 
+use cdpr_core::fk::{FkError, FkSettings};
 use cdpr_core::nalgebra::{SVector, Vector3};
 use cdpr_core::planar::{Exit, MAX_TILT, PlanarRobot, Sophia3, Sophia4};
+use cdpr_core::pose::Convention;
+use cdpr_core::pulley::{Anchor, Pulley};
 use cdpr_core::shao::{ShaoExo, ShaoParams};
 use cdpr_core::wrist::{Wrist, WristParams};
-use cdpr_core::{CableRobot, Kinematics, ModelError};
+use cdpr_core::{CableRobot, DesignError, Kinematics, ModelError};
 use serde::{Deserialize, Serialize};
 
 use crate::error::FileError;
@@ -24,8 +27,10 @@ use crate::sampling::{SampleGrid, ShaoReading};
 use crate::validate::{Range, Validator, closed, positive};
 
 mod control;
+mod general;
 
 pub use control::{AdaptiveGains, Control, Saturation, StopGains, TunnelGains};
+pub use general::{Family, General};
 
 /// Lower and upper cable tension bounds (N).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -121,10 +126,21 @@ pub enum Workspace {
         /// θy range (rad).
         theta_y: [f64; 2],
     },
+    /// A box of every pose coordinate (the general families), in SI: m for positions, rad
+    /// for angles, in the pose's order.
+    PoseBox {
+        /// Lower end of each coordinate's range.
+        lower: Vec<f64>,
+        /// Upper end of each coordinate's range.
+        upper: Vec<f64>,
+    },
 }
 
-/// The kinematic model of one of the three families.
+/// The kinematic model of a device: the papers' families, or one of the general families.
 #[derive(Clone, Copy, Debug, PartialEq)]
+// The general models hold up to 12 anchors with pulleys; a `Model` is copied rarely (once
+// per loaded device and role), never in a loop.
+#[allow(clippy::large_enum_variant)]
 pub enum Model {
     /// Planar point mass with 3 cables (Sophia-3).
     Planar3(Sophia3),
@@ -134,6 +150,9 @@ pub enum Model {
     Shao(ShaoExo),
     /// The Sanjuan wrist.
     Wrist(Wrist),
+    /// A spatial point mass, a planar rigid body or a spatial rigid body, with 4 to 12
+    /// cables (`family = "point-mass" | "planar-body" | "spatial-body"`).
+    General(General),
 }
 
 /// A device: its model plus everything a controller and a plant need to know.
@@ -255,6 +274,42 @@ const SHAO_POSE: [Coord; 3] = [
 const WRIST_POSE: [Coord; 2] = [
     c("theta_x", true, "rad", false),
     c("theta_y", true, "rad", false),
+];
+/// A spatial position: within the anchors' coordinate range (±100 m).
+const fn spatial(name: &'static str) -> Coord {
+    Coord {
+        limit: cdpr_core::pulley::MAX_COORD,
+        ..c(name, false, "m", false)
+    }
+}
+
+const POINT_MASS_POSE: [Coord; 3] = [spatial("x"), spatial("y"), spatial("z")];
+const PLANAR_BODY_POSE: [Coord; 3] = [spatial("x"), spatial("y"), c("phi", true, "rad", false)];
+const SPATIAL_BODY_POSE: [Coord; 6] = [
+    spatial("x"),
+    spatial("y"),
+    spatial("z"),
+    c("rx", true, "rad", false),
+    c("ry", true, "rad", false),
+    c("rz", true, "rad", false),
+];
+const POINT_MASS_WRENCH: [Coord; 3] = [
+    c("fx", false, "N", false),
+    c("fy", false, "N", false),
+    c("fz", false, "N", false),
+];
+const PLANAR_BODY_WRENCH: [Coord; 3] = [
+    c("fx", false, "N", false),
+    c("fy", false, "N", false),
+    c("mz", false, "N·m", false),
+];
+const SPATIAL_BODY_WRENCH: [Coord; 6] = [
+    c("fx", false, "N", false),
+    c("fy", false, "N", false),
+    c("fz", false, "N", false),
+    c("mx", false, "N·m", false),
+    c("my", false, "N·m", false),
+    c("mz", false, "N·m", false),
 ];
 const PLANAR_WRENCH: [Coord; 2] = [c("fx", false, "N", false), c("fy", false, "N", false)];
 const SHAO_WRENCH: [Coord; 3] = [
@@ -523,6 +578,7 @@ impl Model {
         match self {
             Model::Planar3(_) | Model::Wrist(_) => 3,
             Model::Planar4(_) | Model::Shao(_) => 4,
+            Model::General(g) => g.cables(),
         }
     }
 
@@ -532,6 +588,15 @@ impl Model {
             Model::Planar3(_) | Model::Planar4(_) => "planar",
             Model::Shao(_) => "shao",
             Model::Wrist(_) => "wrist",
+            Model::General(g) => g.family().name(),
+        }
+    }
+
+    /// Whether the model is one of the general families.
+    pub fn general(&self) -> Option<&General> {
+        match self {
+            Model::General(g) => Some(g),
+            _ => None,
         }
     }
 
@@ -541,6 +606,11 @@ impl Model {
             Model::Planar3(_) | Model::Planar4(_) => &PLANAR_POSE,
             Model::Shao(_) => &SHAO_POSE,
             Model::Wrist(_) => &WRIST_POSE,
+            Model::General(g) => match g.family() {
+                Family::PointMass => &POINT_MASS_POSE,
+                Family::PlanarBody => &PLANAR_BODY_POSE,
+                Family::SpatialBody => &SPATIAL_BODY_POSE,
+            },
         }
     }
 
@@ -550,6 +620,11 @@ impl Model {
             Model::Planar3(_) | Model::Planar4(_) => &PLANAR_WRENCH,
             Model::Shao(_) => &SHAO_WRENCH,
             Model::Wrist(_) => &WRIST_WRENCH,
+            Model::General(g) => match g.family() {
+                Family::PointMass => &POINT_MASS_WRENCH,
+                Family::PlanarBody => &PLANAR_BODY_WRENCH,
+                Family::SpatialBody => &SPATIAL_BODY_WRENCH,
+            },
         }
     }
 
@@ -575,8 +650,61 @@ impl Model {
             Model::Planar4(r) => dyn_of(r, q),
             Model::Shao(r) => dyn_of(r, q),
             Model::Wrist(r) => dyn_of(r, q),
+            Model::General(g) => crate::with_general!(g, r => dyn_of(r, q)),
         }
     }
+
+    /// Forward kinematics: the pose (SI) whose cable lengths best fit `lengths` (m), from
+    /// `start` (SI), with `settings` (Levenberg–Marquardt, [`cdpr_core::fk`]).
+    pub fn forward_kinematics(
+        &self,
+        lengths: &[f64],
+        start: &[f64],
+        settings: &FkSettings,
+    ) -> Result<DynFk, FkError> {
+        if start.len() != self.pose_coords().len() || lengths.len() != self.cables() {
+            return Err(FkError::Start(ModelError::Degenerate {
+                what: "the start pose or the lengths have the wrong number of values for this device",
+            }));
+        }
+        match self {
+            Model::Planar3(r) => fk_of(r, lengths, start, settings),
+            Model::Planar4(r) => fk_of(r, lengths, start, settings),
+            Model::Shao(r) => fk_of(r, lengths, start, settings),
+            Model::Wrist(r) => fk_of(r, lengths, start, settings),
+            Model::General(g) => crate::with_general!(g, r => fk_of(r, lengths, start, settings)),
+        }
+    }
+}
+
+/// The result of [`Model::forward_kinematics`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DynFk {
+    /// The fitted pose (SI).
+    pub pose: Vec<f64>,
+    /// RMS of the length residual (m).
+    pub residual: f64,
+    /// Iterations used.
+    pub iterations: u32,
+    /// Whether the residual is within the tolerance.
+    pub converged: bool,
+}
+
+fn fk_of<const N: usize, const M: usize, R: CableRobot<N, M>>(
+    r: &R,
+    lengths: &[f64],
+    start: &[f64],
+    settings: &FkSettings,
+) -> Result<DynFk, FkError> {
+    let l = SVector::<f64, M>::from_iterator(lengths.iter().copied());
+    let q0 = SVector::<f64, N>::from_iterator(start.iter().copied());
+    let s = cdpr_core::fk::forward_kinematics(r, &l, &q0, settings)?;
+    Ok(DynFk {
+        pose: s.pose.iter().copied().collect(),
+        residual: s.residual,
+        iterations: s.iterations,
+        converged: s.converged,
+    })
 }
 
 impl Device {
@@ -625,11 +753,14 @@ impl Device {
             "planar" => v.planar(toml::from_str(text).map_err(syntax)?),
             "shao" => v.shao(toml::from_str(text).map_err(syntax)?),
             "wrist" => v.wrist(toml::from_str(text).map_err(syntax)?),
-            other => Err(v.range(
-                "family",
-                format!("\"{}\"", excerpt(other, 40)),
-                "\"planar\", \"shao\" or \"wrist\"",
-            )),
+            other => match Family::from_name(other) {
+                Some(family) => v.general(family, toml::from_str(text).map_err(syntax)?),
+                None => Err(v.range(
+                    "family",
+                    format!("\"{}\"", excerpt(other, 40)),
+                    "\"planar\", \"shao\", \"wrist\", \"point-mass\", \"planar-body\" or \"spatial-body\"",
+                )),
+            },
         }?;
         v.controllable(&d)?;
         Ok(d)
@@ -771,6 +902,58 @@ struct WristWs {
     theta_y_deg: Vec<f64>,
 }
 
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PulleyFile {
+    radius_m: f64,
+    axis: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GeneralCableFile {
+    #[serde(default)]
+    name: Option<String>,
+    /// The anchor on the frame (world frame).
+    a_m: Vec<f64>,
+    /// The attachment on the platform (body frame); rigid bodies only.
+    #[serde(default)]
+    b_m: Option<Vec<f64>>,
+    #[serde(default)]
+    pulley: Option<PulleyFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GeneralGeometry {
+    mass_kg: f64,
+    gravity_m_s2: Vec<f64>,
+    #[serde(default)]
+    com_m: Option<Vec<f64>>,
+    #[serde(default)]
+    convention: Option<String>,
+    cables: Vec<GeneralCableFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GeneralWs {
+    #[serde(default)]
+    x_m: Option<Vec<f64>>,
+    #[serde(default)]
+    y_m: Option<Vec<f64>>,
+    #[serde(default)]
+    z_m: Option<Vec<f64>>,
+    #[serde(default)]
+    phi_deg: Option<Vec<f64>>,
+    #[serde(default)]
+    rx_deg: Option<Vec<f64>>,
+    #[serde(default)]
+    ry_deg: Option<Vec<f64>>,
+    #[serde(default)]
+    rz_deg: Option<Vec<f64>>,
+}
+
 impl Validator<'_> {
     /// Refuses a device whose cables cannot exert every wrench anywhere in its workspace:
     /// W rank-deficient (σmin(W) ≤ 1e-9 σmax(W)) at every pose of a 5 × 5 grid of it
@@ -806,6 +989,230 @@ impl Validator<'_> {
 
     fn model(&self, e: ModelError) -> FileError {
         self.geometry(e)
+    }
+
+    fn design(&self, e: DesignError) -> FileError {
+        self.geometry(e)
+    }
+
+    /// `v` with exactly `n` (2 or 3) numbers, each in `r`, as a 3-vector (z = 0 for 2).
+    fn point(&self, field: &str, v: &[f64], n: usize, r: Range) -> Result<Vector3<f64>, FileError> {
+        let p = if n == 2 {
+            let [x, y]: [f64; 2] = self.array(field, v)?;
+            Vector3::new(x, y, 0.0)
+        } else {
+            let [x, y, z]: [f64; 3] = self.array(field, v)?;
+            Vector3::new(x, y, z)
+        };
+        for (i, c) in p.iter().take(n).enumerate() {
+            self.num(&format!("{field}[{i}]"), *c, r)?;
+        }
+        Ok(p)
+    }
+
+    fn general(
+        &self,
+        family: Family,
+        f: Common<GeneralGeometry, GeneralWs>,
+    ) -> Result<Device, FileError> {
+        use cdpr_core::pulley::{MAX_COORD, MAX_RADIUS};
+        let fam = family.name();
+        if f.slider_drive.is_some() {
+            return Err(self.geometry("[slider_drive] is only for planar devices"));
+        }
+        if f.control.is_some() {
+            return Err(self.geometry(format!(
+                "[control] is not used for a {fam} device: no controller or simulated plant drives \
+                 this family yet (its kinematics, forward kinematics and tensions are available)"
+            )));
+        }
+        let (tension, winch, cable, _) = self.common(&f.tension, &f.winch, &f.cable, None)?;
+        let g = &f.geometry;
+        let dim = if family == Family::PlanarBody { 2 } else { 3 };
+        let coord = closed(-MAX_COORD, MAX_COORD).with_unit("m");
+        let mass = self.num(
+            "geometry.mass_kg",
+            g.mass_kg,
+            closed(0.0, cdpr_core::point_mass::MAX_MASS).with_unit("kg"),
+        )?;
+        let gmax = cdpr_core::point_mass::MAX_GRAVITY;
+        let gravity = self.point(
+            "geometry.gravity_m_s2",
+            &g.gravity_m_s2,
+            dim,
+            closed(-gmax, gmax).with_unit("m/s²"),
+        )?;
+        let com = match (&g.com_m, family) {
+            (Some(_), Family::PointMass) => {
+                return Err(self.geometry(
+                    "geometry.com_m is only for rigid bodies: a point mass's centre of mass is its one attachment point",
+                ));
+            }
+            (Some(c), _) => self.point("geometry.com_m", c, dim, coord)?,
+            (None, _) => Vector3::zeros(),
+        };
+        let convention = match (&g.convention, family) {
+            (None, _) => Convention::default(),
+            (Some(c), Family::SpatialBody) => Convention::from_name(c).ok_or_else(|| {
+                self.range(
+                    "geometry.convention",
+                    format!("\"{}\"", excerpt(c, 40)),
+                    "\"fixed-xyz\" (R = Rz(rz)·Ry(ry)·Rx(rx)) or \"euler-xyz\" (CASPR's SPATIAL_EULER_XYZ, R = Rx(rx)·Ry(ry)·Rz(rz))",
+                )
+            })?,
+            (Some(_), _) => {
+                return Err(self.geometry(format!(
+                    "geometry.convention is only for a spatial-body: a {fam} has no orientation in three dimensions"
+                )));
+            }
+        };
+        let (lo, hi) = family.cable_range();
+        if !(lo..=hi).contains(&g.cables.len()) {
+            return Err(self.range(
+                "geometry.cables",
+                format!("{} cables", g.cables.len()),
+                format!("{lo} to {hi} cables for a {fam}"),
+            ));
+        }
+        let mut anchors = Vec::with_capacity(g.cables.len());
+        let mut attachments = Vec::with_capacity(g.cables.len());
+        for (i, c) in g.cables.iter().enumerate() {
+            let field = |k: &str| format!("geometry.cables[{i}].{k}");
+            let _ = &c.name;
+            let a = self.point(&field("a_m"), &c.a_m, dim, coord)?;
+            let b = match (&c.b_m, family) {
+                (Some(_), Family::PointMass) => {
+                    return Err(self.geometry(format!(
+                        "{} is only for rigid bodies: every cable of a point mass is tied to its one point",
+                        field("b_m")
+                    )));
+                }
+                (Some(b), _) => self.point(&field("b_m"), b, dim, coord)?,
+                (None, Family::PointMass) => Vector3::zeros(),
+                (None, _) => {
+                    return Err(self.geometry(format!(
+                        "{} is missing: each cable of a {fam} needs its attachment on the platform (body frame)",
+                        field("b_m")
+                    )));
+                }
+            };
+            let anchor = match &c.pulley {
+                None => Anchor::point(a),
+                Some(p) => {
+                    let radius = self.num(
+                        &field("pulley.radius_m"),
+                        p.radius_m,
+                        closed(0.0, MAX_RADIUS).with_unit("m"),
+                    )?;
+                    let axis =
+                        self.point(&field("pulley.axis"), &p.axis, dim, closed(-1e6, 1e6))?;
+                    if axis.iter().all(|v| *v == 0.0) {
+                        return Err(self.range(
+                            &field("pulley.axis"),
+                            format!("{:?}", &p.axis),
+                            "any non-zero vector (the swivel axis)",
+                        ));
+                    }
+                    Anchor::with_pulley(
+                        a,
+                        Pulley::new(i, radius, axis).map_err(|e| self.design(e))?,
+                    )
+                }
+            };
+            anchors.push(anchor);
+            attachments.push(b);
+        }
+        // Two cables from one anchor: a typing error, and for a point mass one cable twice.
+        for (i, a) in anchors.iter().enumerate() {
+            for (j, b) in anchors.iter().enumerate().skip(i + 1) {
+                if (a.point - b.point).norm() <= 1e-9 * (1.0 + a.point.norm()) {
+                    return Err(self.geometry(format!(
+                        "geometry.cables[{i}].a_m and geometry.cables[{j}].a_m are the same point \
+                         ({}, {}, {}) m: every cable needs its own anchor",
+                        Num(a.point.x),
+                        Num(a.point.y),
+                        Num(a.point.z)
+                    )));
+                }
+            }
+        }
+        let general = General::build(&general::GeneralParts {
+            family,
+            anchors,
+            attachments,
+            mass,
+            com,
+            gravity,
+            convention,
+        })
+        .map_err(|e| self.design(e))?;
+        let model = Model::General(general);
+        let ws = self.pose_box(family, &f.workspace)?;
+        let control = Control::defaults(&model);
+        Ok(Device {
+            name: f.name,
+            description: f.description,
+            source: None,
+            model,
+            tension,
+            winch,
+            cable,
+            slider_drive: None,
+            workspace: ws,
+            control,
+        })
+    }
+
+    /// The `[workspace]` of a general family: one `[lo, hi]` per pose coordinate.
+    fn pose_box(&self, family: Family, w: &GeneralWs) -> Result<Workspace, FileError> {
+        let pos = closed(-cdpr_core::pulley::MAX_COORD, cdpr_core::pulley::MAX_COORD);
+        let ang = closed(-180.0, 180.0);
+        let all: [(&str, &Option<Vec<f64>>, bool); 7] = [
+            ("x_m", &w.x_m, false),
+            ("y_m", &w.y_m, false),
+            ("z_m", &w.z_m, false),
+            ("phi_deg", &w.phi_deg, true),
+            ("rx_deg", &w.rx_deg, true),
+            ("ry_deg", &w.ry_deg, true),
+            ("rz_deg", &w.rz_deg, true),
+        ];
+        let wanted: &[&str] = match family {
+            Family::PointMass => &["x_m", "y_m", "z_m"],
+            Family::PlanarBody => &["x_m", "y_m", "phi_deg"],
+            Family::SpatialBody => &["x_m", "y_m", "z_m", "rx_deg", "ry_deg", "rz_deg"],
+        };
+        let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        for key in wanted {
+            let Some((_, v, angle)) = all.iter().find(|(k, _, _)| k == key) else {
+                continue;
+            };
+            let Some(v) = v else {
+                return Err(self.geometry(format!(
+                    "workspace.{key} is missing: a {} needs {}",
+                    family.name(),
+                    wanted.join(", ")
+                )));
+            };
+            let field = format!("workspace.{key}");
+            let [lo, hi] = if *angle {
+                self.interval(&field, v, ang)?.map(f64::to_radians)
+            } else {
+                self.interval(&field, v, pos)?
+            };
+            lower.push(lo);
+            upper.push(hi);
+        }
+        if let Some((key, _, _)) = all
+            .iter()
+            .find(|(k, v, _)| v.is_some() && !wanted.contains(k))
+        {
+            return Err(self.geometry(format!(
+                "workspace.{key} is not a coordinate of a {}; its workspace is {}",
+                family.name(),
+                wanted.join(", ")
+            )));
+        }
+        Ok(Workspace::PoseBox { lower, upper })
     }
 
     fn common(
@@ -1099,10 +1506,17 @@ impl Workspace {
                     0.5 * (theta_y[0] + theta_y[1]),
                 ]
             }
+            Workspace::PoseBox { lower, upper } => lower
+                .iter()
+                .zip(upper)
+                .map(|(lo, hi)| 0.5 * (lo + hi))
+                .collect(),
         }
     }
 
     /// A grid of `n` × `n` poses covering the workspace (for checks and plots), SI.
+    /// For a [`Workspace::PoseBox`] the n² poses are the box's centre, its corners while
+    /// they fit and then a Halton sequence over the box (see [`SampleGrid`]).
     /// For Shao's spherical workspace these are the nodes of the default reading of the
     /// main workspace (the spherical cap, see `docs/SHAO_WORKSPACE.md`), as zero-twist poses
     /// (α, β, 0).

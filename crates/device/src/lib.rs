@@ -3,9 +3,10 @@
 //! The files that describe a cable-driven robot and a simulated session, read into
 //! validated values in SI units:
 //!
-//! * [`device`]: device files (`devices/*.toml`): the kinematic model of one of the three
-//!   families, tension bounds, winch, cable, workspace and the `[control]` section; pose and
-//!   wrench parsing for the command line.
+//! * [`device`]: device files (`devices/*.toml`): the kinematic model of one of the
+//!   papers' three families or of a general family (point mass, planar body, spatial body),
+//!   tension bounds, winch, cable, workspace and the `[control]` section; pose and wrench
+//!   parsing for the command line.
 //! * [`scenario`]: scenario files (`scenarios/*.toml`): the device to simulate, the
 //!   patient, the exercise and the plant options.
 //! * [`sampling`]: grids of a device's required workspace, with integration weights.

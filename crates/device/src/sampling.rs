@@ -121,6 +121,72 @@ impl SampleGrid {
             Workspace::Spherical { horizontal, side } => {
                 shao_grid(*horizontal, *side, n, n, reading)
             }
+            Workspace::PoseBox { lower, upper } => Self::pose_box(lower, upper, n),
+        }
+    }
+
+    /// A box of d pose coordinates, `n × n` poses: its centre, then its 2^d corners while
+    /// they fit, then the points of a Halton sequence (bases 2, 3, 5, 7, 11, 13, …) scaled
+    /// into the box: deterministic and spread over the whole box, not a tensor grid (a box
+    /// of 6 coordinates has no n × n grid). Each pose has the weight volume / n² (a
+    /// quasi-Monte Carlo rule); the plot coordinates are the first two pose coordinates.
+    fn pose_box(lower: &[f64], upper: &[f64], n: usize) -> Self {
+        const PRIMES: [u64; 12] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37];
+        let d = lower.len().min(upper.len()).min(PRIMES.len());
+        let total = n.saturating_mul(n);
+        let volume: f64 = (0..d).map(|c| upper[c] - lower[c]).product();
+        let weight = if total > 0 {
+            volume / total as f64
+        } else {
+            0.0
+        };
+        let at = |u: &[f64]| -> Vec<f64> {
+            u.iter()
+                .zip(lower.iter().zip(upper))
+                .map(|(t, (lo, hi))| lo + (hi - lo) * t)
+                .collect()
+        };
+        let mut units: Vec<Vec<f64>> = Vec::with_capacity(total);
+        units.push(vec![0.5; d]);
+        let corners = 1usize.checked_shl(u32::try_from(d).unwrap_or(u32::MAX));
+        for c in 0..corners.unwrap_or(usize::MAX) {
+            if units.len() >= total {
+                break;
+            }
+            units.push(
+                (0..d)
+                    .map(|k| if (c >> k) & 1 == 1 { 1.0 } else { 0.0 })
+                    .collect(),
+            );
+        }
+        let mut index = 1u64;
+        while units.len() < total {
+            units.push(
+                PRIMES[..d]
+                    .iter()
+                    .map(|b| radical_inverse(index, *b))
+                    .collect(),
+            );
+            index += 1;
+        }
+        units.truncate(total);
+        let samples = units
+            .iter()
+            .map(|u| {
+                let pose = at(u);
+                let plot = [
+                    pose.first().copied().unwrap_or(0.0),
+                    pose.get(1).copied().unwrap_or(0.0),
+                ];
+                Sample { pose, weight, plot }
+            })
+            .collect();
+        Self {
+            na: n,
+            nb: n,
+            periodic_b: false,
+            samples,
+            plot_axes: ["x (m)", "y (m)"],
         }
     }
 
@@ -147,6 +213,17 @@ impl SampleGrid {
             plot_axes: axes,
         }
     }
+}
+
+/// The radical inverse of `i` in base `b` (the Halton sequence's coordinate), in [0, 1).
+fn radical_inverse(mut i: u64, b: u64) -> f64 {
+    let (mut r, mut f) = (0.0, 1.0 / b as f64);
+    while i > 0 {
+        r += f * (i % b) as f64;
+        i /= b;
+        f /= b as f64;
+    }
+    r
 }
 
 /// `lo + (hi − lo)·i/(n − 1)`.

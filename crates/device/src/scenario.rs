@@ -466,7 +466,7 @@ impl Validator<'_> {
                 180.0 / core::f64::consts::PI,
                 "deg",
             )),
-            Workspace::Spherical { .. } => None,
+            Workspace::Spherical { .. } | Workspace::PoseBox { .. } => None,
         };
         if let Some((bx, by, s, unit)) = boxed {
             for (i, b) in [bx, by].iter().enumerate() {
@@ -656,6 +656,9 @@ impl Scenario {
         device: Device,
     ) -> Result<Self, FileError> {
         let v = Validator { path };
+        if let Some(g) = device.model.general() {
+            return Err(v.geometry(not_simulated(&device.name, g.family().name())));
+        }
         let seed = v.int("seed", f.seed, 0, i64::MAX)? as u64;
         let duration = v.num(
             "duration_s",
@@ -713,4 +716,17 @@ impl Scenario {
             options,
         })
     }
+}
+
+/// The families a scenario (a simulated session) can use: those the simulator has plants
+/// for.
+pub const SIMULATED_FAMILIES: [&str; 3] = ["planar", "shao", "wrist"];
+
+/// Why a device of a general family cannot be simulated.
+pub fn not_simulated(device: &str, family: &str) -> String {
+    format!(
+        "device `{}` is a {family}: the simulator has no plant for this family yet; it simulates the {} families",
+        crate::input::escape(device),
+        SIMULATED_FAMILIES.join(", ")
+    )
 }

@@ -376,6 +376,21 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
         Some(d) => Some(resolve_device(d)?),
         None => None,
     };
+    // A device of a family the simulator has no plant for is refused before any scenario
+    // is looked for (the scenario file refuses it too).
+    let loaded = match &device {
+        Some(dev) => {
+            let d = Device::load(dev)?;
+            if let Some(g) = d.model.general() {
+                return Err(Error::NotSimulated {
+                    path: dev.clone(),
+                    message: cdpr_device::scenario::not_simulated(&d.name, g.family().name()),
+                });
+            }
+            Some(d)
+        }
+        None => None,
+    };
     let path = match (&args.scenario, &device) {
         (Some(s), _) => resolve_scenario(s)?,
         (None, None) => resolve_scenario("centre-out-impaired")?,
@@ -402,11 +417,11 @@ pub fn load_scenario(args: &RoleArgs) -> Result<Scenario> {
             })?
         }
     };
-    let mut s = match &device {
+    let mut s = match loaded {
         None => Scenario::load(&path)?,
-        Some(dev) => {
+        Some(d) => {
             let text = Scenario::read(&path)?;
-            Scenario::parse(&text, &path, Device::load(dev)?)?
+            Scenario::parse(&text, &path, d)?
         }
     };
     if let Some(seed) = args.seed {

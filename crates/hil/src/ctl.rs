@@ -55,6 +55,10 @@ pub fn run(args: &RoleArgs) -> Result<()> {
         Model::Planar3(r) => run_with::<_, 2, 3>(args, &scenario, r),
         Model::Shao(r) => run_with::<_, 3, 4>(args, &scenario, r),
         Model::Wrist(r) => run_with::<_, 2, 3>(args, &scenario, r),
+        Model::General(_) => Err(cdpr_sim::SimError::NoPlant {
+            family: d.model.family(),
+        }
+        .into()),
     }
 }
 

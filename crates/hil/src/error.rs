@@ -66,6 +66,14 @@ pub enum Error {
         /// What else to try.
         hint: &'static str,
     },
+    /// The device given with `--device` is of a family the simulator has no plant for.
+    #[error("{}: {message}", cdpr_device::input::shown(path))]
+    NotSimulated {
+        /// The device file.
+        path: PathBuf,
+        /// Which family, and the families the simulator has.
+        message: String,
+    },
     /// No scenario file uses the device given with `--device` alone.
     #[error("no scenario in scenarios/ uses {}; give one with --scenario", device.display())]
     NoScenarioFor {

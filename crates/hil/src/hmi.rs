@@ -279,6 +279,12 @@ fn draw(
             (-0.5 * horizontal, 0.5 * horizontal, -0.5 * side, 0.5 * side)
         }
         Workspace::Wrist { theta_x, theta_y } => (theta_x[0], theta_x[1], theta_y[0], theta_y[1]),
+        Workspace::PoseBox { lower, upper } => (
+            lower.first().copied().unwrap_or(-1.0),
+            upper.first().copied().unwrap_or(1.0),
+            lower.get(1).copied().unwrap_or(-1.0),
+            upper.get(1).copied().unwrap_or(1.0),
+        ),
     };
     let cell = |x: f64, y: f64| -> Option<(usize, usize)> {
         let i = ((x - x0) / (x1 - x0) * (w - 1) as f64).round();

@@ -89,6 +89,7 @@ pub fn limits(d: &Device) -> (Vec<f64>, Vec<f64>, f64, f64) {
             0.2,
             8.0,
         ),
+        Workspace::PoseBox { lower, upper } => (lower.clone(), upper.clone(), 0.03, 1.5),
     }
 }
 
@@ -137,6 +138,7 @@ pub fn low_config<const N: usize, const M: usize>(
             Model::Planar3(_) | Model::Planar4(_) => 25.0,
             Model::Shao(_) => 15.0,
             Model::Wrist(_) => 8.0,
+            Model::General(_) => 25.0,
         },
         fk_iterations: 6,
         // Stretch is compensated with the commanded (not measured) tensions, so the fit can

@@ -139,6 +139,8 @@ impl Scene {
             Model::Planar3(_) | Model::Planar4(_) => ([at(0), at(1), 0.0], Matrix3::identity()),
             Model::Shao(_) => ([0.0; 3], cdpr_core::shao::ee_rotation(at(0), at(1), at(2))),
             Model::Wrist(_) => ([0.0; 3], cdpr_core::wrist::Wrist::rotation(at(0), at(1))),
+            // No session runs a general family (the simulator has no plant for them).
+            Model::General(_) => ([at(0), at(1), at(2)], Matrix3::identity()),
         }
     }
 

@@ -73,6 +73,11 @@ impl AnyPlant {
                 o,
                 Some(patient(s)?),
             )?),
+            Model::General(_) => {
+                return Err(SimError::NoPlant {
+                    family: d.model.family(),
+                });
+            }
         })
     }
 

@@ -27,6 +27,14 @@ pub enum SimError {
         /// What was given.
         found: String,
     },
+    /// The device is of a family no plant simulates yet (the general families).
+    #[error(
+        "the simulator has no plant for a {family} device yet; it simulates the planar, shao and wrist families"
+    )]
+    NoPlant {
+        /// The device's family.
+        family: &'static str,
+    },
     /// A vector has the wrong number of values.
     #[error("{what} has {got} values; this device needs {expected}")]
     Dimension {

@@ -369,6 +369,9 @@ impl Dispatcher {
             Model::Planar4(r) => self.run(r, q, wrench, f_min, f_max, method, scaling),
             Model::Shao(r) => self.run(r, q, wrench, f_min, f_max, method, scaling),
             Model::Wrist(r) => self.run(r, q, wrench, f_min, f_max, method, scaling),
+            Model::General(g) => cdpr_device::with_general!(g, r => {
+                self.run(r, q, wrench, f_min, f_max, method, scaling)
+            }),
         }
     }
 

@@ -152,10 +152,12 @@ fn objective_name<S: serde::Serializer>(o: &Objective, s: S) -> Result<S::Ok, S:
 
 impl Control {
     /// The defaults of `model`'s family, tuned on the shipped devices (devices/*.toml, which
-    /// state every value; see docs/CONTROL.md for how they were chosen).
+    /// state every value; see docs/CONTROL.md for how they were chosen). The general
+    /// families get the planar values as placeholders: no controller drives them yet, and
+    /// their device files may not have a `[control]` section.
     pub fn defaults(model: &Model) -> Self {
         match model {
-            Model::Planar3(_) | Model::Planar4(_) => Control {
+            Model::Planar3(_) | Model::Planar4(_) | Model::General(_) => Control {
                 objective: Objective::MinNorm,
                 saturation: Saturation::ScaleAssistance,
                 max_assistance: 60.0,

@@ -145,6 +145,13 @@ impl Evaluator {
             }
             Model::Shao(_) => ev.shao = Some(ShaoEvaluator::new(&grid, LafiSign::Compressive)),
             Model::Wrist(_) => ev.wrist_grid = Some(grid),
+            Model::General(_) => {
+                return Err(DesignError::Family {
+                    quantity,
+                    device: device.name.clone(),
+                    family: device.model.family(),
+                });
+            }
         }
         Ok(ev)
     }

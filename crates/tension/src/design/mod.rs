@@ -206,6 +206,10 @@ impl Design {
             Model::Planar3(_) | Model::Planar4(_) => {
                 Ok(Design::Planar(PlanarDesign::from_model(model)?))
             }
+            Model::General(_) => Err(DesignParamError::Layout(format!(
+                "a {} device has no design parameters yet (the designer covers the planar, shao and wrist families)",
+                model.family()
+            ))),
         }
     }
 

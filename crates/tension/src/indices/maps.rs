@@ -46,6 +46,9 @@ pub fn workspace_map(
             Model::Planar4(r) => node(r, &s.pose, wrenches, f_min, f_max)?,
             Model::Shao(r) => node(r, &s.pose, wrenches, f_min, f_max)?,
             Model::Wrist(r) => node(r, &s.pose, wrenches, f_min, f_max)?,
+            Model::General(g) => {
+                cdpr_device::with_general!(g, r => node(r, &s.pose, wrenches, f_min, f_max)?)
+            }
         };
         static_in.push(st);
         feasible_in.push(fe);
@@ -127,6 +130,7 @@ pub fn margin_map(model: &Model, grid: &SampleGrid, f_min: f64, f_max: f64) -> V
             Model::Planar4(r) => at(r, &s.pose, f_min, f_max),
             Model::Shao(r) => at(r, &s.pose, f_min, f_max),
             Model::Wrist(r) => at(r, &s.pose, f_min, f_max),
+            Model::General(g) => cdpr_device::with_general!(g, r => at(r, &s.pose, f_min, f_max)),
         })
         .collect()
 }
