@@ -4,11 +4,14 @@
 //!
 //! Promises checked on every model that reads: its joint's pose length, a finite mass ≥ 0
 //! and finite centre of mass, between dof + 1 and 12 cables, each with finite attachments
-//! and 0 ≤ force_min ≤ force_max, force_max > 0, and a planar model in its plane.
+//! and 0 ≤ force_min ≤ force_max, force_max > 0, and a planar model in its plane. Then the
+//! conversion into a device file (`cdpr_device::import::caspr_device`) either refuses it
+//! or gives a device of the joint's family with as many cables, whose text reads back.
 
 #![no_main]
 
 use cdpr_device::caspr::{self, CasprJoint};
+use cdpr_device::import;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
@@ -45,5 +48,21 @@ fuzz_target!(|data: &[u8]| {
         if m.joint == CasprJoint::PlanarXy {
             assert!(c.frame_m[2] == 0.0 && c.body_m[2] == 0.0, "{c:?}");
         }
+    }
+    let src = import::Source {
+        bodies: "bodies.xml",
+        cables: "cables.xml",
+        name: None,
+    };
+    if let Ok(c) = import::caspr_device(&m, &src, std::path::Path::new("out.toml")) {
+        let family = match m.joint {
+            CasprJoint::TranslationalXyz => "point-mass",
+            CasprJoint::PlanarXy => "planar-body",
+            CasprJoint::SpatialEulerXyz => "spatial-body",
+        };
+        assert_eq!(c.device.model.family(), family);
+        assert_eq!(c.device.model.cables(), m.cables.len());
+        let back = cdpr_device::Device::parse(&c.toml, std::path::Path::new("out.toml"));
+        assert!(back.is_ok(), "{back:?}");
     }
 });

@@ -686,3 +686,50 @@ pub fn fk(o: &FkOptions) -> Result<()> {
     }
     Ok(())
 }
+
+/// Options of `cdpr import caspr`.
+pub struct ImportOptions<'a> {
+    pub bodies: &'a Path,
+    pub cables: &'a Path,
+    pub cable_set: Option<&'a str>,
+    pub out: &'a Path,
+    pub name: Option<&'a str>,
+    pub force: bool,
+}
+
+/// `cdpr import caspr`: reads CASPR's two model files, converts them into a device file,
+/// validates it, and writes it whole (nothing is written on any error).
+pub fn import_caspr(o: &ImportOptions<'_>) -> Result<()> {
+    if !o.force && o.out.exists() {
+        bail!("{} exists; give --force to replace it", shown(o.out));
+    }
+    let model = cdpr_device::caspr::load(o.bodies, o.cables, o.cable_set)?;
+    let bodies = shown(o.bodies);
+    let cables = shown(o.cables);
+    let source = cdpr_device::import::Source {
+        bodies: &bodies,
+        cables: &cables,
+        name: o.name,
+    };
+    let c = cdpr_device::import::caspr_device(&model, &source, o.out)?;
+    cdpr_device::output::write_file(o.out, c.toml.as_bytes())?;
+    outln!(
+        "wrote {}: {} ({}, {} DOF, {} cables) from CASPR's body {:?} ({}), cable set {:?}",
+        shown(o.out),
+        c.device.name,
+        c.device.model.family(),
+        c.device.model.dof(),
+        c.device.model.cables(),
+        model.body,
+        model.joint.name(),
+        model.cable_set
+    );
+    for n in &c.notes {
+        outln!("note: {n}");
+    }
+    outln!(
+        "chosen, not in CASPR's files: the workspace box, the winch and the cable (see the file's header); check it with `cdpr device show {}`",
+        shown(o.out)
+    );
+    Ok(())
+}

@@ -36,6 +36,9 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Convert models of other tools into device files.
+    #[command(subcommand)]
+    Import(ImportCommand),
     /// Inspect device files (devices/*.toml).
     #[command(subcommand)]
     Device(DeviceCommand),
@@ -152,6 +155,38 @@ enum Command {
     ///
     /// Example (Sanjuan Table 1): `cdpr optimize -d wrist-cdwp -q gapti -m ga-nm --seed 1`.
     Optimize(design::OptimizeArgs),
+}
+
+#[derive(Subcommand, Debug)]
+enum ImportCommand {
+    /// A CASPR model (its bodies and cables XML files) as a device file.
+    ///
+    /// Maps CASPR's single-body models: one `link_rigid` whose joint is `T_XYZ` (a spatial
+    /// point mass), `PLANAR_XY` (a planar rigid body) or `SPATIAL_EULER_XYZ` (a spatial rigid
+    /// body, written with `convention = "euler-xyz"`: a pose x,y,z,rx,ry,rz means
+    /// R = Rx(rx)·Ry(ry)·Rz(rz), as in CASPR), and `cable_ideal` cables from the frame to the
+    /// body with `force_min`/`force_max`. Anything else (several links, other joints, other
+    /// cable models) is refused, naming the element. What CASPR's files lack (a workspace
+    /// box, the winch, the cable) is chosen and said so in the written file's header; the
+    /// file is validated before it is written.
+    Caspr {
+        /// CASPR's bodies file (`<bodies_system>`).
+        bodies: PathBuf,
+        /// CASPR's cables file (`<cables>`).
+        cables: PathBuf,
+        /// The cable set to read (default: the file's `default_cable_set`).
+        #[arg(long)]
+        cable_set: Option<String>,
+        /// The device file to write.
+        #[arg(long, short = 'o')]
+        out: PathBuf,
+        /// The device's name (default: CASPR's body name).
+        #[arg(long)]
+        name: Option<String>,
+        /// Replace `--out` if it exists.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 #[derive(Subcommand, Debug)]
@@ -289,6 +324,21 @@ struct KinematicsArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Import(ImportCommand::Caspr {
+            bodies,
+            cables,
+            cable_set,
+            out,
+            name,
+            force,
+        }) => commands::import_caspr(&commands::ImportOptions {
+            bodies: &bodies,
+            cables: &cables,
+            cable_set: cable_set.as_deref(),
+            out: &out,
+            name: name.as_deref(),
+            force,
+        }),
         Command::Device(DeviceCommand::Show { file, json }) => commands::device_show(&file, json),
         Command::Device(DeviceCommand::List { dir }) => commands::device_list(&dir),
         Command::Kinematics(a) => commands::kinematics(&a.at.device, &a.at.pose, a.json),

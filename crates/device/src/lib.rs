@@ -10,6 +10,8 @@
 //! * [`scenario`]: scenario files (`scenarios/*.toml`): the device to simulate, the
 //!   patient, the exercise and the plant options.
 //! * [`sampling`]: grids of a device's required workspace, with integration weights.
+//! * [`caspr`] and [`import`]: CASPR's single-body models (bodies and cables XML) read and
+//!   converted into device files of the general families.
 //! * [`input`]: the bounded reader every input file goes through (regular files only, at
 //!   most a size limit) and the quoting of file contents in messages.
 //!
@@ -38,6 +40,7 @@
 pub mod caspr;
 pub mod device;
 pub mod error;
+pub mod import;
 pub mod input;
 pub mod output;
 pub mod sampling;
