@@ -401,6 +401,10 @@ fn main() -> ExitCode {
                 return ExitCode::from(u8::try_from(128 + i.signal).unwrap_or(2));
             }
             let _ = writeln!(std::io::stderr(), "error: {}", chain(&e));
+            // A controller that lost its motor board says so to the session.
+            if let Some(session::Error::Board { .. }) = e.downcast_ref::<session::Error>() {
+                return ExitCode::from(session::board::BOARD_FAILED_EXIT);
+            }
             ExitCode::from(2)
         }
     }

@@ -86,7 +86,10 @@ pub struct RoleArgs {
     /// Fault injection, for the reliability tests only (docs/RELIABILITY.md); hidden from
     /// `--help`. `KIND@T[:N]` from simulated time `T` (s) on: plant `nan-tension`,
     /// `absurd-counts`, `encoder-jump` (cable 1 by `N` counts, default 1000); HMI
-    /// `target-outside`. Repeatable; the session passes it to every role.
+    /// `target-outside`; controller with `--board`: `board-corrupt` (garbage bytes on the
+    /// link, once), `board-stall` (the link silent for `N` ms, default 1000),
+    /// `board-version` (the handshake in protocol version `N`). Repeatable; the session
+    /// passes it to every role.
     #[arg(long = "inject", hide = true, value_parser = parse_injection)]
     pub inject: Vec<Injection>,
     /// The pid of the session that started this role process (set by `cdpr session`;
@@ -100,6 +103,39 @@ pub struct RoleArgs {
     /// lockstep log depends only on its inputs (the same seed gives the same file).
     #[arg(long, value_parser = parse_start_time, value_name = "UTC")]
     pub start_time: Option<u64>,
+    /// Run the low level (forward kinematics, force distribution with scaling,
+    /// surveillance, the fault state machine) on the motor board instead of the host:
+    /// `qemu` boots the control-loop firmware in `qemu-system-arm -machine mps2-an386` and
+    /// links the controller to it over its UART (docs/LINK.md); the high level stays on
+    /// the host. Planar robots on 4 cables (Sophia-4). Build the image first: `cargo build
+    /// --release --manifest-path firmware/Cargo.toml --bin cdpr-board` (run in firmware/).
+    #[arg(long, value_parser = parse_board, value_name = "qemu")]
+    pub board: Option<Board>,
+    /// The board image for `--board qemu`; default
+    /// firmware/target/thumbv7em-none-eabihf/release/cdpr-board.
+    #[arg(long, value_name = "ELF", requires = "board")]
+    pub board_image: Option<PathBuf>,
+}
+
+/// Where `--board` runs the low level.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Board {
+    /// The control-loop firmware in QEMU.
+    Qemu,
+}
+
+fn parse_board(s: &str) -> Result<Board, String> {
+    match s {
+        "qemu" => Ok(Board::Qemu),
+        _ if s.starts_with('/') => Err(format!(
+            "{}: a board on a serial port is not supported by this build; allowed: qemu",
+            cdpr_device::input::excerpt(s, 60)
+        )),
+        _ => Err(format!(
+            "`{}` is not a board; allowed: qemu",
+            cdpr_device::input::excerpt(s, 40)
+        )),
+    }
 }
 
 /// A fault to inject (see `--inject`); each role applies the kinds it owns.
@@ -125,6 +161,15 @@ pub enum InjectKind {
     EncoderJump,
     /// HMI: the target is outside the device's workspace (a faulty HMI).
     TargetOutside,
+    /// Controller with `--board`: garbage bytes go down the link before the frame (line
+    /// noise); the board must reject and count them.
+    BoardCorrupt,
+    /// Controller with `--board`: the link is silent for `amount` ms of wall time (a
+    /// stalled link); the board holds on its own watchdog.
+    BoardStall,
+    /// Controller with `--board`: the handshake speaks protocol version `amount` (a board
+    /// of another version); the board must refuse it.
+    BoardVersion,
 }
 
 impl InjectKind {
@@ -135,6 +180,9 @@ impl InjectKind {
             InjectKind::AbsurdCounts => "absurd-counts",
             InjectKind::EncoderJump => "encoder-jump",
             InjectKind::TargetOutside => "target-outside",
+            InjectKind::BoardCorrupt => "board-corrupt",
+            InjectKind::BoardStall => "board-stall",
+            InjectKind::BoardVersion => "board-version",
         }
     }
 }
@@ -142,7 +190,10 @@ impl InjectKind {
 impl std::fmt::Display for Injection {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}@{}", self.kind.name(), self.at)?;
-        if self.kind == InjectKind::EncoderJump {
+        if matches!(
+            self.kind,
+            InjectKind::EncoderJump | InjectKind::BoardStall | InjectKind::BoardVersion
+        ) {
             write!(f, ":{}", self.amount)?;
         }
         Ok(())
@@ -156,6 +207,9 @@ pub fn parse_injection(s: &str) -> Result<Injection, String> {
         InjectKind::AbsurdCounts,
         InjectKind::EncoderJump,
         InjectKind::TargetOutside,
+        InjectKind::BoardCorrupt,
+        InjectKind::BoardStall,
+        InjectKind::BoardVersion,
     ];
     let (name, rest) = s
         .split_once('@')
@@ -192,6 +246,15 @@ pub fn parse_injection(s: &str) -> Result<Injection, String> {
             .ok()
             .filter(|n| n.unsigned_abs() <= 1 << 40)
             .ok_or_else(|| format!("`{n}` is not a count in [-2^40, 2^40]"))?,
+        (Some(n), InjectKind::BoardStall) => n
+            .parse::<i64>()
+            .ok()
+            .filter(|n| (1..=60_000).contains(n))
+            .ok_or_else(|| format!("`{n}` is not a stall in [1, 60000] ms"))?,
+        (Some(n), InjectKind::BoardVersion) => n
+            .parse::<u16>()
+            .map(i64::from)
+            .map_err(|_| format!("`{n}` is not a protocol version in [0, 65535]"))?,
         (Some(_), k) => return Err(format!("`{}` takes no amount", k.name())),
     };
     Ok(Injection { kind, at, amount })
@@ -206,6 +269,27 @@ impl RoleArgs {
             Mode::Realtime => 1.0,
             Mode::Lockstep => self.peer_timeout(),
         })
+    }
+
+    /// How the controller reaches `--board`: the image, and the longest wait for one answer
+    /// (the peer timeout in lockstep, at most 1 s in realtime).
+    pub fn board_options(&self) -> crate::board::BoardOptions {
+        let wait = match self.mode {
+            Mode::Lockstep => self.peer_timeout(),
+            Mode::Realtime => self.peer_timeout().min(1.0),
+        };
+        crate::board::BoardOptions {
+            image: self
+                .board_image
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(crate::board::DEFAULT_IMAGE)),
+            answer_timeout: std::time::Duration::from_secs_f64(wait),
+            link_watchdog_periods: match self.mode {
+                Mode::Realtime => crate::board::LINK_WATCHDOG_PERIODS,
+                Mode::Lockstep => (self.peer_timeout() * self.rate).clamp(3.0, 1e7) as u32,
+            },
+            inject: self.inject.clone(),
+        }
     }
 
     /// The peer time-out in force (s).

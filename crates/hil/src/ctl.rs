@@ -1,5 +1,6 @@
-//! The controller process: the PC/104 emulation. It runs the controller crate's low level
-//! and high level on every sensor message, and answers with motor commands.
+//! The controller process: the PC/104 emulation. It runs the controller crate's high level
+//! and the low level (its own, or the motor board's over the link with `--board qemu`:
+//! [`crate::board`]) on every sensor message, and answers with motor commands.
 //!
 //! Asked to stop, it goes on answering until the plant has gone (the plant's last period
 //! is its safe one, and it must be answered and logged), then waits for the logger.
@@ -9,7 +10,7 @@ use std::time::{Duration, Instant};
 use crate::error::{Error, Result};
 use crate::rig::{self, K, P};
 use cdpr_controller::high::{Chart, HighLevel};
-use cdpr_controller::low::{self, Command, Fault, Input, LowLevel, Request};
+use cdpr_controller::low::{self, Command, Input, LowLevel, Request};
 use cdpr_core::CableRobot;
 use cdpr_device::device::Model;
 use nalgebra::SVector;
@@ -20,6 +21,7 @@ use super::msg::{
 };
 use super::supervise::Supervision;
 use super::{Mode, RoleArgs};
+use crate::board::{BoardLow, HostLow, LowPort};
 use crate::topics;
 
 /// How long the controller waits for the plant's first sensor message.
@@ -28,11 +30,6 @@ const FIRST_SENSOR_TIMEOUT: Duration = Duration::from_secs(30);
 /// HMI silence after which the high level stops assisting, so that the low level's watchdog
 /// takes it to SafeHold (s). The HMI speaks every 20 ms at the default rates.
 const HMI_TIMEOUT: f64 = 0.05;
-
-/// Fault code for [`StatusMsg::fault`] (0: none).
-fn fault_code(f: Option<Fault>) -> u8 {
-    f.map_or(0, |f| f.code())
-}
 
 /// Sensor silence after a stop after which the plant counts as gone even though its
 /// publisher is still registered (a killed plant's stays until its node is cleaned): in
@@ -51,10 +48,25 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     let scenario = super::load_scenario(args)?;
     let d = scenario.device.clone();
     match d.model {
-        Model::Planar4(r) => run_with::<_, 2, 4>(args, &scenario, r),
-        Model::Planar3(r) => run_with::<_, 2, 3>(args, &scenario, r),
-        Model::Shao(r) => run_with::<_, 3, 4>(args, &scenario, r),
-        Model::Wrist(r) => run_with::<_, 2, 3>(args, &scenario, r),
+        Model::Planar4(r) => match &args.board {
+            Some(crate::Board::Qemu) => {
+                let opts = args.board_options();
+                run_with::<_, _, 2, 4>(args, &scenario, r, |cfg| BoardLow::open(&r, &cfg, &opts))
+            }
+            None => run_with::<_, _, 2, 4>(args, &scenario, r, host_low(r)),
+        },
+        _ if args.board.is_some() => Err(Error::Board {
+            what: "run this device",
+            detail: format!(
+                "the board's firmware runs the low level of a planar robot on 4 cables; {} is a {} with {} cables",
+                d.name,
+                d.model.family(),
+                d.model.cables()
+            ),
+        }),
+        Model::Planar3(r) => run_with::<_, _, 2, 3>(args, &scenario, r, host_low(r)),
+        Model::Shao(r) => run_with::<_, _, 3, 4>(args, &scenario, r, host_low(r)),
+        Model::Wrist(r) => run_with::<_, _, 2, 3>(args, &scenario, r, host_low(r)),
         Model::General(_) => Err(cdpr_sim::SimError::NoPlant {
             family: d.model.family(),
         }
@@ -62,13 +74,22 @@ pub fn run(args: &RoleArgs) -> Result<()> {
     }
 }
 
-fn run_with<R, const N: usize, const M: usize>(
+/// The host's own low level for `robot`.
+fn host_low<R: CableRobot<N, M> + Copy, const N: usize, const M: usize>(
+    robot: R,
+) -> impl FnOnce(low::Config<N, M>) -> Result<HostLow<R, N, M>> {
+    move |cfg| Ok(HostLow(LowLevel::new(robot, cfg)))
+}
+
+fn run_with<R, L, const N: usize, const M: usize>(
     args: &RoleArgs,
     scenario: &cdpr_device::scenario::Scenario,
     robot: R,
+    open_low: impl FnOnce(low::Config<N, M>) -> Result<L>,
 ) -> Result<()>
 where
     R: CableRobot<N, M> + Copy,
+    L: LowPort<N, M>,
 {
     let d = &scenario.device;
     let dt = 1.0 / args.rate;
@@ -76,7 +97,7 @@ where
     let assist = args.controller.assist();
     let cfg = rig::low_config::<N, M>(scenario, args.rate).map_err(Error::Config)?;
     let hcfg = rig::high_config::<N>(scenario, assist);
-    let mut lowl = LowLevel::new(robot, cfg);
+    let mut lowl = open_low(cfg)?;
     let mut highl: HighLevel<N, K, P, Chart<R, M>> =
         HighLevel::with_geometry(hcfg, Chart::new(robot));
 
@@ -270,7 +291,7 @@ where
             request,
         };
         request = Request::None;
-        let out = lowl.step(&input);
+        let out = lowl.step(&input)?;
         let slider = out.pose.get(0).copied().unwrap_or(0.0);
         send(
             &cmd_pub,
@@ -331,7 +352,7 @@ where
                 dof: N as u32,
                 cables: M as u32,
                 state: out.state.code(),
-                fault: fault_code(out.fault),
+                fault: out.fault,
                 transitions: out.transitions,
                 pose: pad::<MAX_DOF>(out.pose.as_slice()),
                 velocity: pad::<MAX_DOF>(out.velocity.as_slice()),
@@ -349,25 +370,22 @@ where
                 fk_residual: out.fk_residual,
                 arm_force: out.axial_force.unwrap_or(0.0),
                 arm_force_limited: out.axial_limited,
-                hold: out.hold.code(),
+                hold: out.hold,
             },
         )?;
         if finish {
             // The plant takes this as its last step too.
             break;
         }
-        if let Some(t) = out.transition {
-            eprintln!(
-                "controller: t = {:.3} s: {} -> {}{}",
-                s.t_ns as f64 * 1e-9,
-                t.from.name(),
-                t.to.name(),
-                t.reason.map_or(String::new(), |r| format!(" ({r:?})"))
-            );
+        if let Some(t) = &out.transition {
+            eprintln!("controller: t = {:.3} s: {t}", s.t_ns as f64 * 1e-9);
         }
     }
     if rejected > 0 {
         eprintln!("controller: {rejected} messages rejected by validation");
+    }
+    if let Some(line) = lowl.summary() {
+        eprintln!("controller: {line}");
     }
     // Our samples live in our shared memory: let the logger take them before we exit.
     // Also after a stop: the log must hold everything up to it.

@@ -96,6 +96,15 @@ pub enum Error {
     /// The device and scenario give no controller configuration.
     #[error("controller configuration: {0}")]
     Config(String),
+    /// The motor board (`--board`) failed: it could not be started, refused the
+    /// handshake or configuration, or its link broke mid-run.
+    #[error("motor board: cannot {what}: {detail}")]
+    Board {
+        /// What the controller was doing.
+        what: &'static str,
+        /// Why it failed.
+        detail: String,
+    },
     /// The scenario's plant is not of its device's family.
     #[error("the scenario's plant does not match its device")]
     PlantMismatch,

@@ -14,10 +14,13 @@
 //! Data flow: [`msg`] holds the `#[repr(C)]` messages and their validation, [`topics`] the
 //! typed topics (service name, log channel, message type), [`bus`] the iceoryx2 services,
 //! [`schema`] the log's JSON schemas, [`session_log`] the bounded reader of a recorded log.
+//! [`board`] is the controller's low level: its own, or the motor board's firmware in QEMU
+//! over the link (`cdpr session --board qemu`).
 //! [`rig`] is the controller tuned for a device and scenario, with an in-process closed
 //! loop that the controller role, the tests and the session share.
 
 mod args;
+pub mod board;
 pub mod bus;
 pub mod ctl;
 mod error;

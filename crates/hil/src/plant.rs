@@ -112,7 +112,10 @@ fn inject(faults: &[Injection], t: f64, m: &mut SensorMsg, started: &mut [bool])
                     *c = c.saturating_add(f.amount);
                 }
             }
-            InjectKind::TargetOutside => continue,
+            InjectKind::TargetOutside
+            | InjectKind::BoardCorrupt
+            | InjectKind::BoardStall
+            | InjectKind::BoardVersion => continue,
         }
         if !*started {
             *started = true;

@@ -71,6 +71,9 @@ pub enum FailureKind {
     ProcessEnded,
     /// The controller stopped answering (killed or hung); the plant holds its safe state.
     ControllerLost,
+    /// The controller lost its motor board (`--board`: QEMU gone, no answer, a refused
+    /// handshake); the plant holds its safe state.
+    BoardLink,
     /// The HMI commanded a target outside the workspace (the controller refuses it).
     TargetRefused,
     /// The controller latched a fault.
@@ -97,6 +100,7 @@ impl FailureKind {
         match self {
             FailureKind::ProcessEnded => "process-ended",
             FailureKind::ControllerLost => "controller-lost",
+            FailureKind::BoardLink => "board-link",
             FailureKind::TargetRefused => "target-refused",
             FailureKind::FaultLatched => "fault-latched",
             FailureKind::HmiHung => "hmi-hung",
@@ -417,6 +421,14 @@ fn role_args(r: &RoleArgs) -> Vec<String> {
     if let Some(t) = r.start_time {
         v.push("--start-time".into());
         v.push(super::format_start_time(t));
+    }
+    if let Some(crate::Board::Qemu) = r.board {
+        v.push("--board".into());
+        v.push("qemu".into());
+    }
+    if let Some(i) = &r.board_image {
+        v.push("--board-image".into());
+        v.push(i.display().to_string());
     }
     v
 }
@@ -1037,13 +1049,26 @@ impl Supervisor<'_> {
                     } else {
                         "ended unexpectedly"
                     };
-                    let msg = format!(
-                        "the {} process {how} ({st}) {when:.3} s after the start, at t = {sim:.3} s simulated",
-                        p.name
-                    );
+                    let board = p.name == "controller"
+                        && st.code() == Some(i32::from(crate::board::BOARD_FAILED_EXIT));
+                    let (kind, msg) = if board {
+                        (
+                            FailureKind::BoardLink,
+                            format!(
+                                "the controller lost its motor board ({st}; its reason above) {when:.3} s after the start, at t = {sim:.3} s simulated"
+                            ),
+                        )
+                    } else {
+                        (
+                            FailureKind::ProcessEnded,
+                            format!(
+                                "the {} process {how} ({st}) {when:.3} s after the start, at t = {sim:.3} s simulated",
+                                p.name
+                            ),
+                        )
+                    };
                     eprintln!("session: {msg}");
-                    self.failures
-                        .push(Failure::new(FailureKind::ProcessEnded, msg));
+                    self.failures.push(Failure::new(kind, msg));
                     // Nobody waits for the logger: without it control goes on to the end.
                     if self.stopping.is_none() && p.name != "logger" {
                         // Give the others a moment to reach and log their safe state, with

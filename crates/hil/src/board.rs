@@ -1,0 +1,369 @@
+//! The controller's low level: its own `cdpr_controller::low::LowLevel` ([`HostLow`]), or the
+//! motor board's, over the link of `cdpr-link` ([`BoardLow`]: the control-loop firmware in
+//! QEMU). The controller process drives either through [`LowPort`], so the high level, the
+//! messages and the log are the same for both.
+//!
+//! The board runs the low level of a planar robot on 4 cables (protocol version 1), in f32.
+//! Each period the sensor frame (encoder counts, the high level's command, the operator's
+//! request) goes down and the board's report (motor torques, tensions, state, pose) comes
+//! back; a link failure (QEMU gone, no answer in time, a refused handshake) ends the
+//! controller with [`Error::Board`], and the plant, left without commands, goes to its safe
+//! state on its own watchdog.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use cdpr_controller::low::{Config, Fault, Input, LowLevel, Output, Request, State};
+use cdpr_core::CableRobot;
+use cdpr_core::planar::PlanarRobot;
+use cdpr_link::host::{BoardLink, LinkError};
+use cdpr_link::qemu::{QemuOptions, QemuStream, launch};
+use cdpr_link::{Configure, LinkFault, Report, Sensor, WireRequest, WireState};
+use nalgebra::SVector;
+
+use crate::InjectKind;
+use crate::error::{Error, Result};
+
+/// Periods without a valid frame after which the board holds on its own (its link
+/// watchdog) in realtime.
+pub const LINK_WATCHDOG_PERIODS: u32 = 3;
+
+/// The controller's exit status when the board failed ([`Error::Board`]), so that the
+/// session names the board in its outcome (failure kind `board-link`).
+pub const BOARD_FAILED_EXIT: u8 = 3;
+
+/// Where the default board image is, relative to the working folder.
+pub const DEFAULT_IMAGE: &str = "firmware/target/thumbv7em-none-eabihf/release/cdpr-board";
+
+/// What the controller needs of one low-level period.
+#[derive(Clone, Debug)]
+pub struct LowOut<const N: usize, const M: usize> {
+    /// Motor torques (N·m).
+    pub motor_torques: SVector<f64, M>,
+    /// Commanded tensions (N).
+    pub tensions: SVector<f64, M>,
+    /// Motors enabled.
+    pub motors_enabled: bool,
+    /// Wrench exerted (W's units).
+    pub exerted: SVector<f64, N>,
+    /// Wrench requested.
+    pub requested: SVector<f64, N>,
+    /// Force-scaling factor.
+    pub scale: f64,
+    /// Axial arm force (N), where the model has one.
+    pub axial_force: Option<f64>,
+    /// Whether the axial limit held the tensions back.
+    pub axial_limited: bool,
+    /// The protective stop's kind ([`cdpr_controller::low::Hold::code`]; 0 when unknown).
+    pub hold: u8,
+    /// Pose estimate.
+    pub pose: SVector<f64, N>,
+    /// Velocity estimate.
+    pub velocity: SVector<f64, N>,
+    /// FK residual (m).
+    pub fk_residual: f64,
+    /// State after the period.
+    pub state: State,
+    /// Fault code ([`Fault::code`]; 0: none).
+    pub fault: u8,
+    /// Transitions so far.
+    pub transitions: u32,
+    /// This period's transition, for the log: `from -> to (reason)`.
+    pub transition: Option<String>,
+}
+
+/// A low level the controller steps once a period.
+pub trait LowPort<const N: usize, const M: usize> {
+    /// One period.
+    fn step(&mut self, input: &Input<N, M>) -> Result<LowOut<N, M>>;
+    /// The current pose estimate.
+    fn pose(&self) -> SVector<f64, N>;
+    /// The current state.
+    fn state(&self) -> State;
+    /// A line for the end of the run (the board's round trips and instructions).
+    fn summary(&self) -> Option<String> {
+        None
+    }
+}
+
+/// The host's own low level.
+pub struct HostLow<R, const N: usize, const M: usize>(pub LowLevel<R, N, M>);
+
+fn transition_text(t: &cdpr_controller::low::Transition) -> String {
+    format!(
+        "{} -> {}{}",
+        t.from.name(),
+        t.to.name(),
+        t.reason
+            .map_or(String::new(), |r: Fault| format!(" ({r:?})"))
+    )
+}
+
+impl<R: CableRobot<N, M>, const N: usize, const M: usize> LowPort<N, M> for HostLow<R, N, M> {
+    fn step(&mut self, input: &Input<N, M>) -> Result<LowOut<N, M>> {
+        let o: Output<N, M> = self.0.step(input);
+        Ok(LowOut {
+            motor_torques: o.motor_torques,
+            tensions: o.tensions,
+            motors_enabled: o.motors_enabled,
+            exerted: o.exerted,
+            requested: o.requested,
+            scale: o.scale,
+            axial_force: o.axial_force,
+            axial_limited: o.axial_limited,
+            hold: o.hold.code(),
+            pose: o.pose,
+            velocity: o.velocity,
+            fk_residual: o.fk_residual,
+            state: o.state,
+            fault: o.fault.map_or(0, |f| f.code()),
+            transitions: o.transitions,
+            transition: o.transition.as_ref().map(transition_text),
+        })
+    }
+
+    fn pose(&self) -> SVector<f64, N> {
+        self.0.pose()
+    }
+
+    fn state(&self) -> State {
+        self.0.state()
+    }
+}
+
+/// How to reach the board.
+#[derive(Clone, Debug)]
+pub struct BoardOptions {
+    /// The firmware image (ELF) QEMU boots.
+    pub image: PathBuf,
+    /// The longest wait for one answer.
+    pub answer_timeout: Duration,
+    /// The board's link watchdog (periods of its own clock without a valid frame):
+    /// [`LINK_WATCHDOG_PERIODS`] in realtime; in lockstep the peer timeout's periods, since
+    /// the board's clock runs on while the host computes the plant between two frames.
+    pub link_watchdog_periods: u32,
+    /// The link faults to inject (`--inject board-…`).
+    pub inject: Vec<crate::Injection>,
+}
+
+/// The motor board's low level over the link.
+pub struct BoardLow {
+    link: BoardLink<QemuStream>,
+    pose: SVector<f64, 2>,
+    state: State,
+    exchanges: u64,
+    round_trips_us: Vec<u32>,
+    worst_ticks: u32,
+    stalls: u64,
+    instructions_per_tick: Option<f64>,
+    dt: f64,
+    inject: Vec<(crate::Injection, bool)>,
+    rejected: u32,
+}
+
+fn link_error(what: &'static str) -> impl Fn(LinkError) -> Error {
+    move |e| Error::Board {
+        what,
+        detail: e.to_string(),
+    }
+}
+
+fn wire_state(s: WireState) -> State {
+    match s {
+        WireState::Idle => State::Idle,
+        WireState::Armed => State::Armed,
+        WireState::Running => State::Running,
+        WireState::SafeHold => State::SafeHold,
+        WireState::Fault => State::Fault,
+    }
+}
+
+impl BoardLow {
+    /// Boots the board in QEMU, shakes hands and configures its low level as `cfg` (the
+    /// host's configuration, rounded to f32 on the board).
+    pub fn open(robot: &PlanarRobot<4>, cfg: &Config<2, 4>, opts: &BoardOptions) -> Result<Self> {
+        let mut q = QemuOptions::new(&opts.image);
+        q.link_timeout = opts.answer_timeout;
+        let mut link = launch(&q).map_err(|e| Error::Board {
+            what: "start the board in QEMU",
+            detail: e.to_string(),
+        })?;
+        let version = opts
+            .inject
+            .iter()
+            .find(|f| f.kind == InjectKind::BoardVersion)
+            .map_or(cdpr_link::VERSION, |f| {
+                u16::try_from(f.amount).unwrap_or(u16::MAX)
+            });
+        if version != cdpr_link::VERSION {
+            eprintln!("controller: injecting a handshake in protocol version {version}");
+        }
+        let ack = link
+            .handshake_as(version)
+            .map_err(link_error("shake hands with the board"))?;
+        let frame =
+            Configure::from_config(robot, cfg, opts.link_watchdog_periods).map_err(|e| {
+                Error::Board {
+                    what: "configure the board",
+                    detail: e.to_string(),
+                }
+            })?;
+        link.configure(&frame)
+            .map_err(link_error("configure the board"))?;
+        eprintln!(
+            "controller: board (protocol {}, QEMU pid {}) runs the low level",
+            ack.version,
+            link.stream().pid()
+        );
+        let instructions_per_tick = link.instructions_per_tick();
+        Ok(Self {
+            link,
+            pose: SVector::from([f64::from(frame.home[0]), f64::from(frame.home[1])]),
+            state: State::Idle,
+            exchanges: 0,
+            round_trips_us: Vec::new(),
+            worst_ticks: 0,
+            stalls: 0,
+            instructions_per_tick,
+            dt: cfg.dt,
+            inject: opts
+                .inject
+                .iter()
+                .filter(|f| matches!(f.kind, InjectKind::BoardCorrupt | InjectKind::BoardStall))
+                .map(|f| (*f, false))
+                .collect(),
+            rejected: 0,
+        })
+    }
+}
+
+fn v<const K: usize>(a: [f32; K]) -> SVector<f64, K> {
+    SVector::from(a.map(f64::from))
+}
+
+impl LowPort<2, 4> for BoardLow {
+    fn step(&mut self, input: &Input<2, 4>) -> Result<LowOut<2, 4>> {
+        let counts = input
+            .encoder_counts
+            .map(|c| i32::try_from(c).unwrap_or(if c < 0 { i32::MIN } else { i32::MAX }));
+        let sensor = Sensor {
+            t_us: self.exchanges * 1000,
+            counts,
+            encoder_seq: input.encoder_seq,
+            tension: None,
+            command_seq: input.command.seq,
+            wrench: [
+                input.command.wrench[0] as f32,
+                input.command.wrench[1] as f32,
+            ],
+            estop: input.estop,
+            request: match input.request {
+                Request::None => WireRequest::None,
+                Request::Arm => WireRequest::Arm,
+                Request::Disarm => WireRequest::Disarm,
+                Request::Reset => WireRequest::Reset,
+            },
+        };
+        let t = self.exchanges as f64 * self.dt;
+        for (f, done) in &mut self.inject {
+            if *done || t < f.at {
+                continue;
+            }
+            *done = true;
+            eprintln!("controller: t = {t:.3} s: injecting {f}");
+            match f.kind {
+                InjectKind::BoardCorrupt => self
+                    .link
+                    .send_raw(&[0x5a, 0x13, 0x77, 0x01, 0xfe, 0x42, 0x00])
+                    .map_err(link_error("send to the board"))?,
+                InjectKind::BoardStall => {
+                    std::thread::sleep(Duration::from_millis(f.amount.unsigned_abs()));
+                }
+                _ => {}
+            }
+        }
+        let sent = Instant::now();
+        let answer = self
+            .link
+            .exchange(&sensor)
+            .map_err(link_error("exchange a period with the board"))?;
+        let rtt = sent.elapsed();
+        self.exchanges += 1;
+        self.round_trips_us
+            .push(u32::try_from(rtt.as_micros()).unwrap_or(u32::MAX));
+        for n in &answer.notices {
+            if matches!(n, LinkFault::Stalled { .. }) {
+                self.stalls += 1;
+            }
+            eprintln!("controller: board: {n}");
+        }
+        let r: &Report = &answer.report;
+        self.worst_ticks = self.worst_ticks.max(r.prev_ticks);
+        self.rejected = r.link.rejected;
+        self.pose = v(r.pose);
+        self.state = wire_state(r.state);
+        Ok(LowOut {
+            motor_torques: v(r.motor_torques),
+            tensions: v(r.tensions),
+            motors_enabled: r.motors_enabled,
+            exerted: v(r.exerted),
+            requested: v(r.requested),
+            scale: f64::from(r.scale),
+            axial_force: None,
+            axial_limited: false,
+            hold: 0,
+            pose: self.pose,
+            velocity: v(r.velocity),
+            fk_residual: f64::from(r.fk_residual),
+            state: self.state,
+            fault: r.fault.map_or(0, |f| f.code),
+            transitions: r.transitions,
+            transition: r.transition.map(|t| {
+                format!(
+                    "{} -> {}{}",
+                    wire_state(t.from).name(),
+                    wire_state(t.to).name(),
+                    t.reason.map_or(String::new(), |f| format!(
+                        " (fault {}: {})",
+                        f.code,
+                        Fault::code_name(f.code)
+                    ))
+                )
+            }),
+        })
+    }
+
+    fn pose(&self) -> SVector<f64, 2> {
+        self.pose
+    }
+
+    fn state(&self) -> State {
+        self.state
+    }
+
+    fn summary(&self) -> Option<String> {
+        let mut rt = self.round_trips_us.clone();
+        rt.sort_unstable();
+        let at = |p: f64| {
+            rt.get(((rt.len() as f64 - 1.0) * p).round() as usize)
+                .copied()
+                .unwrap_or(0)
+        };
+        let instructions = self.instructions_per_tick.map_or(String::from("n/a"), |k| {
+            format!("{:.0}", f64::from(self.worst_ticks) * k)
+        });
+        let link = self.link.stats();
+        Some(format!(
+            "board: {} periods over the link, round trip p50 {} µs, p99 {} µs, max {} µs; worst period on the board {} instructions (QEMU -icount); {} stall(s); {} frames sent, {} received, {} rejected by the board",
+            self.exchanges,
+            at(0.5),
+            at(0.99),
+            rt.last().copied().unwrap_or(0),
+            instructions,
+            self.stalls,
+            link.sent,
+            link.received,
+            self.rejected
+        ))
+    }
+}
