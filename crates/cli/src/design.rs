@@ -139,7 +139,7 @@ pub struct Common {
 fn grid_of(d: &Device, c: &Common) -> Result<SampleGrid> {
     if let Some(g) = d.model.general() {
         bail!(
-            "the designer commands (workspace, index, atlas, optimize) cover the planar, shao and wrist families; {} is a {} device (use `cdpr kinematics`, `cdpr fk` and `cdpr solve`)",
+            "`cdpr atlas`, `cdpr optimize` and the indices over a sampled workspace cover the planar, shao and wrist families; {} is a {} device (use `cdpr workspace`, `cdpr index margin -p POSE`, `cdpr solve`)",
             escape(&d.name),
             g.family().name()
         );
@@ -233,11 +233,80 @@ pub struct WorkspaceArgs {
     /// it only the load is held.
     #[arg(long, short = 'w', allow_hyphen_values = true)]
     wrench: Vec<String>,
+    /// General families (point mass, planar body, spatial body): nodes per axis of the
+    /// translation grid over the device's workspace box (x, y, z; a planar body x, y)
+    /// [default: 21 for x, y, z (2..=150), 51 for x, y (2..=1000)]. `-n` is not used for
+    /// them.
+    #[arg(long)]
+    grid: Option<usize>,
+    /// General families: the fixed orientation of every grid pose, in degrees: `rx,ry,rz`
+    /// for a spatial body (the file's convention), `phi` for a planar body; each within
+    /// ±180° [default: the centre of the workspace box].
+    #[arg(long, allow_hyphen_values = true)]
+    orientation: Option<String>,
+    /// General families: also the share (0..1) of a set of K orientations that is
+    /// wrench-feasible at each position: the centre of the workspace box's orientation
+    /// ranges, its corners while they fit, then a Halton sequence (1..=100).
+    #[arg(long)]
+    orientations: Option<usize>,
+    /// General families: also test wrench closure (full-rank W and some f ≥ 1 N with
+    /// W f = 0: any wrench can be exerted with large enough tensions).
+    #[arg(long)]
+    closure: bool,
+    /// General families: also compute the capacity margin of gravity at each position
+    /// (exact, from the available-wrench zonotope's facets; slower).
+    #[arg(long)]
+    margin: bool,
+    /// General families: the number of z-slices drawn as heat maps [default: 3].
+    #[arg(long)]
+    slices: Option<usize>,
+    /// General families: print the summary as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 /// `cdpr workspace`.
 pub fn workspace(a: &WorkspaceArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
+    if let Some(g) = d.model.general() {
+        if !a.wrench.is_empty() {
+            bail!(
+                "--wrench is not supported for a {} device yet; its workspace holds gravity alone",
+                g.family().name()
+            );
+        }
+        return crate::translation::workspace(
+            &d,
+            g,
+            &crate::translation::Request {
+                grid: a.grid,
+                orientation: a.orientation.as_deref(),
+                orientations: a.orientations,
+                closure: a.closure,
+                margin: a.margin,
+                slices: a.slices,
+                json: a.json,
+                out: a.common.out.as_deref(),
+            },
+        );
+    }
+    for (flag, given) in [
+        ("--grid", a.grid.is_some()),
+        ("--orientation", a.orientation.is_some()),
+        ("--orientations", a.orientations.is_some()),
+        ("--closure", a.closure),
+        ("--margin", a.margin),
+        ("--slices", a.slices.is_some()),
+        ("--json", a.json),
+    ] {
+        if given {
+            bail!(
+                "{flag} applies to the general families (point-mass, planar-body, spatial-body); {} is a {} device (use -n N for its sampling)",
+                escape(&d.name),
+                d.model.family()
+            );
+        }
+    }
     let grid = grid_of(&d, &a.common)?;
     let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
     let wrenches: Vec<Vec<f64>> = a
@@ -364,6 +433,11 @@ pub struct ApltiArgs {
 pub struct MarginArgs {
     #[command(flatten)]
     common: Common,
+    /// The margin at this one pose (m and degrees, the order of `cdpr kinematics -p`)
+    /// instead of over the workspace sampling; a general device (point mass, planar or
+    /// spatial body) takes its workspace box's centre without it.
+    #[arg(long, short = 'p', allow_hyphen_values = true)]
+    pose: Option<String>,
     /// Print the summary as JSON.
     #[arg(long)]
     json: bool,
@@ -551,6 +625,9 @@ fn aplti(a: &ApltiArgs) -> Result<()> {
 
 fn margin(a: &MarginArgs) -> Result<()> {
     let d = load_device(&a.common.device)?;
+    if a.pose.is_some() || d.model.general().is_some() {
+        return margin_at_pose(a, &d);
+    }
     let grid = grid_of(&d, &a.common)?;
     let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
     let values = indices::margin_map(&d.model, &grid, f_min, f_max);
@@ -585,6 +662,68 @@ fn margin(a: &MarginArgs) -> Result<()> {
         vec![0.0],
     );
     write_plot(&a.common.out, "margin", &h, &summary)
+}
+
+/// `cdpr index margin -p POSE`: the capacity margin of the holding wrench at one pose.
+fn margin_at_pose(a: &MarginArgs, d: &Device) -> Result<()> {
+    let q = match &a.pose {
+        Some(p) => d
+            .model
+            .parse_pose(p)
+            .with_context(|| format!("--pose {}", excerpt(p, 80)))?,
+        None => d.workspace.centre(),
+    };
+    let (f_min, f_max) = (d.tension.f_min, d.tension.f_max);
+    let m = indices::margin_at(&d.model, &q, f_min, f_max)
+        .with_context(|| format!("capacity margin of {}", escape(&d.name)))?;
+    let unit = match d.model.family() {
+        "planar" | "point-mass" => "N",
+        "planar-body" | "spatial-body" => "N and N·m (W's rows)",
+        _ => "N·m",
+    };
+    let shown_pose: Vec<f64> = d
+        .model
+        .pose_coords()
+        .iter()
+        .zip(&q)
+        .map(|(c, v)| if c.angle { v.to_degrees() } else { *v })
+        .collect();
+    if a.json {
+        outln!(
+            "{}",
+            json!({"device": d.name, "pose": q, "margin": num(m), "unit": unit,
+                "f_min": f_min, "f_max": f_max, "wrench_feasible": m > 0.0})
+        );
+    } else {
+        let names: Vec<String> = d
+            .model
+            .pose_coords()
+            .iter()
+            .zip(&shown_pose)
+            .map(|(c, v)| {
+                format!(
+                    "{} = {}{}",
+                    c.name,
+                    Num(*v),
+                    if c.angle { "°" } else { " m" }
+                )
+            })
+            .collect();
+        outln!(
+            "device: {}, f ∈ [{f_min}, {f_max}] N, pose {}",
+            escape(&d.name),
+            names.join(", ")
+        );
+        outln!(
+            "capacity margin of the holding wrench: {m:.4} {unit} ({})",
+            if m > 0.0 {
+                "inside the available-wrench set: wrench-feasible"
+            } else {
+                "not inside: not wrench-feasible"
+            }
+        );
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------

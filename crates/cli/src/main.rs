@@ -16,6 +16,7 @@ mod design;
 mod out;
 mod plot;
 mod report;
+mod translation;
 mod wall;
 
 /// Cable-driven rehabilitation robots: device designer, controller and simulator.

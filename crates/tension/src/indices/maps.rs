@@ -135,6 +135,28 @@ pub fn margin_map(model: &Model, grid: &SampleGrid, f_min: f64, f_max: f64) -> V
         .collect()
 }
 
+/// The capacity margin of the holding wrench at one pose `q` (SI) of any device, in W's
+/// units (N, N·m; a spatial body's rows mix both), exact from the zonotope's facets (2 to 6
+/// degrees of freedom). Errors for a pose of the wrong length or one the model rejects.
+pub fn margin_at(model: &Model, q: &[f64], f_min: f64, f_max: f64) -> Result<f64, IndexError> {
+    fn at<R: CableRobot<N, M>, const N: usize, const M: usize>(
+        r: &R,
+        pose: &[f64],
+        lo: f64,
+        hi: f64,
+    ) -> Result<f64, IndexError> {
+        let q = vector::<N>(pose)?;
+        capacity_margin(r, &q, None, lo, hi)
+    }
+    match model {
+        Model::Planar3(r) => at(r, q, f_min, f_max),
+        Model::Planar4(r) => at(r, q, f_min, f_max),
+        Model::Shao(r) => at(r, q, f_min, f_max),
+        Model::Wrist(r) => at(r, q, f_min, f_max),
+        Model::General(g) => cdpr_device::with_general!(g, r => at(r, q, f_min, f_max)),
+    }
+}
+
 /// Sophia's isotropic force i_F (N) at every node of a planar device, `None` where it
 /// cannot be computed (the hand on an exit). Errors for a device that is not planar.
 pub fn isotropic_force_map(

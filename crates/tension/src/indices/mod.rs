@@ -27,7 +27,8 @@ pub mod wrist;
 pub mod zonotope;
 
 pub use maps::{
-    WorkspaceMap, isotropic_force_map, margin_map, share_above, weighted_share, workspace_map,
+    WorkspaceMap, isotropic_force_map, margin_at, margin_map, share_above, weighted_share,
+    workspace_map,
 };
 pub use shao::{Backend, LafiMap, LafiSign, ShaoEvaluator, ShaoNodeResult, ShaoStats, shao_lafi};
 pub use sophia::{PlanarEvaluator, PlanarStats, isotropic_force};
@@ -46,8 +47,8 @@ pub enum IndexError {
     /// A tension problem was malformed (infeasibility is not an error: it is counted).
     #[error("tension solver: {0}")]
     Solve(SolveError),
-    /// The zonotope facets are only enumerated for 2 and 3 degrees of freedom.
-    #[error("zonotope facets are implemented for 2 and 3 degrees of freedom, not {0}")]
+    /// The zonotope facets are only enumerated for 2 to 6 degrees of freedom.
+    #[error("zonotope facets are implemented for 2 to 6 degrees of freedom, not {0}")]
     Dimension(usize),
     /// The workspace sampling has no nodes.
     #[error("the workspace sampling is empty")]
