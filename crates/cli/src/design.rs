@@ -380,7 +380,8 @@ pub enum IndexCommand {
     /// mean GAPTI (eq 21).
     Aplti(ApltiArgs),
     /// Capacity margin (N or N·m): distance from the holding wrench to the boundary of the
-    /// available-wrench set {W f : f_min ≤ f ≤ f_max}; any device.
+    /// available-wrench set {W f : f_min ≤ f ≤ f_max}; any device, over the workspace
+    /// sampling or, with `-p POSE`, at one pose (the general families: at one pose only).
     Margin(MarginArgs),
 }
 

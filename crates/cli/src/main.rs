@@ -137,6 +137,14 @@ enum Command {
     /// Static: the load is held with f ≥ f_min (Shao: rank-3 W and non-negative minimum-sum
     /// tensions under unit gravity). Wrench-feasible: the load plus every `--wrench` with
     /// f_min ≤ f ≤ f_max (N). Shares are area-weighted (sr on Shao's sphere, m² or rad²).
+    ///
+    /// General families (point mass, planar body, spatial body): the wrench-feasible
+    /// workspace (gravity held with f_min ≤ f ≤ f_max, the core minimum-norm solver) over a
+    /// `--grid N` translation grid of the workspace box at a fixed `--orientation`; with
+    /// `--closure` the wrench-closure workspace, with `--margin` the capacity margin, with
+    /// `--orientations K` the share of K orientations feasible at each position. `-o DIR`
+    /// writes workspace.csv (every grid point), workspace-summary.json and heat-map slices
+    /// at z = const (PNG, SVG, CSV, JSON). Example: `cdpr workspace -d suspended-8 --grid 50`.
     Workspace(design::WorkspaceArgs),
     /// Force and transmission indices over the workspace: Shao's LAFI/MFI/AFI, Sophia's
     /// isotropic force i_F, Sanjuan's APLTI/GAPTI and the capacity margin.

@@ -11,7 +11,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use cdpr_core::CableRobot;
-use cdpr_core::nalgebra::SVector;
+use cdpr_core::nalgebra::{SMatrix, SVector};
 use cdpr_core::solve::{Bounds, Objective, SolveError, solve};
 use cdpr_device::device::General;
 use rayon::prelude::*;
@@ -140,7 +140,17 @@ fn feasible<const N: usize, const M: usize>(
     let (Ok(k), Ok(hold)) = (r.kinematics(q), r.holding_wrench(q)) else {
         return (false, false);
     };
-    match solve(&k.structure, &hold, bounds, Objective::MinNorm) {
+    held(&k.structure, &hold, bounds)
+}
+
+/// Whether `W f = hold` has tensions within `bounds` (minimum norm), and whether the
+/// solver failed for another reason than infeasibility.
+fn held<const N: usize, const M: usize>(
+    structure: &SMatrix<f64, N, M>,
+    hold: &SVector<f64, N>,
+    bounds: &Bounds<M>,
+) -> (bool, bool) {
+    match solve(structure, hold, bounds, Objective::MinNorm) {
         Ok(_) => (true, false),
         Err(SolveError::Infeasible(_) | SolveError::RankDeficient) => (false, false),
         Err(_) => (false, true),
@@ -195,11 +205,15 @@ where
             for (j, p) in chunk.iter_mut().enumerate() {
                 let i = c * CHUNK + j;
                 grid.place(i, q.as_mut_slice());
-                let (ok, fail) = feasible(r, &q, &bounds);
+                let k = r.kinematics(&q).ok();
+                let hold = r.holding_wrench(&q).ok();
+                let (ok, fail) = match (&k, &hold) {
+                    (Some(k), Some(hold)) => held(&k.structure, hold, &bounds),
+                    _ => (false, false),
+                };
                 failed += usize::from(fail);
                 p.feasible = ok;
                 if opts.closure || opts.margin {
-                    let k = r.kinematics(&q).ok();
                     if opts.closure {
                         p.closure = Some(k.as_ref().is_some_and(|k| {
                             solve(
@@ -212,8 +226,7 @@ where
                         }));
                     }
                     if opts.margin {
-                        p.margin = k.and_then(|k| {
-                            let hold = r.holding_wrench(&q).ok()?;
+                        p.margin = k.zip(hold).and_then(|(k, hold)| {
                             zonotope_margin(&k.structure, &lo, &hi, &hold)
                                 .ok()
                                 .map(|m| m.distance)
