@@ -49,18 +49,21 @@ pub fn zonotope_margin<const N: usize, const M: usize>(
             return;
         }
         let n = n / len;
-        for sign in [1.0, -1.0] {
-            let n = n * sign;
-            let mut support = 0.0;
-            for (i, w) in structure.column_iter().enumerate() {
-                let p = n.dot(&w);
-                support += (lo[i] * p).max(hi[i] * p);
-            }
-            let slack = support - n.dot(c);
+        // Both signs of the normal from one pass: for −n each projection changes sign, so
+        // its support term is −min(lo p, hi p) (exactly: negation is exact).
+        let (mut up, mut down) = (0.0, 0.0);
+        for (i, w) in structure.column_iter().enumerate() {
+            let p = n.dot(&w);
+            let (a, b) = (lo[i] * p, hi[i] * p);
+            up += a.max(b);
+            down += -(a.min(b));
+        }
+        let nc = n.dot(c);
+        for (slack, normal) in [(up - nc, n), (down + nc, -n)] {
             if slack < best.distance {
                 best = Margin {
                     distance: slack,
-                    normal: n,
+                    normal,
                 };
             }
         }
