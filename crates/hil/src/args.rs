@@ -107,9 +107,11 @@ pub struct RoleArgs {
     /// surveillance, the fault state machine) on the motor board instead of the host:
     /// `qemu` boots the control-loop firmware in `qemu-system-arm -machine mps2-an386` and
     /// links the controller to it over its UART (docs/LINK.md); the high level stays on
-    /// the host. Planar robots on 4 cables (Sophia-4). Build the image first: `cargo build
-    /// --release --manifest-path firmware/Cargo.toml --bin cdpr-board` (run in firmware/).
-    #[arg(long, value_parser = parse_board, value_name = "qemu")]
+    /// the host. `emulated` runs the board's low level (its f32 arithmetic, its
+    /// configuration frame) in the controller process, without QEMU. Planar robots on 4
+    /// cables (Sophia-4). Build the image first: `cargo build --release --bin cdpr-board`
+    /// in firmware/.
+    #[arg(long, value_parser = parse_board, value_name = "qemu|emulated")]
     pub board: Option<Board>,
     /// The board image for `--board qemu`; default
     /// firmware/target/thumbv7em-none-eabihf/release/cdpr-board.
@@ -122,17 +124,21 @@ pub struct RoleArgs {
 pub enum Board {
     /// The control-loop firmware in QEMU.
     Qemu,
+    /// The board's low level (its configuration frame, frames and f32 arithmetic) run in
+    /// the controller process, without QEMU.
+    Emulated,
 }
 
 fn parse_board(s: &str) -> Result<Board, String> {
     match s {
         "qemu" => Ok(Board::Qemu),
+        "emulated" => Ok(Board::Emulated),
         _ if s.starts_with('/') => Err(format!(
-            "{}: a board on a serial port is not supported by this build; allowed: qemu",
+            "{}: a board on a serial port is not supported by this build; allowed: qemu, emulated",
             cdpr_device::input::excerpt(s, 60)
         )),
         _ => Err(format!(
-            "`{}` is not a board; allowed: qemu",
+            "`{}` is not a board; allowed: qemu, emulated",
             cdpr_device::input::excerpt(s, 40)
         )),
     }
@@ -289,6 +295,7 @@ impl RoleArgs {
                 Mode::Lockstep => (self.peer_timeout() * self.rate).clamp(3.0, 1e7) as u32,
             },
             inject: self.inject.clone(),
+            wrapper: crate::board::qemu_wrapper(),
         }
     }
 

@@ -32,8 +32,28 @@ pub const LINK_WATCHDOG_PERIODS: u32 = 3;
 /// session names the board in its outcome (failure kind `board-link`).
 pub const BOARD_FAILED_EXIT: u8 = 3;
 
+/// The longest wait for the board's handshake and configuration answers.
+pub const START_TIMEOUT: Duration = Duration::from_secs(20);
+
 /// Where the default board image is, relative to the working folder.
 pub const DEFAULT_IMAGE: &str = "firmware/target/thumbv7em-none-eabihf/release/cdpr-board";
+
+/// The command QEMU runs under, from util-linux when it is there: `setpriv --pdeathsig KILL`
+/// (QEMU dies with the controller, even a killed one), `taskset -c 0-1023` and `chrt -o 0`
+/// (the controller may run SCHED_FIFO pinned beside the plant; QEMU, its child, runs
+/// SCHED_OTHER on any online CPU instead: the kernel drops the mask's CPUs that do not
+/// exist). Without them QEMU runs as the controller's plain child.
+pub fn qemu_wrapper() -> Vec<String> {
+    let have = |p: &str| std::path::Path::new("/usr/bin").join(p).exists();
+    let mut w = Vec::new();
+    if have("setpriv") {
+        w.extend(["setpriv", "--pdeathsig", "KILL"]);
+    }
+    if have("taskset") && have("chrt") {
+        w.extend(["taskset", "-c", "0-1023", "chrt", "-o", "0"]);
+    }
+    w.into_iter().map(String::from).collect()
+}
 
 /// What the controller needs of one low-level period.
 #[derive(Clone, Debug)]
@@ -144,6 +164,9 @@ pub struct BoardOptions {
     pub link_watchdog_periods: u32,
     /// The link faults to inject (`--inject board-…`).
     pub inject: Vec<crate::Injection>,
+    /// A command QEMU runs under (the session's real-time pair must not pass its
+    /// SCHED_FIFO class and CPU to the emulator).
+    pub wrapper: Vec<String>,
 }
 
 /// The motor board's low level over the link.
@@ -183,7 +206,10 @@ impl BoardLow {
     /// host's configuration, rounded to f32 on the board).
     pub fn open(robot: &PlanarRobot<4>, cfg: &Config<2, 4>, opts: &BoardOptions) -> Result<Self> {
         let mut q = QemuOptions::new(&opts.image);
-        q.link_timeout = opts.answer_timeout;
+        // Boot, handshake and configuration may take seconds on a loaded machine; the
+        // periods' answers then have the session's limit.
+        q.link_timeout = opts.answer_timeout.max(START_TIMEOUT);
+        q.wrapper.clone_from(&opts.wrapper);
         let mut link = launch(&q).map_err(|e| Error::Board {
             what: "start the board in QEMU",
             detail: e.to_string(),
@@ -210,6 +236,7 @@ impl BoardLow {
             })?;
         link.configure(&frame)
             .map_err(link_error("configure the board"))?;
+        link.set_timeout(opts.answer_timeout);
         eprintln!(
             "controller: board (protocol {}, QEMU pid {}) runs the low level",
             ack.version,
@@ -241,29 +268,114 @@ fn v<const K: usize>(a: [f32; K]) -> SVector<f64, K> {
     SVector::from(a.map(f64::from))
 }
 
+/// The sensor frame of one period (as the board receives it).
+fn sensor_frame(input: &Input<2, 4>, period: u64) -> Sensor {
+    let counts = input
+        .encoder_counts
+        .map(|c| i32::try_from(c).unwrap_or(if c < 0 { i32::MIN } else { i32::MAX }));
+    Sensor {
+        t_us: period * 1000,
+        counts,
+        encoder_seq: input.encoder_seq,
+        tension: None,
+        command_seq: input.command.seq,
+        wrench: [
+            input.command.wrench[0] as f32,
+            input.command.wrench[1] as f32,
+        ],
+        estop: input.estop,
+        request: match input.request {
+            Request::None => WireRequest::None,
+            Request::Arm => WireRequest::Arm,
+            Request::Disarm => WireRequest::Disarm,
+            Request::Reset => WireRequest::Reset,
+        },
+    }
+}
+
+/// What the controller takes from the board's report.
+fn report_out(r: &Report) -> LowOut<2, 4> {
+    LowOut {
+        motor_torques: v(r.motor_torques),
+        tensions: v(r.tensions),
+        motors_enabled: r.motors_enabled,
+        exerted: v(r.exerted),
+        requested: v(r.requested),
+        scale: f64::from(r.scale),
+        axial_force: None,
+        axial_limited: false,
+        hold: 0,
+        pose: v(r.pose),
+        velocity: v(r.velocity),
+        fk_residual: f64::from(r.fk_residual),
+        state: wire_state(r.state),
+        fault: r.fault.map_or(0, |f| f.code),
+        transitions: r.transitions,
+        transition: r.transition.map(|t| {
+            format!(
+                "{} -> {}{}",
+                wire_state(t.from).name(),
+                wire_state(t.to).name(),
+                t.reason.map_or(String::new(), |f| format!(
+                    " (fault {}: {})",
+                    f.code,
+                    Fault::code_name(f.code)
+                ))
+            )
+        }),
+    }
+}
+
+/// The board's low level run in the controller process (`--board emulated`): the link's
+/// configuration, frames and f32 arithmetic of the firmware, without QEMU or a wire. Under
+/// lockstep its commands equal the board's bit for bit (the firmware test shows the board's
+/// f32 equal to the host's).
+pub struct EmulatedBoard {
+    low: cdpr_link::adapter::Low,
+    periods: u32,
+}
+
+impl EmulatedBoard {
+    /// The low level the board would build from `cfg`'s configuration frame.
+    pub fn open(robot: &PlanarRobot<4>, cfg: &Config<2, 4>) -> Result<Self> {
+        let err = |e: cdpr_link::adapter::ConfigError| Error::Board {
+            what: "configure the emulated board",
+            detail: e.to_string(),
+        };
+        let frame = Configure::from_config(robot, cfg, LINK_WATCHDOG_PERIODS).map_err(err)?;
+        let low = frame.build().map_err(err)?;
+        eprintln!("controller: the board's low level runs emulated (f32, no QEMU)");
+        Ok(Self { low, periods: 0 })
+    }
+}
+
+impl LowPort<2, 4> for EmulatedBoard {
+    fn step(&mut self, input: &Input<2, 4>) -> Result<LowOut<2, 4>> {
+        let sensor = sensor_frame(input, u64::from(self.periods));
+        let out = self.low.step(&cdpr_link::adapter::input(&sensor));
+        self.periods = self.periods.wrapping_add(1);
+        let r = cdpr_link::adapter::report(
+            &out,
+            self.periods,
+            self.periods,
+            0,
+            cdpr_link::LinkStats::default(),
+        );
+        Ok(report_out(&r))
+    }
+
+    fn pose(&self) -> SVector<f64, 2> {
+        v(<[f32; 2]>::from(self.low.pose()))
+    }
+
+    fn state(&self) -> State {
+        self.low.state()
+    }
+}
+
 impl LowPort<2, 4> for BoardLow {
     fn step(&mut self, input: &Input<2, 4>) -> Result<LowOut<2, 4>> {
-        let counts = input
-            .encoder_counts
-            .map(|c| i32::try_from(c).unwrap_or(if c < 0 { i32::MIN } else { i32::MAX }));
-        let sensor = Sensor {
-            t_us: self.exchanges * 1000,
-            counts,
-            encoder_seq: input.encoder_seq,
-            tension: None,
-            command_seq: input.command.seq,
-            wrench: [
-                input.command.wrench[0] as f32,
-                input.command.wrench[1] as f32,
-            ],
-            estop: input.estop,
-            request: match input.request {
-                Request::None => WireRequest::None,
-                Request::Arm => WireRequest::Arm,
-                Request::Disarm => WireRequest::Disarm,
-                Request::Reset => WireRequest::Reset,
-            },
-        };
+        let sensor = sensor_frame(input, self.exchanges);
         let t = self.exchanges as f64 * self.dt;
         for (f, done) in &mut self.inject {
             if *done || t < f.at {
@@ -302,35 +414,7 @@ impl LowPort<2, 4> for BoardLow {
         self.rejected = r.link.rejected;
         self.pose = v(r.pose);
         self.state = wire_state(r.state);
-        Ok(LowOut {
-            motor_torques: v(r.motor_torques),
-            tensions: v(r.tensions),
-            motors_enabled: r.motors_enabled,
-            exerted: v(r.exerted),
-            requested: v(r.requested),
-            scale: f64::from(r.scale),
-            axial_force: None,
-            axial_limited: false,
-            hold: 0,
-            pose: self.pose,
-            velocity: v(r.velocity),
-            fk_residual: f64::from(r.fk_residual),
-            state: self.state,
-            fault: r.fault.map_or(0, |f| f.code),
-            transitions: r.transitions,
-            transition: r.transition.map(|t| {
-                format!(
-                    "{} -> {}{}",
-                    wire_state(t.from).name(),
-                    wire_state(t.to).name(),
-                    t.reason.map_or(String::new(), |f| format!(
-                        " (fault {}: {})",
-                        f.code,
-                        Fault::code_name(f.code)
-                    ))
-                )
-            }),
-        })
+        Ok(report_out(r))
     }
 
     fn pose(&self) -> SVector<f64, 2> {

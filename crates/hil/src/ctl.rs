@@ -21,7 +21,7 @@ use super::msg::{
 };
 use super::supervise::Supervision;
 use super::{Mode, RoleArgs};
-use crate::board::{BoardLow, HostLow, LowPort};
+use crate::board::{BoardLow, EmulatedBoard, HostLow, LowPort};
 use crate::topics;
 
 /// How long the controller waits for the plant's first sensor message.
@@ -52,6 +52,9 @@ pub fn run(args: &RoleArgs) -> Result<()> {
             Some(crate::Board::Qemu) => {
                 let opts = args.board_options();
                 run_with::<_, _, 2, 4>(args, &scenario, r, |cfg| BoardLow::open(&r, &cfg, &opts))
+            }
+            Some(crate::Board::Emulated) => {
+                run_with::<_, _, 2, 4>(args, &scenario, r, |cfg| EmulatedBoard::open(&r, &cfg))
             }
             None => run_with::<_, _, 2, 4>(args, &scenario, r, host_low(r)),
         },

@@ -422,9 +422,15 @@ fn role_args(r: &RoleArgs) -> Vec<String> {
         v.push("--start-time".into());
         v.push(super::format_start_time(t));
     }
-    if let Some(crate::Board::Qemu) = r.board {
+    if let Some(b) = r.board {
         v.push("--board".into());
-        v.push("qemu".into());
+        v.push(
+            match b {
+                crate::Board::Qemu => "qemu",
+                crate::Board::Emulated => "emulated",
+            }
+            .into(),
+        );
     }
     if let Some(i) = &r.board_image {
         v.push("--board-image".into());

@@ -331,18 +331,33 @@ impl<S: Stream> BoardLink<S> {
         self.write(bytes)
     }
 
-    /// Waits for the report answering host frame `seq`; stall notices before it are
-    /// collected, reports of older frames skipped, any other fault frame is an error.
+    /// Waits for the report answering host frame `seq`; stall notices and rejections before
+    /// it are collected (line noise the board rejected is not the frame it answers), reports
+    /// of older frames skipped, any other fault frame is an error. No report in time after
+    /// a rejection: the rejection is the error (the host's own frame was the one rejected).
     pub fn await_report(&mut self, seq: u32) -> Result<Answer, LinkError> {
         let deadline = Instant::now() + self.timeout;
         let mut notices = Vec::new();
         loop {
-            match self.frame(deadline, "report")?.body {
+            let env = match self.frame(deadline, "report") {
+                Ok(env) => env,
+                Err(e @ LinkError::Timeout { .. }) => {
+                    return Err(notices
+                        .into_iter()
+                        .rev()
+                        .find(|n| matches!(n, LinkFault::Rejected { .. }))
+                        .map_or(e, |f| LinkError::BoardFault(Box::new(f))));
+                }
+                Err(e) => return Err(e),
+            };
+            match env.body {
                 BoardBody::Report(report) if report.answers == seq => {
                     return Ok(Answer { report, notices });
                 }
                 BoardBody::Report(_) => self.stats.stale_answers += 1,
-                BoardBody::Fault(f @ LinkFault::Stalled { .. }) => notices.push(f),
+                BoardBody::Fault(f @ (LinkFault::Stalled { .. } | LinkFault::Rejected { .. })) => {
+                    notices.push(f)
+                }
                 BoardBody::Fault(f) => return Err(LinkError::BoardFault(Box::new(f))),
                 other => {
                     return Err(LinkError::Unexpected {

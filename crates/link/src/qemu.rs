@@ -19,6 +19,9 @@ pub struct QemuOptions {
     pub kernel: PathBuf,
     /// The emulator (default `qemu-system-arm`, from PATH).
     pub qemu: PathBuf,
+    /// A command QEMU runs under (e.g. `["chrt", "-o", "0"]`, to leave a real-time
+    /// parent's scheduling class); empty: none.
+    pub wrapper: Vec<String>,
     /// `-icount shift=N`: one instruction every 2^N ns of virtual time, so that the board's
     /// timers count instructions (the per-period figures are then exact and reproducible).
     /// `None`: the virtual clock follows the host's.
@@ -35,6 +38,7 @@ impl QemuOptions {
         Self {
             kernel: kernel.into(),
             qemu: PathBuf::from("qemu-system-arm"),
+            wrapper: Vec::new(),
             icount_shift: Some(0),
             boot_timeout: Duration::from_secs(20),
             link_timeout: Duration::from_secs(5),
@@ -177,7 +181,15 @@ pub fn launch(opts: &QemuOptions) -> Result<BoardLink<QemuStream>, LaunchError> 
     fs::create_dir_all(&dir)?;
     let socket = dir.join("uart0.sock");
     let stderr = fs::File::create(dir.join("qemu.stderr"))?;
-    let mut child = Command::new(&opts.qemu)
+    let mut command = match opts.wrapper.split_first() {
+        Some((program, rest)) => {
+            let mut c = Command::new(program);
+            c.args(rest).arg(&opts.qemu);
+            c
+        }
+        None => Command::new(&opts.qemu),
+    };
+    let mut child = command
         .args(opts.args(&socket))
         .stdin(Stdio::null())
         .stdout(Stdio::null())

@@ -39,6 +39,11 @@ pub const FAULTS: Group = Group {
     dir: "fault-tests",
     tag: "fault",
 };
+/// `board.rs`.
+pub const BOARD: Group = Group {
+    dir: "board-tests",
+    tag: "board",
+};
 /// `session.rs`.
 pub const SESSIONS: Group = Group {
     dir: "session-tests",
