@@ -24,9 +24,10 @@ use nalgebra::SVector;
 use crate::InjectKind;
 use crate::error::{Error, Result};
 
-/// Periods without a valid frame after which the board holds on its own (its link
-/// watchdog) in realtime.
-pub const LINK_WATCHDOG_PERIODS: u32 = 3;
+/// Periods without a valid frame after which the board steps its low level on its own
+/// (its link watchdog) in realtime: from the first silent period, so that the low level's
+/// own watchdog gives SafeHold after 3 periods without a frame, as on the host.
+pub const LINK_WATCHDOG_PERIODS: u32 = 1;
 
 /// The controller's exit status when the board failed ([`Error::Board`]), so that the
 /// session names the board in its outcome (failure kind `board-link`).
