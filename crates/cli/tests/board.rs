@@ -12,6 +12,9 @@
 //!   session's output and outcome, with a log that reads back; realtime, where QEMU's round
 //!   trip exceeds the period, ends in the plant's safe state with no QEMU left behind.
 //!
+//! `--board qemu` alone runs in lockstep (checked by the corrupt-frame test, which gives no
+//! mode).
+//!
 //! QEMU is required: without `qemu-system-arm` these tests FAIL (they never skip).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may fail loudly
@@ -223,19 +226,11 @@ fn a_corrupted_frame_is_rejected_and_counted_and_the_session_goes_on() {
     let o = common::start(
         BOARD,
         "corrupt",
-        &board_args(
-            &img,
-            &[
-                "--lockstep",
-                "--duration",
-                "3",
-                "--inject",
-                "board-corrupt@1.0",
-            ],
-        ),
+        &board_args(&img, &["--duration", "3", "--inject", "board-corrupt@1.0"]),
     )
     .finish();
     assert!(o.status.success(), "{}", o.text);
+    assert!(o.text.contains("(lockstep mode"), "{}", o.text);
     let line = o
         .line("periods over the link")
         .unwrap_or_else(|| panic!("{}", o.text));
@@ -294,7 +289,12 @@ fn a_stalled_link_longer_than_the_peer_timeout_ends_in_the_plants_safe_state() {
 #[test]
 fn realtime_on_the_qemu_board_measures_its_round_trip_and_ends_safe() {
     let img = image().display().to_string();
-    let o = common::start(BOARD, "realtime", &board_args(&img, &["--duration", "2"])).finish();
+    let o = common::start(
+        BOARD,
+        "realtime",
+        &board_args(&img, &["--realtime", "--duration", "2"]),
+    )
+    .finish();
     println!(
         "BOARD FIGURE realtime: {}",
         o.text

@@ -107,7 +107,8 @@ pub struct RoleArgs {
     /// surveillance, the fault state machine) on the motor board instead of the host:
     /// `qemu` boots the control-loop firmware in `qemu-system-arm -machine mps2-an386` and
     /// links the controller to it over its UART (docs/LINK.md); the high level stays on
-    /// the host. `emulated` runs the board's low level (its f32 arithmetic, its
+    /// the host; `cdpr session --board qemu` runs in lockstep unless `--realtime` is given
+    /// (QEMU is not real time). `emulated` runs the board's low level (its f32 arithmetic, its
     /// configuration frame) in the controller process, without QEMU. Planar robots on 4
     /// cables (Sophia-4). Build the image first: `cargo build --release --bin cdpr-board`
     /// in firmware/.

@@ -673,6 +673,9 @@ pub fn run(a: &SessionArgs) -> Result<PathBuf> {
         role.mode = Mode::Lockstep;
     } else if a.realtime {
         role.mode = Mode::Realtime;
+    } else if role.board == Some(crate::Board::Qemu) {
+        // QEMU is not real time: the board in the loop runs in lockstep unless asked.
+        role.mode = Mode::Lockstep;
     }
     // One start for every role (the logger records it).
     role.start_time = Some(super::logger::start_ns(&role));
