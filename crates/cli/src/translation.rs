@@ -442,7 +442,7 @@ fn write_outputs(
         };
         let (tag, where_) = if three {
             let z = grid.values[2][iz];
-            (format!("-z{iz:03}"), format!("z = {} m", Num(z)))
+            (format!("-z{iz:03}"), format!("z = {z:.3} m"))
         } else {
             (String::new(), "x-y plane".to_string())
         };
