@@ -328,3 +328,95 @@ fn realtime_on_the_qemu_board_measures_its_round_trip_and_ends_safe() {
     assert!(gone, "QEMU {pid} outlived the session");
     log_reads(&o);
 }
+
+#[test]
+fn a_board_on_a_serial_port_is_driven_the_same_way() {
+    // QEMU wires the board's UART to a pseudo-terminal: the path a board on /dev/ttyACM0
+    // takes (raw mode, the baud rate, read timeouts by poll).
+    let img = image().display().to_string();
+    // setpriv: QEMU dies with this test, also a failed one.
+    let mut qemu = Command::new("setpriv")
+        .args([
+            "--pdeathsig",
+            "KILL",
+            "qemu-system-arm",
+            "-cpu",
+            "cortex-m4",
+            "-machine",
+            "mps2-an386",
+            "-display",
+            "none",
+            "-monitor",
+            "none",
+            "-serial",
+            "pty",
+            "-icount",
+            "shift=0",
+            "-kernel",
+            &img,
+        ])
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = std::io::BufReader::new(qemu.stdout.take().unwrap());
+    let mut line = String::new();
+    let pty = loop {
+        line.clear();
+        let n = std::io::BufRead::read_line(&mut out, &mut line).unwrap();
+        assert!(n > 0, "QEMU gave no pty");
+        if let Some(p) = line.split_whitespace().find(|w| w.starts_with("/dev/pts/")) {
+            break p.to_string();
+        }
+    };
+    let o = common::start(
+        BOARD,
+        "serial",
+        &[
+            "--board",
+            &pty,
+            "--baud",
+            "115200",
+            "--lockstep",
+            "-d",
+            "sophia4",
+            "--duration",
+            "3",
+        ],
+    )
+    .finish();
+    let _ = qemu.kill();
+    let _ = qemu.wait();
+    assert!(o.status.success(), "{}", o.text);
+    assert!(
+        o.text.contains(&format!("serial port {pty} at 115200 Bd")),
+        "{}",
+        o.text
+    );
+    let line = o
+        .line("periods over the link")
+        .unwrap_or_else(|| panic!("{}", o.text));
+    println!("BOARD FIGURE serial: {line}");
+    log_reads(&o);
+    // A port that is not there is a clear error before the plant moves.
+    let o = common::start(
+        BOARD,
+        "serial-missing",
+        &[
+            "--board",
+            "/dev/cdpr-no-such-port",
+            "--lockstep",
+            "-d",
+            "sophia4",
+        ],
+    )
+    .finish();
+    assert!(!o.status.success());
+    assert!(
+        o.text
+            .contains("cannot open the board's serial port: /dev/cdpr-no-such-port"),
+        "{}",
+        o.text
+    );
+}

@@ -112,8 +112,13 @@ pub struct RoleArgs {
     /// configuration frame) in the controller process, without QEMU. Planar robots on 4
     /// cables (Sophia-4). Build the image first: `cargo build --release --bin cdpr-board`
     /// in firmware/.
-    #[arg(long, value_parser = parse_board, value_name = "qemu|emulated")]
+    /// A serial port's absolute path (e.g. `/dev/ttyACM0`, with `--baud`) drives a board
+    /// flashed with the control-loop image the same way.
+    #[arg(long, value_parser = parse_board, value_name = "qemu|emulated|PATH")]
     pub board: Option<Board>,
+    /// The serial port's baud rate for `--board PATH`.
+    #[arg(long, default_value_t = 115_200, value_parser = clap::value_parser!(u32).range(1200..=12_000_000), requires = "board")]
+    pub baud: u32,
     /// The board image for `--board qemu`; default
     /// firmware/target/thumbv7em-none-eabihf/release/cdpr-board.
     #[arg(long, value_name = "ELF", requires = "board")]
@@ -121,10 +126,12 @@ pub struct RoleArgs {
 }
 
 /// Where `--board` runs the low level.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Board {
     /// The control-loop firmware in QEMU.
     Qemu,
+    /// A board (or anything speaking the link) on a serial port: its path.
+    Serial(PathBuf),
     /// The board's low level (its configuration frame, frames and f32 arithmetic) run in
     /// the controller process, without QEMU.
     Emulated,
@@ -134,12 +141,9 @@ fn parse_board(s: &str) -> Result<Board, String> {
     match s {
         "qemu" => Ok(Board::Qemu),
         "emulated" => Ok(Board::Emulated),
-        _ if s.starts_with('/') => Err(format!(
-            "{}: a board on a serial port is not supported by this build; allowed: qemu, emulated",
-            cdpr_device::input::excerpt(s, 60)
-        )),
+        _ if s.starts_with('/') => Ok(Board::Serial(PathBuf::from(s))),
         _ => Err(format!(
-            "`{}` is not a board; allowed: qemu, emulated",
+            "`{}` is not a board; allowed: qemu, emulated, or a serial port's absolute path",
             cdpr_device::input::excerpt(s, 40)
         )),
     }

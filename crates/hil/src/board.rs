@@ -10,14 +10,15 @@
 //! controller with [`Error::Board`], and the plant, left without commands, goes to its safe
 //! state on its own watchdog.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use cdpr_controller::low::{Config, Fault, Input, LowLevel, Output, Request, State};
 use cdpr_core::CableRobot;
 use cdpr_core::planar::PlanarRobot;
-use cdpr_link::host::{BoardLink, LinkError};
+use cdpr_link::host::{BoardLink, LinkError, Stream};
 use cdpr_link::qemu::{QemuOptions, QemuStream, launch};
+use cdpr_link::serial::Serial;
 use cdpr_link::{Configure, LinkFault, Report, Sensor, WireRequest, WireState};
 use nalgebra::SVector;
 
@@ -170,9 +171,9 @@ pub struct BoardOptions {
     pub wrapper: Vec<String>,
 }
 
-/// The motor board's low level over the link.
-pub struct BoardLow {
-    link: BoardLink<QemuStream>,
+/// The motor board's low level over the link (to QEMU, or a serial port).
+pub struct BoardLow<S: Stream = QemuStream> {
+    link: BoardLink<S>,
     pose: SVector<f64, 2>,
     state: State,
     exchanges: u64,
@@ -202,7 +203,7 @@ fn wire_state(s: WireState) -> State {
     }
 }
 
-impl BoardLow {
+impl BoardLow<QemuStream> {
     /// Boots the board in QEMU, shakes hands and configures its low level as `cfg` (the
     /// host's configuration, rounded to f32 on the board).
     pub fn open(robot: &PlanarRobot<4>, cfg: &Config<2, 4>, opts: &BoardOptions) -> Result<Self> {
@@ -211,10 +212,48 @@ impl BoardLow {
         // periods' answers then have the session's limit.
         q.link_timeout = opts.answer_timeout.max(START_TIMEOUT);
         q.wrapper.clone_from(&opts.wrapper);
-        let mut link = launch(&q).map_err(|e| Error::Board {
+        let link = launch(&q).map_err(|e| Error::Board {
             what: "start the board in QEMU",
             detail: e.to_string(),
         })?;
+        let pid = link.stream().pid();
+        Self::start(link, robot, cfg, opts, &format!("QEMU pid {pid}"))
+    }
+}
+
+impl BoardLow<Serial> {
+    /// Opens the serial port `path` at `baud`, shakes hands with the board on it and
+    /// configures its low level as `cfg`.
+    pub fn open_serial(
+        path: &Path,
+        baud: u32,
+        robot: &PlanarRobot<4>,
+        cfg: &Config<2, 4>,
+        opts: &BoardOptions,
+    ) -> Result<Self> {
+        let port = Serial::open(path, baud).map_err(|e| Error::Board {
+            what: "open the board's serial port",
+            detail: format!("{}: {e}", path.display()),
+        })?;
+        let link = BoardLink::new(port, opts.answer_timeout.max(START_TIMEOUT));
+        Self::start(
+            link,
+            robot,
+            cfg,
+            opts,
+            &format!("serial port {} at {baud} Bd", path.display()),
+        )
+    }
+}
+
+impl<S: Stream> BoardLow<S> {
+    fn start(
+        mut link: BoardLink<S>,
+        robot: &PlanarRobot<4>,
+        cfg: &Config<2, 4>,
+        opts: &BoardOptions,
+        what: &str,
+    ) -> Result<Self> {
         let version = opts
             .inject
             .iter()
@@ -239,9 +278,8 @@ impl BoardLow {
             .map_err(link_error("configure the board"))?;
         link.set_timeout(opts.answer_timeout);
         eprintln!(
-            "controller: board (protocol {}, QEMU pid {}) runs the low level",
-            ack.version,
-            link.stream().pid()
+            "controller: board (protocol {}, {what}) runs the low level",
+            ack.version
         );
         let instructions_per_tick = link.instructions_per_tick();
         Ok(Self {
@@ -374,7 +412,7 @@ impl LowPort<2, 4> for EmulatedBoard {
     }
 }
 
-impl LowPort<2, 4> for BoardLow {
+impl<S: Stream> LowPort<2, 4> for BoardLow<S> {
     fn step(&mut self, input: &Input<2, 4>) -> Result<LowOut<2, 4>> {
         let sensor = sensor_frame(input, self.exchanges);
         let t = self.exchanges as f64 * self.dt;

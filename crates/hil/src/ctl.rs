@@ -53,6 +53,12 @@ pub fn run(args: &RoleArgs) -> Result<()> {
                 let opts = args.board_options();
                 run_with::<_, _, 2, 4>(args, &scenario, r, |cfg| BoardLow::open(&r, &cfg, &opts))
             }
+            Some(crate::Board::Serial(path)) => {
+                let opts = args.board_options();
+                run_with::<_, _, 2, 4>(args, &scenario, r, |cfg| {
+                    BoardLow::open_serial(path, args.baud, &r, &cfg, &opts)
+                })
+            }
             Some(crate::Board::Emulated) => {
                 run_with::<_, _, 2, 4>(args, &scenario, r, |cfg| EmulatedBoard::open(&r, &cfg))
             }

@@ -422,15 +422,15 @@ fn role_args(r: &RoleArgs) -> Vec<String> {
         v.push("--start-time".into());
         v.push(super::format_start_time(t));
     }
-    if let Some(b) = r.board {
+    if let Some(b) = &r.board {
         v.push("--board".into());
-        v.push(
-            match b {
-                crate::Board::Qemu => "qemu",
-                crate::Board::Emulated => "emulated",
-            }
-            .into(),
-        );
+        v.push(match b {
+            crate::Board::Qemu => "qemu".into(),
+            crate::Board::Emulated => "emulated".into(),
+            crate::Board::Serial(p) => p.display().to_string(),
+        });
+        v.push("--baud".into());
+        v.push(r.baud.to_string());
     }
     if let Some(i) = &r.board_image {
         v.push("--board-image".into());

@@ -9,7 +9,8 @@
 //!   (what the firmware runs; no transport);
 //! * [`adapter`]: the one place where frames meet `cdpr_controller::low`;
 //! * `host` (feature `std`): [`host::BoardLink`] over any byte stream with timeouts, typed
-//!   errors; `qemu` (feature `std`): boots the firmware in QEMU and returns a connected link.
+//!   errors; `qemu` (feature `std`): boots the firmware in QEMU and returns a connected link;
+//!   `serial` (feature `std`): a serial port (a board, or a pty QEMU wires a UART to).
 //!
 //! `no_std` and allocation-free without `std`, so the same code builds for the board
 //! (`thumbv7em-none-eabihf`).
@@ -23,5 +24,7 @@ pub mod frame;
 pub mod host;
 #[cfg(feature = "std")]
 pub mod qemu;
+#[cfg(feature = "std")]
+pub mod serial;
 
 pub use frame::*;
