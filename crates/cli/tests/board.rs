@@ -29,6 +29,10 @@ use std::time::Duration;
 
 use common::{BOARD, Msg, numbers, root, validate};
 
+/// The longest a board session may take: the default exercise's 26,100 lockstep periods take
+/// about 2 minutes at QEMU's 3–5 ms a period on a busy machine.
+const BOARD_LIMIT: Duration = Duration::from_secs(600);
+
 /// Sophia-4's f_max (N): the f32-against-f64 figure is printed as a share of it.
 const F_MAX: f64 = 87.0;
 
@@ -98,7 +102,8 @@ fn log_reads(o: &common::Outcome) {
 #[test]
 fn lockstep_board_session_reaches_every_target_with_the_host_low_levels_tensions() {
     let img = image().display().to_string();
-    let b = common::start(BOARD, "lockstep-board", &board_args(&img, &["--lockstep"])).finish();
+    let b = common::start(BOARD, "lockstep-board", &board_args(&img, &["--lockstep"]))
+        .finish_within(BOARD_LIMIT);
     assert!(b.status.success(), "{}", b.text);
     let (reached, of) = b.hmi_reaches();
     assert_eq!(reached, of, "{}", b.text);
@@ -117,7 +122,7 @@ fn lockstep_board_session_reaches_every_target_with_the_host_low_levels_tensions
         "lockstep-emulated",
         &["--board", "emulated", "--lockstep", "-d", "sophia4"],
     )
-    .finish();
+    .finish_within(BOARD_LIMIT);
     assert!(e.status.success(), "{}", e.text);
     let (bl, el) = (b.log(), e.log());
     for (topic, field) in [
@@ -133,7 +138,8 @@ fn lockstep_board_session_reaches_every_target_with_the_host_low_levels_tensions
         }
     }
     // Against the host's own f64 low level (the session's default): a figure.
-    let h = common::start(BOARD, "lockstep-host", &["--lockstep", "-d", "sophia4"]).finish();
+    let h = common::start(BOARD, "lockstep-host", &["--lockstep", "-d", "sophia4"])
+        .finish_within(BOARD_LIMIT);
     assert!(h.status.success(), "{}", h.text);
     let hl = h.log();
     let bt = by_seq(bl.topic("/controller/status"), "tension");
@@ -175,7 +181,7 @@ fn qemu_killed_mid_run_ends_in_the_plants_safe_state_named_board_link() {
         .status()
         .unwrap();
     assert!(st.success());
-    let o = s.finish();
+    let o = s.finish_within(BOARD_LIMIT);
     assert!(!o.status.success(), "{}", o.text);
     assert!(
         o.text.contains(
@@ -203,7 +209,7 @@ fn a_board_of_another_version_is_refused_before_the_plant_moves() {
         "version",
         &board_args(&img, &["--lockstep", "--inject", "board-version@0:7"]),
     )
-    .finish();
+    .finish_within(BOARD_LIMIT);
     assert!(!o.status.success(), "{}", o.text);
     assert!(
         o.text
@@ -228,7 +234,7 @@ fn a_corrupted_frame_is_rejected_and_counted_and_the_session_goes_on() {
         "corrupt",
         &board_args(&img, &["--duration", "3", "--inject", "board-corrupt@1.0"]),
     )
-    .finish();
+    .finish_within(BOARD_LIMIT);
     assert!(o.status.success(), "{}", o.text);
     assert!(o.text.contains("(lockstep mode"), "{}", o.text);
     let line = o
@@ -257,7 +263,7 @@ fn a_stalled_link_longer_than_the_peer_timeout_ends_in_the_plants_safe_state() {
             ],
         ),
     );
-    let o = s.finish();
+    let o = s.finish_within(BOARD_LIMIT);
     assert!(!o.status.success(), "{}", o.text);
     assert!(
         o.text.contains("injecting board-stall@1:3000"),
@@ -294,7 +300,7 @@ fn realtime_on_the_qemu_board_measures_its_round_trip_and_ends_safe() {
         "realtime",
         &board_args(&img, &["--realtime", "--duration", "2"]),
     )
-    .finish();
+    .finish_within(BOARD_LIMIT);
     println!(
         "BOARD FIGURE realtime: {}",
         o.text
@@ -385,7 +391,7 @@ fn a_board_on_a_serial_port_is_driven_the_same_way() {
             "3",
         ],
     )
-    .finish();
+    .finish_within(BOARD_LIMIT);
     let _ = qemu.kill();
     let _ = qemu.wait();
     assert!(o.status.success(), "{}", o.text);
@@ -411,7 +417,7 @@ fn a_board_on_a_serial_port_is_driven_the_same_way() {
             "sophia4",
         ],
     )
-    .finish();
+    .finish_within(BOARD_LIMIT);
     assert!(!o.status.success());
     assert!(
         o.text

@@ -395,6 +395,12 @@ impl Session {
 
     /// Waits (at most 120 s) for the session to end.
     pub fn finish(self) -> Outcome {
+        self.finish_within(Duration::from_secs(120))
+    }
+
+    /// Waits at most `limit` for the session to end (a session on the emulated board runs
+    /// at QEMU's pace: a few ms a period).
+    pub fn finish_within(self, limit: Duration) -> Outcome {
         let Session {
             mut child,
             dir,
@@ -408,13 +414,17 @@ impl Session {
         let waiter = std::thread::spawn(move || {
             let _ = tx.send(child.wait());
         });
-        let status = match rx.recv_timeout(Duration::from_secs(120)) {
+        let status = match rx.recv_timeout(limit) {
             Ok(st) => st.unwrap(),
             Err(_) => {
                 let _ = Command::new("kill")
                     .args(["-KILL", &pid.to_string()])
                     .status();
-                panic!("the session did not end within 120 s:\n{}", lines.text());
+                panic!(
+                    "the session did not end within {} s:\n{}",
+                    limit.as_secs(),
+                    lines.text()
+                );
             }
         };
         let _ = waiter.join();
